@@ -1,0 +1,41 @@
+# imageform: two commands do all set-up on a fresh machine:
+#   make demo   create .venv, install everything (libllvm19 too, as root), run the demo
+#   make test   the fast test tier (what CI runs)
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.imageform-installed
+
+.PHONY: all env llvm demo test validate bench figures clean
+
+all: test
+
+$(STAMP): pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	@touch $(STAMP)
+
+llvm:
+	@bash tools/ensure-llvm.sh
+
+env: $(STAMP) llvm
+
+demo: env
+	$(PY) -m imageform demo
+
+test: env
+	$(PY) -m pytest -q -m "not slow"
+
+validate: env
+	$(PY) -m pytest -q -m slow
+	$(PY) -m imageform validate
+
+bench: env
+	$(PY) benchmarks/run.py
+
+figures: env
+	$(PY) -m imageform figures
+
+clean:
+	rm -rf $(VENV) .pytest_cache .hypothesis src/*.egg-info

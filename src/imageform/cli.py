@@ -1,0 +1,89 @@
+"""
+The ``imageform`` command
+=========================
+
+Subcommands:
+
+- ``imageform example N``: worked example N of the notes (1-6), computed by
+  the analytic model, beside the values the notes print;
+- ``imageform variants``: which Mitsuba variants work here (probed in
+  subprocesses) and which one ``auto`` picks;
+- ``imageform demo``: what ``make demo`` runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from . import __version__
+
+__all__ = ["main", "build_parser"]
+
+
+def _cmd_example(args) -> int:
+    from .optics.examples import EXAMPLES, example  # noqa: PLC0415
+
+    numbers = sorted(EXAMPLES) if args.number == "all" else [int(args.number)]
+    for i, number in enumerate(numbers):
+        if i:
+            print()
+        print(example(number).format())
+    return 0
+
+
+def _cmd_variants(args) -> int:
+    from . import variants  # noqa: PLC0415
+
+    for kind in ("mono", "rgb", "spectral"):
+        report = variants.probe_report(kind, refresh=args.refresh)
+        chosen = next((v for v, (ok, _) in report.items() if ok), None)
+        print(f"{kind}: auto -> {chosen}")
+        for variant, (ok, reason) in report.items():
+            print(f"  {'ok  ' if ok else 'FAIL'} {variant:<20} {reason}")
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    from . import demo  # noqa: PLC0415
+
+    return demo.main(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="imageform", description=__doc__.split("\n\n")[0].strip("= \n"))
+    parser.add_argument("--version", action="version", version=f"imageform {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("example", help="print a worked example of the notes, computed by the model")
+    p.add_argument("number", choices=[str(n) for n in range(1, 7)] + ["all"], help="1-6 or 'all'")
+    p.set_defaults(func=_cmd_example)
+
+    p = sub.add_parser("variants", help="probe which Mitsuba variants work on this machine")
+    p.add_argument("--refresh", action="store_true", help="ignore the cached probe results")
+    p.set_defaults(func=_cmd_variants)
+
+    p = sub.add_parser("demo", help="what 'make demo' runs")
+    p.add_argument("--spp", type=int, default=None, help="samples per pixel (default: the scene's)")
+    p.set_defaults(func=_cmd_demo)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return args.func(args)
+    except ValueError as error:
+        print(f"imageform: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("imageform: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,146 @@
+"""
+Photometry helpers
+==================
+
+Conversions between photometric quantities (cd/m^2, lux) and radiometric ones
+(W m^-2 sr^-1, W/m^2) for a stated spectrum, computed with colour-science:
+``X_v = K(S) X_e`` where ``K(S)`` is the luminous efficacy (lm/W) of the
+spectral distribution ``S`` for the CIE 1924 photopic observer. No constants
+are written by hand.
+
+imageform's "white" is CIE illuminant **E** (equal energy per unit wavelength)
+over 360-830 nm, the spectrum of a constant spectral emitter in Mitsuba's
+spectral variants; colour-science gives it an efficacy of about 155 lm/W
+(:func:`luminous_efficacy` computes it on the installed version).
+
+References
+----------
+:cite:`CIE2004` CIE 15:2004, *Colorimetry*, 3rd ed.
+
+:cite:`colour` colour-science, ``colour.luminous_efficacy``.
+"""
+
+from __future__ import annotations
+
+import functools
+import warnings
+
+import numpy as np
+
+from ._validation import as_float_array, check, result
+
+__all__ = [
+    "WHITE",
+    "spectral_distribution",
+    "luminous_efficacy",
+    "luminance_to_radiance",
+    "radiance_to_luminance",
+    "illuminance_to_irradiance",
+    "irradiance_to_illuminance",
+]
+
+WHITE = "E"
+"""Name of the spectrum assumed for "white" sources: CIE illuminant E."""
+
+
+def _colour():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import colour  # noqa: PLC0415 (imported lazily: colour is slow to import)
+    return colour
+
+
+def spectral_distribution(spectrum=WHITE):
+    """A colour-science ``SpectralDistribution`` from a name or an object.
+
+    Parameters
+    ----------
+    spectrum : str or colour.SpectralDistribution
+        A CIE illuminant name known to ``colour.SDS_ILLUMINANTS`` (``"E"``,
+        ``"D65"``, ``"A"``, ...), or a spectral distribution.
+    """
+    colour = _colour()
+    if isinstance(spectrum, str):
+        if spectrum == "E":
+            return colour.sd_ones(colour.SpectralShape(360, 830, 1))
+        if spectrum not in colour.SDS_ILLUMINANTS:
+            raise ValueError(f"spectrum = {spectrum!r} is not a known illuminant: "
+                             f"use one of {sorted(colour.SDS_ILLUMINANTS)[:12]}... or a SpectralDistribution")
+        return colour.SDS_ILLUMINANTS[spectrum]
+    if isinstance(spectrum, colour.SpectralDistribution):
+        return spectrum
+    raise ValueError(f"spectrum = {spectrum!r} is invalid: must be an illuminant name or a "
+                     "colour.SpectralDistribution")
+
+
+@functools.lru_cache(maxsize=32)
+def _efficacy_by_name(name):
+    colour = _colour()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return float(colour.luminous_efficacy(spectral_distribution(name)))
+
+
+def luminous_efficacy(spectrum=WHITE):
+    """Luminous efficacy ``K`` (lm/W) of a spectrum, via ``colour.luminous_efficacy``.
+
+    Examples
+    --------
+    >>> 150 < luminous_efficacy("E") < 200
+    True
+    """
+    if isinstance(spectrum, str):
+        return _efficacy_by_name(spectrum)
+    colour = _colour()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return float(colour.luminous_efficacy(spectral_distribution(spectrum)))
+
+
+def _nonnegative(value, name):
+    array = as_float_array(value, name)
+    return check(array, (array >= 0) & np.isfinite(array), name, ">= 0 and finite")
+
+
+def luminance_to_radiance(luminance, spectrum=WHITE):
+    """Radiance (W m^-2 sr^-1) of a source of ``luminance`` (cd/m^2) and given spectrum.
+
+    Examples
+    --------
+    >>> round(luminance_to_radiance(luminous_efficacy("D65"), "D65"), 12)
+    1.0
+    """
+    return result(_nonnegative(luminance, "luminance") / luminous_efficacy(spectrum))
+
+
+def radiance_to_luminance(radiance, spectrum=WHITE):
+    """Luminance (cd/m^2) of a source of ``radiance`` (W m^-2 sr^-1).
+
+    Examples
+    --------
+    >>> round(radiance_to_luminance(1.0, "E") / luminous_efficacy("E"), 12)
+    1.0
+    """
+    return result(_nonnegative(radiance, "radiance") * luminous_efficacy(spectrum))
+
+
+def illuminance_to_irradiance(illuminance, spectrum=WHITE):
+    """Irradiance (W/m^2) for ``illuminance`` (lux) of a given spectrum.
+
+    Examples
+    --------
+    >>> round(illuminance_to_irradiance(luminous_efficacy("E")), 12)
+    1.0
+    """
+    return result(_nonnegative(illuminance, "illuminance") / luminous_efficacy(spectrum))
+
+
+def irradiance_to_illuminance(irradiance, spectrum=WHITE):
+    """Illuminance (lux) for ``irradiance`` (W/m^2) of a given spectrum.
+
+    Examples
+    --------
+    >>> round(irradiance_to_illuminance(1.0) / luminous_efficacy(), 12)
+    1.0
+    """
+    return result(_nonnegative(irradiance, "irradiance") * luminous_efficacy(spectrum))

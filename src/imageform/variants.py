@@ -1,0 +1,190 @@
+"""
+Mitsuba variant selection
+=========================
+
+``render.variant = "auto"`` picks the fastest Mitsuba variant that works on
+this machine: CUDA, then LLVM, then scalar. The environment variable
+``IMAGEFORM_VARIANT`` overrides the choice.
+
+A variant is *probed* in a subprocess before it is used, because drjit's LLVM
+backend aborts the whole process (it cannot be caught) when the system's
+libLLVM is too old (14 or 15: "LLVM ERROR: Cannot select ... fminimum"), and a
+CUDA variant fails without a GPU. The probe renders a tiny scene, which makes
+the JIT compile real kernels. Results are cached per mitsuba and drjit
+version and per set of libLLVM files found, in
+``$XDG_CACHE_HOME/imageform/variants.json`` (default ``~/.cache``).
+
+The PyPI wheels of mitsuba ship no ``scalar_mono``; where it is missing the
+mono fallback is ``scalar_rgb``, and one-channel output is the luminance of
+the rgb result (see :func:`channel_kind`).
+"""
+
+from __future__ import annotations
+
+import glob
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+__all__ = [
+    "CANDIDATES",
+    "ENV_VARIABLE",
+    "available_variants",
+    "channel_kind",
+    "probe",
+    "select_variant",
+    "probe_report",
+]
+
+ENV_VARIABLE = "IMAGEFORM_VARIANT"
+
+CANDIDATES = {
+    "mono": ("cuda_ad_mono", "llvm_ad_mono", "scalar_mono", "scalar_rgb"),
+    "rgb": ("cuda_ad_rgb", "llvm_ad_rgb", "scalar_rgb"),
+    "spectral": ("cuda_ad_spectral", "llvm_ad_spectral", "scalar_spectral"),
+}
+
+_PROBE = r"""
+import sys
+import mitsuba as mi
+mi.set_variant(sys.argv[1])
+scene = mi.load_dict({
+    "type": "scene",
+    "integrator": {"type": "path", "max_depth": 2},
+    "sensor": {"type": "perspective", "fov": 40,
+               "film": {"type": "hdrfilm", "width": 8, "height": 8, "pixel_format": "luminance",
+                        "component_format": "float32", "rfilter": {"type": "box"}}},
+    "wall": {"type": "rectangle", "to_world": mi.ScalarTransform4f().translate([0, 0, 3]).rotate([0, 1, 0], 180).scale(10),
+             "emitter": {"type": "area", "radiance": {"type": "uniform", "value": 1.0}}},
+})
+import numpy as np
+image = np.array(mi.render(scene, spp=4))
+assert abs(float(image.mean()) - 1.0) < 1e-3, float(image.mean())
+print("IMAGEFORM-PROBE-OK")
+"""
+
+
+def available_variants() -> list[str]:
+    """Variants compiled into the installed mitsuba (without setting one)."""
+    import mitsuba as mi  # noqa: PLC0415
+
+    return list(mi.variants())
+
+
+def channel_kind(variant: str) -> str:
+    """``"mono"``, ``"rgb"`` or ``"spectral"``: the colour representation of a variant."""
+    for kind in ("mono", "rgb", "spectral"):
+        if variant.endswith(kind) or f"_{kind}_" in variant:
+            return kind
+    raise ValueError(f"variant = {variant!r} has no known colour representation (mono, rgb, spectral)")
+
+
+def _cache_path() -> Path:
+    root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(root) / "imageform" / "variants.json"
+
+
+def _fingerprint() -> str:
+    import drjit  # noqa: PLC0415
+    import mitsuba  # noqa: PLC0415
+
+    llvm = sorted(set(glob.glob("/usr/lib/*/libLLVM*") + glob.glob("/usr/lib/llvm-*/lib/libLLVM*")))
+    parts = [f"mitsuba={mitsuba.__version__}", f"drjit={drjit.__version__}",
+             f"DRJIT_LIBLLVM_PATH={os.environ.get('DRJIT_LIBLLVM_PATH', '')}",
+             f"CUDA_VISIBLE_DEVICES={os.environ.get('CUDA_VISIBLE_DEVICES', '')}",
+             "llvm=" + ",".join(os.path.basename(p) for p in llvm)]
+    return ";".join(parts)
+
+
+def _load_cache() -> dict:
+    try:
+        cache = json.loads(_cache_path().read_text())
+    except (OSError, ValueError):
+        return {}
+    return cache if cache.get("fingerprint") == _fingerprint() else {}
+
+
+def _store_cache(results: dict) -> None:
+    path = _cache_path()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps({"fingerprint": _fingerprint(), "results": results}, indent=1))
+        tmp.replace(path)
+    except OSError:
+        pass  # a read-only home only costs a re-probe next time
+
+
+def probe(variant: str, timeout: float = 180.0) -> tuple[bool, str]:
+    """Try ``variant`` in a subprocess; ``(works, reason)``.
+
+    The subprocess renders an 8x8 image of an emitting wall; anything but a
+    clean exit with the expected mean (an LLVM abort, a missing GPU, a
+    mismatch) counts as not working.
+    """
+    if variant not in available_variants():
+        return False, "not compiled into the installed mitsuba"
+    try:
+        done = subprocess.run([sys.executable, "-c", _PROBE, variant], capture_output=True, text=True,
+                              timeout=timeout, env={**os.environ, "PYTHONWARNINGS": "ignore"})
+    except subprocess.TimeoutExpired:
+        return False, f"probe timed out after {timeout:.0f} s"
+    if done.returncode == 0 and "IMAGEFORM-PROBE-OK" in done.stdout:
+        return True, "ok"
+    tail = (done.stderr or done.stdout).strip().splitlines()[-1:] or [f"exit status {done.returncode}"]
+    return False, f"exit status {done.returncode}: {tail[0][:200]}"
+
+
+def probe_report(kind: str = "mono", *, refresh: bool = False) -> dict[str, tuple[bool, str]]:
+    """Probe (or read from the cache) every candidate of ``kind``, fastest first."""
+    if kind not in CANDIDATES:
+        raise ValueError(f"kind = {kind!r} is invalid: must be one of {sorted(CANDIDATES)}")
+    cache = {} if refresh else _load_cache().get("results", {})
+    report = {}
+    for variant in CANDIDATES[kind]:
+        if variant in cache:
+            report[variant] = tuple(cache[variant])
+        else:
+            report[variant] = probe(variant)
+            cache[variant] = list(report[variant])
+            _store_cache(cache)
+    return report
+
+
+def select_variant(kind: str = "mono", requested: str = "auto") -> str:
+    """The variant to render with.
+
+    Parameters
+    ----------
+    kind : {"mono", "rgb", "spectral"}
+        Colour representation the scene needs.
+    requested : str
+        ``"auto"`` or a Mitsuba variant name. ``IMAGEFORM_VARIANT``, when set,
+        replaces ``"auto"``.
+
+    Returns
+    -------
+    str
+        For ``"auto"``, the first working candidate of ``kind``: CUDA, LLVM,
+        scalar. A named variant is returned if it is compiled in (it is not
+        probed: the caller asked for it).
+    """
+    if requested == "auto":
+        requested = os.environ.get(ENV_VARIABLE, "auto") or "auto"
+    if requested != "auto":
+        names = available_variants()
+        if requested not in names:
+            raise ValueError(f"variant = {requested!r} is not available: the installed mitsuba has {names}")
+        return requested
+    report = probe_report(kind)
+    for variant, (works, _) in report.items():
+        if works:
+            if variant.startswith("scalar"):
+                print(f"imageform: warning: no JIT variant works here ({'; '.join(f'{v}: {r}' for v, (w, r) in report.items() if not w)}); "
+                      f"using {variant} (slow). For the LLVM variants install libllvm19 (make llvm).",
+                      file=sys.stderr)
+            return variant
+    raise RuntimeError("no Mitsuba variant works on this machine: "
+                       + "; ".join(f"{v}: {reason}" for v, (_, reason) in report.items()))

@@ -1,0 +1,42 @@
+"""
+imageform.cameras: physical cameras for Mitsuba 3
+=================================================
+
+- :mod:`~imageform.cameras.model`: the camera geometry (pure numpy) and its
+  predictions, asked of :mod:`imageform.optics`;
+- :mod:`~imageform.cameras.sensors`: the film-plane irradiance sensors
+  (``mi.register_sensor``), camera and light tracing.
+
+:func:`sensor_dict` turns a :class:`~imageform.cameras.model.CameraModel` and a
+pose into the ``sensor`` entry of a Mitsuba scene dict.
+"""
+
+from __future__ import annotations
+
+from .model import CAMERA_TYPES, READOUTS, CameraModel, Element, Film
+from .sensors import PLUGINS, properties_from_model, register, world_from_camera_matrix
+
+__all__ = ["CAMERA_TYPES", "READOUTS", "CameraModel", "Element", "Film", "PLUGINS", "register",
+           "film_dict", "sensor_dict", "world_from_camera_matrix"]
+
+
+def film_dict(model: CameraModel, pixel_format: str = "luminance") -> dict:
+    """``hdrfilm`` for measurement renders: float32, box filter, the camera's pixel count."""
+    w, h = model.film.pixels
+    return {"type": "hdrfilm", "width": int(w), "height": int(h), "pixel_format": pixel_format,
+            "component_format": "float32", "rfilter": {"type": "box"}, "sample_border": False}
+
+
+def sensor_dict(model: CameraModel, position=(0, 0, 0), look_at=(0, 0, 1), up=(0, 1, 0), *,
+                spp: int = 64, seed: int = 0, sampler: str = "independent", pixel_format: str = "luminance") -> dict:
+    """The scene dict entry of a physical camera (registers the plugins for the current variant)."""
+    import mitsuba as mi  # noqa: PLC0415
+
+    register()
+    if isinstance(spp, bool) or not isinstance(spp, int) or spp < 1:
+        raise ValueError(f"spp = {spp!r} is out of range: must be an integer >= 1")
+    entry = properties_from_model(model)
+    entry["to_world"] = mi.ScalarTransform4f(world_from_camera_matrix(position, look_at, up))
+    entry["film"] = film_dict(model, pixel_format)
+    entry["sampler"] = {"type": sampler, "sample_count": spp, "seed": seed}
+    return entry

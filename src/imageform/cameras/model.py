@@ -1,0 +1,322 @@
+"""
+Camera geometry shared by every physical camera
+===============================================
+
+A pure-numpy description of a physical camera: the optical elements along
+the axis, the film's placement (image distance, shift, tilt, readout) and the
+analytic predictions that belong to it (asked of :mod:`imageform.optics`).
+The Mitsuba sensors (:mod:`imageform.cameras.sensors`) trace rays through a
+:class:`CameraModel`; this module never imports mitsuba.
+
+Frame: ``camera`` coordinates, ``x`` right, ``y`` up, ``z`` forward (towards
+the scene), origin at the camera's reference point (contract: the aperture
+centre, the principal plane, the front principal plane or the front
+element). The film lies behind, at negative ``z``. SI units.
+
+Every camera is a chain of **elements**, scene side first. An element has a
+front plane ``z_front`` and a back plane ``z_back <= z_front``; a ray crosses
+it at one height ``r`` on both planes (so a thick lens is one element whose
+planes are its principal planes, ``Delta`` apart), its slope changing by
+``-r / f`` (Notes eq. 11) with ``f = inf`` for a bare aperture (the pinhole).
+``radius`` is the clear aperture; rays outside it are stopped.
+
+References
+----------
+:cite:`Notes` Optics notes, eqs. (11), (15), (31)-(35).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..optics import compound, illuminance, thin_lens
+
+__all__ = ["Element", "Film", "CameraModel", "READOUTS", "CAMERA_TYPES"]
+
+READOUTS = ("upright", "as_formed")
+CAMERA_TYPES = ("pinhole", "thin_lens", "thick_lens", "compound")
+
+
+def _finite(name, value, *, positive=False, nonzero=False, allow_inf=False):
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} is not a number") from None
+    if math.isnan(x):
+        raise ValueError(f"{name} = nan is out of range: NaN is not allowed")
+    if math.isinf(x) and not allow_inf:
+        raise ValueError(f"{name} = {x!r} is out of range: must be finite")
+    if positive and not x > 0:
+        raise ValueError(f"{name} = {x!r} is out of range: must be > 0")
+    if nonzero and x == 0:
+        raise ValueError(f"{name} = {x!r} is out of range: must be non-zero")
+    return x
+
+
+@dataclass(frozen=True)
+class Element:
+    """One optical element of the chain (camera frame, metres).
+
+    Attributes
+    ----------
+    z_front, z_back : float
+        Axial positions of the scene-side and film-side planes, ``z_back <= z_front``.
+    focal_length : float
+        ``f`` (m), ``inf`` for a bare aperture.
+    radius : float
+        Clear-aperture radius (m); 0 only for the ideal pinhole.
+    """
+
+    z_front: float
+    z_back: float
+    focal_length: float
+    radius: float
+
+    @property
+    def power(self) -> float:
+        """``1/f`` (1/m), 0 for a bare aperture."""
+        return 0.0 if math.isinf(self.focal_length) else 1.0 / self.focal_length
+
+    @property
+    def area(self) -> float:
+        return math.pi * self.radius**2
+
+
+@dataclass(frozen=True)
+class Film:
+    """Film size, sampling and placement (metres, radians).
+
+    ``shift`` is in image coordinates of the chosen readout; ``tilt`` follows
+    the contract (``tilt[0]`` about the horizontal centre line, positive moving
+    the edge that records the top of the upright image towards the lens; then
+    ``tilt[1]`` about the vertical centre line, positive moving the edge that
+    records the right of the upright image towards the lens).
+    """
+
+    width: float
+    height: float
+    pixels: tuple[int, int]
+    shift: tuple[float, float] = (0.0, 0.0)
+    tilt: tuple[float, float] = (0.0, 0.0)
+    readout: str = "upright"
+
+    def __post_init__(self):
+        _finite("film.width", self.width, positive=True)
+        _finite("film.height", self.height, positive=True)
+        if len(self.pixels) != 2:
+            raise ValueError(f"film.pixels = {self.pixels!r} is invalid: must be [W, H]")
+        for name, n in zip(("film.pixels[0]", "film.pixels[1]"), self.pixels):
+            if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+                raise ValueError(f"{name} = {n!r} is out of range: must be an integer >= 1")
+        if len(self.shift) != 2:
+            raise ValueError(f"film.shift = {self.shift!r} is invalid: must be [u, v]")
+        for i, s in enumerate(self.shift):
+            _finite(f"film.shift[{i}]", s)
+        if len(self.tilt) != 2:
+            raise ValueError(f"film.tilt = {self.tilt!r} is invalid: must be [about horizontal, about vertical]")
+        for i, t in enumerate(self.tilt):
+            t = _finite(f"film.tilt[{i}]", t)
+            if not abs(t) < math.pi / 2:
+                raise ValueError(f"film.tilt[{i}] = {math.degrees(t)!r} deg is out of range: must be in (-90, 90) deg")
+        if self.readout not in READOUTS:
+            raise ValueError(f"film.readout = {self.readout!r} is invalid: must be one of {list(READOUTS)}")
+
+    @property
+    def readout_sign(self) -> float:
+        """+1 for upright readout, -1 as formed (upright = as formed rotated by 180 deg)."""
+        return 1.0 if self.readout == "upright" else -1.0
+
+    @property
+    def area(self) -> float:
+        return self.width * self.height
+
+    @property
+    def pixel_area(self) -> float:
+        return self.area / (self.pixels[0] * self.pixels[1])
+
+    def frame(self, film_z: float):
+        """Film centre and axes in camera coordinates.
+
+        Returns ``(centre, e_a, e_b, normal)``: ``e_a``, ``e_b`` are the directions
+        of increasing *upright* image coordinates ``u``, ``v`` (on the untilted
+        film ``e_a = -x``, ``e_b = -y``: the upright image is the film rotated by
+        180 deg), ``normal`` points towards the lens.
+        """
+        s = self.readout_sign
+        centre = np.array([-s * self.shift[0], -s * self.shift[1], film_z])
+        e_a = np.array([-1.0, 0.0, 0.0])
+        e_b = np.array([0.0, -1.0, 0.0])
+        n = np.array([0.0, 0.0, 1.0])
+        t0, t1 = self.tilt
+        # about the horizontal centre line (axis e_a): the +v edge moves towards the lens (+z)
+        e_b, n = math.cos(t0) * e_b + math.sin(t0) * n, -math.sin(t0) * e_b + math.cos(t0) * n
+        # then about the (tilted) vertical centre line (axis e_b): the +u edge moves towards the lens
+        e_a, n = math.cos(t1) * e_a + math.sin(t1) * n, -math.sin(t1) * e_a + math.cos(t1) * n
+        return centre, e_a, e_b, n
+
+    def point(self, film_z: float, u, v):
+        """Camera-frame point of image coordinates ``(u, v)`` (readout frame, m)."""
+        centre, e_a, e_b, _ = self.frame(film_z)
+        s = self.readout_sign
+        a = s * (np.asarray(u, float) - self.shift[0])
+        b = s * (np.asarray(v, float) - self.shift[1])
+        return centre + a[..., None] * e_a + b[..., None] * e_b
+
+    def pixel_centres(self):
+        """``(u, v)`` of pixel centres (1-D, length W and H), contract formula (m)."""
+        w, h = self.pixels
+        u = (np.arange(w) + 0.5) * self.width / w - self.width / 2 + self.shift[0]
+        v = self.height / 2 - (np.arange(h) + 0.5) * self.height / h + self.shift[1]
+        return u, v
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """A physical camera: element chain, film, and where it is in focus.
+
+    Use the constructors :meth:`pinhole`, :meth:`thin_lens`, :meth:`thick_lens`,
+    :meth:`compound`; they validate every parameter.
+    """
+
+    kind: str
+    elements: tuple
+    image_distance: float
+    film: Film
+    ideal: bool = False
+    focal_lengths: tuple = field(default=())
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def pinhole(cls, aperture_diameter, image_distance, film: Film):
+        """A circular hole of diameter ``d`` in an opaque plane; ``d = 0`` is the ideal pinhole.
+
+        ``aperture_diameter = 0`` (exactly) selects the ideal-pinhole limit, in
+        which pixels hold irradiance *per unit hole area* (W m^-2 per m^2).
+        """
+        d = _finite("aperture_diameter", aperture_diameter)
+        if d < 0:
+            raise ValueError(f"aperture_diameter = {d!r} is out of range: must be > 0 (or exactly 0 for the "
+                             "ideal pinhole limit)")
+        s_i = _finite("image_distance", image_distance, positive=True)
+        return cls("pinhole", (Element(0.0, 0.0, math.inf, d / 2),), s_i, film, ideal=(d == 0))
+
+    @classmethod
+    def thin_lens(cls, focal_length, aperture_diameter, image_distance, film: Film):
+        f = _finite("focal_length", focal_length, nonzero=True)
+        d = _finite("aperture_diameter", aperture_diameter, positive=True)
+        s_i = _finite("image_distance", image_distance, positive=True)
+        return cls("thin_lens", (Element(0.0, 0.0, f, d / 2),), s_i, film, focal_lengths=(f,))
+
+    @classmethod
+    def thick_lens(cls, focal_length, aperture_diameter, image_distance, principal_plane_separation, film: Film):
+        f = _finite("focal_length", focal_length, nonzero=True)
+        d = _finite("aperture_diameter", aperture_diameter, positive=True)
+        s_i = _finite("image_distance", image_distance, positive=True)
+        delta = _finite("principal_plane_separation", principal_plane_separation)
+        # the rear plane lies Delta behind the front one (towards the film, -z)
+        return cls("thick_lens", (Element(0.0, -delta, f, d / 2),), s_i, film, focal_lengths=(f,))
+
+    @classmethod
+    def compound(cls, elements, image_distance, film: Film):
+        """Thin lenses ``[(focal_length, behind, diameter), ...]``, front element first.
+
+        ``behind`` is each element's distance behind the front element (0 for
+        the first), strictly increasing; the film is ``image_distance`` behind
+        the last element.
+        """
+        if not elements:
+            raise ValueError("elements = [] is invalid: a compound lens needs at least one element")
+        chain, focal = [], []
+        previous = None
+        for i, item in enumerate(elements):
+            try:
+                f, behind, diameter = item
+            except (TypeError, ValueError):
+                raise ValueError(f"elements[{i}] = {item!r} is invalid: must be (focal_length, behind, diameter)") \
+                    from None
+            f = _finite(f"elements[{i}].focal_length", f, nonzero=True)
+            behind = _finite(f"elements[{i}].behind", behind)
+            diameter = _finite(f"elements[{i}].diameter", diameter, positive=True)
+            if i == 0 and behind != 0:
+                raise ValueError(f"elements[0].behind = {behind!r} is out of range: the front element is at 0")
+            if previous is not None and not behind > previous:
+                raise ValueError(f"elements[{i}].behind = {behind!r} is out of range: must be > "
+                                 f"elements[{i - 1}].behind = {previous!r} (front to back, no overlap)")
+            previous = behind
+            chain.append(Element(-behind, -behind, f, diameter / 2))
+            focal.append(f)
+        s_i = _finite("image_distance", image_distance, positive=True)
+        return cls("compound", tuple(chain), s_i, film, focal_lengths=tuple(focal))
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def film_z(self) -> float:
+        """Camera-frame depth of the (untilted) film centre: ``S_I`` behind the last back plane."""
+        return self.elements[-1].z_back - self.image_distance
+
+    def film_frame(self):
+        return self.film.frame(self.film_z)
+
+    # ------------------------------------------------------------------ predictions (imageform.optics)
+    def lens_system(self) -> compound.ThinLensSystem | None:
+        """Paraxial model of the lens elements (None for the pinhole)."""
+        if self.kind == "pinhole":
+            return None
+        if self.kind == "compound":
+            return compound.ThinLensSystem(self.focal_lengths, tuple(-e.z_front for e in self.elements))
+        return compound.ThinLensSystem(self.focal_lengths, (0.0,))
+
+    @property
+    def focal_length(self) -> float | None:
+        system = self.lens_system()
+        return None if system is None else system.focal_length
+
+    @property
+    def aperture_diameter(self) -> float:
+        """Diameter of the front element (the entrance aperture for one element)."""
+        return 2 * self.elements[0].radius
+
+    def principal_planes(self):
+        """Camera-frame depths ``(front, rear)`` of the principal planes, or None (pinhole)."""
+        if self.kind == "pinhole":
+            return None
+        if self.kind == "thick_lens":
+            return self.elements[0].z_front, self.elements[0].z_back
+        system = self.lens_system()
+        return -system.front_principal_plane, -system.rear_principal_plane
+
+    def rear_image_distance(self) -> float:
+        """Film distance from the rear principal plane (the S_I of eqs. 14-15) (m)."""
+        if self.kind == "pinhole":
+            return self.image_distance
+        _, rear = self.principal_planes()
+        return rear - self.film_z
+
+    def focus_distance(self) -> float:
+        """Object distance from the front principal plane imaged sharply on the film (m).
+
+        ``inf`` when the film is in the rear focal plane (and for the pinhole).
+        """
+        if self.kind == "pinhole":
+            return math.inf
+        return float(thin_lens.object_distance(self.focal_length, self.rear_image_distance()))
+
+    def f_number(self) -> float | None:
+        """Standard f-number ``f / D`` (entrance element diameter; None for the pinhole)."""
+        if self.kind == "pinhole":
+            return None
+        return float(self.focal_length / self.aperture_diameter)
+
+    def on_axis_illuminance(self, luminance: float) -> float:
+        """Exact on-axis film illuminance for a uniform scene of ``luminance``, single-aperture cameras.
+
+        ``pi L sin^2(alpha)`` with the cone from the film's axial point to the
+        last element (``illuminance.film_illuminance_exact``).
+        """
+        last = self.elements[-1]
+        if self.ideal:
+            raise ValueError("the ideal pinhole has no finite illuminance (it measures irradiance per unit hole area)")
+        return float(illuminance.film_illuminance_exact(luminance, 2 * last.radius, self.image_distance))

@@ -1,0 +1,409 @@
+"""
+Film-plane irradiance sensors for Mitsuba 3
+===========================================
+
+One sensor class traces every physical camera of :mod:`imageform.cameras.model`
+(pinhole, thin lens, thick lens, compound lens) in both directions of
+transport. It is registered under four plugin names:
+
+=======================  ===========================================================
+plugin                    parameters (SI: metres, radians)
+=======================  ===========================================================
+``imageform_pinhole``     ``aperture_diameter`` (0: the ideal pinhole limit), ``image_distance``
+``imageform_thin_lens``   ``focal_length``, ``aperture_diameter``, ``image_distance``
+``imageform_thick_lens``  as thin lens, plus ``principal_plane_separation``
+``imageform_compound``    ``elements`` ("f,behind,diameter; ..." front first), ``image_distance``
+all                       ``film_width``, ``film_height``, ``shift_u``, ``shift_v``,
+                          ``tilt_0``, ``tilt_1``, ``readout`` ("upright" | "as_formed"),
+                          ``to_world`` (columns: right, up, forward, position), ``film``, ``sampler``
+=======================  ===========================================================
+
+The film (``hdrfilm``) must have ``W x H`` pixels matching the camera; use
+float32 and a box filter (:func:`imageform.cameras.film_dict`).
+
+Measurement
+-----------
+A pixel ``j`` measures the film irradiance averaged over its area::
+
+    I_j = (1/A_pix) int_{pixel j} dA(x) int_{rear element} dA(y)  L(x <- y) cos(th_x) cos(th_y) / |x - y|^2
+
+with ``th_x`` the angle of the ray ``x -> y`` to the film normal and ``th_y`` its angle to the
+element's axis. Radiance ``L`` is carried unchanged through ideal lenses.
+
+**Camera tracing** (``sample_ray``): ``x`` uniform in the pixel (the integrator's position
+sample), ``y`` uniform on the rear element by area (``pdf = 1/A_rear``), so the
+Monte Carlo weight is ``A_rear cos(th_x) cos(th_y) / |x - y|^2``. On an untilted film
+``th_x = th_y = th`` and ``|x - y| = S_I / cos(th)``, so a small aperture gives
+``A cos^4(th) / S_I^2``: the cos^4 law emerges, it is never applied. The ray is then
+traced through the elements to the scene, and rays outside any clear aperture get
+weight 0 (vignetting).
+
+**Light tracing** (``sample_direction``, for ``ptracer``): a scene point ``p`` is connected
+through a point ``y_0`` sampled uniformly on the *front* element, the ray is traced
+through the elements to the film, and its pixel is returned in ``ds.uv``. The same
+``I_j`` written over scene points needs the Jacobian between the two ray
+parametrisations. Each paraxial transfer and thin lens is a unit-determinant map of
+(height, slope) per axis, so ``d^2h_rear d^2t_film = d^2h_front d^2t_scene``; and the
+projected solid-angle measure is ``cos(th) dw dA = cos^4(th) d^2t d^2h``. Hence
+
+    cos(th_y) dw_film dA(y_rear) = (cos^4 th_film / cos^4 th_scene) cos(th_s) dw_scene dA(y_0)
+
+and the sensor's importance per unit scene-side throughput is
+``J / A_pix`` with ``J = cos^4(th_film)/cos^4(th_scene)`` (1 for the pinhole). The
+returned weight is ``J cos(th_s) / |p - y_0|^2 * A_front / A_film`` (``ptracer`` splats
+``W x H x spp`` paths with ``sample_scale = 1/spp``, which turns ``1/A_film`` into
+``1/A_pix``). The foreshortening at ``p`` is Mitsuba's (BSDF or emitter cosine).
+
+The ideal pinhole (``aperture_diameter = 0``) is the explicit limit: ``y = 0``, no
+aperture area factor (pixels hold irradiance per unit hole area), a delta
+position in light tracing.
+
+References
+----------
+:cite:`Veach1997` E. Veach, *Robust Monte Carlo Methods for Light Transport Simulation*,
+PhD thesis, Stanford (1997), ch. 4 (importance, measurement equation).
+:cite:`Pharr2023` M. Pharr, W. Jakob, G. Humphreys, *Physically Based Rendering*, 4th ed.,
+sec. 5.4 (the camera measurement equation, cos^4 weighting).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from .model import CameraModel, Film
+
+__all__ = ["register", "PLUGINS", "model_from_properties", "properties_from_model"]
+
+PLUGINS = {
+    "pinhole": "imageform_pinhole",
+    "thin_lens": "imageform_thin_lens",
+    "thick_lens": "imageform_thick_lens",
+    "compound": "imageform_compound",
+}
+
+_REGISTERED: dict[str, type] = {}
+
+
+def _elements_to_text(elements) -> str:
+    return ";".join(f"{f!r},{b!r},{d!r}" for f, b, d in elements)
+
+
+def _elements_from_text(text: str):
+    out = []
+    for part in text.split(";"):
+        if part.strip():
+            out.append(tuple(float(x) for x in part.split(",")))
+    return out
+
+
+def properties_from_model(model: CameraModel) -> dict:
+    """Plugin properties (a Mitsuba dict fragment, no film/sampler/to_world) for a model."""
+    film = model.film
+    props = {
+        "type": PLUGINS[model.kind],
+        "image_distance": model.image_distance,
+        "film_width": film.width,
+        "film_height": film.height,
+        "shift_u": float(film.shift[0]),
+        "shift_v": float(film.shift[1]),
+        "tilt_0": float(film.tilt[0]),
+        "tilt_1": float(film.tilt[1]),
+        "readout": film.readout,
+    }
+    if model.kind == "compound":
+        props["elements"] = _elements_to_text(
+            (e.focal_length, -e.z_front, 2 * e.radius) for e in model.elements)
+    else:
+        props["aperture_diameter"] = 2 * model.elements[0].radius
+    if model.kind in ("thin_lens", "thick_lens"):
+        props["focal_length"] = model.focal_lengths[0]
+    if model.kind == "thick_lens":
+        props["principal_plane_separation"] = model.elements[0].z_front - model.elements[0].z_back
+    return props
+
+
+def model_from_properties(kind: str, get, pixels) -> CameraModel:
+    """Build (and validate) the camera model from plugin properties.
+
+    ``get(name, default)`` reads a property; ``pixels`` is the film's ``(W, H)``.
+    """
+    def need(name):
+        value = get(name, None)
+        if value is None:
+            raise ValueError(f"{PLUGINS[kind]}: required parameter {name!r} is missing")
+        return value
+
+    film = Film(width=need("film_width"), height=need("film_height"), pixels=tuple(int(p) for p in pixels),
+                shift=(get("shift_u", 0.0), get("shift_v", 0.0)), tilt=(get("tilt_0", 0.0), get("tilt_1", 0.0)),
+                readout=get("readout", "upright"))
+    if kind == "pinhole":
+        return CameraModel.pinhole(need("aperture_diameter"), need("image_distance"), film)
+    if kind == "thin_lens":
+        return CameraModel.thin_lens(need("focal_length"), need("aperture_diameter"), need("image_distance"), film)
+    if kind == "thick_lens":
+        return CameraModel.thick_lens(need("focal_length"), need("aperture_diameter"), need("image_distance"),
+                                      get("principal_plane_separation", 0.0), film)
+    if kind == "compound":
+        return CameraModel.compound(_elements_from_text(need("elements")), need("image_distance"), film)
+    raise ValueError(f"camera type {kind!r} is unknown: must be one of {list(PLUGINS)}")
+
+
+def register(variant: str | None = None) -> dict[str, type]:
+    """Register the four sensor plugins for the current (or given) Mitsuba variant.
+
+    Idempotent per variant. Returns ``{camera type: sensor class}``.
+    """
+    import mitsuba as mi  # noqa: PLC0415
+
+    if variant is not None and mi.variant() != variant:
+        mi.set_variant(variant)
+    variant = mi.variant()
+    if variant in _REGISTERED:
+        return _REGISTERED[variant]
+    classes = {kind: _make_sensor_class(mi, kind) for kind in PLUGINS}
+    for kind, cls in classes.items():
+        mi.register_sensor(PLUGINS[kind], lambda props, cls=cls: cls(props))
+    _REGISTERED[variant] = classes
+    return classes
+
+
+def _make_sensor_class(mi, kind: str):
+    import drjit as dr  # noqa: PLC0415
+
+    class FilmSensor(mi.Sensor):
+        """Film-plane irradiance sensor (see the module docstring for the estimator)."""
+
+        KIND = kind
+
+        def __init__(self, props):
+            mi.Sensor.__init__(self, props)
+            self.m_needs_sample_3 = True  # the aperture sample
+            size = self.m_film.size()
+            self._props = {}
+            for name in ("aperture_diameter", "image_distance", "focal_length", "principal_plane_separation",
+                         "film_width", "film_height", "shift_u", "shift_v", "tilt_0", "tilt_1", "readout",
+                         "elements"):
+                if name in props:
+                    self._props[name] = props[name]
+            self.model = model_from_properties(kind, self._props.get, (size[0], size[1]))
+            self.update()
+
+        # ---------------------------------------------------------------- Mitsuba interface
+        def traverse(self, callback):
+            mi.Sensor.traverse(self, callback)
+            callback.put("to_world", self.m_to_world, mi.ParamFlags.NonDifferentiable)
+
+        def parameters_changed(self, keys):
+            mi.Sensor.parameters_changed(self, keys)
+            self.update()
+
+        def update(self):
+            """Precompute everything the kernels need from the model (one place)."""
+            model = self.model
+            centre, e_a, e_b, normal = model.film_frame()
+            self._centre = mi.ScalarPoint3f(*centre)
+            self._e_a = mi.ScalarVector3f(*e_a)
+            self._e_b = mi.ScalarVector3f(*e_b)
+            self._normal = mi.ScalarVector3f(*normal)
+            self._elements = [(float(e.z_front), float(e.z_back), float(e.power), float(e.radius))
+                              for e in model.elements]
+            self._readout_sign = model.film.readout_sign
+            self._film_size = (float(model.film.width), float(model.film.height))
+            self._pixels = model.film.pixels
+            self._film_area = model.film.area
+            self._ideal = model.ideal
+            self._world_from_camera = self.m_to_world
+
+        # ---------------------------------------------------------------- geometry helpers
+        def _film_point(self, position_sample):
+            """Camera-frame film point for a position sample in [0,1]^2 (x: columns, y: rows from the top)."""
+            width, height = self._film_size
+            s = self._readout_sign
+            # readout offsets from the film centre, then upright offsets (a, b)
+            a = s * (position_sample.x - 0.5) * width
+            b = s * (0.5 - position_sample.y) * height
+            return mi.Point3f(self._centre) + self._e_a * a + self._e_b * b
+
+        def _camera_from_world(self):
+            return self._world_from_camera.inverse()
+
+        # ---------------------------------------------------------------- camera tracing
+        def sample_ray(self, time, sample1, sample2, sample3, active=True):
+            wavelengths, wav_weight = self.sample_wavelengths(dr.zeros(mi.SurfaceInteraction3f), sample1, active)
+            x = self._film_point(sample2)
+            z_f, z_b, power, radius = self._elements[-1]
+            if self._ideal:
+                r = mi.Point2f(0.0, 0.0)
+                area = 1.0
+            else:
+                r = radius * mi.warp.square_to_uniform_disk_concentric(sample3)
+                area = math.pi * radius**2
+            # film-side segment x -> y (y on the last element's back plane)
+            seg = mi.Vector3f(r.x - x.x, r.y - x.y, z_b - x.z)
+            dist2 = dr.squared_norm(seg)
+            inv_dist = dr.rsqrt(dist2)
+            cos_film = dr.abs(dr.dot(seg, self._normal)) * inv_dist
+            cos_axis = seg.z * inv_dist
+            weight = area * cos_film * cos_axis / dist2
+            valid = active & (seg.z > 0)
+            # trace through the elements towards the scene: slope t = dr/dz (rays move to +z)
+            t = mi.Vector2f(seg.x, seg.y) / seg.z
+            h = mi.Vector2f(r.x, r.y)
+            for k in range(len(self._elements) - 1, -1, -1):
+                zk_front, _, power_k, _ = self._elements[k]
+                t = t - h * power_k                          # Notes eq. (11)
+                if k > 0:
+                    z_prev_front, z_prev_back, _, radius_prev = self._elements[k - 1]
+                    h = h + t * (z_prev_back - zk_front)      # free flight to the previous element
+                    valid &= dr.squared_norm(h) <= radius_prev**2
+            z0 = self._elements[0][0]
+            origin = mi.Point3f(h.x, h.y, z0)
+            direction = dr.normalize(mi.Vector3f(t.x, t.y, 1.0))
+            world = self._world_from_camera
+            ray = mi.Ray3f(world @ origin, world @ direction, time, wavelengths)
+            weight = dr.select(valid, weight, 0.0)
+            return ray, wav_weight * mi.Spectrum(weight)
+
+        def sample_ray_differential(self, time, sample1, sample2, sample3, active=True):
+            ray, weight = self.sample_ray(time, sample1, sample2, sample3, active)
+            return mi.RayDifferential3f(ray), weight
+
+        # ---------------------------------------------------------------- light tracing
+        def _trace_to_film(self, p_cam, sample, active):
+            """Connect a camera-frame point through the front element to the film.
+
+            Returns ``(y0, uv, weight, pdf_solid_angle, valid)``.
+            """
+            z0, _, _, radius0 = self._elements[0]
+            if self._ideal:
+                r = mi.Point2f(0.0, 0.0)
+                area = 1.0
+            else:
+                r = radius0 * mi.warp.square_to_uniform_disk_concentric(sample)
+                area = math.pi * radius0**2
+            y0 = mi.Point3f(r.x, r.y, z0)
+            seg = p_cam - y0
+            dist2 = dr.squared_norm(seg)
+            dist = dr.sqrt(dist2)
+            valid = active & (seg.z > 0)
+            t_scene = mi.Vector2f(seg.x, seg.y) / seg.z    # slope of the scene-side ray
+            cos_scene = seg.z / dist
+            t = mi.Vector2f(t_scene)
+            h = mi.Vector2f(r.x, r.y)
+            n = len(self._elements)
+            for k in range(n):
+                _, zk_back, power_k, _ = self._elements[k]
+                t = t + h * power_k                              # eq. (11), traversed film-wards
+                if k < n - 1:
+                    z_next_front, _, _, radius_next = self._elements[k + 1]
+                    h = h + t * (z_next_front - zk_back)
+                    valid &= dr.squared_norm(h) <= radius_next**2
+            z_b = self._elements[-1][1]
+            # film-side line Q(z) = (h + t (z - z_b), z); intersect the film plane n.(Q - C) = 0
+            nrm, c = self._normal, self._centre
+            denom = nrm.x * t.x + nrm.y * t.y + nrm.z
+            numer = nrm.x * (c.x - h.x) + nrm.y * (c.y - h.y) + nrm.z * (c.z - z_b)
+            dz = numer / denom
+            valid &= (dz < 0) & (denom != 0)
+            q = mi.Vector3f(h.x + t.x * dz - c.x, h.y + t.y * dz - c.y, z_b + dz - c.z)
+            a = dr.dot(q, self._e_a)
+            b = dr.dot(q, self._e_b)
+            s = self._readout_sign
+            width, height = self._film_size
+            col = (s * a / width + 0.5) * self._pixels[0]
+            row = (0.5 - s * b / height) * self._pixels[1]
+            valid &= (col >= 0) & (col < self._pixels[0]) & (row >= 0) & (row < self._pixels[1])
+            cos_film2 = dr.rcp(1.0 + dr.squared_norm(t))
+            cos_scene2 = cos_scene * cos_scene
+            jacobian = dr.square(cos_film2 / cos_scene2)    # cos^4(th_film) / cos^4(th_scene)
+            weight = jacobian * cos_scene / dist2 * (area / self._film_area)
+            pdf = dist2 / (cos_scene * area) if not self._ideal else dr.full(mi.Float, 1.0, dr.width(dist2))
+            return y0, mi.Point2f(col, row), weight, pdf, valid
+
+        def sample_direction(self, it, sample, active=True):
+            world = self._world_from_camera
+            p_cam = self._camera_from_world() @ it.p
+            y0, uv, weight, pdf, valid = self._trace_to_film(p_cam, sample, active)
+            ds = dr.zeros(mi.DirectionSample3f)
+            ds.p = world @ y0
+            ds.n = dr.normalize(world @ mi.Vector3f(0.0, 0.0, 1.0))
+            ds.uv = uv
+            ds.time = it.time
+            d = ds.p - it.p
+            ds.dist = dr.norm(d)
+            ds.d = d / ds.dist
+            ds.delta = mi.Bool(self._ideal)
+            ds.pdf = dr.select(valid, pdf, 0.0)
+            return ds, mi.Spectrum(dr.select(valid, weight, 0.0))
+
+        def pdf_direction(self, it, ds, active=True):
+            if self._ideal:
+                return dr.zeros(mi.Float, dr.width(ds.dist))
+            area = math.pi * self._elements[0][3] ** 2
+            cos_scene = dr.abs(dr.dot(ds.d, ds.n))
+            return dr.select(active & (cos_scene > 0), ds.dist * ds.dist / (cos_scene * area), 0.0)
+
+        def eval_direction(self, it, ds, active=True):
+            # Importance times the geometry term for a given connection (used by no Mitsuba
+            # integrator we support); recomputed by tracing the connection again.
+            p_cam = self._camera_from_world() @ it.p
+            y0_cam = self._camera_from_world() @ ds.p
+            radius0 = max(self._elements[0][3], 1e-300)
+            sample = mi.warp.uniform_disk_to_square_concentric(mi.Point2f(y0_cam.x, y0_cam.y) / radius0)
+            _, _, weight, pdf, valid = self._trace_to_film(p_cam, sample, active)
+            return mi.Spectrum(dr.select(valid, weight / pdf, 0.0))
+
+        def sample_position(self, time, sample, active=True):
+            z0, _, _, radius0 = self._elements[0]
+            r = radius0 * mi.warp.square_to_uniform_disk_concentric(sample)
+            ps = dr.zeros(mi.PositionSample3f)
+            ps.p = self._world_from_camera @ mi.Point3f(r.x, r.y, z0)
+            ps.n = dr.normalize(self._world_from_camera @ mi.Vector3f(0.0, 0.0, 1.0))
+            ps.time = time
+            ps.delta = mi.Bool(self._ideal)
+            ps.pdf = 1.0 if self._ideal else 1.0 / (math.pi * radius0**2)
+            return ps, mi.Float(1.0)
+
+        def pdf_position(self, ps, active=True):
+            radius0 = self._elements[0][3]
+            return mi.Float(0.0 if self._ideal else 1.0 / (math.pi * radius0**2))
+
+        def eval(self, si, active=True):
+            return dr.zeros(mi.Spectrum)  # the sensor is not part of the scene geometry
+
+        def bbox(self):
+            p = self.m_to_world.translation() if hasattr(self.m_to_world, "translation") else mi.ScalarPoint3f(0)
+            return mi.ScalarBoundingBox3f(mi.ScalarPoint3f(p), mi.ScalarPoint3f(p))
+
+        def to_string(self):
+            return f"{PLUGINS[kind]}[{json.dumps(self._props, default=str)}]"
+
+    FilmSensor.__name__ = f"FilmSensor_{kind}"
+    return FilmSensor
+
+
+def world_from_camera_matrix(position, look_at, up) -> np.ndarray:
+    """4x4 matrix with columns (right, up, forward, position), contract frame.
+
+    ``forward`` points from ``position`` to ``look_at``; ``up`` is made
+    perpendicular to it; ``right = forward x up``.
+    """
+    position = np.asarray(position, float)
+    forward = np.asarray(look_at, float) - position
+    norm = np.linalg.norm(forward)
+    if not norm > 0:
+        raise ValueError(f"look_at = {list(look_at)!r} is invalid: must differ from position = {list(position)!r}")
+    forward /= norm
+    up = np.asarray(up, float)
+    up = up - np.dot(up, forward) * forward
+    norm_up = np.linalg.norm(up)
+    if not norm_up > 1e-12:
+        raise ValueError(f"up = {list(up)!r} is invalid: must not be parallel to the viewing direction")
+    up /= norm_up
+    right = np.cross(forward, up)
+    matrix = np.eye(4)
+    matrix[:3, 0], matrix[:3, 1], matrix[:3, 2], matrix[:3, 3] = right, up, forward, position
+    return matrix

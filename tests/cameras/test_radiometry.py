@@ -1,0 +1,102 @@
+"""Radiometry of the physical cameras, and light tracing against camera tracing.
+
+Statistical checks: batch means over independent seeds (fixed in CI), tolerance
+k * SE plus a stated model error. k = 5 with 16 batches (Student t with 15 dof:
+two-sided p = 1.6e-4 per comparison).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from imageform.cameras import CameraModel, Film
+from imageform.cameras.render import render_batches
+from imageform.optics import illuminance, thin_lens
+
+from .scenes import block_means, film_radius_grid, pattern_scene, uniform_wall
+
+K = 5.0
+BATCHES = 16
+FILM = Film(width=0.024, height=0.024, pixels=(16, 16))
+LUMINANCE = 100.0
+
+
+def exact_pixel_average(model, sub):
+    radii = film_radius_grid(model.film, sub)
+    values = illuminance.film_illuminance_exact(LUMINANCE, 2 * model.elements[-1].radius, model.image_distance, radii)
+    return values.mean(axis=-1)
+
+
+def check_against_view_factor(mi, model, spp=64):
+    result = render_batches(model, uniform_wall(mi, 1.0, 20.0, LUMINANCE), batches=BATCHES, spp=spp, seed=11)
+    exact = exact_pixel_average(model, 8)
+    model_error = np.abs(exact_pixel_average(model, 4) - exact)  # quadrature of the pixel average
+    centre = np.zeros(FILM.pixels[::-1], bool)
+    centre[7:9, 7:9] = True
+    mean, se = result.region(centre)
+    assert abs(mean - exact[centre].mean()) <= K * se + model_error[centre].max(), (mean, exact[centre].mean(), se)
+    blocks = block_means(result.films, 4)
+    b_mean, b_se = blocks.mean(0), blocks.std(0, ddof=1) / math.sqrt(BATCHES)
+    b_exact = block_means(exact, 4)
+    assert np.all(np.abs(b_mean - b_exact) <= K * b_se + block_means(model_error, 4)), (b_mean / b_exact)
+    return result, exact
+
+
+class TestUniformWall:
+    def test_pinhole_view_factor(self, mono):
+        model = CameraModel.pinhole(0.002, 0.05, FILM)
+        check_against_view_factor(mono, model)
+
+    @pytest.mark.parametrize("f_number", [1.4, 2.8, 16.0])
+    def test_thin_lens_view_factor(self, mono, f_number):
+        f = 0.05
+        model = CameraModel.thin_lens(f, thin_lens.aperture_diameter(f, f_number), thin_lens.image_distance(f, 1.0),
+                                      FILM)
+        result, exact = check_against_view_factor(mono, model)
+        # on axis: pi L sin^2(alpha) exactly, the notes' eq. (27) only to first order
+        s_i = model.image_distance
+        on_axis = illuminance.on_axis_illuminance_exact(LUMINANCE, model.aperture_diameter, s_i)
+        assert exact[7:9, 7:9].mean() == pytest.approx(on_axis, rel=2e-3)  # pixel averaging near the axis
+
+    def test_cos4_emerges_for_small_aperture(self, mono):
+        # f/16: the profile is cos^4 to within the disk-view-factor correction (< 0.1 % here)
+        f = 0.05
+        model = CameraModel.thin_lens(f, f / 16, thin_lens.image_distance(f, 1.0), FILM)
+        result, _ = check_against_view_factor(mono, model)
+        corner_angle = math.atan(math.hypot(0.0105, 0.0105) / model.image_distance)
+        ratio = result.mean[0, 0] / result.mean[7:9, 7:9].mean()
+        assert ratio == pytest.approx(math.cos(corner_angle) ** 4, rel=0.02)
+
+
+CONFIGS = {
+    "pinhole": lambda: CameraModel.pinhole(0.002, 0.05, FILM),
+    "ideal_pinhole": lambda: CameraModel.pinhole(0.0, 0.05, FILM),
+    "thin_lens_focused": lambda: CameraModel.thin_lens(0.05, 0.05 / 2.8, thin_lens.image_distance(0.05, 0.6), FILM),
+    "thin_lens_defocused": lambda: CameraModel.thin_lens(0.05, 0.05 / 2, thin_lens.image_distance(0.05, 0.4), FILM),
+    "thick_lens": lambda: CameraModel.thick_lens(0.05, 0.02, 0.055, 0.01, FILM),
+    "thick_lens_crossed": lambda: CameraModel.thick_lens(0.05, 0.02, 0.055, -0.01, FILM),
+    "compound_vignetting": lambda: CameraModel.compound([(0.08, 0.0, 0.02), (-0.1, 0.015, 0.012),
+                                                         (0.06, 0.03, 0.02)], 0.05, FILM),
+    "shifted": lambda: CameraModel.thin_lens(0.05, 0.05 / 2.8, 0.055,
+                                             Film(width=0.024, height=0.024, pixels=(16, 16), shift=(0.004, -0.003))),
+    "tilted": lambda: CameraModel.thin_lens(0.05, 0.05 / 2.8, 0.055,
+                                            Film(width=0.024, height=0.024, pixels=(16, 16),
+                                                 tilt=(math.radians(12), math.radians(-6)))),
+    "as_formed": lambda: CameraModel.pinhole(0.002, 0.05, Film(width=0.024, height=0.024, pixels=(16, 16),
+                                                               readout="as_formed", shift=(0.002, 0.001))),
+}
+
+
+class TestLightTracingAgrees:
+    @pytest.mark.parametrize("name", sorted(CONFIGS))
+    def test_blocks_agree(self, mono, name):
+        model = CONFIGS[name]()
+        scene = pattern_scene(mono)
+        camera = render_batches(model, scene, batches=BATCHES, spp=32, seed=100, integrator="path")
+        light = render_batches(model, scene, batches=BATCHES, spp=32, seed=200, integrator="ptracer")
+        c, l_ = block_means(camera.films, 4), block_means(light.films, 4)
+        diff = c.mean(0) - l_.mean(0)
+        se = np.sqrt(c.var(0, ddof=1) / BATCHES + l_.var(0, ddof=1) / BATCHES)
+        assert c.mean() > 0
+        assert np.all(np.abs(diff) <= K * se), np.round(diff / se, 1)

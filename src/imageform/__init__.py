@@ -7,10 +7,27 @@ optics notes implemented twice, as an analytic model (:mod:`imageform.optics`,
 pure numpy) and as a physical simulation in Mitsuba 3 (film-plane irradiance
 sensors in :mod:`imageform.cameras`), compared by a validation suite.
 
-``import imageform`` is cheap: Mitsuba is imported only by the modules that
-render.
+Python API (contract)::
+
+    import imageform as imf
+    scene = imf.load_scene("scenes/example6.toml")
+    image = imf.render(scene, spp=256, seed=0)
+    image.save("renders/x.exr")
+    image = imf.read_exr("renders/x.exr")
+
+``import imageform`` is cheap: Mitsuba is imported only when rendering.
 """
 
 from ._version import __version__
+from .image import Image, read_exr
+from .scene.schema import SceneError, load_scene
 
-__all__ = ["__version__"]
+
+def render(scene, spp=None, seed=None, **kwargs):
+    """Render a scene (see :func:`imageform.scene.render.render`)."""
+    from .scene.render import render as _render  # noqa: PLC0415
+
+    return _render(scene, spp, seed, **kwargs)
+
+
+__all__ = ["__version__", "Image", "SceneError", "load_scene", "read_exr", "render"]

@@ -6,6 +6,7 @@ Subcommands:
 
 - ``imageform example N``: worked example N of the notes (1-6), computed by
   the analytic model, beside the values the notes print;
+- ``imageform render SCENE.toml [-o OUT.exr] [--spp N] [--seed S] [--variant V]``;
 - ``imageform variants``: which Mitsuba variants work here (probed in
   subprocesses) and which one ``auto`` picks;
 - ``imageform demo``: what ``make demo`` runs.
@@ -44,6 +45,19 @@ def _cmd_variants(args) -> int:
     return 0
 
 
+def _cmd_render(args) -> int:
+    from .scene import load_scene  # noqa: PLC0415
+    from .scene.output import render_to_files  # noqa: PLC0415
+
+    scene = load_scene(args.scene)
+    exr, side, image, _ = render_to_files(scene, args.output, spp=args.spp, seed=args.seed, variant=args.variant)
+    meta = image.metadata
+    print(f"{exr}  ({image.data.shape[1]}x{image.data.shape[0]}, {meta['imageform:spp']} spp, "
+          f"{meta['imageform:variant']}, {meta['imageform:integrator']}, {meta['imageform:seconds']:.1f} s)")
+    print(f"{side}")
+    return 0
+
+
 def _cmd_demo(args) -> int:
     from . import demo  # noqa: PLC0415
 
@@ -62,6 +76,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("variants", help="probe which Mitsuba variants work on this machine")
     p.add_argument("--refresh", action="store_true", help="ignore the cached probe results")
     p.set_defaults(func=_cmd_variants)
+
+    p = sub.add_parser("render", help="render a scene file to EXR plus a JSON sidecar")
+    p.add_argument("scene", help="scene file (TOML)")
+    p.add_argument("-o", "--output", default=None, help="output EXR (default renders/<scene-name>.exr)")
+    p.add_argument("--spp", type=int, default=None, help="samples per pixel (overrides the file)")
+    p.add_argument("--seed", type=int, default=None, help="random seed (overrides the file)")
+    p.add_argument("--variant", default=None, help="Mitsuba variant (overrides the file; default auto)")
+    p.set_defaults(func=_cmd_render)
 
     p = sub.add_parser("demo", help="what 'make demo' runs")
     p.add_argument("--spp", type=int, default=None, help="samples per pixel (default: the scene's)")

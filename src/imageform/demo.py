@@ -1,17 +1,73 @@
-"""What ``make demo`` runs: the worked examples, then (once cameras exist) a render."""
+"""What ``make demo`` runs: render ``scenes/default.toml`` and print measured against predicted."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import numpy as np
+
 __all__ = ["main"]
+
+SCENE = Path(__file__).resolve().parents[2] / "scenes" / "default.toml"
 
 
 def main(args=None) -> int:
-    from .optics.examples import EXAMPLES, example  # noqa: PLC0415
-    from .variants import select_variant  # noqa: PLC0415
+    from . import measure  # noqa: PLC0415
+    from .optics import illuminance  # noqa: PLC0415
+    from .scene import load_scene  # noqa: PLC0415
+    from .scene.output import render_to_files  # noqa: PLC0415
+    from .scene.predict import object_depth  # noqa: PLC0415
 
-    print("imageform demo: the notes' worked examples, computed by imageform.optics\n")
-    for number in sorted(EXAMPLES):
-        print(example(number).format())
-        print()
-    print(f"Mitsuba variant for mono scenes on this machine: {select_variant('mono')}")
+    scene = load_scene(SCENE if SCENE.is_file() else "scenes/default.toml")
+    spp = getattr(args, "spp", None)
+    exr, side, image, sidecar = render_to_files(scene, spp=spp)
+    meta = image.metadata
+    film = image.channel("Y")
+    u, v = image.u, image.v
+    model = scene.camera.model
+    pred = sidecar["predictions"]
+    print(f"imageform demo: rendered {SCENE.name} -> {exr}")
+    print(f"  sidecar {side}")
+    print(f"  {film.shape[1]}x{film.shape[0]} px, {meta['imageform:spp']} spp, variant {meta['imageform:variant']}, "
+          f"integrator {meta['imageform:integrator']}, {meta['imageform:seconds']:.1f} s\n")
+    print(f"camera: thin lens f = {pred['focal_length_mm']:.1f} mm, f/{pred['f_number']:.1f}, focused at "
+          f"{pred['focus_distance_mm']:.0f} mm, S_I = {pred['image_distance_mm']:.3f} mm, "
+          f"field of view {pred['field_of_view_deg'][0]:.1f} x {pred['field_of_view_deg'][1]:.1f} deg\n")
+
+    # the chart: a bright square next to the axis (plane coordinates 0..50 mm right and up)
+    chart = scene.objects[0]
+    m = abs(pred["objects"][0]["magnification"])
+    period = chart.pattern["period"] * 1e3
+    lo, hi = 0.15 * period * m, 0.85 * period * m
+    mask = measure.region_mask(u, v, (lo, hi), (lo, hi))
+    uu, vv = np.meshgrid(u, v)
+    exact = illuminance.film_illuminance_exact(chart.pattern["high"], model.aperture_diameter, model.image_distance,
+                                               np.hypot(uu[mask], vv[mask]) * 1e-3).mean()
+    paraxial = illuminance.lens_illuminance_paraxial(chart.pattern["high"], model.aperture_diameter,
+                                                     model.image_distance)
+    print(f"chart square near the axis (L = {chart.pattern['high']:g} cd/m^2):")
+    print(f"  measured illuminance {film[mask].mean():.4f} lux (pixel spread {film[mask].std():.4f})")
+    print(f"  predicted exact      {exact:.4f} lux  (pi L x view factor of the aperture)")
+    print(f"  predicted paraxial   {paraxial:.4f} lux  (notes eq. 27/28)\n")
+
+    print("point sources (upright image coordinates in mm):")
+    print(f"  {'depth':>7}  {'predicted (u, v)':>18}  {'measured (u, v)':>18}  {'blur pred':>9}  {'blur meas':>9}")
+    pitch = abs(u[1] - u[0])
+    forward_right = np.array([-1.0, 0.0, 0.0])  # camera right for the default pose (contract: forward x up)
+    for spec, entry in zip(scene.objects[1:], pred["objects"][1:]):
+        depth = object_depth(scene, spec.center)
+        x_right = float(np.dot(np.asarray(spec.center), forward_right))
+        y_up = spec.center[1]
+        expected = (abs(entry["magnification"]) * x_right * 1e3, abs(entry["magnification"]) * y_up * 1e3)
+        blur = max(entry["blur_circle_diameter_mm"], entry["geometric_image_diameter_mm"])
+        window = measure.window_mask(u, v, expected, blur / 2 + 3 * pitch)
+        ring = measure.window_mask(u, v, expected, blur / 2 + 6 * pitch) & ~window
+        background = float(np.median(film[ring]))
+        local = np.where(window, np.maximum(film - background, 0.0), 0.0)
+        centre = measure.centroid(local, u, v)
+        size = measure.second_moment_diameter(local, u, v)
+        print(f"  {depth * 1e3:5.0f}mm  ({expected[0]:7.3f}, {expected[1]:7.3f})  ({centre[0]:7.3f}, {centre[1]:7.3f})"
+              f"  {entry['blur_circle_diameter_mm']:7.3f}mm  {size:7.3f}mm")
+    print(f"\n(pixel pitch {pitch * 1e3:.1f} um; the blur of the in-focus source is below a pixel, so its measured "
+          "size is the pixel's)")
     return 0

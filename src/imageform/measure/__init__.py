@@ -1,0 +1,176 @@
+"""
+imageform.measure: image analysis of rendered films
+===================================================
+
+Every function takes film data with its image coordinates (``u`` right, ``v``
+up, in mm, the pixel centres of :class:`~imageform.image.Image`) and measures
+from the film alone: nothing here knows the analytic model.
+
+Estimates with a standard error take a stack of independent renders (batches,
+leading axis) and return ``Measurement(value, stderr)``: the mean of the
+per-batch results and the standard error of that mean.
+
+Blur-spot size definitions and which formula each matches:
+
+- ``second_moment_diameter``: ``sqrt(8 <r^2>)``, the diameter of the uniform disk
+  with the same second moment. It equals the geometric blur-circle diameter
+  ``d(1 - M)`` (eq. 5) or ``C`` (eq. 17) for a uniformly filled circular spot,
+  the shape geometric optics predicts for a circular aperture on a parallel
+  film.
+- ``encircled_energy_diameter(f)``: the diameter of the centred circle holding a
+  fraction ``f`` of the flux; for a uniform disk of diameter ``D`` it is
+  ``D sqrt(f)`` (50 % -> 0.707 D, 84 % -> 0.917 D, 100 % -> D).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Measurement", "combine_batches", "region_mask", "region_mean", "centroid", "second_moment_diameter",
+           "spot_ellipse", "encircled_energy_diameter", "radial_profile", "falloff_exponent", "window_mask"]
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """A measured value and its standard error (same unit)."""
+
+    value: float
+    stderr: float
+
+    def __iter__(self):
+        return iter((self.value, self.stderr))
+
+
+def combine_batches(values) -> Measurement:
+    """Mean of per-batch values and the standard error of the mean."""
+    values = np.asarray(values, float)
+    if values.size < 2:
+        raise ValueError(f"values has {values.size} batches: at least 2 are needed for a standard error")
+    return Measurement(float(values.mean()), float(values.std(ddof=1) / np.sqrt(values.size)))
+
+
+def _grid(u, v):
+    return np.meshgrid(np.asarray(u, float), np.asarray(v, float))
+
+
+def region_mask(u, v, u_range, v_range):
+    """Boolean H x W mask of pixel centres inside ``u_range`` x ``v_range`` (mm)."""
+    uu, vv = _grid(u, v)
+    return (uu >= u_range[0]) & (uu <= u_range[1]) & (vv >= v_range[0]) & (vv <= v_range[1])
+
+
+def window_mask(u, v, centre, radius):
+    """Pixels within ``radius`` (mm) of ``centre`` (u, v)."""
+    uu, vv = _grid(u, v)
+    return (uu - centre[0]) ** 2 + (vv - centre[1]) ** 2 <= radius**2
+
+
+def region_mean(films, mask) -> Measurement:
+    """Mean of the pixels in ``mask``, per batch, combined (``films``: B x H x W)."""
+    films = np.asarray(films, float)
+    return combine_batches(films[:, mask].mean(axis=1))
+
+
+def centroid(film, u, v, mask=None):
+    """Flux-weighted centroid ``(u, v)`` (mm) of one film (or of ``mask``)."""
+    film = np.asarray(film, float)
+    weights = film if mask is None else np.where(mask, film, 0.0)
+    uu, vv = _grid(u, v)
+    total = weights.sum()
+    if not total > 0:
+        raise ValueError("the film (region) holds no flux: no centroid")
+    return float((weights * uu).sum() / total), float((weights * vv).sum() / total)
+
+
+def second_moment_diameter(film, u, v, mask=None, background=0.0):
+    """``sqrt(8 <r^2>)`` about the centroid (mm): the equivalent uniform-disk diameter.
+
+    ``background`` (same unit as the film) is subtracted first. Pixelisation adds
+    ``pitch^2 / 12`` per axis to ``<x^2>``; that is removed here (box pixels).
+    """
+    film = np.asarray(film, float) - background
+    weights = film if mask is None else np.where(mask, film, 0.0)
+    cu, cv = centroid(weights, u, v)
+    uu, vv = _grid(u, v)
+    total = weights.sum()
+    pitch_u = abs(u[1] - u[0]) if len(u) > 1 else 0.0
+    pitch_v = abs(v[1] - v[0]) if len(v) > 1 else 0.0
+    r2 = (weights * ((uu - cu) ** 2 + (vv - cv) ** 2)).sum() / total - (pitch_u**2 + pitch_v**2) / 12
+    return float(np.sqrt(8 * max(r2, 0.0)))
+
+
+def spot_ellipse(film, u, v, mask=None):
+    """Full axes (major, minor) of the uniform ellipse with the same second moments (mm), and the
+    major axis's angle from +u (rad)."""
+    film = np.asarray(film, float)
+    weights = film if mask is None else np.where(mask, film, 0.0)
+    cu, cv = centroid(weights, u, v)
+    uu, vv = _grid(u, v)
+    total = weights.sum()
+    pitch_u = abs(u[1] - u[0]) if len(u) > 1 else 0.0
+    pitch_v = abs(v[1] - v[0]) if len(v) > 1 else 0.0
+    cuu = (weights * (uu - cu) ** 2).sum() / total - pitch_u**2 / 12
+    cvv = (weights * (vv - cv) ** 2).sum() / total - pitch_v**2 / 12
+    cuv = (weights * (uu - cu) * (vv - cv)).sum() / total
+    evals, evecs = np.linalg.eigh(np.array([[cuu, cuv], [cuv, cvv]]))
+    # a uniform ellipse of semi-axis a has <x^2> = a^2 / 4 along it: full axis = 4 sqrt(eigenvalue)
+    major, minor = 4 * np.sqrt(max(evals[1], 0.0)), 4 * np.sqrt(max(evals[0], 0.0))
+    angle = float(np.arctan2(evecs[1, 1], evecs[0, 1]))
+    return float(major), float(minor), angle
+
+
+def encircled_energy_diameter(film, u, v, fraction, mask=None):
+    """Diameter (mm) of the circle about the centroid holding ``fraction`` of the flux.
+
+    Pixels are split into 4 x 4 sub-pixels (uniform within a pixel) for a smooth
+    cumulative curve.
+    """
+    if not 0 < fraction <= 1:
+        raise ValueError(f"fraction = {fraction!r} is out of range: must be in (0, 1]")
+    film = np.asarray(film, float)
+    weights = film if mask is None else np.where(mask, film, 0.0)
+    cu, cv = centroid(weights, u, v)
+    pitch_u, pitch_v = abs(u[1] - u[0]), abs(v[1] - v[0])
+    sub = (np.arange(4) + 0.5) / 4 - 0.5
+    uu, vv = _grid(u, v)
+    du = (uu[..., None, None] + sub[:, None] * pitch_u).reshape(-1)
+    dv = (vv[..., None, None] + sub[None, :] * pitch_v).reshape(-1)
+    w = np.repeat(weights.reshape(-1), 16) / 16
+    r = np.hypot(du - cu, dv - cv)
+    order = np.argsort(r)
+    cumulative = np.cumsum(w[order])
+    cumulative /= cumulative[-1]
+    index = int(np.searchsorted(cumulative, fraction * (1 - 1e-12)))
+    return float(2 * r[order][min(index, len(r) - 1)])
+
+
+def radial_profile(film, u, v, bins):
+    """Mean film value in radial bins about the axis (u = v = 0): ``(r_centres, means)`` (mm)."""
+    uu, vv = _grid(u, v)
+    r = np.hypot(uu, vv)
+    index = np.digitize(r, bins) - 1
+    means = np.array([np.asarray(film)[index == k].mean() if np.any(index == k) else np.nan
+                      for k in range(len(bins) - 1)])
+    return 0.5 * (bins[1:] + bins[:-1]), means
+
+
+def falloff_exponent(films, u, v, image_distance_mm, max_angle_deg=None):
+    """Fitted exponent ``n`` of ``E(phi) = E0 cos^n(phi)`` per batch, combined.
+
+    ``phi = atan(r / S_I)`` at each pixel centre; the fit is least squares of
+    ``log E = log E0 + n log cos(phi)`` over all pixels (within ``max_angle_deg``).
+    """
+    films = np.asarray(films, float)
+    uu, vv = _grid(u, v)
+    phi = np.arctan(np.hypot(uu, vv) / image_distance_mm)
+    keep = np.ones_like(phi, bool) if max_angle_deg is None else phi <= np.radians(max_angle_deg)
+    x = np.log(np.cos(phi[keep]))
+    design = np.stack([np.ones_like(x), x], axis=1)
+    exponents = []
+    for film in films:
+        y = np.log(np.maximum(film[keep], 1e-300))
+        coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+        exponents.append(coef[1])
+    return combine_batches(exponents)

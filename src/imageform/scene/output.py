@@ -1,0 +1,73 @@
+"""``imageform render``: EXR plus a JSON sidecar, both written atomically."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+from .predict import opencv_intrinsics, predictions
+from .render import render
+from .schema import Scene
+
+__all__ = ["render_to_files", "sidecar_path", "write_json_atomic"]
+
+
+def sidecar_path(exr_path) -> Path:
+    exr_path = Path(exr_path)
+    return exr_path.with_suffix(".json")
+
+
+def _clean(value):
+    """JSON-safe: infinities as the string "inf" (JSON has none)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return "inf" if value > 0 else ("-inf" if value < 0 else "nan")
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    return value
+
+
+def write_json_atomic(path, data) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as handle:
+            json.dump(_clean(data), handle, indent=2)
+            handle.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=None, progress=None):
+    """Render ``scene`` to ``output`` (default ``renders/<name>.exr``) and its sidecar.
+
+    Returns ``(exr_path, sidecar_path, image, sidecar_dict)``. Nothing is
+    written unless the render completes: an interrupted render leaves no file.
+    """
+    exr = Path(output) if output else Path("renders") / f"{scene.name}.exr"
+    image = render(scene, spp, seed, variant=variant, progress=progress)
+    meta = image.metadata
+    sidecar = {
+        "scene": scene.camera.table | {"name": scene.name},
+        "resolved_scene": scene.raw,
+        "render": {"spp": meta["imageform:spp"], "seed": meta["imageform:seed"], "variant": meta["imageform:variant"],
+                   "integrator": meta["imageform:integrator"], "passes": meta["imageform:passes"],
+                   "quantity": meta["imageform:quantity"], "units": meta["imageform:units"],
+                   "samples": int(meta["imageform:spp"]) * image.data.shape[0] * image.data.shape[1]},
+        "timing": {"seconds": meta["imageform:seconds"]},
+        "predictions": predictions(scene),
+        "opencv": opencv_intrinsics(scene),
+        "version": meta["imageform:version"],
+    }
+    image.save(exr)
+    side = write_json_atomic(sidecar_path(exr), sidecar)
+    return exr, side, image, sidecar

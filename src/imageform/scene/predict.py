@@ -1,0 +1,136 @@
+"""
+Analytic predictions for a scene
+================================
+
+What :mod:`imageform.optics` predicts for a resolved scene: the camera's
+image distance, magnification, f-number and field of view, the on-axis film
+illuminance for each object's luminance (exact and paraxial), the blur circle
+of each point source, and the camera's intrinsics in OpenCV's convention.
+All of it goes into the render's JSON sidecar. Nothing here is measured.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..optics import depth_of_field, illuminance, pinhole, thin_lens  # noqa: F401
+from .schema import Scene
+
+__all__ = ["object_luminance", "predictions", "opencv_intrinsics", "object_depth"]
+
+MM = 1e-3
+
+
+def object_depth(scene: Scene, point) -> float:
+    """Distance of a point in front of the camera along the optical axis (m)."""
+    position = np.asarray(scene.camera.position)
+    forward = np.asarray(scene.camera.look_at) - position
+    forward /= np.linalg.norm(forward)
+    return float(np.dot(np.asarray(point) - position, forward))
+
+
+def object_luminance(scene: Scene, spec) -> float | None:
+    """Luminance of an object at its centre towards the camera (cd/m^2 or W m^-2 sr^-1).
+
+    Self-luminous: its luminance. Reflector: ``rho E / pi`` with ``E`` the
+    illuminance its centre receives from the lights (uniform: ``E``;
+    directional: ``E cos``; point: ``I cos / r^2``), ignoring shadowing and
+    interreflection. Patterns: None (no single value).
+    """
+    if spec.luminance is not None:
+        return float(spec.luminance)
+    if spec.reflectance is None:
+        return None
+    normal = np.asarray(spec.normal if spec.type in ("plane", "disk", "box") else
+                        np.asarray(scene.camera.position) - np.asarray(spec.center), float)
+    normal = normal / np.linalg.norm(normal)
+    total = 0.0
+    for light in scene.lights:
+        if light.type == "uniform":
+            total += light.illuminance
+        elif light.type == "directional":
+            total += light.illuminance * max(0.0, float(-np.dot(light.direction, normal)))
+        else:
+            d = np.asarray(light.position) - np.asarray(spec.center)
+            r = np.linalg.norm(d)
+            total += light.intensity * max(0.0, float(np.dot(d / r, normal))) / r**2
+    return float(illuminance.lambertian_reflector_luminance(spec.reflectance, total))
+
+
+def opencv_intrinsics(scene: Scene) -> dict:
+    """Camera matrix K (pixels), distortion (zero) and image size, OpenCV's convention.
+
+    The chief ray through the lens centre (the front and rear principal points
+    for a thick or compound lens) maps a point X right, Y up, Z in front to
+    ``u = S_I X / Z`` on the upright image, so ``fx = S_I / pitch_u`` with ``S_I``
+    the film distance from the rear principal plane; OpenCV's pixel centres are
+    at integers with y down, so ``cx = (width/2 - shift_u)/pitch_u - 1/2`` and
+    ``cy = (height/2 + shift_v)/pitch_v - 1/2``. Valid for an untilted film.
+    """
+    model = scene.camera.model
+    film = model.film
+    w, h = film.pixels
+    pitch_u, pitch_v = film.width / w, film.height / h
+    s_i = model.rear_image_distance()
+    fx, fy = s_i / pitch_u, s_i / pitch_v
+    cx = (film.width / 2 - film.shift[0]) / pitch_u - 0.5
+    cy = (film.height / 2 + film.shift[1]) / pitch_v - 0.5
+    out = {"camera_matrix": [[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]], "dist_coeffs": [0.0] * 5,
+           "image_size": [w, h]}
+    if film.readout != "upright":
+        out["note"] = "as_formed readout: the image is rotated by 180 degrees (K applies to the upright image)"
+    if any(film.tilt):
+        out["note"] = "tilted film: the mapping is a homography, not a pinhole projection; K is for the untilted film"
+    return out
+
+
+def predictions(scene: Scene) -> dict:
+    """The analytic predictions of the sidecar (lengths in mm, angles in degrees)."""
+    model = scene.camera.model
+    film = model.film
+    kind = model.kind
+    s_i = model.rear_image_distance()
+    out = {"camera": kind, "image_distance_mm": model.image_distance / MM,
+           "field_of_view_deg": [math.degrees(2 * math.atan(film.width / 2 / s_i)),
+                                 math.degrees(2 * math.atan(film.height / 2 / s_i))]}
+    if kind != "pinhole":
+        focus = model.focus_distance()
+        out |= {"focal_length_mm": model.focal_length / MM, "f_number": model.f_number(),
+                "focus_distance_mm": None if math.isinf(focus) else focus / MM,
+                "magnification_at_focus": 0.0 if math.isinf(focus) else -s_i / focus,
+                "image_distance_from_rear_principal_plane_mm": s_i / MM}
+        planes = model.principal_planes()
+        out["principal_planes_mm"] = [planes[0] / MM, planes[1] / MM]
+    front_plane = model.principal_planes()[0] if kind != "pinhole" else 0.0
+    objects = []
+    for i, spec in enumerate(scene.objects):
+        # object distance from the front principal plane (the camera origin except for compound lenses)
+        depth = object_depth(scene, spec.center) - front_plane
+        entry = {"index": i, "type": spec.type, "depth_mm": depth / MM}
+        if depth > 0:
+            entry["magnification"] = -s_i / depth
+        lum = object_luminance(scene, spec)
+        if lum is not None and depth > 0 and not model.ideal and spec.type != "point":
+            # film illuminance where the object fills the view through the whole aperture
+            entry["luminance"] = lum
+            aperture = 2 * model.elements[-1].radius
+            entry["on_axis_illuminance_exact"] = float(illuminance.film_illuminance_exact(
+                lum, aperture, model.image_distance))
+            entry["on_axis_illuminance_paraxial"] = float(illuminance.lens_illuminance_paraxial(
+                lum, aperture, model.image_distance))  # eq. (27); = eq. (7) for the pinhole, (28) at focus
+        if spec.type == "point" and depth > 0:
+            entry["geometric_image_diameter_mm"] = 2 * spec.radius * s_i / depth / MM
+            if kind == "pinhole" and not model.ideal:
+                entry["blur_circle_diameter_mm"] = float(pinhole.blur_circle_diameter(
+                    model.aperture_diameter, depth, s_i)) / MM
+            elif kind in ("thin_lens", "thick_lens"):
+                focus = model.focus_distance()
+                point_image = float(thin_lens.image_distance(model.focal_length, depth))
+                entry["blur_circle_diameter_mm"] = float(depth_of_field.blur_circle_diameter(
+                    model.aperture_diameter, s_i, point_image)) / MM
+                entry["in_focus"] = bool(math.isclose(depth, focus, rel_tol=1e-9))
+        objects.append(entry)
+    out["objects"] = objects
+    return out

@@ -1,0 +1,167 @@
+"""
+Rendering a scene
+=================
+
+:func:`render` renders a resolved :class:`~imageform.scene.schema.Scene`
+through its physical camera and returns an :class:`~imageform.image.Image`
+with the contract's channels and metadata.
+
+Bounded memory: the LLVM and CUDA backends hold a whole wavefront (pixels x
+spp samples) in memory, so the samples are split into passes of at most
+:data:`MAX_SAMPLES_PER_PASS`, each rendered with its own seed (derived from the
+scene seed and the pass index) and accumulated. The same scene, seed and
+variant give a bit-identical result.
+
+``integrator = "auto"``: light tracing (``ptracer``) when the scene has point
+sources (``point`` objects) and no ``uniform`` light and no emissive texture
+(which Mitsuba's light tracer cannot sample); camera tracing (``path``)
+otherwise. A camera ray rarely hits a tiny source, while every light path
+from it connects to the film.
+
+Photometry: values pass through the renderer linearly, so in ``illuminance``
+scenes (cd/m^2, lux in) every pixel is in lux and in ``irradiance`` scenes in
+W/m^2. Mono variants carry the one quantity directly. RGB and spectral
+variants render grey (equal R, G, B; a constant spectrum, CIE illuminant E
+for spectral) and give R, G, B (linear Rec. 709) and a photometric Y computed
+with colour-science from R, G, B.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+
+from .. import __version__
+from ..image import Image
+from ..variants import channel_kind, select_variant
+from .builders import scene_entries
+from .schema import Scene
+
+__all__ = ["render", "resolve_integrator", "MAX_SAMPLES_PER_PASS", "pass_plan", "luminance_from_rgb"]
+
+MAX_SAMPLES_PER_PASS = 1 << 22
+
+
+def resolve_integrator(scene: Scene, requested: str | None = None) -> str:
+    """The integrator ``auto`` stands for (see the module docstring)."""
+    name = requested or scene.render.integrator
+    if name != "auto":
+        return name
+    has_points = any(o.type == "point" for o in scene.objects)
+    has_uniform = any(light.type == "uniform" for light in scene.lights)
+    emissive_texture = any(o.pattern is not None and o.emissive and o.pattern["type"] not in ("checker", "slanted_edge")
+                           for o in scene.objects)
+    return "ptracer" if has_points and not has_uniform and not emissive_texture else "path"
+
+
+def pass_plan(pixels: int, spp: int, max_samples: int = MAX_SAMPLES_PER_PASS) -> list[int]:
+    """Samples per pixel of each pass: at most ``max_samples`` samples in a pass."""
+    per_pass = max(1, max_samples // max(1, pixels))
+    full, rest = divmod(spp, per_pass)
+    return [per_pass] * full + ([rest] if rest else [])
+
+
+def _pass_seed(seed: int, index: int) -> int:
+    return (seed * 1_000_003 + index * 7_919) % (2**32)
+
+
+def luminance_from_rgb(rgb: np.ndarray) -> np.ndarray:
+    """Photometric Y of linear Rec. 709 RGB (colour-science's RGB -> XYZ matrix, Y row)."""
+    import warnings  # noqa: PLC0415
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import colour  # noqa: PLC0415
+    row = np.asarray(colour.RGB_COLOURSPACES["ITU-R BT.709"].matrix_RGB_to_XYZ)[1]
+    return rgb @ row
+
+
+class _Progress:
+    def __init__(self, total: int, enabled: bool):
+        self.total, self.enabled, self.done = total, enabled, 0
+
+    def step(self):
+        self.done += 1
+        if self.enabled:
+            width = 30
+            filled = int(width * self.done / self.total)
+            sys.stderr.write(f"\rrendering [{'#' * filled}{'.' * (width - filled)}] pass {self.done}/{self.total}")
+            sys.stderr.flush()
+            if self.done == self.total:
+                sys.stderr.write("\n")
+
+
+def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, variant: str | None = None,
+           integrator: str | None = None, progress: bool | None = None) -> Image:
+    """Render ``scene``; ``spp``, ``seed``, ``variant`` and ``integrator`` override the scene's.
+
+    Returns an :class:`~imageform.image.Image` whose metadata holds the
+    contract's header attributes plus ``imageform:integrator`` and
+    ``imageform:seconds``.
+    """
+    import json  # noqa: PLC0415
+
+    import mitsuba as mi  # noqa: PLC0415
+
+    from ..cameras import sensor_dict  # noqa: PLC0415
+
+    spp = scene.render.spp if spp is None else spp
+    seed = scene.render.seed if seed is None else seed
+    if isinstance(spp, bool) or not isinstance(spp, int) or spp < 1:
+        raise ValueError(f"spp = {spp!r} is out of range: must be an integer >= 1")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
+        raise ValueError(f"seed = {seed!r} is out of range: must be an integer in [0, 2^31)")
+    requested = variant or scene.render.variant
+    kind = "mono" if requested == "auto" else channel_kind(requested)
+    chosen = select_variant(kind, requested)
+    mi.set_variant(chosen)
+    integrator_name = resolve_integrator(scene, integrator)
+    camera = scene.camera
+    model = camera.model
+    w, h = model.film.pixels
+    pixel_format = "luminance" if channel_kind(chosen) == "mono" else "rgb"
+    passes = pass_plan(w * h, spp)
+    show = sys.stderr.isatty() if progress is None else progress
+    bar = _Progress(len(passes), show)
+    entries = scene_entries(mi, scene)
+    start = time.perf_counter()
+    accumulated = None
+    for index, pass_spp in enumerate(passes):
+        pass_seed = _pass_seed(seed, index)
+        mi_scene = mi.load_dict({
+            "type": "scene", "integrator": {"type": integrator_name, "max_depth": scene.render.max_depth},
+            "sensor": sensor_dict(model, camera.position, camera.look_at, camera.up, spp=pass_spp, seed=pass_seed,
+                                  pixel_format=pixel_format),
+            **entries})
+        film = np.array(mi.render(mi_scene, seed=pass_seed, spp=pass_spp), dtype=np.float64)
+        accumulated = film * pass_spp if accumulated is None else accumulated + film * pass_spp
+        bar.step()
+    seconds = time.perf_counter() - start
+    film = accumulated / spp
+    if pixel_format == "luminance":
+        data, channels = film[..., 0], ("Y",)
+    else:
+        rgb = film[..., :3]
+        data, channels = np.concatenate([rgb, luminance_from_rgb(rgb)[..., None]], axis=-1), ("R", "G", "B", "Y")
+    u, v = model.film.pixel_centres()
+    metadata = {
+        "imageform:quantity": scene.render.quantity,
+        "imageform:units": scene.units,
+        "imageform:camera": json.dumps(camera.table),
+        "imageform:scene": scene.source,
+        "imageform:version": __version__,
+        "imageform:variant": chosen,
+        "imageform:spp": int(spp),
+        "imageform:seed": int(seed),
+        "imageform:integrator": integrator_name,
+        "imageform:seconds": float(seconds),
+        "imageform:passes": len(passes),
+    }
+    if model.kind != "pinhole":
+        metadata["aperture"] = float(model.f_number())
+        focus = model.focus_distance()
+        metadata["focus"] = float(focus) if math.isfinite(focus) else float("inf")
+    return Image(data=data.astype(np.float32), channels=channels, u=u / 1e-3, v=v / 1e-3, metadata=metadata)

@@ -1,0 +1,495 @@
+"""
+Scene files: strict validation and resolution to SI
+===================================================
+
+:func:`load_scene` reads a TOML scene file (or a dict with the same keys),
+validates every key and returns a resolved :class:`Scene` in SI units. The
+rules are those of the contract (``shared/spec/scene-format.md``):
+
+- an unknown key is an error that lists the allowed keys;
+- a missing required key, a wrong type, an out-of-range value or two
+  mutually exclusive keys (``aperture_diameter`` / ``f_number``,
+  ``image_distance`` / ``focus_distance``, ``luminance`` / ``reflectance`` /
+  ``pattern``) is a one-line ``SceneError`` naming the key, its value and
+  what is valid.
+
+Lengths are millimetres and angles degrees in the file, metres and radians in
+the resolved scene.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..cameras.model import CAMERA_TYPES, READOUTS, CameraModel, Film
+from ..optics import compound, thin_lens
+
+__all__ = ["SceneError", "Scene", "RenderSettings", "CameraSpec", "ObjectSpec", "LightSpec", "load_scene",
+           "OBJECT_TYPES", "LIGHT_TYPES", "PATTERN_TYPES", "QUANTITIES"]
+
+MM = 1e-3
+QUANTITIES = ("illuminance", "irradiance")
+INTEGRATORS = ("auto", "path", "ptracer", "direct", "volpath")
+OBJECT_TYPES = ("plane", "disk", "sphere", "box", "point")
+LIGHT_TYPES = ("uniform", "directional", "point")
+PATTERN_TYPES = ("checker", "slanted_edge", "siemens_star", "grid", "dots", "image")
+
+
+class SceneError(ValueError):
+    """A scene file or dict that does not follow the contract."""
+
+
+# ---------------------------------------------------------------------------------------------- helpers
+def _fmt(value):
+    return repr(value) if not isinstance(value, str) else f'"{value}"'
+
+
+def _check_keys(table: dict, where: str, allowed: set, required: set = frozenset()):
+    if not isinstance(table, dict):
+        raise SceneError(f"{where} = {_fmt(table)} is invalid: must be a table")
+    for key in table:
+        if key not in allowed:
+            raise SceneError(f"{where}.{key} is not a valid key; allowed keys: {', '.join(sorted(allowed))}")
+    for key in sorted(required):
+        if key not in table:
+            raise SceneError(f"{where}.{key} is missing: it is required")
+
+
+def _number(table, key, where, *, default=None, positive=False, nonnegative=False, nonzero=False,
+            minimum=None, maximum=None, integer=False, unit=""):
+    name = f"{where}.{key}"
+    if key not in table:
+        if default is None:
+            raise SceneError(f"{name} is missing: it is required")
+        return default
+    value = table[key]
+    kinds = (int,) if integer else (int, float)
+    if isinstance(value, bool) or not isinstance(value, kinds):
+        raise SceneError(f"{name} = {_fmt(value)} is invalid: must be {'an integer' if integer else 'a number'}"
+                         + (f" ({unit})" if unit else ""))
+    if isinstance(value, float) and math.isnan(value):
+        raise SceneError(f"{name} = nan is invalid: NaN is not allowed")
+    if isinstance(value, float) and math.isinf(value):
+        raise SceneError(f"{name} = {value!r} is out of range: must be finite")
+    unit_text = f" {unit}" if unit else ""
+    if positive and not value > 0:
+        raise SceneError(f"{name} = {value!r} is out of range: must be > 0{unit_text}")
+    if nonnegative and not value >= 0:
+        raise SceneError(f"{name} = {value!r} is out of range: must be >= 0{unit_text}")
+    if nonzero and value == 0:
+        raise SceneError(f"{name} = {value!r} is out of range: must be non-zero{unit_text}")
+    if minimum is not None and value < minimum:
+        raise SceneError(f"{name} = {value!r} is out of range: must be >= {minimum}{unit_text}")
+    if maximum is not None and value > maximum:
+        raise SceneError(f"{name} = {value!r} is out of range: must be <= {maximum}{unit_text}")
+    return value
+
+
+def _vector(table, key, where, length, *, default=None, unit="mm"):
+    name = f"{where}.{key}"
+    if key not in table:
+        if default is None:
+            raise SceneError(f"{name} is missing: it is required")
+        return tuple(default)
+    value = table[key]
+    if not isinstance(value, list) or len(value) != length:
+        raise SceneError(f"{name} = {_fmt(value)} is invalid: must be a list of {length} numbers ({unit})")
+    for i, x in enumerate(value):
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+            raise SceneError(f"{name} = {_fmt(value)} is invalid: element {i} ({_fmt(x)}) must be a finite number")
+    return tuple(float(x) for x in value)
+
+
+def _choice(table, key, where, choices, *, default=None):
+    name = f"{where}.{key}"
+    if key not in table:
+        if default is None:
+            raise SceneError(f"{name} is missing: it is required (one of {', '.join(choices)})")
+        return default
+    value = table[key]
+    if value not in choices:
+        raise SceneError(f"{name} = {_fmt(value)} is invalid: must be one of {', '.join(_fmt(c) for c in choices)}")
+    return value
+
+
+def _exclusive(table, where, keys, *, required=True):
+    present = [k for k in keys if k in table]
+    if len(present) > 1:
+        raise SceneError(f"{where}: {' and '.join(present)} are mutually exclusive: give exactly one of "
+                         f"{', '.join(keys)}")
+    if required and not present:
+        raise SceneError(f"{where}: one of {', '.join(keys)} is required")
+    return present[0] if present else None
+
+
+def _unit(vector, name):
+    norm = math.sqrt(sum(x * x for x in vector))
+    if norm == 0:
+        raise SceneError(f"{name} = {list(vector)!r} is invalid: must be a non-zero vector")
+    return tuple(x / norm for x in vector)
+
+
+# ---------------------------------------------------------------------------------------------- specs
+@dataclass(frozen=True)
+class RenderSettings:
+    spp: int = 256
+    seed: int = 0
+    variant: str = "auto"
+    integrator: str = "auto"
+    max_depth: int = 3
+    quantity: str = "illuminance"
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """The camera: its model (SI) and pose (m), with the resolved table (mm) for the EXR header."""
+
+    model: CameraModel
+    position: tuple
+    look_at: tuple
+    up: tuple
+    table: dict
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """One object (SI): geometry, frame, and exactly one surface description."""
+
+    type: str
+    center: tuple
+    size: tuple | None = None
+    radius: float | None = None
+    normal: tuple = (0.0, 0.0, -1.0)
+    up: tuple = (0.0, 1.0, 0.0)
+    luminance: float | None = None
+    reflectance: float | None = None
+    pattern: dict | None = None
+    emissive: bool = False
+
+
+@dataclass(frozen=True)
+class LightSpec:
+    type: str
+    illuminance: float | None = None
+    intensity: float | None = None
+    direction: tuple | None = None
+    position: tuple | None = None
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A resolved scene (SI). ``source`` is the scene file text (or the dict's TOML-like repr)."""
+
+    render: RenderSettings
+    camera: CameraSpec
+    objects: tuple
+    lights: tuple
+    name: str = "scene"
+    source: str = ""
+    raw: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def units(self) -> str:
+        return "lux" if self.render.quantity == "illuminance" else "W/m^2"
+
+
+# ---------------------------------------------------------------------------------------------- sections
+def _render(table) -> RenderSettings:
+    where = "render"
+    _check_keys(table, where, {"spp", "seed", "variant", "integrator", "max_depth", "quantity"})
+    variant = table.get("variant", "auto")
+    if not isinstance(variant, str) or not variant:
+        raise SceneError(f"render.variant = {_fmt(variant)} is invalid: must be \"auto\" or a Mitsuba variant name")
+    integrator = table.get("integrator", "auto")
+    if not isinstance(integrator, str) or not integrator:
+        raise SceneError(f"render.integrator = {_fmt(integrator)} is invalid: must be one of "
+                         f"{', '.join(INTEGRATORS)} or another Mitsuba integrator name")
+    return RenderSettings(
+        spp=_number(table, "spp", where, default=256, integer=True, minimum=1),
+        seed=_number(table, "seed", where, default=0, integer=True, minimum=0, maximum=2**31 - 1),
+        variant=variant, integrator=integrator,
+        max_depth=_number(table, "max_depth", where, default=3, integer=True, minimum=-1),
+        quantity=_choice(table, "quantity", where, QUANTITIES, default="illuminance"))
+
+
+def _film(table) -> Film:
+    where = "camera.film"
+    _check_keys(table, where, {"width", "height", "pixels", "shift", "tilt", "readout"}, {"width", "height", "pixels"})
+    width = _number(table, "width", where, positive=True, unit="mm")
+    height = _number(table, "height", where, positive=True, unit="mm")
+    pixels = table["pixels"]
+    if (not isinstance(pixels, list) or len(pixels) != 2
+            or any(isinstance(p, bool) or not isinstance(p, int) for p in pixels)):
+        raise SceneError(f"camera.film.pixels = {_fmt(pixels)} is invalid: must be [W, H], two integers >= 1")
+    if min(pixels) < 1:
+        raise SceneError(f"camera.film.pixels = {pixels!r} is out of range: W and H must be >= 1")
+    shift = _vector(table, "shift", where, 2, default=(0.0, 0.0))
+    tilt = _vector(table, "tilt", where, 2, default=(0.0, 0.0), unit="degrees")
+    for i, t in enumerate(tilt):
+        if not abs(t) < 90:
+            raise SceneError(f"camera.film.tilt = {list(tilt)!r} is out of range: element {i} must be in (-90, 90) "
+                             "degrees")
+    readout = _choice(table, "readout", where, READOUTS, default="upright")
+    return Film(width=width * MM, height=height * MM, pixels=(int(pixels[0]), int(pixels[1])),
+                shift=(shift[0] * MM, shift[1] * MM), tilt=(math.radians(tilt[0]), math.radians(tilt[1])),
+                readout=readout)
+
+
+def _camera(table) -> CameraSpec:
+    where = "camera"
+    if not isinstance(table, dict):
+        raise SceneError(f"camera = {_fmt(table)} is invalid: must be a table ([camera])")
+    common = {"type", "position", "look_at", "up", "film"}
+    kind = _choice(table, "type", where, CAMERA_TYPES)
+    allowed = {
+        "pinhole": common | {"aperture_diameter", "image_distance"},
+        "thin_lens": common | {"aperture_diameter", "f_number", "focal_length", "image_distance", "focus_distance"},
+        "thick_lens": common | {"aperture_diameter", "f_number", "focal_length", "image_distance", "focus_distance",
+                                "principal_plane_separation"},
+        "compound": common | {"elements", "image_distance", "focus_distance"},
+    }[kind]
+    _check_keys(table, where, allowed, {"type", "film"})
+    position = _vector(table, "position", where, 3, default=(0.0, 0.0, 0.0))
+    look_at = _vector(table, "look_at", where, 3, default=(0.0, 0.0, 1000.0))
+    up = _vector(table, "up", where, 3, default=(0.0, 1.0, 0.0))
+    forward = tuple(b - a for a, b in zip(position, look_at))
+    if math.sqrt(sum(x * x for x in forward)) == 0:
+        raise SceneError(f"camera.look_at = {list(look_at)!r} is invalid: must differ from camera.position")
+    f_u = _unit(forward, "camera.look_at - camera.position")
+    up_u = _unit(up, "camera.up")
+    if abs(sum(a * b for a, b in zip(f_u, up_u))) > 1 - 1e-9:
+        raise SceneError(f"camera.up = {list(up)!r} is invalid: must not be parallel to the viewing direction")
+    film = _film(table["film"])
+    resolved = {"type": kind}
+    try:
+        if kind == "pinhole":
+            d = _number(table, "aperture_diameter", where, nonnegative=True, unit="mm")
+            s_i = _number(table, "image_distance", where, positive=True, unit="mm")
+            model = CameraModel.pinhole(d * MM, s_i * MM, film)
+            resolved |= {"aperture_diameter": d, "image_distance": s_i}
+        elif kind in ("thin_lens", "thick_lens"):
+            f = _number(table, "focal_length", where, nonzero=True, unit="mm")
+            which = _exclusive(table, where, ("aperture_diameter", "f_number"))
+            if which == "aperture_diameter":
+                d = _number(table, "aperture_diameter", where, positive=True, unit="mm")
+            else:
+                if f <= 0:
+                    raise SceneError(f"camera.f_number needs a positive camera.focal_length (got {f!r} mm): "
+                                     "give aperture_diameter for a diverging lens")
+                d = f / _number(table, "f_number", where, positive=True)
+            delta = _number(table, "principal_plane_separation", where, default=0.0, unit="mm") \
+                if kind == "thick_lens" else 0.0
+            which = _exclusive(table, where, ("image_distance", "focus_distance"))
+            if which == "image_distance":
+                s_i = _number(table, "image_distance", where, positive=True, unit="mm")
+            else:
+                s_o = _number(table, "focus_distance", where, positive=True, unit="mm")
+                if not s_o > f:
+                    raise SceneError(f"camera.focus_distance = {s_o!r} is out of range: must be > focal_length "
+                                     f"({f!r} mm) for a real image")
+                s_i = float(thin_lens.image_distance(f * MM, s_o * MM)) / MM
+            if kind == "thin_lens":
+                model = CameraModel.thin_lens(f * MM, d * MM, s_i * MM, film)
+            else:
+                model = CameraModel.thick_lens(f * MM, d * MM, s_i * MM, delta * MM, film)
+            resolved |= {"focal_length": f, "aperture_diameter": d, "f_number": f / d, "image_distance": s_i}
+            if kind == "thick_lens":
+                resolved["principal_plane_separation"] = delta
+        else:
+            elements = table.get("elements")
+            if not isinstance(elements, list) or not elements:
+                raise SceneError(f"camera.elements = {_fmt(elements)} is invalid: must be a non-empty list of "
+                                 "{ focal_length, behind, diameter } tables (mm)")
+            parsed = []
+            for i, e in enumerate(elements):
+                w = f"camera.elements[{i}]"
+                _check_keys(e, w, {"focal_length", "behind", "diameter"}, {"focal_length", "behind", "diameter"})
+                parsed.append((_number(e, "focal_length", w, nonzero=True, unit="mm") * MM,
+                               _number(e, "behind", w, nonnegative=True, unit="mm") * MM,
+                               _number(e, "diameter", w, positive=True, unit="mm") * MM))
+            which = _exclusive(table, where, ("image_distance", "focus_distance"))
+            if which == "image_distance":
+                s_i = _number(table, "image_distance", where, positive=True, unit="mm")
+            else:
+                s_o = _number(table, "focus_distance", where, positive=True, unit="mm")
+                system = compound.ThinLensSystem([p[0] for p in parsed], [p[1] for p in parsed])
+                s_i_m = float(system.image_distance(s_o * MM))
+                if not (math.isfinite(s_i_m) and s_i_m > 0):
+                    raise SceneError(f"camera.focus_distance = {s_o!r} is out of range: the lens forms no real "
+                                     "image of that distance behind its last element")
+                s_i = s_i_m / MM
+            model = CameraModel.compound(parsed, s_i * MM, film)
+            resolved |= {"elements": [{"focal_length": p[0] / MM, "behind": p[1] / MM, "diameter": p[2] / MM}
+                                      for p in parsed], "image_distance": s_i,
+                         "focal_length": model.focal_length / MM}
+    except SceneError:
+        raise
+    except ValueError as error:  # from CameraModel: name the key in the file's terms
+        raise SceneError(f"camera: {error}") from None
+    focus = model.focus_distance()
+    resolved |= {"position": list(position), "look_at": list(look_at), "up": list(up),
+                 "focus_distance": None if math.isinf(focus) else focus / MM,
+                 "film": {"width": film.width / MM, "height": film.height / MM, "pixels": list(film.pixels),
+                          "shift": [s / MM for s in film.shift], "tilt": [math.degrees(t) for t in film.tilt],
+                          "readout": film.readout}}
+    return CameraSpec(model=model, position=tuple(x * MM for x in position), look_at=tuple(x * MM for x in look_at),
+                      up=up, table=resolved)
+
+
+_PATTERN_KEYS = {
+    "checker": ({"type", "period", "low", "high"}, {"period"}),
+    "slanted_edge": ({"type", "angle", "low", "high"}, set()),
+    "siemens_star": ({"type", "spokes", "low", "high"}, set()),
+    "grid": ({"type", "period", "line_width", "low", "high"}, {"period", "line_width"}),
+    "dots": ({"type", "period", "dot_radius", "low", "high"}, {"period", "dot_radius"}),
+    "image": ({"type", "path", "low", "high"}, {"path"}),
+}
+
+
+def _pattern(table, where):
+    if not isinstance(table, dict):
+        raise SceneError(f"{where} = {_fmt(table)} is invalid: must be a table with a type")
+    kind = _choice(table, "type", where, PATTERN_TYPES)
+    allowed, required = _PATTERN_KEYS[kind]
+    _check_keys(table, where, allowed, required | {"type"})
+    out = {"type": kind, "low": _number(table, "low", where, default=0.1, nonnegative=True),
+           "high": _number(table, "high", where, default=0.9, nonnegative=True)}
+    if kind in ("checker", "grid", "dots"):
+        out["period"] = _number(table, "period", where, positive=True, unit="mm") * MM
+    if kind == "grid":
+        out["line_width"] = _number(table, "line_width", where, positive=True, unit="mm") * MM
+        if out["line_width"] >= out["period"]:
+            raise SceneError(f"{where}.line_width = {table['line_width']!r} is out of range: must be < period")
+    if kind == "dots":
+        out["dot_radius"] = _number(table, "dot_radius", where, positive=True, unit="mm") * MM
+        if 2 * out["dot_radius"] >= out["period"]:
+            raise SceneError(f"{where}.dot_radius = {table['dot_radius']!r} is out of range: must be < period / 2")
+    if kind == "slanted_edge":
+        out["angle"] = math.radians(_number(table, "angle", where, default=5.0, minimum=-45, maximum=45,
+                                            unit="degrees"))
+    if kind == "siemens_star":
+        out["spokes"] = _number(table, "spokes", where, default=36, integer=True, minimum=2)
+    if kind == "image":
+        path = table["path"]
+        if not isinstance(path, str) or not path:
+            raise SceneError(f"{where}.path = {_fmt(path)} is invalid: must be a file path")
+        out["path"] = path
+    return out
+
+
+def _object(table, index) -> ObjectSpec:
+    where = f"objects[{index}]"
+    if not isinstance(table, dict):
+        raise SceneError(f"{where} = {_fmt(table)} is invalid: must be a table")
+    kind = _choice(table, "type", where, OBJECT_TYPES)
+    geometry = {"plane": {"size", "normal", "up"}, "disk": {"radius", "normal"}, "sphere": {"radius"},
+                "box": {"size", "normal", "up"}, "point": {"radius"}}[kind]
+    surface = {"luminance", "reflectance", "pattern", "emissive"} if kind != "point" else {"luminance"}
+    _check_keys(table, where, {"type", "center"} | geometry | surface, {"center"})
+    center = _vector(table, "center", where, 3)
+    spec = {"type": kind, "center": tuple(x * MM for x in center)}
+    if kind == "plane":
+        size = _vector(table, "size", where, 2)
+        if min(size) <= 0:
+            raise SceneError(f"{where}.size = {list(size)!r} is out of range: width and height must be > 0 mm")
+        spec["size"] = tuple(x * MM for x in size)
+    if kind == "box":
+        size = _vector(table, "size", where, 3)
+        if min(size) <= 0:
+            raise SceneError(f"{where}.size = {list(size)!r} is out of range: all three sizes must be > 0 mm")
+        spec["size"] = tuple(x * MM for x in size)
+    if kind in ("disk", "sphere", "point"):
+        spec["radius"] = _number(table, "radius", where, positive=True, unit="mm") * MM
+    if "normal" in geometry:
+        normal = _unit(_vector(table, "normal", where, 3, default=(0.0, 0.0, -1.0), unit="direction"),
+                       f"{where}.normal")
+        spec["normal"] = normal
+        if "up" in geometry:
+            up = _unit(_vector(table, "up", where, 3, default=(0.0, 1.0, 0.0), unit="direction"), f"{where}.up")
+            if abs(sum(a * b for a, b in zip(normal, up))) > 1 - 1e-9:
+                raise SceneError(f"{where}.up = {list(table.get('up', [0, 1, 0]))!r} is invalid: must not be "
+                                 f"parallel to {where}.normal")
+            spec["up"] = up
+    which = _exclusive(table, where, ("luminance", "reflectance", "pattern"))
+    if which == "luminance":
+        spec["luminance"] = _number(table, "luminance", where, nonnegative=True)
+    elif which == "reflectance":
+        spec["reflectance"] = _number(table, "reflectance", where, nonnegative=True, maximum=1)
+    else:
+        spec["pattern"] = _pattern(table["pattern"], f"{where}.pattern")
+        emissive = table.get("emissive", False)
+        if not isinstance(emissive, bool):
+            raise SceneError(f"{where}.emissive = {_fmt(emissive)} is invalid: must be true or false")
+        spec["emissive"] = emissive
+        if not emissive and spec["pattern"]["high"] > 1:
+            raise SceneError(f"{where}.pattern.high = {spec['pattern']['high']!r} is out of range: a reflectance "
+                             "must be <= 1 (set emissive = true for a luminance pattern)")
+    if which != "pattern" and "emissive" in table:
+        raise SceneError(f"{where}.emissive is only valid with pattern")
+    return ObjectSpec(**spec)
+
+
+def _light(table, index) -> LightSpec:
+    where = f"lights[{index}]"
+    if not isinstance(table, dict):
+        raise SceneError(f"{where} = {_fmt(table)} is invalid: must be a table")
+    kind = _choice(table, "type", where, LIGHT_TYPES)
+    if kind == "uniform":
+        _check_keys(table, where, {"type", "illuminance"}, {"illuminance"})
+        return LightSpec(kind, illuminance=_number(table, "illuminance", where, nonnegative=True))
+    if kind == "directional":
+        _check_keys(table, where, {"type", "illuminance", "direction"}, {"illuminance", "direction"})
+        return LightSpec(kind, illuminance=_number(table, "illuminance", where, nonnegative=True),
+                         direction=_unit(_vector(table, "direction", where, 3, unit="direction"),
+                                         f"{where}.direction"))
+    _check_keys(table, where, {"type", "intensity", "position"}, {"intensity", "position"})
+    return LightSpec(kind, intensity=_number(table, "intensity", where, nonnegative=True),
+                     position=tuple(x * MM for x in _vector(table, "position", where, 3)))
+
+
+# ---------------------------------------------------------------------------------------------- entry point
+def _dumps(data) -> str:
+    """A readable TOML-ish rendering of a dict scene for the EXR header (exact TOML is not needed)."""
+    import json  # noqa: PLC0415
+
+    return json.dumps(data, indent=1, default=str)
+
+
+def load_scene(source, *, name: str | None = None) -> Scene:
+    """Load and validate a scene from a TOML file path or a dict with the same keys.
+
+    Raises
+    ------
+    SceneError
+        One line naming the key, its value and what is valid.
+    """
+    if isinstance(source, dict):
+        data, text, scene_name = source, _dumps(source), name or "scene"
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise SceneError(f"scene file {str(path)!r} does not exist")
+        text = path.read_text()
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as error:
+            raise SceneError(f"{path}: not valid TOML: {error}") from None
+        scene_name = name or path.stem
+    _check_keys(data, "scene", {"render", "camera", "objects", "lights"}, {"camera"})
+    settings = _render(data.get("render", {}))
+    camera = _camera(data["camera"])
+    objects = data.get("objects", [])
+    if not isinstance(objects, list):
+        raise SceneError(f"objects = {_fmt(objects)} is invalid: must be an array of tables ([[objects]])")
+    lights = data.get("lights", [])
+    if not isinstance(lights, list):
+        raise SceneError(f"lights = {_fmt(lights)} is invalid: must be an array of tables ([[lights]])")
+    object_specs = tuple(_object(o, i) for i, o in enumerate(objects))
+    light_specs = tuple(_light(x, i) for i, x in enumerate(lights))
+    if not object_specs:
+        raise SceneError("objects is empty: a scene needs at least one [[objects]] entry")
+    return Scene(render=settings, camera=camera, objects=object_specs, lights=light_specs, name=scene_name,
+                 source=text, raw=data)

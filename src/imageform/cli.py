@@ -53,7 +53,7 @@ def _cmd_render(args) -> int:
     exr, side, image, _ = render_to_files(scene, args.output, spp=args.spp, seed=args.seed, variant=args.variant)
     meta = image.metadata
     print(f"{exr}  ({image.data.shape[1]}x{image.data.shape[0]}, {meta['imageform:spp']} spp, "
-          f"{meta['imageform:variant']}, {meta['imageform:integrator']}, {meta['imageform:seconds']:.1f} s)")
+          f"{meta['imageform:variant']}, {meta['imageform:integrator']}, {image.info['seconds']:.1f} s)")
     print(f"{side}")
     return 0
 

@@ -29,7 +29,7 @@ def main(args=None) -> int:
     print(f"imageform demo: rendered {SCENE.name} -> {exr}")
     print(f"  sidecar {side}")
     print(f"  {film.shape[1]}x{film.shape[0]} px, {meta['imageform:spp']} spp, variant {meta['imageform:variant']}, "
-          f"integrator {meta['imageform:integrator']}, {meta['imageform:seconds']:.1f} s\n")
+          f"integrator {meta['imageform:integrator']}, {image.info['seconds']:.1f} s\n")
     print(f"camera: thin lens f = {pred['focal_length_mm']:.1f} mm, f/{pred['f_number']:.1f}, focused at "
           f"{pred['focus_distance_mm']:.0f} mm, S_I = {pred['image_distance_mm']:.3f} mm, "
           f"field of view {pred['field_of_view_deg'][0]:.1f} x {pred['field_of_view_deg'][1]:.1f} deg\n")

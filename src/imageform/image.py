@@ -46,6 +46,9 @@ class Image:
         Pixel-centre image coordinates (mm), length W and H.
     metadata : dict
         EXR header attributes (str, int or float values).
+    info : dict
+        Facts about the render that are not stored in the EXR (timing, passes),
+        so that the same scene, seed and variant give a bit-identical file.
     """
 
     data: np.ndarray
@@ -53,6 +56,7 @@ class Image:
     u: np.ndarray
     v: np.ndarray
     metadata: dict = field(default_factory=dict)
+    info: dict = field(default_factory=dict)
 
     def __post_init__(self):
         self.data = np.ascontiguousarray(self.data, dtype=np.float32)

@@ -99,8 +99,9 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     """Render ``scene``; ``spp``, ``seed``, ``variant`` and ``integrator`` override the scene's.
 
     Returns an :class:`~imageform.image.Image` whose metadata holds the
-    contract's header attributes plus ``imageform:integrator`` and
-    ``imageform:seconds``.
+    contract's header attributes plus ``imageform:integrator``; timing and
+    pass counts are in ``image.info`` (not in the file, which stays
+    bit-identical for the same scene, seed and variant).
     """
     import json  # noqa: PLC0415
 
@@ -157,11 +158,10 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
         "imageform:spp": int(spp),
         "imageform:seed": int(seed),
         "imageform:integrator": integrator_name,
-        "imageform:seconds": float(seconds),
-        "imageform:passes": len(passes),
     }
     if model.kind != "pinhole":
         metadata["aperture"] = float(model.f_number())
         focus = model.focus_distance()
         metadata["focus"] = float(focus) if math.isfinite(focus) else float("inf")
-    return Image(data=data.astype(np.float32), channels=channels, u=u / 1e-3, v=v / 1e-3, metadata=metadata)
+    info = {"seconds": float(seconds), "passes": len(passes), "samples": int(spp) * w * h}
+    return Image(data=data.astype(np.float32), channels=channels, u=u / 1e-3, v=v / 1e-3, metadata=metadata, info=info)

@@ -1,0 +1,79 @@
+"""Tests of the scene loader: the contract's keys, strict validation, SI resolution."""
+
+import math
+import re
+from pathlib import Path
+
+import pytest
+
+import imageform as imf
+from imageform.scene.schema import SceneError
+
+ROOT = Path(__file__).resolve().parents[2]
+INVALID = sorted((ROOT / "tests" / "data" / "invalid").glob("*.toml"))
+SCENES = sorted((ROOT / "scenes").glob("*.toml"))
+
+
+def expected_message(path):
+    first = path.read_text().splitlines()[0]
+    assert first.startswith("# expect: "), f"{path.name} lacks its '# expect:' line"
+    return first[len("# expect: "):]
+
+
+class TestInvalidFiles:
+    def test_at_least_25(self):
+        assert len(INVALID) >= 25
+
+    @pytest.mark.parametrize("path", INVALID, ids=[p.stem for p in INVALID])
+    def test_clear_one_line_error(self, path):
+        with pytest.raises(SceneError) as info:
+            imf.load_scene(path)
+        message = str(info.value)
+        assert "\n" not in message.strip() or "TOML" in message
+        assert re.search(expected_message(path), message), message
+
+
+class TestValidScenes:
+    @pytest.mark.parametrize("path", SCENES, ids=[p.stem for p in SCENES])
+    def test_loads(self, path):
+        scene = imf.load_scene(path)
+        assert scene.objects and scene.camera.model.film.pixels[0] >= 1
+
+    def test_si_units(self):
+        scene = imf.load_scene(ROOT / "scenes" / "example3.toml")
+        model = scene.camera.model
+        assert model.focal_length == pytest.approx(0.05)
+        assert model.aperture_diameter == pytest.approx(0.05 / 2.8)
+        assert model.image_distance == pytest.approx(0.055)
+        assert model.film.width == pytest.approx(0.008)
+        assert scene.objects[0].center[2] == pytest.approx(0.543908)
+
+    def test_dict_equals_file(self):
+        import tomllib
+
+        path = ROOT / "scenes" / "example2.toml"
+        a = imf.load_scene(path)
+        b = imf.load_scene(tomllib.loads(path.read_text()))
+        assert a.camera.model == b.camera.model and a.objects == b.objects
+
+    def test_dict_errors_too(self):
+        with pytest.raises(SceneError, match="scene.camera is missing"):
+            imf.load_scene({"objects": []})
+
+    def test_focus_distance_resolves_image_distance(self):
+        scene = imf.load_scene(ROOT / "scenes" / "example2.toml")
+        assert scene.camera.table["image_distance"] == pytest.approx(100 / 3)
+        assert scene.camera.table["focus_distance"] == pytest.approx(100.0)
+
+    def test_tilt_in_radians(self):
+        scene = imf.load_scene(ROOT / "scenes" / "example4.toml")
+        assert scene.camera.model.film.tilt[0] == pytest.approx(math.radians(19.0256))
+
+    def test_compound_focus(self):
+        scene = imf.load_scene(ROOT / "scenes" / "compound.toml")
+        assert scene.camera.model.focal_length == pytest.approx(0.2 / 3)
+        assert scene.camera.model.focus_distance() + scene.camera.model.principal_planes()[0] == pytest.approx(1.0)
+
+    def test_missing_file(self):
+        with pytest.raises(SceneError, match="does not exist"):
+            imf.load_scene("no/such/scene.toml")

@@ -1,0 +1,133 @@
+"""Rendering scene files: every scene renders, determinism, interruption, photometry, patterns."""
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import imageform as imf
+from imageform.optics import illuminance
+from imageform.scene.render import pass_plan, resolve_integrator
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENES = sorted((ROOT / "scenes").glob("*.toml"))
+
+
+@pytest.fixture(scope="module")
+def mono_variant():
+    from imageform.variants import select_variant
+
+    return select_variant("mono")
+
+
+class TestEveryScene:
+    @pytest.mark.parametrize("path", SCENES, ids=[p.stem for p in SCENES])
+    def test_renders_at_low_spp(self, path, mono_variant):
+        scene = imf.load_scene(path)
+        image = imf.render(scene, spp=2, seed=1)
+        w, h = scene.camera.model.film.pixels
+        assert image.data.shape == (h, w) and image.channels == ("Y",)
+        assert np.all(np.isfinite(image.data)) and image.data.max() > 0
+        assert image.metadata["imageform:units"] == "lux"
+
+
+class TestDeterminism:
+    def test_cli_same_file_and_seed_bit_identical(self, tmp_path, mono_variant):
+        cmd = [sys.executable, "-m", "imageform", "render", str(ROOT / "scenes" / "example2.toml"), "--spp", "4"]
+        for name in ("a", "b"):
+            subprocess.run(cmd + ["-o", str(tmp_path / f"{name}.exr")], check=True, capture_output=True)
+        a, b = (tmp_path / "a.exr").read_bytes(), (tmp_path / "b.exr").read_bytes()
+        assert a == b
+        assert (tmp_path / "a.json").is_file()
+
+    def test_passes_do_not_change_statistics_of_determinism(self, mono_variant):
+        scene = imf.load_scene(ROOT / "scenes" / "example5_lens.toml")
+        a = imf.render(scene, spp=8, seed=3).data
+        b = imf.render(scene, spp=8, seed=3).data
+        assert np.array_equal(a, b)
+
+    def test_pass_plan(self):
+        assert pass_plan(1000, 10, 4000) == [4, 4, 2]
+        assert sum(pass_plan(4096 * 4096, 1024)) == 1024
+        assert max(pass_plan(4096 * 4096, 1024)) * 4096 * 4096 <= 1 << 22 or max(pass_plan(4096 * 4096, 1024)) == 1
+
+
+class TestInterrupt:
+    def test_sigint_leaves_no_output(self, tmp_path, mono_variant):
+        out = tmp_path / "big.exr"
+        scene = ROOT / "scenes" / "example2.toml"
+        proc = subprocess.Popen([sys.executable, "-m", "imageform", "render", str(scene), "--spp", "100000",
+                                 "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        time.sleep(6)
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=120)
+        assert proc.returncode != 0
+        assert not out.exists() and not out.with_suffix(".json").exists()
+        assert list(tmp_path.iterdir()) == []
+
+
+class TestIntegratorRule:
+    def test_points_use_light_tracing(self):
+        assert resolve_integrator(imf.load_scene(ROOT / "scenes" / "example3.toml")) == "ptracer"
+
+    def test_uniform_light_uses_camera_tracing(self):
+        assert resolve_integrator(imf.load_scene(ROOT / "scenes" / "example6.toml")) == "path"
+
+    def test_explicit(self):
+        assert resolve_integrator(imf.load_scene(ROOT / "scenes" / "example3.toml"), "path") == "path"
+
+
+class TestPatterns:
+    def test_checker_corner_at_centre(self, mono_variant):
+        scene = imf.load_scene(ROOT / "scenes" / "example2.toml")
+        image = imf.render(scene, spp=16)
+        u, v = image.u, image.v
+        uu, vv = np.meshgrid(u, v)
+        side = 5 / 3  # mm: 5 mm squares at |M| = 1/3
+        first = (uu > 0.2 * side) & (uu < 0.8 * side) & (vv > 0.2 * side) & (vv < 0.8 * side)
+        second = (uu < -0.2 * side) & (uu > -0.8 * side) & (vv > 0.2 * side) & (vv < 0.8 * side)
+        assert image.data[first].mean() > 5 * image.data[second].mean()  # the square right-up of the centre is high
+
+
+class TestPhotometry:
+    """rho = 0.5 under 1000 lux has luminance 500/pi, and Example 6's film illuminance comes out of
+    every variant alike (k = 5 SE over 4 seeds, model error: pixel averaging of the view factor, < 1e-4)."""
+
+    VARIANTS = ["mono", "llvm_ad_rgb", "llvm_ad_spectral"]
+
+    @pytest.mark.parametrize("variant", VARIANTS)
+    def test_example6_every_variant(self, variant, mono_variant):
+        from imageform.variants import probe_report
+
+        if variant != "mono" and not probe_report("rgb" if variant.endswith("rgb") else "spectral")[variant][0]:
+            pytest.skip(f"{variant} does not work here")
+        scene = imf.load_scene(ROOT / "scenes" / "example6.toml")
+        chosen = None if variant == "mono" else variant
+        means = []
+        for seed in range(4):
+            image = imf.render(scene, spp=16, seed=seed, variant=chosen)
+            y = image.channel("Y")
+            means.append(y[28:36, 28:36].mean())
+            if variant != "mono":
+                assert image.channels == ("R", "G", "B", "Y")
+        mean, se = np.mean(means), np.std(means, ddof=1) / 2
+        model = scene.camera.model
+        lum = 500 / math.pi
+        expected = illuminance.film_illuminance_exact(lum, model.aperture_diameter, model.image_distance)
+        assert abs(mean - expected) <= 5 * se + 1e-4 * expected, (mean, expected, se)
+
+    def test_reflector_luminance(self, mono_variant):
+        # a pinhole-free check of luminance: an ideal thin lens focused on the plane sees L = rho E / pi through
+        # the aperture, so E_film / (pi sin^2 alpha) is the plane's luminance
+        scene = imf.load_scene(ROOT / "scenes" / "example6.toml")
+        model = scene.camera.model
+        image = imf.render(scene, spp=64, seed=9)
+        sin2 = illuminance.disk_view_factor(model.aperture_diameter / 2, model.image_distance)
+        measured_luminance = image.data[28:36, 28:36].mean() / (math.pi * sin2)
+        assert measured_luminance == pytest.approx(500 / math.pi, rel=0.02)

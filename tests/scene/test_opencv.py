@@ -3,7 +3,8 @@
 A checkerboard chart (exact geometry, 10 x 8 squares of 25 mm on a bright border) is
 rendered through a thin lens from several camera poses; OpenCV's calibrateCameraExtended
 on the detected corners must give fx, fy, cx, cy within 3 of its reported standard
-deviations of the camera matrix, and distortion coefficients within 3 of theirs of zero, that imageform.scene.predict.opencv_intrinsics predicts.
+deviations of the camera matrix that imageform.scene.predict.opencv_intrinsics predicts,
+and distortion coefficients within 3 of theirs of zero.
 """
 
 import numpy as np

@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.imageform-installed
 
-.PHONY: all env llvm demo test validate bench figures clean
+.PHONY: all env llvm demo test validate readme bench figures clean
 
 all: test
 
@@ -30,6 +30,11 @@ test: env
 validate: env
 	$(PY) -m pytest -q -m slow
 	$(PY) -m imageform validate
+	$(PY) tools/readme_table.py
+
+readme: env
+	$(PY) -m imageform validate --quick
+	$(PY) tools/readme_table.py
 
 bench: env
 	$(PY) benchmarks/run.py

@@ -7,6 +7,8 @@ Subcommands:
 - ``imageform example N``: worked example N of the notes (1-6), computed by
   the analytic model, beside the values the notes print;
 - ``imageform render SCENE.toml [-o OUT.exr] [--spp N] [--seed S] [--variant V]``;
+- ``imageform validate [--quick]``: the validation report;
+- ``imageform figures``: every figure into ``renders/figures``;
 - ``imageform variants``: which Mitsuba variants work here (probed in
   subprocesses) and which one ``auto`` picks;
 - ``imageform demo``: what ``make demo`` runs.
@@ -58,6 +60,48 @@ def _cmd_render(args) -> int:
     return 0
 
 
+def _cmd_validate(args) -> int:
+    from .validate.report import validate  # noqa: PLC0415
+
+    print(f"imageform validate ({'quick' if args.quick else 'full'}): rendering every experiment ...")
+    report = validate(quick=args.quick, folder=args.output, only=args.only or None)
+    counts = {}
+    for c in report["checks"]:
+        counts[c["status"]] = counts.get(c["status"], 0) + 1
+    print(f"{len(report['checks'])} checks in {report['seconds']:.0f} s: "
+          + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
+    print(f"report: {args.output}/report.md, {args.output}/report.json")
+    failed = [c["id"] for c in report["checks"] if c["status"] == "failed"]
+    if failed:
+        print("FAILED: " + ", ".join(failed))
+    return 1 if failed else 0
+
+
+def _cmd_figures(args) -> int:
+    import json  # noqa: PLC0415
+    from pathlib import Path  # noqa: PLC0415
+
+    from .figures import measured, raydiagrams  # noqa: PLC0415
+
+    folder = Path(args.output)
+    drawn = raydiagrams.draw_all(folder)
+    data_file = Path(args.data)
+    if not data_file.is_file():
+        from .validate.harness import FIGURE_DATA  # noqa: PLC0415
+        from .validate.report import validate  # noqa: PLC0415
+
+        print(f"{data_file} not found: running the quick validation for the measured figures ...")
+        validate(quick=True, folder=str(data_file.parent), progress=None)
+        data = FIGURE_DATA
+    else:
+        data = json.loads(data_file.read_text())
+    drawn |= measured.draw_all(data, folder)
+    for name, paths in drawn.items():
+        if paths:
+            print(f"{name}: {', '.join(paths)}")
+    return 0
+
+
 def _cmd_demo(args) -> int:
     from . import demo  # noqa: PLC0415
 
@@ -84,6 +128,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None, help="random seed (overrides the file)")
     p.add_argument("--variant", default=None, help="Mitsuba variant (overrides the file; default auto)")
     p.set_defaults(func=_cmd_render)
+
+    p = sub.add_parser("validate", help="render every validation experiment and write the report")
+    p.add_argument("--quick", action="store_true", help="the fast tier (within 3 minutes on 2 cores)")
+    p.add_argument("--output", default="renders/validation", help="report folder (default renders/validation)")
+    p.add_argument("--only", nargs="*", help="run only these experiments (function names)")
+    p.set_defaults(func=_cmd_validate)
+
+    p = sub.add_parser("figures", help="redraw every figure into renders/figures")
+    p.add_argument("--output", default="renders/figures")
+    p.add_argument("--data", default="renders/validation/figure_data.json",
+                   help="measured series from imageform validate (run if missing)")
+    p.set_defaults(func=_cmd_figures)
 
     p = sub.add_parser("demo", help="what 'make demo' runs")
     p.add_argument("--spp", type=int, default=None, help="samples per pixel (default: the scene's)")

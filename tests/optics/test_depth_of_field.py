@@ -112,3 +112,21 @@ class TestHyperfocal:
     def test_invalid(self, bad):
         with pytest.raises(ValueError, match="blur_diameter"):
             dof.hyperfocal_distance(F, 2.8, bad)
+
+
+class TestBlurSpotRmsDiameter:
+    def test_against_quadrature(self):
+        # second moment of the cos^4-weighted disk by direct quadrature (independent check)
+        d, s_i, s_ip = 0.05 / 1.4, 0.055, 0.06
+        c = dof.blur_circle_diameter(d, s_i, s_ip)
+        rho = (np.arange(20000) + 0.5) / 20000
+        w = 1 / (1 + (rho * d / 2 / s_ip) ** 2) ** 2
+        r2 = (rho**3 * w).sum() / (rho * w).sum() * (c / 2) ** 2
+        assert dof.blur_spot_rms_diameter(d, s_i, s_ip) == pytest.approx(np.sqrt(8 * r2), rel=1e-7)
+
+    def test_small_aperture_limit(self):
+        assert dof.blur_spot_rms_diameter(1e-5, 0.05, 0.06) == pytest.approx(dof.blur_circle_diameter(1e-5, 0.05, 0.06),
+                                                                          rel=1e-9)
+
+    def test_parallel_beam(self):
+        assert dof.blur_spot_rms_diameter(0.02, 0.05, np.inf) == pytest.approx(0.02)

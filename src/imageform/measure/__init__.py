@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["Measurement", "combine_batches", "region_mask", "region_mean", "centroid", "second_moment_diameter",
+           "axis_variances",
            "spot_ellipse", "encircled_energy_diameter", "radial_profile", "falloff_exponent", "window_mask"]
 
 
@@ -99,6 +100,20 @@ def second_moment_diameter(film, u, v, mask=None, background=0.0):
     pitch_v = abs(v[1] - v[0]) if len(v) > 1 else 0.0
     r2 = (weights * ((uu - cu) ** 2 + (vv - cv) ** 2)).sum() / total - (pitch_u**2 + pitch_v**2) / 12
     return float(np.sqrt(8 * max(r2, 0.0)))
+
+
+def axis_variances(film, u, v, mask=None):
+    """Flux-weighted variances ``(<(u - u0)^2>, <(v - v0)^2>)`` (mm^2) about the centroid, pixel box removed."""
+    film = np.asarray(film, float)
+    weights = film if mask is None else np.where(mask, film, 0.0)
+    cu, cv = centroid(weights, u, v)
+    uu, vv = _grid(u, v)
+    total = weights.sum()
+    pitch_u = abs(u[1] - u[0]) if len(u) > 1 else 0.0
+    pitch_v = abs(v[1] - v[0]) if len(v) > 1 else 0.0
+    var_u = (weights * (uu - cu) ** 2).sum() / total - pitch_u**2 / 12
+    var_v = (weights * (vv - cv) ** 2).sum() / total - pitch_v**2 / 12
+    return float(var_u), float(var_v)
 
 
 def spot_ellipse(film, u, v, mask=None):

@@ -33,6 +33,7 @@ from ._validation import as_float_array, check, positive, result
 
 __all__ = [
     "blur_circle_diameter",
+    "blur_spot_rms_diameter",
     "defocus_blur_diameter",
     "image_distance_at_blur_limit",
     "image_distance_at_blur_limit_as_printed",
@@ -90,6 +91,42 @@ def blur_circle_diameter(aperture_diameter, film_distance, point_image_distance)
     s_ip = as_float_array(point_image_distance, "point_image_distance")
     check(s_ip, s_ip != 0, "point_image_distance", "non-zero (+-inf allowed)")
     return result(d * np.abs(1.0 - s_i / s_ip))
+
+
+def blur_spot_rms_diameter(aperture_diameter, film_distance, point_image_distance):
+    """Second-moment diameter of the defocus spot of an axial point, with the film's obliquity weighting.
+
+    The blur circle (:func:`blur_circle_diameter`, diameter ``C``) is not lit
+    uniformly: the film point at normalised radius ``rho`` of the spot receives
+    the ray from the aperture point at the same ``rho``, inclined by ``theta``
+    with ``tan(theta) = rho (D/2) / |S_I'|`` (it heads for the image point), and
+    the film measures ``cos(th_x) cos(th_y) / r^2``, so the irradiance is
+    ``proportional to cos^4(theta) = 1 / (1 + k rho^2)^2``, ``k = (D / 2 S_I')^2``.
+    The uniform-disk-equivalent diameter ``sqrt(8 <r^2>)`` is then
+
+        C sqrt( 2 (1 + k) / k^2 * (ln(1 + k) - k / (1 + k)) ),
+
+    which tends to ``C`` as ``k -> 0`` (0.4 % less at f/2.8 and M = -0.1). This is
+    the size :func:`imageform.measure.second_moment_diameter` measures.
+
+    Parameters
+    ----------
+    aperture_diameter, film_distance, point_image_distance : array_like
+        ``D``, ``S_I`` > 0 and ``S_I'`` != 0 (m), as in :func:`blur_circle_diameter`.
+
+    Examples
+    --------
+    >>> c = blur_circle_diameter(0.02, 0.05, 0.1)
+    >>> round(blur_spot_rms_diameter(0.02, 0.05, 0.1) / c, 5)
+    0.99834
+    """
+    c = np.asarray(blur_circle_diameter(aperture_diameter, film_distance, point_image_distance))
+    k = (np.asarray(aperture_diameter, float) / (2.0 * np.abs(np.asarray(point_image_distance, float)))) ** 2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = 2.0 * (1.0 + k) / k**2 * (np.log1p(k) - k / (1.0 + k))
+    # series for small k (cancellation): 1 - k/3 + k^2/6 ... from the expansion of the closed form
+    ratio = np.where(k < 1e-4, 1.0 - k / 3.0 + k**2 / 6.0, ratio)
+    return result(c * np.sqrt(ratio))
 
 
 def defocus_blur_diameter(focal_length, aperture_diameter, focus_distance, object_distance):

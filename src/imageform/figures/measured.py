@@ -1,0 +1,204 @@
+"""
+Measured-against-predicted figures
+==================================
+
+Each function draws one figure from the series the validation experiments
+leave in ``FIGURE_DATA`` (also saved as ``renders/validation/figure_data.json``)
+against curves from :mod:`imageform.optics`, and writes PNG and PDF.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..optics import compound, depth_of_field, illuminance, pinhole, thin_lens
+
+__all__ = ["PLOTS", "draw_all"]
+
+MM = 1e-3
+
+
+def _save(fig, folder: Path, name: str) -> list[str]:
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext in ("png", "pdf"):
+        path = folder / f"{name}.{ext}"
+        fig.savefig(path, dpi=130, bbox_inches="tight")
+        paths.append(str(path))
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    plt.close(fig)
+    return paths
+
+
+def falloff(data, folder):
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    phi = np.linspace(0, 46, 200)
+    ax.plot(phi, np.cos(np.radians(phi)) ** 4, "k-", label="cos$^4\\varphi$ (eqs. 10, 29b)")
+    ax.plot(phi, np.cos(np.radians(phi)) ** 3, "k--", label="cos$^3\\varphi$ (eqs. 9, 29a as printed)")
+    markers = iter("osD^v")
+    for label, series in data.items():
+        m = next(markers)
+        ax.errorbar(series["angle_deg"], series["relative"], yerr=series["stderr"], fmt=m, ms=4, capsize=2,
+                    label=f"render: {label}")
+        ax.plot(series["angle_deg"], series["exact"], ":", lw=1, color=ax.lines[-1].get_color())
+    ax.set_xlabel("field angle $\\varphi$ (deg)")
+    ax.set_ylabel("E / E(axis)")
+    ax.set_title("Off-axis falloff: renders (points), exact view factor (dotted)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, folder, "falloff")
+
+
+def blur_vs_distance(data, folder):
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    pin = data.get("pinhole_blur")
+    if pin:
+        s_o = np.geomspace(80, 3000, 200)
+        d, s_i = pin["pinhole_diameter_mm"], pin["image_distance_mm"]
+        a1.plot(s_o, pinhole.blur_circle_diameter(d * MM, s_o * MM, s_i * MM) / MM, "k-", label="d(1 - M), eq. (5)")
+        a1.errorbar(pin["object_distance_mm"], pin["measured_mm"], yerr=pin["stderr_mm"], fmt="o", label="render")
+        a1.set_xscale("log")
+        a1.set_xlabel("object distance S_O (mm)")
+        a1.set_ylabel("blur diameter (mm)")
+        a1.set_title(f"Pinhole d = {d} mm, S_I = {s_i} mm")
+        a1.legend()
+        a1.grid(alpha=0.3)
+    dof = data.get("depth_of_field")
+    if dof:
+        f, n, focus = dof["focal_length_mm"], dof["f_number"], dof["focus_mm"]
+        depth = np.linspace(380, 720, 400)
+        s_i = thin_lens.image_distance(f * MM, focus * MM)
+        rms = depth_of_field.blur_spot_rms_diameter(f / n * MM, s_i, thin_lens.image_distance(f * MM, depth * MM))
+        a2.plot(depth, rms / MM * 1e3, "k-", label="blur C (rms, eq. 17 with cos$^4$ weighting)")
+        pts = dof["points"]
+        a2.errorbar([p["depth_mm"] for p in pts], [p["measured_mm"] * 1e3 for p in pts],
+                    yerr=[p["stderr_mm"] * 1e3 for p in pts], fmt="o", label="render")
+        a2.set_xlabel("object distance S_O' (mm)")
+        a2.set_ylabel("blur diameter (um)")
+        a2.set_title(f"Thin lens {f:g} mm f/{n:g} focused at {focus:g} mm")
+        a2.legend(fontsize=8)
+        a2.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, folder, "blur_vs_distance")
+
+
+def depth_of_field_band(data, folder):
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    dof = data.get("depth_of_field")
+    if not dof:
+        return []
+    f, n, focus, c = dof["focal_length_mm"], dof["f_number"], dof["focus_mm"], dof["blur_limit_mm"]
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    depth = np.linspace(538, 562, 400)
+    s_i = thin_lens.image_distance(f * MM, focus * MM)
+    rms = depth_of_field.blur_spot_rms_diameter(f / n * MM, s_i, thin_lens.image_distance(f * MM, depth * MM))
+    ax.plot(depth, rms / MM * 1e3, "k-", label="blur (rms)")
+    ax.axhline(c * 1e3, color="gray", lw=0.8)
+    near, far = dof["exact_limits_mm"]
+    a_near, a_far = dof["approximate_limits_mm"]
+    ax.axvspan(near, far, color="tab:green", alpha=0.15, label=f"exact band {near:.2f}-{far:.2f} mm (eq. 19, corrected)")
+    for x in (a_near, a_far):
+        ax.axvline(x, color="tab:orange", ls="--", lw=1)
+    ax.plot([], [], color="tab:orange", ls="--", label="first-order limits 550 -+ 6.16 mm (eq. 18)")
+    printed = float(depth_of_field.object_distance_tolerance_as_printed(f * MM, f / n * MM, focus * MM, c * MM)) / MM
+    for x in (focus - printed, focus + printed):
+        ax.axvline(x, color="tab:red", ls=":", lw=1)
+    ax.plot([], [], color="tab:red", ls=":", label="eq. (18b) as printed: 550 -+ 0.62 mm")
+    pts = [p for p in dof["points"] if 538 < p["depth_mm"] < 562]
+    ax.errorbar([p["depth_mm"] for p in pts], [p["measured_mm"] * 1e3 for p in pts],
+                yerr=[p["stderr_mm"] * 1e3 for p in pts], fmt="o", color="tab:blue", label="render")
+    ax.set_xlabel("object distance (mm)")
+    ax.set_ylabel("blur diameter (um)")
+    ax.set_title("Example 3: depth of field for C = 20 um")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    return _save(fig, folder, "depth_of_field")
+
+
+def illuminance_f_number(data, folder):
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    d = data.get("illuminance_f_number")
+    if not d:
+        return []
+    f, lum, focus = d["focal_length_mm"], d["luminance"], d["focus_mm"]
+    s_i = thin_lens.image_distance(f * MM, focus * MM)
+    n = np.geomspace(1.0, 16, 100)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    ax.plot(n, illuminance.on_axis_illuminance_exact(lum, f / n * MM, s_i), "k-", label="exact: pi L sin$^2\\alpha$")
+    ax.plot(n, illuminance.lens_illuminance_paraxial(lum, f / n * MM, s_i), "k--", label="eqs. (27)/(28), paraxial")
+    ax.errorbar(d["f_number"], d["measured_lux"], yerr=d["stderr_lux"], fmt="o", label="render")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("f-number F = f/D")
+    ax.set_ylabel("on-axis illuminance (lux)")
+    ax.set_title(f"Uniform wall of {lum:g} cd/m$^2$ through a {f:g} mm lens")
+    ax.legend()
+    ax.grid(alpha=0.3, which="both")
+    return _save(fig, folder, "illuminance_f_number")
+
+
+def scheimpflug_map(data, folder):
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    d = data.get("scheimpflug")
+    if not d:
+        return []
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    vmax = max(max(p["blur_mm"] for p in d["untilted"]), 1e-3) * 1e3
+    for ax, label in zip(axes, ("untilted", "tilted")):
+        pts = d[label]
+        sc = ax.scatter([p["u"] for p in pts], [p["v"] for p in pts], c=[p["blur_mm"] * 1e3 for p in pts],
+                        s=80, cmap="viridis", vmin=0, vmax=vmax)
+        ax.set_title(f"{label} film" + (f" ({d['tilt_deg']:.2f} deg)" if label == "tilted" else ""))
+        ax.set_xlabel("u (mm)")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("v (mm)")
+    fig.colorbar(sc, ax=axes, label="blur beyond the source image (um)")
+    return _save(fig, folder, "scheimpflug_sharpness")
+
+
+def compound_focal_length(data, folder):
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    d = data.get("compound_focal_length")
+    if not d:
+        return []
+    length = np.linspace(0, 95, 300)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    ax.plot(length, compound.two_lens_focal_length(0.1, 0.1, length * MM) / MM, "k-",
+            label="eq. (35): 1/f = 1/f1 + 1/f2 - L/(f1 f2)")
+    ax.errorbar(d["separation_mm"], d["measured_mm"], yerr=d["stderr_mm"], fmt="o", label="render")
+    ax.set_xlabel("separation L (mm)")
+    ax.set_ylabel("focal length f (mm)")
+    ax.set_title("Two thin lenses f1 = f2 = 100 mm")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    return _save(fig, folder, "compound_focal_length")
+
+
+PLOTS = {"falloff": lambda data, folder: falloff(data.get("falloff", {}), folder) if data.get("falloff") else [],
+         "blur_vs_distance": blur_vs_distance, "depth_of_field": depth_of_field_band,
+         "illuminance_f_number": illuminance_f_number, "scheimpflug": scheimpflug_map,
+         "compound_focal_length": compound_focal_length}
+
+
+def draw_all(data: dict, folder) -> dict[str, list[str]]:
+    """Draw every measured-against-predicted figure the data allows; returns name -> files."""
+    import matplotlib  # noqa: PLC0415
+
+    matplotlib.use("Agg")
+    folder = Path(folder)
+    return {name: plot(data, folder) for name, plot in PLOTS.items()}
+
+
+_ = math  # used by callers' formatting

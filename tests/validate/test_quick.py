@@ -1,0 +1,80 @@
+"""The quick validation (fast tier): every claim of the notes checked by a render.
+
+Runs `imageform validate --quick` once (about half a minute on 2 cores) and asserts its checks.
+"""
+
+import json
+import re
+
+import pytest
+
+from imageform.validate.report import validate
+
+EXPECTED_ERRATA = {"offaxis_blur_shape", "eq9", "eq14", "eq17", "eq18b", "eq19a_near", "eq19a_far", "eq21", "eq22b",
+                   "eq23c", "eq25e", "eq26a", "eq26b", "eq26c", "eq29a", "eq30a"}
+EXPECTED_APPROXIMATIONS = {"eq7", "eq18a_near", "eq18a_far", "eq27_f2.8", "eq28_f2.8", "example3", "example6",
+                           "falloff_wide_aperture"}
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("validation")
+    result = validate(quick=True, folder=folder, progress=None)
+    return result, folder
+
+
+def checks(report):
+    return {c["id"]: c for c in report[0]["checks"]}
+
+
+def test_nothing_failed(report):
+    failed = {k: (c["measured"], c["predicted"], c["tolerance"]) for k, c in checks(report).items()
+              if c["status"] == "failed"}
+    assert not failed
+
+
+def test_every_equation_and_example(report):
+    ids = set(checks(report))
+    for n in range(1, 36):
+        assert any(re.fullmatch(fr"eq{n}[a-z]?(_.*)?", i) for i in ids), f"equation {n} has no check"
+    for n in range(1, 7):
+        assert f"example{n}" in ids
+
+
+def test_prose_claims(report):
+    ids = set(checks(report))
+    for claim in ("offaxis_blur_shape", "pinhole_blur_slow", "lateral_shift_distortion_free",
+                  "similar_parallel_planes", "lines_map_to_lines", "tilted_not_similar", "skew_rays_focused",
+                  "compound_thick_equivalent", "scheimpflug", "compound_focal_length"):
+        assert claim in ids
+
+
+def test_errata_found(report):
+    statuses = {k: c["status"] for k, c in checks(report).items()}
+    assert {k for k in EXPECTED_ERRATA if statuses.get(k) != "erratum"} == set()
+    assert {k for k, s in statuses.items() if s == "erratum"} == EXPECTED_ERRATA
+
+
+def test_approximations_measured(report):
+    statuses = checks(report)
+    for k in EXPECTED_APPROXIMATIONS:
+        assert statuses[k]["status"] == "approximation", k
+        assert statuses[k]["approximation_error"] is not None
+    # the paraxial illuminance is 3.2 % high at f/2.8, 12.8 % at f/1.4 (errata A1)
+    assert statuses["eq27_f2.8"]["approximation_error"] == pytest.approx(0.029, abs=0.004)
+    assert statuses["eq27_f1.4"]["approximation_error"] == pytest.approx(0.115, abs=0.01)
+
+
+def test_report_files(report):
+    result, folder = report
+    data = json.loads((folder / "report.json").read_text())
+    assert data["checks"] and {"id", "title", "status", "predicted", "measured", "unit", "tolerance", "stderr",
+                               "as_printed", "correct", "evidence"} <= set(data["checks"][0])
+    text = (folder / "report.md").read_text()
+    assert "| `eq5` |" in text
+    figures = {p.stem for p in (folder / "figures").glob("*.png")}
+    for name in ("falloff", "blur_vs_distance", "depth_of_field", "illuminance_f_number", "scheimpflug_sharpness",
+                 "compound_focal_length", "figure03", "figure04", "figure07", "figure09", "figure10", "figure11",
+                 "figure12", "figure13", "figure15", "figure19"):
+        assert name in figures, name
+        assert (folder / "figures" / f"{name}.pdf").is_file()

@@ -5,8 +5,18 @@ Writes ``benchmarks/results.md`` and ``benchmarks/results.json``.
 1. Camera overhead: each physical camera against Mitsuba's built-in
    ``perspective`` / ``thinlens`` on the same scene, variant, resolution and spp
    (M samples/s for both and their ratio; target >= 0.95).
+2. Time to a stated accuracy: the blur diameter of a point source to 1 % SE by
+   camera tracing (``path``) and by light tracing (``ptracer``); target: light
+   tracing >= 100x faster.
+3. Falloff to 0.1 % rms: Mitsuba's independent, stratified, multijitter,
+   orthogonal and ldsampler samplers: rms error of the film against the exact
+   profile as a function of spp (the slope) and the time to 0.1 %.
+4. Scaling: time against pixels and against spp, and peak memory (each case in
+   its own process), with the bounded-memory passes of ``imageform.render``.
+5. Validation time: ``imageform validate --quick`` (and the full suite with
+   ``--full``).
 
-Usage: ``python benchmarks/run.py [--variant V] [--size N] [--spp N] [--repeats N]``
+Usage: ``python benchmarks/run.py [--variant V] [--size N] [--spp N] [--repeats N] [--full] [--only A B]``
 """
 
 from __future__ import annotations
@@ -94,6 +104,145 @@ def camera_overhead(mi, dr, size, spp, repeats):
     return rows
 
 
+def _spot_scene(integrator, spp, seed):
+    import imageform as imf  # noqa: PLC0415
+
+    scene = imf.load_scene({
+        "render": {"integrator": integrator, "sampler": "independent"},
+        "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 2.8, "focus_distance": 550,
+                   "film": {"width": 1.0, "height": 1.0, "pixels": [64, 64]}},
+        "objects": [{"type": "point", "center": [0, 0, 400], "radius": 0.05, "luminance": 1e8}]})
+    return scene
+
+
+def time_to_accuracy(mi, dr, repeats):
+    """Seconds to the blur diameter at 1 % SE, camera against light tracing (extrapolated as SE ~ 1/sqrt(t))."""
+    import numpy as np  # noqa: PLC0415
+
+    import imageform as imf  # noqa: PLC0415
+    from imageform import measure  # noqa: PLC0415
+
+    rows = []
+    for integrator, spp in (("ptracer", 64), ("path", 4096)):
+        scene = _spot_scene(integrator, spp, 0)
+        imf.render(scene, spp=spp, seed=99, integrator=integrator)  # warm-up (JIT)
+        diameters, seconds = [], 0.0
+        for seed in range(8):
+            start = time.perf_counter()
+            image = imf.render(scene, spp=spp, seed=seed, integrator=integrator)
+            seconds += time.perf_counter() - start
+            film = image.data.astype(np.float64)
+            diameters.append(measure.second_moment_diameter(film, image.u, image.v) if film.sum() > 0 else np.nan)
+        diameters = np.array(diameters)
+        hits = np.isfinite(diameters)
+        if hits.sum() >= 2:
+            m = measure.combine_batches(diameters[hits])
+            relative_se = m.stderr / m.value
+            # one batch's SE is sqrt(8) times the mean's; time per batch scales as SE^-2
+            per_batch = seconds / 8
+            t_target = per_batch * (relative_se * math.sqrt(8) / 0.01) ** 2
+        else:
+            m, relative_se, t_target = None, float("inf"), float("inf")
+        rows.append({"integrator": integrator, "spp": spp, "seconds_for_8_batches": seconds,
+                     "relative_se": relative_se, "seconds_to_1_percent": t_target,
+                     "diameter_mm": None if m is None else m.value})
+    ratio = rows[1]["seconds_to_1_percent"] / rows[0]["seconds_to_1_percent"]
+    return {"rows": rows, "light_over_camera_speedup": ratio}
+
+
+def sampler_convergence(mi, dr):
+    """rms error of the falloff profile against the exact view factor, by sampler and spp."""
+    import numpy as np  # noqa: PLC0415
+
+    from imageform.cameras import CameraModel, Film  # noqa: PLC0415
+    from imageform.cameras.render import render_film  # noqa: PLC0415
+    from imageform.optics import illuminance  # noqa: PLC0415
+
+    film = Film(width=0.03, height=0.03, pixels=(32, 32))
+    model = CameraModel.pinhole(2e-3, 0.02, film)
+    u, v = film.pixel_centres()
+    sub = (np.arange(4) + 0.5) / 4 - 0.5
+    pitch = film.width / 32
+    uu = (u[:, None] + sub[None, :] * pitch).ravel()
+    vv = (v[:, None] + sub[None, :] * pitch).ravel()
+    exact = illuminance.film_illuminance_exact(100.0, 2e-3, 0.02, np.hypot(uu[None, :], vv[:, None]))
+    exact = exact.reshape(32, 4, 32, 4).mean(axis=(1, 3))
+    black = {"type": "diffuse", "reflectance": {"type": "uniform", "value": 0.0}}
+    wall = {"wall": {"type": "rectangle", "bsdf": black,
+                     "to_world": mi.ScalarTransform4f().translate([0, 0, 0.3]).rotate([0, 1, 0], 180).scale(5),
+                     "emitter": {"type": "area", "radiance": {"type": "uniform", "value": 100.0}}}}
+    out = {}
+    for sampler in ("independent", "stratified", "multijitter", "orthogonal", "ldsampler"):
+        points = []
+        for spp in ((4, 9, 25, 49) if sampler == "orthogonal" else (4, 16, 64, 256)):
+            render_film(model, wall, spp=spp, seed=1, sampler=sampler)  # warm-up
+            errors, seconds = [], 0.0
+            for seed in range(4):
+                start = time.perf_counter()
+                img = render_film(model, wall, spp=spp, seed=seed + 10, sampler=sampler)
+                seconds += time.perf_counter() - start
+                errors.append(float(np.sqrt(np.mean((img / exact - 1) ** 2))))
+            points.append({"spp": spp, "rms_error": float(np.mean(errors)), "seconds": seconds / 4})
+        spp = np.array([p["spp"] for p in points], float)
+        err = np.array([p["rms_error"] for p in points])
+        slope = float(np.polyfit(np.log(spp), np.log(err), 1)[0])
+        # time to 0.1 % from the last point along the fitted slope
+        last = points[-1]
+        spp_needed = last["spp"] * (0.001 / last["rms_error"]) ** (1 / slope)
+        t_needed = last["seconds"] * spp_needed / last["spp"]
+        out[sampler] = {"points": points, "slope": slope, "spp_to_0.1_percent": float(spp_needed),
+                        "seconds_to_0.1_percent": float(t_needed)}
+    return out
+
+
+_SCALING_CHILD = r"""
+import json, resource, sys, time
+sys.path.insert(0, sys.argv[1])
+import mitsuba as mi
+mi.set_variant(sys.argv[2])
+import imageform as imf
+size, spp = int(sys.argv[3]), int(sys.argv[4])
+scene = imf.load_scene({"render": {"integrator": "path"},
+    "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 2.8, "focus_distance": 1000,
+               "film": {"width": 24, "height": 24, "pixels": [size, size]}},
+    "objects": [{"type": "plane", "center": [0, 0, 1000], "size": [2000, 2000], "luminance": 100}]})
+imf.render(scene, spp=1, seed=0)
+start = time.perf_counter()
+image = imf.render(scene, spp=spp, seed=1)
+seconds = time.perf_counter() - start
+print(json.dumps({"seconds": seconds, "passes": image.info["passes"],
+                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+
+
+def scaling(variant):
+    import subprocess  # noqa: PLC0415
+
+    rows = []
+    for size, spp in ((128, 64), (256, 64), (512, 64), (256, 16), (256, 256), (2048, 16)):
+        done = subprocess.run([sys.executable, "-c", _SCALING_CHILD, str(HERE.parent / "src"), variant, str(size),
+                               str(spp)], capture_output=True, text=True, timeout=900)
+        result = json.loads(done.stdout.strip().splitlines()[-1])
+        rows.append({"pixels": size * size, "size": size, "spp": spp, **result,
+                     "msamples_per_s": size * size * spp / result["seconds"] / 1e6})
+    return rows
+
+
+def validation_time(full):
+    import subprocess  # noqa: PLC0415
+
+    out = {}
+    for name, args in (("quick", ["--quick"]), ("full", [])):
+        if name == "full" and not full:
+            continue
+        folder = Path("/tmp") / f"imageform-bench-validation-{name}"
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "imageform", "validate", *args, "--output", str(folder)],
+                       capture_output=True, text=True, cwd=HERE.parent)
+        out[name] = time.perf_counter() - start
+    return out
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--variant", default=None, help="Mitsuba variant (default: imageform's auto choice)")
@@ -101,6 +250,9 @@ def main(argv=None):
     parser.add_argument("--spp", type=int, default=16)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--out", default=str(HERE))
+    parser.add_argument("--full", action="store_true", help="also time the full validation suite")
+    parser.add_argument("--only", nargs="*", default=None,
+                        help="sections: overhead accuracy samplers scaling validation")
     args = parser.parse_args(argv)
 
     import drjit as dr  # noqa: PLC0415
@@ -120,9 +272,18 @@ def main(argv=None):
                                             capture_output=True, text=True).stdout.strip()
         except OSError:
             pass
-    overhead = camera_overhead(mi, dr, args.size, args.spp, args.repeats)
-    results = {"machine": machine, "settings": {"size": args.size, "spp": args.spp, "repeats": args.repeats},
-               "camera_overhead": overhead}
+    sections = set(args.only or ["overhead", "accuracy", "samplers", "scaling", "validation"])
+    results = {"machine": machine, "settings": {"size": args.size, "spp": args.spp, "repeats": args.repeats}}
+    overhead = camera_overhead(mi, dr, args.size, args.spp, args.repeats) if "overhead" in sections else []
+    results["camera_overhead"] = overhead
+    if "accuracy" in sections:
+        results["time_to_accuracy"] = time_to_accuracy(mi, dr, args.repeats)
+    if "samplers" in sections:
+        results["samplers"] = sampler_convergence(mi, dr)
+    if "scaling" in sections:
+        results["scaling"] = scaling(variant)
+    if "validation" in sections:
+        results["validation_seconds"] = validation_time(args.full)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
@@ -137,6 +298,37 @@ def main(argv=None):
     for row in overhead:
         lines.append(f"| {row['camera']} | {row['msamples_per_s']:.1f} | {row['builtin']} | "
                      f"{row['builtin_msamples_per_s']:.1f} | {row['ratio']:.2f} |")
+    if "time_to_accuracy" in results:
+        t = results["time_to_accuracy"]
+        lines += ["", "## Time to 1 % SE of a point source's blur diameter", "",
+                  "A 0.1 mm source at 400 mm, 50 mm f/2.8 lens focused at 550 mm (blur 0.67 mm), 64 x 64 film window; "
+                  "8 seeds each, independent sampler (so that SE ~ t^-1/2 holds); "
+                  "time extrapolated as SE^-2.", "",
+                  "| integrator | spp | s for 8 batches | relative SE | s to 1 % SE |", "|---|---|---|---|---|"]
+        for row in t["rows"]:
+            lines.append(f"| {row['integrator']} | {row['spp']} | {row['seconds_for_8_batches']:.2f} | "
+                         f"{row['relative_se']:.2e} | {row['seconds_to_1_percent']:.3g} |")
+        lines += ["", f"Light tracing is **{t['light_over_camera_speedup']:.3g}x** faster to the same accuracy "
+                      "(target >= 100)."]
+    if "samplers" in results:
+        lines += ["", "## Falloff to 0.1 % rms, by sampler", "",
+                  "Pinhole d = 2 mm, S_I = 20 mm, 32 x 32 film to 37 deg, uniform wall; rms of film / exact - 1.", "",
+                  "| sampler | rms error at spp (4 / 16 / 64 / 256) | slope | spp to 0.1 % | s to 0.1 % |",
+                  "|---|---|---|---|---|"]
+        best = min(results["samplers"], key=lambda k: results["samplers"][k]["seconds_to_0.1_percent"])
+        for name, r in results["samplers"].items():
+            errs = " / ".join(f"{p['rms_error']:.2e} ({p['spp']})" for p in r["points"])
+            lines.append(f"| {name}{' (best)' if name == best else ''} | {errs} | {r['slope']:.2f} | "
+                         f"{r['spp_to_0.1_percent']:.3g} | {r['seconds_to_0.1_percent']:.3g} |")
+    if "scaling" in results:
+        lines += ["", "## Scaling and memory (imageform.render, bounded-memory passes of 4 M samples)", "",
+                  "| pixels | spp | passes | s | M samples/s | peak RSS (MB) |", "|---|---|---|---|---|---|"]
+        for r in results["scaling"]:
+            lines.append(f"| {r['size']}x{r['size']} | {r['spp']} | {r['passes']} | {r['seconds']:.2f} | "
+                         f"{r['msamples_per_s']:.1f} | {r['peak_rss_mb']:.0f} |")
+    if "validation_seconds" in results:
+        lines += ["", "## Validation time", ""] + [f"- `validate {'--quick' if k == 'quick' else '(full)'}`: "
+                                                  f"{v:.0f} s" for k, v in results["validation_seconds"].items()]
     (out / "results.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0

@@ -38,6 +38,7 @@ __all__ = [
     "blur_circle_diameter",
     "off_axis_blur_axes",
     "off_axis_blur_axes_as_printed",
+    "off_axis_spot_centroid_shift",
     "blur_circle_area",
     "emitting_object_area",
     "pinhole_solid_angle",
@@ -224,6 +225,43 @@ def off_axis_blur_axes_as_printed(pinhole_diameter, object_distance, image_dista
     """
     major, _ = off_axis_blur_axes(pinhole_diameter, object_distance, image_distance, field_angle)
     return major, result(np.asarray(major) * np.cos(np.asarray(field_angle, dtype=float)))
+
+
+def off_axis_spot_centroid_shift(pinhole_diameter, object_distance, image_distance, field_angle):
+    """Radial offset of the flux centroid of an off-axis point's blur spot from the chief ray (m).
+
+    Derivation (not in the notes): a point source of intensity ``I`` lights the
+    film through the hole with ``E = I cos(theta) / r^2``, ``r`` the source-film
+    distance and ``theta`` the incidence angle. Across the spot, radial film
+    coordinate ``x`` (outwards), ``d ln r / dx = sin(phi) / r_0`` and
+    ``d ln cos(theta) / dx = -sin(phi) / r_0`` with ``r_0 = (S_O + S_I) / cos(phi)``,
+    so ``E`` falls linearly by ``3 sin(phi) x / r_0``. A uniform disk of radius
+    ``R = d_b / 2`` weighted so has its centroid at ``-3 sin(phi) R^2 / (4 r_0)``:
+    towards the axis. (The blur circle's *outline* is still the circle of
+    :func:`off_axis_blur_axes`.)
+
+    Parameters
+    ----------
+    pinhole_diameter, object_distance, image_distance : array_like
+        ``d``, ``S_O`` and ``S_I`` > 0 (m).
+    field_angle : array_like
+        ``phi`` (rad), ``|phi| < pi/2``.
+
+    Returns
+    -------
+    float or ndarray
+        Signed radial offset (m), negative: towards the axis.
+
+    Examples
+    --------
+    >>> round(off_axis_spot_centroid_shift(0.5e-3, 0.2, 0.05, np.pi / 6) * 1e6, 4)  # um
+    -0.1269
+    """
+    phi = finite(field_angle, "field_angle")
+    check(phi, np.abs(phi) < np.pi / 2, "field_angle", "in (-pi/2, pi/2) rad")
+    radius = np.asarray(blur_circle_diameter(pinhole_diameter, object_distance, image_distance)) / 2
+    r_0 = (np.asarray(object_distance, float) + np.asarray(image_distance, float)) / np.cos(phi)
+    return result(-3.0 * np.sin(phi) * radius**2 / (4.0 * r_0))
 
 
 def blur_circle_area(pinhole_diameter, object_distance, image_distance):

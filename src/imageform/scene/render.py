@@ -18,6 +18,12 @@ sources (``point`` objects) and no ``uniform`` light and no emissive texture
 otherwise. A camera ray rarely hits a tiny source, while every light path
 from it connects to the film.
 
+Sampler: ``render.sampler`` (an extension of the contract), default
+``multijitter``: on the falloff benchmark it reached 0.1 % rms error in 56x
+less time than ``independent`` (error ~ spp^-0.97 against spp^-0.51;
+``benchmarks/results.md``). Independent seeds still give independent
+estimates, so standard errors from batches stay valid.
+
 Photometry: values pass through the renderer linearly, so in ``illuminance``
 scenes (cd/m^2, lux in) every pixel is in lux and in ``irradiance`` scenes in
 W/m^2. Mono variants carry the one quantity directly. RGB and spectral
@@ -135,7 +141,7 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
         mi_scene = mi.load_dict({
             "type": "scene", "integrator": {"type": integrator_name, "max_depth": scene.render.max_depth},
             "sensor": sensor_dict(model, camera.position, camera.look_at, camera.up, spp=pass_spp, seed=pass_seed,
-                                  pixel_format=pixel_format),
+                                  sampler=scene.render.sampler, pixel_format=pixel_format),
             **entries})
         film = np.array(mi.render(mi_scene, seed=pass_seed, spp=pass_spp), dtype=np.float64)
         accumulated = film * pass_spp if accumulated is None else accumulated + film * pass_spp

@@ -33,6 +33,7 @@ __all__ = ["SceneError", "Scene", "RenderSettings", "CameraSpec", "ObjectSpec", 
 MM = 1e-3
 QUANTITIES = ("illuminance", "irradiance")
 INTEGRATORS = ("auto", "path", "ptracer", "direct", "volpath")
+SAMPLERS = ("multijitter", "independent", "stratified", "orthogonal", "ldsampler")
 OBJECT_TYPES = ("plane", "disk", "sphere", "box", "point")
 LIGHT_TYPES = ("uniform", "directional", "point")
 PATTERN_TYPES = ("checker", "slanted_edge", "siemens_star", "grid", "dots", "image")
@@ -141,6 +142,7 @@ class RenderSettings:
     integrator: str = "auto"
     max_depth: int = 3
     quantity: str = "illuminance"
+    sampler: str = "multijitter"
 
 
 @dataclass(frozen=True)
@@ -199,7 +201,7 @@ class Scene:
 # ---------------------------------------------------------------------------------------------- sections
 def _render(table) -> RenderSettings:
     where = "render"
-    _check_keys(table, where, {"spp", "seed", "variant", "integrator", "max_depth", "quantity"})
+    _check_keys(table, where, {"spp", "seed", "variant", "integrator", "max_depth", "quantity", "sampler"})
     variant = table.get("variant", "auto")
     if not isinstance(variant, str) or not variant:
         raise SceneError(f"render.variant = {_fmt(variant)} is invalid: must be \"auto\" or a Mitsuba variant name")
@@ -212,7 +214,8 @@ def _render(table) -> RenderSettings:
         seed=_number(table, "seed", where, default=0, integer=True, minimum=0, maximum=2**31 - 1),
         variant=variant, integrator=integrator,
         max_depth=_number(table, "max_depth", where, default=3, integer=True, minimum=-1),
-        quantity=_choice(table, "quantity", where, QUANTITIES, default="illuminance"))
+        quantity=_choice(table, "quantity", where, QUANTITIES, default="illuminance"),
+        sampler=_choice(table, "sampler", where, SAMPLERS, default="multijitter"))
 
 
 def _film(table) -> Film:

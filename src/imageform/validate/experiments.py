@@ -118,8 +118,10 @@ def pinhole_spots(s: Settings):
                       as_printed="d_b = d (S_O + S_I)/S_O = d (1 - M)",
                       evidence=f"second-moment diameter of an on-axis source (its own image {a:.4f} mm added "
                                "in quadrature)"))
-    # eq. (3): the chief ray lands at R_I = -R_O S_I / S_O; upright readout shows |M| X
-    u_pred = float(-pinhole.image_radius(x_off * MM, s_o * MM, s_i * MM)) / MM
+    # eq. (3): the chief ray lands at R_I = -R_O S_I / S_O; upright readout shows |M| X. The flux centroid of
+    # the blur spot sits slightly inwards of it (pinhole.off_axis_spot_centroid_shift: 1/r^2 and obliquity)
+    chief = float(-pinhole.image_radius(x_off * MM, s_o * MM, s_i * MM)) / MM
+    u_pred = chief + float(pinhole.off_axis_spot_centroid_shift(d * MM, s_o * MM, s_i * MM, phi)) / MM
     for eq, title in (("eq1", "ray slope r' = -R_O/S_O (chief ray through the pinhole)"),
                       ("eq2", "ray r(z) = -(R_O/S_O) z passes through the pinhole"),
                       ("eq3", "image radius R_I = -R_O S_I/S_O")):
@@ -127,11 +129,15 @@ def pinhole_spots(s: Settings):
                           unit="mm", model_error=0.01 * off.pitch,
                           as_printed={"eq1": "r' = -R_O/S_O", "eq2": "r = -(R_O/S_O) z",
                                       "eq3": "R_I = -(R_O/S_O) S_I"}[eq],
-                          evidence="centroid of an off-axis source 30 deg off axis (upright readout: -R_I)"))
-    rows.append(judge("eq4", "pinhole magnification M = -S_I/S_O", measured=-off.centroid_u.value / x_off,
+                          evidence="centroid of an off-axis source 30 deg off axis (upright readout: -R_I), "
+                                   f"{(u_pred - chief) * 1e3:.3f} um inwards of the chief ray by the irradiance "
+                                   "gradient across the spot (pinhole.off_axis_spot_centroid_shift)"))
+    rows.append(judge("eq4", "pinhole magnification M = -S_I/S_O",
+                      measured=-(off.centroid_u.value - (u_pred - chief)) / x_off,
                       stderr=off.centroid_u.stderr / x_off, predicted=m, unit="", model_error=0.01 * off.pitch / x_off,
                       as_printed="M = R_I/R_O = -S_I/S_O",
-                      evidence="centroid / object radius; the upright readout is the film rotated by 180 deg"))
+                      evidence="(centroid - its computed offset) / object radius; the upright readout is the film "
+                               "rotated by 180 deg"))
     # off-axis blur: a circle on the film, not the printed ellipse
     ratio = off.minor.value / off.major.value
     ratio_se = ratio * math.hypot(off.minor.stderr / off.minor.value, off.major.stderr / off.major.value)

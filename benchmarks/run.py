@@ -219,7 +219,7 @@ def scaling(variant):
     import subprocess  # noqa: PLC0415
 
     rows = []
-    for size, spp in ((128, 64), (256, 64), (512, 64), (256, 16), (256, 256), (2048, 16)):
+    for size, spp in ((128, 64), (256, 64), (512, 64), (256, 16), (256, 256), (2048, 16), (2048, 64)):
         done = subprocess.run([sys.executable, "-c", _SCALING_CHILD, str(HERE.parent / "src"), variant, str(size),
                                str(spp)], capture_output=True, text=True, timeout=900)
         result = json.loads(done.stdout.strip().splitlines()[-1])
@@ -274,8 +274,14 @@ def main(argv=None):
             pass
     sections = set(args.only or ["overhead", "accuracy", "samplers", "scaling", "validation"])
     results = {"machine": machine, "settings": {"size": args.size, "spp": args.spp, "repeats": args.repeats}}
-    overhead = camera_overhead(mi, dr, args.size, args.spp, args.repeats) if "overhead" in sections else []
-    results["camera_overhead"] = overhead
+    previous = Path(args.out) / "results.json"
+    if args.only and previous.is_file():  # a partial run keeps the other sections of the last full one
+        old = json.loads(previous.read_text())
+        if old.get("machine") == machine:
+            results = old | {"machine": machine}
+    if "overhead" in sections:
+        results["camera_overhead"] = camera_overhead(mi, dr, args.size, args.spp, args.repeats)
+    overhead = results.get("camera_overhead", [])
     if "accuracy" in sections:
         results["time_to_accuracy"] = time_to_accuracy(mi, dr, args.repeats)
     if "samplers" in sections:
@@ -322,6 +328,8 @@ def main(argv=None):
                          f"{r['spp_to_0.1_percent']:.3g} | {r['seconds_to_0.1_percent']:.3g} |")
     if "scaling" in results:
         lines += ["", "## Scaling and memory (imageform.render, bounded-memory passes of 4 M samples)", "",
+                  "Each case in its own process; peak RSS includes Python, Mitsuba and the film. At 2048 x 2048 the "
+                  "peak does not grow with spp: memory is set by the film and one pass.", "",
                   "| pixels | spp | passes | s | M samples/s | peak RSS (MB) |", "|---|---|---|---|---|---|"]
         for r in results["scaling"]:
             lines.append(f"| {r['size']}x{r['size']} | {r['spp']} | {r['passes']} | {r['seconds']:.2f} | "

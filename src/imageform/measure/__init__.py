@@ -140,7 +140,9 @@ def encircled_energy_diameter(film, u, v, fraction, mask=None):
     """Diameter (mm) of the circle about the centroid holding ``fraction`` of the flux.
 
     Pixels are split into 4 x 4 sub-pixels (uniform within a pixel) for a smooth
-    cumulative curve.
+    cumulative curve. At 100 % the result is set by the outermost lit pixel: it
+    exceeds the true diameter by up to ``2 * (7/8) sqrt(2)`` pixel pitches (a
+    corner pixel barely touched by the spot).
     """
     if not 0 < fraction <= 1:
         raise ValueError(f"fraction = {fraction!r} is out of range: must be in (0, 1]")
@@ -150,8 +152,9 @@ def encircled_energy_diameter(film, u, v, fraction, mask=None):
     pitch_u, pitch_v = abs(u[1] - u[0]), abs(v[1] - v[0])
     sub = (np.arange(4) + 0.5) / 4 - 0.5
     uu, vv = _grid(u, v)
-    du = (uu[..., None, None] + sub[:, None] * pitch_u).reshape(-1)
-    dv = (vv[..., None, None] + sub[None, :] * pitch_v).reshape(-1)
+    du, dv = np.broadcast_arrays(uu[..., None, None] + sub[:, None] * pitch_u,
+                                 vv[..., None, None] + sub[None, :] * pitch_v)
+    du, dv = du.reshape(-1), dv.reshape(-1)
     w = np.repeat(weights.reshape(-1), 16) / 16
     r = np.hypot(du - cu, dv - cv)
     order = np.argsort(r)

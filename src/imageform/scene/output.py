@@ -8,6 +8,7 @@ import os
 import tempfile
 from pathlib import Path
 
+from ..optics.photometry import luminous_efficacy
 from .predict import opencv_intrinsics, predictions
 from .render import render
 from .schema import Scene
@@ -66,6 +67,9 @@ def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=N
         "timing": {"seconds": image.info["seconds"]},
         "predictions": predictions(scene),
         "opencv": opencv_intrinsics(scene),
+        "photometry": {"white": "CIE illuminant E (equal energy, 360-830 nm)",
+                       "luminous_efficacy_lm_per_W": luminous_efficacy("E"),
+                       "note": "values pass linearly: cd/m^2 in, lux out (or W m^-2 sr^-1 in, W/m^2 out)"},
         "version": meta["imageform:version"],
     }
     image.save(exr)

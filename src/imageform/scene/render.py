@@ -63,11 +63,47 @@ def resolve_integrator(scene: Scene, requested: str | None = None) -> str:
     return "ptracer" if has_points and not has_uniform and not emissive_texture else "path"
 
 
-def pass_plan(pixels: int, spp: int, max_samples: int = MAX_SAMPLES_PER_PASS) -> list[int]:
-    """Samples per pixel of each pass: at most ``max_samples`` samples in a pass."""
+def _multijitter_exact(n: int) -> bool:
+    """Mitsuba's multijitter sampler uses a k x m grid with k = floor(sqrt(n)); other counts are rounded up."""
+    k = math.isqrt(n)
+    return n % k == 0
+
+
+def pass_plan(pixels: int, spp: int, max_samples: int = MAX_SAMPLES_PER_PASS, sampler: str = "independent") -> list[int]:
+    """Samples per pixel of each pass: at most ``max_samples`` samples in a pass.
+
+    For ``multijitter`` every pass count is one the sampler takes exactly (``n`` divisible by
+    ``floor(sqrt(n))``), chosen greedily, so that the rendered spp is exactly the requested one
+    (Mitsuba would otherwise round a pass up, silently).
+    """
     per_pass = max(1, max_samples // max(1, pixels))
-    full, rest = divmod(spp, per_pass)
-    return [per_pass] * full + ([rest] if rest else [])
+    if sampler != "multijitter":
+        full, rest = divmod(spp, per_pass)
+        return [per_pass] * full + ([rest] if rest else [])
+    plan, left = [], spp
+    while left:
+        n = min(left, per_pass)
+        while not _multijitter_exact(n):
+            n -= 1
+        plan.append(n)
+        left -= n
+    return plan
+
+
+def _check_sampler_count(sampler: str, spp: int, pixels: int) -> None:
+    """Samplers that round spp (squares, prime squares, powers of two) get an spp they take exactly, in one pass."""
+    rules = {"stratified": (lambda n: math.isqrt(n) ** 2 == n, "a perfect square"),
+             "orthogonal": (lambda n: math.isqrt(n) ** 2 == n and all(math.isqrt(n) % p for p in
+                                                                       range(2, math.isqrt(math.isqrt(n)) + 1))
+                            and math.isqrt(n) > 1, "the square of a prime"),
+             "ldsampler": (lambda n: n & (n - 1) == 0, "a power of two")}
+    ok, text = rules[sampler]
+    if not ok(spp):
+        raise ValueError(f"spp = {spp!r} is invalid for render.sampler = {sampler!r}: must be {text} "
+                         "(Mitsuba would round it)")
+    if spp * pixels > MAX_SAMPLES_PER_PASS:
+        raise ValueError(f"spp = {spp!r} is out of range for render.sampler = {sampler!r}: at most "
+                         f"{MAX_SAMPLES_PER_PASS // pixels} on this film (one pass); use multijitter or independent")
 
 
 def _pass_seed(seed: int, index: int) -> int:
@@ -130,21 +166,27 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     model = camera.model
     w, h = model.film.pixels
     pixel_format = "luminance" if channel_kind(chosen) == "mono" else "rgb"
-    passes = pass_plan(w * h, spp)
+    sampler = scene.render.sampler
+    if sampler in ("stratified", "orthogonal", "ldsampler"):
+        _check_sampler_count(sampler, spp, w * h)
+    passes = pass_plan(w * h, spp, sampler=sampler)
     show = sys.stderr.isatty() if progress is None else progress
     bar = _Progress(len(passes), show)
     entries = scene_entries(mi, scene)
     start = time.perf_counter()
+    # one scene for all passes (loading one per pass would keep every pass's film alive); each pass
+    # overrides the seed and spp
+    mi_scene = mi.load_dict({
+        "type": "scene", "integrator": {"type": integrator_name, "max_depth": scene.render.max_depth},
+        "sensor": sensor_dict(model, camera.position, camera.look_at, camera.up, spp=passes[0], seed=seed,
+                              sampler=scene.render.sampler, pixel_format=pixel_format),
+        **entries})
     accumulated = None
     for index, pass_spp in enumerate(passes):
         pass_seed = _pass_seed(seed, index)
-        mi_scene = mi.load_dict({
-            "type": "scene", "integrator": {"type": integrator_name, "max_depth": scene.render.max_depth},
-            "sensor": sensor_dict(model, camera.position, camera.look_at, camera.up, spp=pass_spp, seed=pass_seed,
-                                  sampler=scene.render.sampler, pixel_format=pixel_format),
-            **entries})
         film = np.array(mi.render(mi_scene, seed=pass_seed, spp=pass_spp), dtype=np.float64)
         accumulated = film * pass_spp if accumulated is None else accumulated + film * pass_spp
+        del film
         bar.step()
     seconds = time.perf_counter() - start
     film = accumulated / spp

@@ -65,6 +65,12 @@ def _exact_film_average(luminance, aperture, image_distance, u, v, sub=4):
     return float(np.mean(illuminance.film_illuminance_exact(luminance, aperture, image_distance, r)))
 
 
+def _float32_film(value, spp):
+    """Systematic rounding of Mitsuba's float32 film sums: ``spp`` near-equal values per pixel can
+    accumulate up to ``spp * 2^-24 / 2`` relative error in the same direction (stated model error)."""
+    return abs(value) * spp * 2.0**-24 / 2
+
+
 def _spot_model_error(pitch):
     """Second moments of a spot sampled at pixel centres, after removing pitch^2/12 (stated: 5 % of a pixel)."""
     return 0.05 * pitch
@@ -219,7 +225,8 @@ def pinhole_illuminance(s: Settings):
         if label == "eq7":
             rows.append(judge("eq7", f"pinhole on-axis illuminance pi d^2 L / (4 S_I^2), d = {d:g} mm",
                               measured=value.value, stderr=value.stderr, predicted=exact, unit="lux",
-                              printed_value=paraxial, approximation=True, model_error=0.0,
+                              printed_value=paraxial, approximation=True,
+                              model_error=_float32_film(exact, 256 * s.spp_scale),
                               as_printed="E_I = pi d^2 L_O / (4 S_I^2)",
                               correct="E_I = pi L sin^2(alpha) (view factor of the hole)",
                               evidence=f"uniform wall, central 0.2 x 0.2 mm of the film; (d/2S_I)^2 = "
@@ -230,7 +237,8 @@ def pinhole_illuminance(s: Settings):
                              ("eq6c", "Omega_P = pi d^2 / (4 S_O^2)")):
                 rows.append(judge(eq, f"pinhole flux bookkeeping {text.split(' =')[0]} (through eq. 7)",
                                   measured=value.value, stderr=value.stderr, predicted=paraxial, unit="lux",
-                                  model_error=abs(exact - paraxial) * 1.01, as_printed=text,
+                                  model_error=abs(exact - paraxial) * 1.01 + _float32_film(exact, 256 * s.spp_scale),
+                                  as_printed=text,
                                   evidence=f"E_I = L A_O Omega_P / A_I with d = {d:g} mm (paraxial error "
                                            f"{abs(exact / paraxial - 1):.1e}, in the bound)"))
     return rows
@@ -475,12 +483,12 @@ def lens_illuminance(s: Settings):
         values[f_no] = (value, exact)
         rows.append(judge(f"eq27_f{f_no:g}", f"lens on-axis illuminance pi D^2 L / (4 S_I^2) at f/{f_no:g}",
                           measured=value.value, stderr=value.stderr, predicted=exact, unit="lux",
-                          printed_value=paraxial, approximation=True,
+                          printed_value=paraxial, approximation=True, model_error=_float32_film(exact, 512 * s.spp_scale),
                           as_printed="E_I = pi D^2 L_O / (4 S_I^2)", correct="E_I = pi L sin^2(alpha)",
                           evidence="uniform wall in focus at 1 m; centre 0.2 x 0.2 mm of the film"))
         rows.append(judge(f"eq28_f{f_no:g}", f"lens illuminance pi N^2 L / (4 (1-M)^2) at f/{f_no:g} (N = D/f)",
                           measured=value.value, stderr=value.stderr, predicted=exact, unit="lux",
-                          printed_value=eq28, approximation=True,
+                          printed_value=eq28, approximation=True, model_error=_float32_film(exact, 512 * s.spp_scale),
                           as_printed="E_I = pi N^2 L_O / (4 (1 - M)^2), N = D/f",
                           evidence="same render as eq27; equal to eq. (27) through S_I = f(1 - M)"))
     FIGURE_DATA["illuminance_f_number"] = {
@@ -491,7 +499,7 @@ def lens_illuminance(s: Settings):
     ratio = v1.value / v8.value
     ratio_se = ratio * math.hypot(v1.stderr / v1.value, v8.stderr / v8.value)
     rows.append(judge("eq16", "F number N = D/f: illuminance scales as N^2 (f/1.4 over f/8)", measured=ratio,
-                      stderr=ratio_se, predicted=e1 / e8, unit="",
+                      stderr=ratio_se, predicted=e1 / e8, unit="", model_error=2 * _float32_film(e1 / e8, 512 * s.spp_scale),
                       printed_value=(thin_lens.notes_f_number(1.4) / thin_lens.notes_f_number(8.0)) ** 2,
                       approximation=True, as_printed="N = D/f (the inverse of the standard f-number f/D)",
                       evidence="ratio of on-axis illuminances; (N_1.4/N_8)^2 = (8/1.4)^2 holds to the paraxial "
@@ -505,7 +513,8 @@ def lens_illuminance(s: Settings):
     rows.append(judge("example5", "Example 5: pinhole illuminance 1.04e-7 L_O (d = 20 um, S_I = 55 mm)",
                       measured=pin.value / 1e6, stderr=pin.stderr / 1e6,
                       predicted=pin_exact, unit="lux per cd/m^2",
-                      printed_value=1.04e-7, printed_rounding=0.005e-7, model_error=0.0,
+                      printed_value=1.04e-7, printed_rounding=0.005e-7,
+                      model_error=_float32_film(pin_exact, 64 * s.spp_scale),
                       as_printed="E_pinhole = pi d^2 L_O / (4 M^2 S_O^2) = 1.04e-7 L_O",
                       evidence="uniform wall of 1e6 cd/m^2; the lens half (0.083 L_O) is checked by eq27_f2.8 "
                                "(errata E13: the printed D = 19.7 mm is 17.9 mm)"))
@@ -517,7 +526,7 @@ def lens_illuminance(s: Settings):
     exact6 = _exact_film_average(500 / math.pi, 50 / 2.8 * MM, 0.05, u, v)
     rows.append(judge("example6", "Example 6: 50 % reflector in 1000 lux at f/2.8, M = 0: 15.9 lux",
                       measured=e6.value, stderr=e6.stderr, predicted=exact6, unit="lux", printed_value=15.9,
-                      approximation=True, printed_rounding=0.05, as_printed="E_sensor = pi L_O N^2 / 4 = 15.9 lux (with 'luminance' 500 lux)",
+                      approximation=True, printed_rounding=0.05, model_error=_float32_film(exact6, 512 * s.spp_scale), as_printed="E_sensor = pi L_O N^2 / 4 = 15.9 lux (with 'luminance' 500 lux)",
                       correct="L_O = rho E / pi = 159.2 cd/m^2 (the 500 lm/m^2 is the exitance, errata E14); "
                               "exactly pi L sin^2(alpha) = 15.45 lux",
                       evidence="diffuse plane of reflectance 0.5 under a uniform 1000 lux surround"))

@@ -19,12 +19,12 @@ and for lenses ``aperture`` (f-number, float) and ``focus`` (m, float).
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from ._atomic import atomic_path
 
 __all__ = ["Image", "read_exr", "write_exr"]
 
@@ -105,17 +105,9 @@ def write_exr(path, data, channels, metadata=None) -> Path:
         if not isinstance(value, (str, int, float, np.integer, np.floating)):
             raise ValueError(f"metadata[{key!r}] = {value!r} is invalid: header values must be str, int or float")
         header[key] = value.item() if isinstance(value, (np.integer, np.floating)) else value
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial.exr", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path, suffix=".partial.exr") as tmp:
         exr = OpenEXR.File(header, {name: np.ascontiguousarray(p) for name, p in zip(channels, planes)})
         exr.write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 

@@ -105,3 +105,16 @@ class TestAxisVariances:
     def test_disk(self):
         var_u, var_v = measure.axis_variances(disk(0.8), U, V)
         assert var_u == pytest.approx(0.8**2 / 16, rel=5e-3) and var_v == pytest.approx(0.8**2 / 16, rel=5e-3)
+
+
+class TestEdgeBlurDiameter:
+    def test_synthetic_slanted_edge(self):
+        uu, vv = np.meshgrid(U, V)
+        angle = math.radians(5)
+        x = uu * math.cos(angle) - vv * math.sin(angle)
+        film = measure.disk_edge_spread(x, 0.0, 0.3, 10.0, 100.0)
+        assert measure.edge_blur_diameter(film, U, V, angle) == pytest.approx(0.6, rel=5e-3)
+
+    def test_spread_limits(self):
+        assert measure.disk_edge_spread(-1.0, 0.0, 0.5, 1.0, 3.0) == 1.0
+        assert measure.disk_edge_spread(0.0, 0.0, 0.5, 1.0, 3.0) == pytest.approx(2.0)

@@ -10,7 +10,7 @@ import pytest
 
 from imageform.validate.report import validate
 
-EXPECTED_ERRATA = {"offaxis_blur_shape", "eq9", "eq14", "eq17", "eq18b", "eq19a_near", "eq19a_far", "eq21", "eq22b",
+EXPECTED_ERRATA = {"offaxis_blur_shape", "eq9", "eq14", "eq17", "eq17_edge", "eq18b", "eq19a_near", "eq19a_far", "eq21", "eq22b",
                    "eq23c", "eq25e", "eq26a", "eq26b", "eq26c", "eq29a", "eq30a"}
 EXPECTED_APPROXIMATIONS = {"eq7", "eq18a_near", "eq18a_far", "eq27_f2.8", "eq28_f2.8", "example3", "example6",
                            "falloff_wide_aperture"}

@@ -230,17 +230,19 @@ def _make_sensor_class(mi, kind: str):
         def _camera_from_world(self):
             return self._world_from_camera.inverse()
 
+        def _aperture_point(self, radius, sample):
+            """A point uniform by area on an element's disk, and the disk's area (1 for the ideal pinhole,
+            whose pixels hold irradiance per unit hole area)."""
+            if self._ideal:
+                return mi.Point2f(0.0, 0.0), 1.0
+            return radius * mi.warp.square_to_uniform_disk_concentric(sample), math.pi * radius**2
+
         # ---------------------------------------------------------------- camera tracing
         def sample_ray(self, time, sample1, sample2, sample3, active=True):
             wavelengths, wav_weight = self.sample_wavelengths(dr.zeros(mi.SurfaceInteraction3f), sample1, active)
             x = self._film_point(sample2)
-            z_f, z_b, power, radius = self._elements[-1]
-            if self._ideal:
-                r = mi.Point2f(0.0, 0.0)
-                area = 1.0
-            else:
-                r = radius * mi.warp.square_to_uniform_disk_concentric(sample3)
-                area = math.pi * radius**2
+            _, z_b, _, radius = self._elements[-1]
+            r, area = self._aperture_point(radius, sample3)
             # film-side segment x -> y (y on the last element's back plane)
             seg = mi.Vector3f(r.x - x.x, r.y - x.y, z_b - x.z)
             dist2 = dr.squared_norm(seg)
@@ -278,12 +280,7 @@ def _make_sensor_class(mi, kind: str):
             Returns ``(y0, uv, weight, pdf_solid_angle, valid)``.
             """
             z0, _, _, radius0 = self._elements[0]
-            if self._ideal:
-                r = mi.Point2f(0.0, 0.0)
-                area = 1.0
-            else:
-                r = radius0 * mi.warp.square_to_uniform_disk_concentric(sample)
-                area = math.pi * radius0**2
+            r, area = self._aperture_point(radius0, sample)
             y0 = mi.Point3f(r.x, r.y, z0)
             seg = p_cam - y0
             dist2 = dr.squared_norm(seg)

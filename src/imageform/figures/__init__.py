@@ -1,0 +1,28 @@
+"""
+imageform.figures: the notes' ray diagrams and the measured-against-predicted plots
+===================================================================================
+
+- :mod:`~imageform.figures.raydiagrams`: Figures 3, 4, 7, 9-13, 15, 19 drawn from the model;
+- :mod:`~imageform.figures.measured`: validation series against :mod:`imageform.optics` curves.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["save_figure"]
+
+
+def save_figure(fig, folder, name) -> list[str]:
+    """Write ``fig`` as PNG and PDF into ``folder`` and close it; returns the paths."""
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext in ("png", "pdf"):
+        path = folder / f"{name}.{ext}"
+        fig.savefig(path, dpi=130, bbox_inches="tight")
+        paths.append(str(path))
+    plt.close(fig)
+    return paths

@@ -15,23 +15,15 @@ from pathlib import Path
 import numpy as np
 
 from ..optics import compound, depth_of_field, illuminance, pinhole, thin_lens
+from . import save_figure
 
 __all__ = ["PLOTS", "draw_all"]
 
 MM = 1e-3
 
 
-def _save(fig, folder: Path, name: str) -> list[str]:
-    folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for ext in ("png", "pdf"):
-        path = folder / f"{name}.{ext}"
-        fig.savefig(path, dpi=130, bbox_inches="tight")
-        paths.append(str(path))
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
-    plt.close(fig)
-    return paths
+def _save(fig, folder, name: str) -> list[str]:
+    return save_figure(fig, folder, name)
 
 
 def falloff(data, folder):

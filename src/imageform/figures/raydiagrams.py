@@ -11,11 +11,11 @@ object space on the left (z < 0). Lengths in mm.
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 
 from ..optics import compound, depth_of_field, pinhole, thin_lens, tilted_planes
+from . import save_figure
 
 __all__ = ["DIAGRAMS", "draw_all"]
 
@@ -229,18 +229,4 @@ def draw_all(folder) -> dict[str, list[str]]:
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    out = {}
-    for name, draw in DIAGRAMS.items():
-        fig = draw()
-        paths = []
-        for ext in ("png", "pdf"):
-            path = folder / f"{name}.{ext}"
-            fig.savefig(path, dpi=130, bbox_inches="tight")
-            paths.append(str(path))
-        plt.close(fig)
-        out[name] = paths
-    return out
+    return {name: save_figure(draw(), folder, name) for name, draw in DIAGRAMS.items()}

@@ -20,6 +20,9 @@ Blur-spot size definitions and which formula each matches:
 - ``encircled_energy_diameter(f)``: the diameter of the centred circle holding a
   fraction ``f`` of the flux; for a uniform disk of diameter ``D`` it is
   ``D sqrt(f)`` (50 % -> 0.707 D, 84 % -> 0.917 D, 100 % -> D).
+- ``edge_blur_diameter``: the blur-disk diameter fitted to the edge spread
+  function of a (slanted) straight edge: the geometric ``C`` of eq. (17) for a
+  uniformly lit blur disk, measured on an extended object instead of a point.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["Measurement", "combine_batches", "region_mask", "region_mean", "centroid", "second_moment_diameter",
-           "axis_variances",
+           "axis_variances", "disk_edge_spread", "edge_blur_diameter",
            "spot_ellipse", "encircled_energy_diameter", "radial_profile", "falloff_exponent", "window_mask"]
 
 
@@ -85,40 +88,12 @@ def centroid(film, u, v, mask=None):
     return float((weights * uu).sum() / total), float((weights * vv).sum() / total)
 
 
-def second_moment_diameter(film, u, v, mask=None, background=0.0):
-    """``sqrt(8 <r^2>)`` about the centroid (mm): the equivalent uniform-disk diameter.
+def _central_moments(film, u, v, mask=None):
+    """``(<du^2>, <dv^2>, <du dv>)`` about the centroid (mm^2), the box pixel's pitch^2/12 removed per axis.
 
-    ``background`` (same unit as the film) is subtracted first. Pixelisation adds
-    ``pitch^2 / 12`` per axis to ``<x^2>``; that is removed here (box pixels).
+    Box pixels hold the film averaged over their area, which adds ``pitch^2 / 12`` to each axis's
+    second moment; removing it is exact on average over sub-pixel positions.
     """
-    film = np.asarray(film, float) - background
-    weights = film if mask is None else np.where(mask, film, 0.0)
-    cu, cv = centroid(weights, u, v)
-    uu, vv = _grid(u, v)
-    total = weights.sum()
-    pitch_u = abs(u[1] - u[0]) if len(u) > 1 else 0.0
-    pitch_v = abs(v[1] - v[0]) if len(v) > 1 else 0.0
-    r2 = (weights * ((uu - cu) ** 2 + (vv - cv) ** 2)).sum() / total - (pitch_u**2 + pitch_v**2) / 12
-    return float(np.sqrt(8 * max(r2, 0.0)))
-
-
-def axis_variances(film, u, v, mask=None):
-    """Flux-weighted variances ``(<(u - u0)^2>, <(v - v0)^2>)`` (mm^2) about the centroid, pixel box removed."""
-    film = np.asarray(film, float)
-    weights = film if mask is None else np.where(mask, film, 0.0)
-    cu, cv = centroid(weights, u, v)
-    uu, vv = _grid(u, v)
-    total = weights.sum()
-    pitch_u = abs(u[1] - u[0]) if len(u) > 1 else 0.0
-    pitch_v = abs(v[1] - v[0]) if len(v) > 1 else 0.0
-    var_u = (weights * (uu - cu) ** 2).sum() / total - pitch_u**2 / 12
-    var_v = (weights * (vv - cv) ** 2).sum() / total - pitch_v**2 / 12
-    return float(var_u), float(var_v)
-
-
-def spot_ellipse(film, u, v, mask=None):
-    """Full axes (major, minor) of the uniform ellipse with the same second moments (mm), and the
-    major axis's angle from +u (rad)."""
     film = np.asarray(film, float)
     weights = film if mask is None else np.where(mask, film, 0.0)
     cu, cv = centroid(weights, u, v)
@@ -129,11 +104,71 @@ def spot_ellipse(film, u, v, mask=None):
     cuu = (weights * (uu - cu) ** 2).sum() / total - pitch_u**2 / 12
     cvv = (weights * (vv - cv) ** 2).sum() / total - pitch_v**2 / 12
     cuv = (weights * (uu - cu) * (vv - cv)).sum() / total
+    return float(cuu), float(cvv), float(cuv)
+
+
+def second_moment_diameter(film, u, v, mask=None, background=0.0):
+    """``sqrt(8 <r^2>)`` about the centroid (mm): the equivalent uniform-disk diameter.
+
+    ``background`` (same unit as the film) is subtracted first; the pixel box is removed
+    (:func:`_central_moments`).
+    """
+    cuu, cvv, _ = _central_moments(np.asarray(film, float) - background, u, v, mask)
+    return float(np.sqrt(8 * max(cuu + cvv, 0.0)))
+
+
+def axis_variances(film, u, v, mask=None):
+    """Flux-weighted variances ``(<(u - u0)^2>, <(v - v0)^2>)`` (mm^2) about the centroid, pixel box removed."""
+    cuu, cvv, _ = _central_moments(film, u, v, mask)
+    return cuu, cvv
+
+
+def spot_ellipse(film, u, v, mask=None):
+    """Full axes (major, minor) of the uniform ellipse with the same second moments (mm), and the
+    major axis's angle from +u (rad)."""
+    cuu, cvv, cuv = _central_moments(film, u, v, mask)
     evals, evecs = np.linalg.eigh(np.array([[cuu, cuv], [cuv, cvv]]))
     # a uniform ellipse of semi-axis a has <x^2> = a^2 / 4 along it: full axis = 4 sqrt(eigenvalue)
     major, minor = 4 * np.sqrt(max(evals[1], 0.0)), 4 * np.sqrt(max(evals[0], 0.0))
     angle = float(np.arctan2(evecs[1, 1], evecs[0, 1]))
     return float(major), float(minor), angle
+
+
+def disk_edge_spread(x, edge, radius, low, high):
+    """Edge spread of a uniform blur disk: ``low + (high - low) G((x - edge) / radius)``.
+
+    ``G(t) = 1/2 + (t sqrt(1 - t^2) + asin(t)) / pi`` for ``|t| <= 1`` (the fraction
+    of a unit disk on the bright side of a line at signed distance ``t``), 0 and
+    1 beyond.
+    """
+    t = np.clip((np.asarray(x, float) - edge) / radius, -1.0, 1.0)
+    return low + (high - low) * (0.5 + (t * np.sqrt(1 - t * t) + np.arcsin(t)) / np.pi)
+
+
+def edge_blur_diameter(film, u, v, angle, centre=(0.0, 0.0)):
+    """Blur-disk diameter (mm) fitted to the image of a straight edge.
+
+    The edge runs through ``centre`` (mm) with its bright side towards the
+    normal ``(cos(angle), -sin(angle))`` (``angle`` in rad from the vertical:
+    the ``slanted_edge`` pattern's convention, upright readout). Pixels are
+    projected onto the normal (a slanted edge oversamples the profile) and
+    :func:`disk_edge_spread` is fitted by least squares; the pixel box adds
+    ``pitch^2/12`` to the profile's variance, removed from the fitted disk's
+    (``R^2/4``).
+    """
+    from scipy.optimize import curve_fit  # noqa: PLC0415
+
+    film = np.asarray(film, float)
+    uu, vv = _grid(u, v)
+    x = (uu - centre[0]) * np.cos(angle) - (vv - centre[1]) * np.sin(angle)
+    x, y = x.ravel(), film.ravel()
+    low, high = np.percentile(y, 2), np.percentile(y, 98)
+    guess = (0.0, max(np.ptp(x) / 8, 1e-6), low, high)
+    (edge, radius, low, high), _ = curve_fit(disk_edge_spread, x, y, p0=guess, maxfev=20000)
+    pitch = abs(u[1] - u[0])
+    box = pitch**2 * (np.cos(angle) ** 2 + np.sin(angle) ** 2) / 12
+    radius = np.sqrt(max(radius**2 - 4 * box, 0.0))
+    return float(2 * abs(radius))
 
 
 def encircled_energy_diameter(film, u, v, fraction, mask=None):

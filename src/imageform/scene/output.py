@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
+from .._atomic import atomic_path
 from ..optics.photometry import luminous_efficacy
 from .predict import opencv_intrinsics, predictions
 from .render import render
@@ -33,19 +32,11 @@ def _clean(value):
 
 
 def write_json_atomic(path, data) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as handle:
+    with atomic_path(path) as tmp:
+        with open(tmp, "w") as handle:
             json.dump(_clean(data), handle, indent=2)
             handle.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return Path(path)
 
 
 def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=None, progress=None):

@@ -460,6 +460,37 @@ def lens_defocus(s: Settings):
     return rows
 
 
+def lens_edge_blur(s: Settings):
+    """Eq. (17) by a second method: the blur fitted to a defocused slanted edge (an extended object)."""
+    from .. import measure  # noqa: PLC0415
+
+    f, f_no, focus, depth = 50.0, 2.8, 550.0, 400.0
+    d = f / f_no
+    s_i = float(thin_lens.image_distance(f * MM, focus * MM)) / MM
+    point_image = float(thin_lens.image_distance(f * MM, depth * MM)) / MM
+    c = float(depth_of_field.blur_circle_diameter(d * MM, s_i * MM, point_image * MM)) / MM
+    c_rms = float(depth_of_field.blur_spot_rms_diameter(d * MM, s_i * MM, point_image * MM)) / MM
+    angle = 5.0
+    scene = {"render": {"integrator": "path"},
+             "camera": {"type": "thin_lens", "focal_length": f, "f_number": f_no, "focus_distance": focus,
+                        "film": {"width": 2.0, "height": 2.0, "pixels": [160, 160]}},
+             "objects": [{"type": "plane", "center": [0, 0, depth], "size": [60, 60],
+                          "pattern": {"type": "slanted_edge", "angle": angle, "low": 10, "high": 100},
+                          "emissive": True}]}
+    films, u, v, _ = render_batches(s, scene, 64, "path", salt=200)
+    values = [measure.edge_blur_diameter(film, u, v, math.radians(angle)) for film in films]
+    m = measure.combine_batches(values)
+    pitch = abs(u[1] - u[0])
+    return [judge("eq17_edge", "defocus blur C from a slanted edge at 400 mm (lens focused at 550 mm)",
+                  measured=m.value, stderr=m.stderr, predicted=c, unit="mm",
+                  model_error=abs(c - c_rms) + 0.05 * pitch, printed_value=-c,
+                  as_printed="S_I = S_I'(1 +- C/D), + for the object too close",
+                  correct="S_I = S_I'(1 -+ C/D) (errata E5)",
+                  evidence="blur-disk diameter fitted to the edge spread function of a 5 deg slanted edge (exact "
+                           "geometry) - a second method beside the point source of eq17; model error: the cos^4 "
+                           f"weighting of the blur (C - C_rms = {(c - c_rms) * 1e3:.2f} um) and 5 % of a pixel")]
+
+
 def lens_illuminance(s: Settings):
     """Eqs. (16), (27), (28), Examples 5-6: on-axis film illuminance through a thin lens."""
     from .. import measure  # noqa: PLC0415
@@ -949,7 +980,7 @@ def lateral_shift(s: Settings):
 
 
 EXPERIMENTS = [pinhole_spots, pinhole_blur_slow, pinhole_illuminance, pinhole_falloff, lens_focal_plane,
-               lens_magnification, lens_defocus, lens_illuminance, lens_falloff, skew_rays, imaging_3d_map,
+               lens_magnification, lens_defocus, lens_edge_blur, lens_illuminance, lens_falloff, skew_rays, imaging_3d_map,
                scheimpflug, compound_lens, lateral_shift]
 
 

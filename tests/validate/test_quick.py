@@ -78,3 +78,14 @@ def test_report_files(report):
                  "figure12", "figure13", "figure15", "figure19"):
         assert name in figures, name
         assert (folder / "figures" / f"{name}.pdf").is_file()
+
+
+def test_figures_command(report, tmp_path):
+    from imageform.cli import main
+
+    _, folder = report
+    out = tmp_path / "figures"
+    assert main(["figures", "--output", str(out), "--data", str(folder / "figure_data.json")]) == 0
+    names = {p.stem for p in out.glob("*.png")}
+    assert {"falloff", "depth_of_field", "figure19", "scheimpflug_sharpness"} <= names
+    assert len(list(out.glob("*.pdf"))) == len(names)

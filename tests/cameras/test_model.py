@@ -113,3 +113,19 @@ class TestCameraModel:
         assert model.ideal
         with pytest.raises(ValueError, match="ideal pinhole"):
             model.on_axis_illuminance(1.0)
+
+
+class TestPluginValidation:
+    """Bad parameters given straight to the Mitsuba plugin fail with the parameter's name."""
+
+    def test_negative_diameter(self, mi):
+        with pytest.raises(Exception, match=r"aperture_diameter = -1.0 is out of range"):
+            mi.load_dict({"type": "imageform_pinhole", "aperture_diameter": -1.0, "image_distance": 0.05,
+                          "film_width": 0.01, "film_height": 0.01,
+                          "film": {"type": "hdrfilm", "width": 4, "height": 4, "pixel_format": "luminance"}})
+
+    def test_missing_parameter(self, mi):
+        with pytest.raises(Exception, match=r"required parameter 'focal_length' is missing"):
+            mi.load_dict({"type": "imageform_thin_lens", "aperture_diameter": 0.01, "image_distance": 0.05,
+                          "film_width": 0.01, "film_height": 0.01,
+                          "film": {"type": "hdrfilm", "width": 4, "height": 4, "pixel_format": "luminance"}})

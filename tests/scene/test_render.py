@@ -131,3 +131,47 @@ class TestPhotometry:
         sin2 = illuminance.disk_view_factor(model.aperture_diameter / 2, model.image_distance)
         measured_luminance = image.data[28:36, 28:36].mean() / (math.pi * sin2)
         assert measured_luminance == pytest.approx(500 / math.pi, rel=0.02)
+
+
+class TestEveryPattern:
+    """Each pattern renders with its low and high levels where its geometry puts them (M = -1/3)."""
+
+    def render(self, pattern, size=(30.0, 30.0)):
+        scene = imf.load_scene({
+            "render": {"integrator": "path"},
+            "camera": {"type": "thin_lens", "focal_length": 25, "f_number": 8, "focus_distance": 100,
+                       "film": {"width": 8, "height": 8, "pixels": [128, 128]}},
+            "objects": [{"type": "plane", "center": [0, 0, 100], "size": list(size), "pattern": pattern,
+                         "emissive": True}]})
+        image = imf.render(scene, spp=16, seed=2)
+        return image.data, np.meshgrid(image.u, image.v)
+
+    def test_slanted_edge(self, mono_variant):
+        film, (uu, vv) = self.render({"type": "slanted_edge", "angle": 10, "low": 10, "high": 100})
+        x = uu * math.cos(math.radians(10)) - vv * math.sin(math.radians(10))
+        assert film[x > 0.3].mean() > 8 * film[x < -0.3].mean()
+
+    def test_siemens_star(self, mono_variant):
+        film, (uu, vv) = self.render({"type": "siemens_star", "spokes": 8, "low": 10, "high": 100})
+        theta = np.arctan2(vv, uu)
+        r = np.hypot(uu, vv)
+        first = (theta > 0.05) & (theta < np.pi / 8 - 0.05) & (r > 1) & (r < 3.5)   # spoke 0: high
+        second = (theta > np.pi / 8 + 0.05) & (theta < np.pi / 4 - 0.05) & (r > 1) & (r < 3.5)
+        assert film[first].mean() > 5 * film[second].mean()
+
+    def test_grid_and_dots(self, mono_variant):
+        film, (uu, vv) = self.render({"type": "grid", "period": 6, "line_width": 1.5, "low": 10, "high": 100})
+        assert film[(np.abs(uu) < 0.15) & (np.abs(vv - 1.0) < 0.2)].mean() > 5 * film[
+            (np.abs(uu - 1.0) < 0.2) & (np.abs(vv - 1.0) < 0.2)].mean()
+        film, (uu, vv) = self.render({"type": "dots", "period": 6, "dot_radius": 1.5, "low": 10, "high": 100})
+        assert film[np.hypot(uu, vv) < 0.3].mean() > 5 * film[np.hypot(uu - 1.0, vv - 1.0) < 0.2].mean()
+
+    def test_image(self, mono_variant, tmp_path):
+        import matplotlib.image
+
+        pixels = np.zeros((16, 16))
+        pixels[:8, :] = 1.0  # top half white
+        path = tmp_path / "half.png"
+        matplotlib.image.imsave(path, pixels, cmap="gray", vmin=0, vmax=1)
+        film, (uu, vv) = self.render({"type": "image", "path": str(path), "low": 10, "high": 100})
+        assert film[vv > 1].mean() > 5 * film[vv < -1].mean()

@@ -39,6 +39,48 @@ def write_json_atomic(path, data) -> Path:
     return Path(path)
 
 
+def resolved_scene(scene: Scene) -> dict:
+    """The scene after validation and defaults, in the file's units (mm, degrees)."""
+    from dataclasses import asdict  # noqa: PLC0415
+
+    def mm(value):
+        return None if value is None else [x / MM for x in value] if isinstance(value, tuple) else value / MM
+
+    objects = []
+    for spec in scene.objects:
+        entry = {k: v for k, v in asdict(spec).items() if v is not None}
+        if spec.type in ("sphere", "point"):
+            entry.pop("normal", None)
+        if spec.type in ("sphere", "point", "disk"):
+            entry.pop("up", None)
+        if spec.pattern is None:
+            entry.pop("emissive", None)
+        entry["center"] = mm(spec.center)
+        if spec.size is not None:
+            entry["size"] = mm(spec.size)
+        if spec.radius is not None:
+            entry["radius"] = mm(spec.radius)
+        if spec.pattern is not None:
+            pattern = dict(spec.pattern)
+            for key in ("period", "line_width", "dot_radius"):
+                if key in pattern:
+                    pattern[key] = pattern[key] / MM
+            if "angle" in pattern:
+                pattern["angle"] = math.degrees(pattern["angle"])
+            entry["pattern"] = pattern
+        objects.append(entry)
+    lights = []
+    for spec in scene.lights:
+        entry = {k: v for k, v in asdict(spec).items() if v is not None}
+        if spec.position is not None:
+            entry["position"] = mm(spec.position)
+        lights.append(entry)
+    return {"render": asdict(scene.render), "camera": scene.camera.table, "objects": objects, "lights": lights}
+
+
+MM = 1e-3
+
+
 def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=None, progress=None):
     """Render ``scene`` to ``output`` (default ``renders/<name>.exr``) and its sidecar.
 
@@ -50,7 +92,7 @@ def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=N
     meta = image.metadata
     sidecar = {
         "scene": scene.camera.table | {"name": scene.name},
-        "resolved_scene": scene.raw,
+        "resolved_scene": resolved_scene(scene),
         "render": {"spp": meta["imageform:spp"], "seed": meta["imageform:seed"], "variant": meta["imageform:variant"],
                    "integrator": meta["imageform:integrator"], "passes": image.info["passes"],
                    "quantity": meta["imageform:quantity"], "units": meta["imageform:units"],

@@ -118,3 +118,25 @@ class TestEdgeBlurDiameter:
     def test_spread_limits(self):
         assert measure.disk_edge_spread(-1.0, 0.0, 0.5, 1.0, 3.0) == 1.0
         assert measure.disk_edge_spread(0.0, 0.0, 0.5, 1.0, 3.0) == pytest.approx(2.0)
+
+
+class TestPixelSamplingBound:
+    """The stated bound of the validation's spot checks: after the pitch^2/12 correction, the variance of a
+    box-filtered disk of >= 3.6 pixels is within 0.05 pitch^2 wherever its centre falls."""
+
+    def test_random_positions(self):
+        rng = np.random.default_rng(3)
+        sub = (np.arange(32) + 0.5) / 32 - 0.5
+        for diameter in (3.6, 6.0, 12.0):
+            n = int(diameter) + 6
+            u = np.arange(-n, n + 1).astype(float)
+            v = -u
+            uu = u[None, :, None, None] + sub[None, None, :, None]
+            vv = v[:, None, None, None] + sub[None, None, None, :]
+            for _ in range(10):
+                c = rng.uniform(-0.5, 0.5, 2)
+                inside = ((uu - c[0]) ** 2 + (vv - c[1]) ** 2) <= (diameter / 2) ** 2
+                film = inside.mean(axis=(2, 3))
+                reference = (inside * (uu - c[0]) ** 2).sum() / inside.sum()
+                var_u, _ = measure.axis_variances(film, u, v)
+                assert abs(var_u - reference) <= 0.05

@@ -45,7 +45,8 @@ def test_prose_claims(report):
     ids = set(checks(report))
     for claim in ("offaxis_blur_shape", "pinhole_blur_slow", "lateral_shift_distortion_free",
                   "similar_parallel_planes", "lines_map_to_lines", "tilted_not_similar", "skew_rays_focused",
-                  "compound_thick_equivalent", "scheimpflug", "compound_focal_length"):
+                  "compound_thick_equivalent", "scheimpflug", "compound_focal_length", "thick_lens_positive",
+                  "thick_lens_crossed", "thick_lens_crossed_sharp", "thick_lens_positive_sharp", "eq17_edge"):
         assert claim in ids
 
 

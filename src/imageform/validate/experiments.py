@@ -71,9 +71,19 @@ def _float32_film(value, spp):
     return abs(value) * spp * 2.0**-24 / 2
 
 
-def _spot_model_error(pitch):
-    """Second moments of a spot sampled at pixel centres, after removing pitch^2/12 (stated: 5 % of a pixel)."""
-    return 0.05 * pitch
+def _spot_model_error(pitch, diameter=None):
+    """Stated bound on a second-moment diameter from pixel sampling.
+
+    After removing the box pixel's ``pitch^2/12`` the variance along each axis is still off by up to
+    ``0.05 pitch^2``, depending on where a sharp-edged spot's rim falls within the pixels (synthetic
+    box-filtered disks of 3.6-24 pixels at random sub-pixel positions: at most 0.040 pitch^2);
+    ``D^2 = 8 (var_u + var_v)`` then moves by up to ``0.8 pitch^2``, i.e. ``D`` by ``0.4 pitch^2 / D``.
+    Plus 5 % of a pixel for the centring of the window.
+    """
+    bound = 0.05 * pitch
+    if diameter:
+        bound += 0.4 * pitch**2 / diameter
+    return bound
 
 
 def _falloff_series(label, films, u, v, image_distance_mm, exact):
@@ -117,7 +127,7 @@ def pinhole_spots(s: Settings):
                                     salt=len(spots))
         spots[name] = measure_spot(films, u, v)
     on, off = spots["axis"], spots["off"]
-    model_err = _spot_model_error(on.pitch)
+    model_err = _spot_model_error(on.pitch, on.diameter.value)
     expected = math.hypot(blur, a)
     rows.append(judge("eq5", "pinhole blur circle d_b = d(1-M)", measured=on.diameter.value,
                       stderr=on.diameter.stderr, predicted=expected, unit="mm", model_error=model_err,
@@ -202,7 +212,7 @@ def pinhole_blur_slow(s: Settings):
     FIGURE_DATA["pinhole_blur"] = series | {"pinhole_diameter_mm": d, "image_distance_mm": 50.0}
     return [judge("pinhole_blur_slow", "pinhole blur changes slowly with film distance (d_b slope)",
                   measured=slope, stderr=slope_se, predicted=predicted, unit="mm/mm",
-                  model_error=2 * _spot_model_error(m40.pitch) / 20.0,
+                  model_error=2 * _spot_model_error(m40.pitch, m40.diameter.value) / 20.0,
                   as_printed="the image blur does not change greatly as the image plane is moved",
                   evidence=f"blur at S_I = 40 and 60 mm; slope d/S_O = {d / s_o:.5f}, against {lens_rate:.4f} "
                            "for a lens of the same diameter")]
@@ -299,7 +309,7 @@ def lens_focal_plane(s: Settings):
                      ("eq13", "A_I = A_O, B_I = B_O - A_O / f")):
         rows.append(judge(eq, f"thin-lens ray bending {text}: the bundle converges to a point",
                           measured=spot.diameter.value, stderr=spot.diameter.stderr, predicted=math.hypot(blur, a),
-                          unit="mm", model_error=_spot_model_error(spot.pitch), as_printed=text,
+                          unit="mm", model_error=_spot_model_error(spot.pitch, spot.diameter.value), as_printed=text,
                           evidence="second-moment diameter of the spot of a distant source 10 deg off axis "
                                    f"(defocus of 100 m against infinity: {blur * 1e3:.1f} um; the source's own "
                                    f"oblique image {a * 1e3:.1f} um)"))
@@ -405,7 +415,7 @@ def lens_defocus(s: Settings):
     rows.append(judge("eq17", "defocus blur C of a point at 400 mm (lens focused at 550 mm), rms diameter",
                       measured=c_meas,
                       stderr=sp.diameter.stderr, predicted=expected_c, unit="mm",
-                      model_error=_spot_model_error(sp.pitch), printed_value=printed_c,
+                      model_error=_spot_model_error(sp.pitch, sp.diameter.value), printed_value=printed_c,
                       as_printed="S_I = S_I'(1 +- C/D), + for the object too close",
                       correct="S_I = S_I'(1 -+ C/D), upper sign for the object too close (errata E5)",
                       evidence="second-moment blur (source image removed in quadrature) against the rms diameter "
@@ -418,7 +428,7 @@ def lens_defocus(s: Settings):
         rows.append(judge(f"eq19a_{label}", f"exact depth-of-field {label} limit {exact_pos:.3f} mm: blur C = 20 um "
                           "(rms diameter)", measured=c_meas, stderr=sp.diameter.stderr, predicted=expected_c,
                           unit="mm",
-                          model_error=_spot_model_error(sp.pitch),
+                          model_error=_spot_model_error(sp.pitch, sp.diameter.value),
                           printed_value=float(depth_of_field.depth_of_field_limit_as_printed(
                               f * MM, d * MM, s_o * MM, c_allow * MM, side)) / MM,
                           as_printed="1/S_O' = (1/(S_O M_0)) [1 - (1 - 1/(1 +- C/D))]",
@@ -435,7 +445,7 @@ def lens_defocus(s: Settings):
         exact_delta = abs(exact_pos - s_o)
         rows.append(judge(f"eq18a_{label}", f"first-order depth of field S_O -+ Delta S_O ({label} side)",
                           measured=delta_meas, stderr=delta_se, predicted=exact_delta, unit="mm",
-                          model_error=exact_delta * _spot_model_error(sp_a.pitch) / c_allow + 0.002 * exact_delta,
+                          model_error=exact_delta * _spot_model_error(sp_a.pitch, sp_a.diameter.value) / c_allow + 0.002 * exact_delta,
                           printed_value=delta_approx, approximation=True,
                           as_printed="S_O,min,max = S_O -+ Delta S_O with Delta S_O = Delta S_I / M^2 (corrected 18b)",
                           evidence=f"blur {c_a * 1e3:.2f} um measured at the first-order limit {printed_pos:.3f} mm; "
@@ -443,18 +453,18 @@ def lens_defocus(s: Settings):
         if label == "near":
             rows.append(judge("eq19b", "M_0 = -S_I/S_O, the magnification at perfect focus, in eq. (19a)",
                               measured=c_meas, stderr=sp.diameter.stderr, predicted=expected_c, unit="mm",
-                              model_error=_spot_model_error(sp.pitch), as_printed="M_0 = -S_I / S_O",
+                              model_error=_spot_model_error(sp.pitch, sp.diameter.value), as_printed="M_0 = -S_I / S_O",
                               evidence="the corrected eq. (19a), built with this M_0, puts the 20 um blur where the "
                                        "render has it"))
             rows.append(judge("eq18b", "Delta S_O = -Delta S_I / M as printed (near side half-width)",
                               measured=delta_meas, stderr=delta_se, predicted=exact_delta, unit="mm",
-                              model_error=exact_delta * _spot_model_error(sp_a.pitch) / c_allow + 0.002 * exact_delta,
+                              model_error=exact_delta * _spot_model_error(sp_a.pitch, sp_a.diameter.value) / c_allow + 0.002 * exact_delta,
                               printed_value=half_printed, as_printed="Delta S_O = -Delta S_I / M",
                               correct="Delta S_O = Delta S_I / M^2 = S_O C/(D |M|) (errata E6)",
                               evidence="the printed half-width is |M| = 0.1 times the measured one"))
             rows.append(judge("example3", "Example 3: depth of field 550 +- 6.2 mm (near half-width)",
                               measured=delta_meas, stderr=delta_se, predicted=exact_delta, unit="mm",
-                              model_error=exact_delta * _spot_model_error(sp_a.pitch) / c_allow + 0.002 * exact_delta,
+                              model_error=exact_delta * _spot_model_error(sp_a.pitch, sp_a.diameter.value) / c_allow + 0.002 * exact_delta,
                               printed_value=6.2, approximation=True, as_printed="S_O' = 550 +- 6.2 mm",
                               evidence="exact limits 543.908 and 556.230 mm: the band is not symmetric"))
     return rows
@@ -621,7 +631,7 @@ def skew_rays(s: Settings):
     sp = measure_spot(films, u, v)
     return [judge("skew_rays_focused", "skew rays are focused: off-axis point (15 deg, f/1.4) images to a point",
                   measured=sp.diameter.value, stderr=sp.diameter.stderr, predicted=a, unit="mm",
-                  model_error=_spot_model_error(sp.pitch),
+                  model_error=_spot_model_error(sp.pitch, sp.diameter.value),
                   as_printed="all rays from the object, including skew rays, are focussed at the image point",
                   evidence="second-moment diameter equals the source's own (oblique) image: every ray through "
                            "the f/1.4 aperture meets at the image point")]
@@ -775,9 +785,10 @@ def scheimpflug(s: Settings):
     worst_u = max(spots_u, key=lambda sp: abs(sp["blur"].value))
     blur_t, blur_u = worst_t["blur"].value, worst_u["blur"].value
     blur_se = worst_t["blur"].stderr
-    # box pixels sampled at their centres: the variance of a sharp-edged spot is off by up to ~0.03 pitch^2
-    # depending on where its edges fall within pixels (the pitch^2/12 correction is exact only on average)
-    bound = 0.03 * pitch**2
+    # box pixels sampled at their centres: the variance of a sharp-edged spot is off by up to 0.05 pitch^2
+    # depending on where its edges fall within pixels (the pitch^2/12 correction is exact only on average;
+    # see _spot_model_error)
+    bound = 0.05 * pitch**2
     rows.append(judge("scheimpflug", "Scheimpflug film tilt: the whole tilted floor is sharp (worst excess variance "
                       f"along u; untilted film: {blur_u:.2e} mm^2, a blur of {4 * math.sqrt(abs(blur_u)):.3f} mm)",
                       measured=blur_t, stderr=blur_se, predicted=0.0, unit="mm^2", model_error=bound,
@@ -786,7 +797,7 @@ def scheimpflug(s: Settings):
                       evidence=f"{len(sources)} point sources on the floor of Example 4; film tilted by {tilt:.3f} deg "
                                "(corrected construction, errata E9-E11); excess variance var_u - var_u(source image), "
                                "the chief-ray image of each source disk (disks lying in the floor); a blur circle C "
-                               "adds C^2/16; bound 0.03 pitch^2 (pixel sampling of sharp edges)",
+                               "adds C^2/16; bound 0.05 pitch^2 (pixel sampling of sharp edges)",
                       untilted_excess_variance=blur_u))
     for eq, text, correct in (
             ("eq23c", "rotation R_z(-theta_z) with theta_z = atan(N.y/N.x)",
@@ -934,10 +945,40 @@ def compound_lens(s: Settings):
     delta = system.principal_plane_separation / MM
     rows.append(judge("compound_thick_equivalent", f"compound lens = thick lens with Delta = {delta:.2f} mm: "
                       "object 500 mm before H is sharp S_I behind H'", measured=sp.diameter.value,
-                      stderr=sp.diameter.stderr, predicted=a, unit="mm", model_error=_spot_model_error(sp.pitch),
+                      stderr=sp.diameter.stderr, predicted=a, unit="mm", model_error=_spot_model_error(sp.pitch, sp.diameter.value),
                       as_printed="the compound lens can be considered a single thick lens obeying eqs. (14), (15)",
                       evidence=f"spot diameter with the film {image_distance:.3f} mm behind the last element "
                                "(principal planes from the ray-transfer model)"))
+    return rows
+
+
+def thick_lens(s: Settings):
+    """Thick lens: eqs. (14)-(15) hold between the principal planes, for positive and crossed Delta."""
+    f, f_no, s_o, radius, x = 50.0, 4.0, 500.0, 0.01, 20.0
+    s_i = float(thin_lens.image_distance(f * MM, s_o * MM)) / MM
+    m = float(thin_lens.magnification(f * MM, s_o * MM))
+    rows = []
+    for k, delta in enumerate((12.0, -12.0)):
+        camera = {"type": "thick_lens", "focal_length": f, "f_number": f_no, "principal_plane_separation": delta,
+                  "image_distance": s_i, "film": {"width": 1, "height": 1, "pixels": [1, 1], "readout": "as_formed"}}
+        a = 2 * radius * s_i / s_o
+        films, u, v, _ = spot_films(s, camera, point_source(x, 0, s_o, radius), (m * x, 0), 0.02, 64, 64,
+                                    salt=170 + k)
+        sp = measure_spot(films, u, v)
+        name = "positive" if delta > 0 else "crossed"
+        rows.append(judge(f"thick_lens_{name}", f"thick lens (Delta = {delta:+g} mm): an object S_O = 500 mm before "
+                          "H is imaged at M X, S_I behind H'", measured=sp.centroid_u.value,
+                          stderr=sp.centroid_u.stderr, predicted=m * x, unit="mm",
+                          model_error=0.01 * sp.pitch,
+                          as_printed="the geometry of Figures 11 and 12 and eqs. (14), (15) apply to the thick lens",
+                          evidence=f"as-formed centroid of a source 20 mm off axis; its spot is sharp "
+                                   f"({sp.diameter.value * 1e3:.2f} um against the source's own {a * 1e3:.2f} um)",
+                          spot_diameter=sp.diameter.value))
+        rows.append(judge(f"thick_lens_{name}_sharp", f"thick lens (Delta = {delta:+g} mm): the image S_I behind H' "
+                          "is sharp", measured=sp.diameter.value, stderr=sp.diameter.stderr, predicted=a, unit="mm",
+                          model_error=_spot_model_error(sp.pitch, a),
+                          as_printed="rays travel parallel to the axis between the principal planes",
+                          evidence="second-moment spot diameter against the source's own image"))
     return rows
 
 
@@ -981,7 +1022,7 @@ def lateral_shift(s: Settings):
 
 EXPERIMENTS = [pinhole_spots, pinhole_blur_slow, pinhole_illuminance, pinhole_falloff, lens_focal_plane,
                lens_magnification, lens_defocus, lens_edge_blur, lens_illuminance, lens_falloff, skew_rays, imaging_3d_map,
-               scheimpflug, compound_lens, lateral_shift]
+               scheimpflug, compound_lens, thick_lens, lateral_shift]
 
 
 def run_all(quick: bool = True, only=None, progress=print):

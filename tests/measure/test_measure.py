@@ -140,3 +140,15 @@ class TestPixelSamplingBound:
                 reference = (inside * (uu - c[0]) ** 2).sum() / inside.sum()
                 var_u, _ = measure.axis_variances(film, u, v)
                 assert abs(var_u - reference) <= 0.05
+
+
+class TestBandLimits:
+    def test_v_shape(self):
+        x = np.array([540.0, 545.0, 550.0, 555.0, 560.0])
+        y = np.abs(x - 550.0) * 0.004
+        near, far = measure.band_limits(x, y, 0.02)
+        assert near == pytest.approx(545.0) and far == pytest.approx(555.0)
+
+    def test_not_crossed(self):
+        with pytest.raises(ValueError, match="not crossed"):
+            measure.band_limits([1.0, 2.0, 3.0], [0.5, 0.1, 0.5], 1.0)

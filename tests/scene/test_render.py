@@ -175,3 +175,16 @@ class TestEveryPattern:
         matplotlib.image.imsave(path, pixels, cmap="gray", vmin=0, vmax=1)
         film, (uu, vv) = self.render({"type": "image", "path": str(path), "low": 10, "high": 100})
         assert film[vv > 1].mean() > 5 * film[vv < -1].mean()
+
+
+class TestIrradianceScenes:
+    def test_units_and_values(self, mono_variant):
+        import tomllib
+
+        data = tomllib.loads((ROOT / "scenes" / "example5_lens.toml").read_text())
+        lux = imf.render(imf.load_scene(data), spp=8, seed=4)
+        data["render"]["quantity"] = "irradiance"  # the same numbers, read as W m^-2 sr^-1 -> W/m^2
+        watts = imf.render(imf.load_scene(data), spp=8, seed=4)
+        assert lux.metadata["imageform:units"] == "lux" and watts.metadata["imageform:units"] == "W/m^2"
+        assert watts.metadata["imageform:quantity"] == "irradiance"
+        assert np.array_equal(lux.data, watts.data)

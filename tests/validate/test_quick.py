@@ -46,7 +46,7 @@ def test_prose_claims(report):
     for claim in ("offaxis_blur_shape", "pinhole_blur_slow", "lateral_shift_distortion_free",
                   "similar_parallel_planes", "lines_map_to_lines", "tilted_not_similar", "skew_rays_focused",
                   "compound_thick_equivalent", "scheimpflug", "compound_focal_length", "thick_lens_positive",
-                  "thick_lens_crossed", "thick_lens_crossed_sharp", "thick_lens_positive_sharp", "eq17_edge"):
+                  "thick_lens_crossed", "thick_lens_crossed_sharp", "thick_lens_positive_sharp", "eq17_edge", "dof_band"):
         assert claim in ids
 
 

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["Measurement", "combine_batches", "region_mask", "region_mean", "centroid", "second_moment_diameter",
-           "axis_variances", "disk_edge_spread", "edge_blur_diameter",
+           "axis_variances", "disk_edge_spread", "edge_blur_diameter", "band_limits",
            "spot_ellipse", "encircled_energy_diameter", "radial_profile", "falloff_exponent", "window_mask"]
 
 
@@ -169,6 +169,39 @@ def edge_blur_diameter(film, u, v, angle, centre=(0.0, 0.0)):
     box = pitch**2 * (np.cos(angle) ** 2 + np.sin(angle) ** 2) / 12
     radius = np.sqrt(max(radius**2 - 4 * box, 0.0))
     return float(2 * abs(radius))
+
+
+def band_limits(positions, sizes, limit):
+    """Where a through-focus or through-depth series of blur sizes crosses ``limit`` on each side.
+
+    Parameters
+    ----------
+    positions : array_like
+        Object distances (or film distances), increasing.
+    sizes : array_like
+        Measured blur sizes at those positions, with one minimum inside.
+    limit : float
+        The acceptable blur (same unit as ``sizes``).
+
+    Returns
+    -------
+    tuple of float
+        ``(near, far)``: linear interpolation between the two measurements that
+        bracket ``limit`` on each side of the smallest one.
+    """
+    x = np.asarray(positions, float)
+    y = np.asarray(sizes, float)
+    if x.ndim != 1 or x.shape != y.shape or np.any(np.diff(x) <= 0):
+        raise ValueError("positions must be increasing and match sizes in length")
+    k = int(np.argmin(y))
+
+    def crossing(indices):
+        for i, j in zip(indices[:-1], indices[1:]):
+            if (y[i] - limit) * (y[j] - limit) <= 0 and y[i] != y[j]:
+                return float(x[i] + (limit - y[i]) * (x[j] - x[i]) / (y[j] - y[i]))
+        raise ValueError(f"limit = {limit!r} is not crossed on one side of the minimum: extend the series")
+
+    return crossing(list(range(k, -1, -1))), crossing(list(range(k, len(x))))
 
 
 def encircled_energy_diameter(film, u, v, fraction, mask=None):

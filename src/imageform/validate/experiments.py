@@ -470,6 +470,47 @@ def lens_defocus(s: Settings):
     return rows
 
 
+def dof_through_depth(s: Settings):
+    """Example 3's depth of field from a through-depth series of point sources (a second method for eq. 19)."""
+    from .. import measure  # noqa: PLC0415
+
+    f, f_no, s_o, c_allow, radius = 50.0, 2.8, 550.0, 0.020, 0.01
+    d = f / f_no
+    s_i = float(thin_lens.image_distance(f * MM, s_o * MM)) / MM
+    camera = {"type": "thin_lens", "focal_length": f, "f_number": f_no, "focus_distance": s_o,
+              "film": {"width": 1, "height": 1, "pixels": [1, 1]}}
+    depths = [540.0, 543.0, 545.0, 550.0, 555.0, 557.0, 560.0]
+    blur, blur_se = [], []
+    for k, depth in enumerate(depths):
+        point_image = float(thin_lens.image_distance(f * MM, depth * MM))
+        expected = float(depth_of_field.blur_spot_rms_diameter(d * MM, s_i * MM, point_image)) / MM
+        a = 2 * radius * s_i / depth
+        films, u, v, _ = spot_films(s, camera, point_source(0, 0, depth, radius), (0, 0),
+                                    max(1.8 * math.hypot(expected, a), 0.045), 64, 64, salt=210 + k)
+        sp = measure_spot(films, u, v)
+        blur.append(math.sqrt(max(sp.diameter.value**2 - a**2, 0.0)))
+        blur_se.append(sp.diameter.stderr)
+    # the rms diameter that corresponds to C = 20 um at the exact limits (F1 in docs/errata.md)
+    near, far = (x / MM for x in depth_of_field.depth_of_field_limits_exact(f * MM, d * MM, s_o * MM, c_allow * MM))
+    target = float(depth_of_field.blur_spot_rms_diameter(
+        d * MM, s_i * MM, thin_lens.image_distance(f * MM, near * MM))) / MM
+    m_near, m_far = measure.band_limits(depths, blur, target)
+    # SE of a crossing: blur SE over the local slope; model error: linear interpolation of C(S_O) over 2-3 mm
+    slope = abs(blur[1] - blur[0]) / (depths[1] - depths[0])
+    se = max(blur_se) / slope
+    # C(S_O) = D S_I |1/S_O' - 1/S_O|: over a 3 mm chord its curvature 2 D S_I / S^3 moves the crossing by
+    # C'' h^2 / 8 / C' = 4 um here; 5 um stated
+    interpolation = 0.005
+    return [judge("dof_band", "Example 3 depth-of-field band from a through-depth series (width)",
+                  measured=m_far - m_near, stderr=math.sqrt(2) * se, predicted=far - near, unit="mm",
+                  model_error=2 * interpolation + 2 * _spot_model_error(1 / 64 * 0.045, target) / slope,
+                  printed_value=12.4, approximation=True, printed_rounding=0.05,
+                  as_printed="550 +- 6.2 mm: a 12.4 mm band",
+                  evidence=f"blur of point sources at {', '.join(f'{x:g}' for x in depths)} mm; crossings of the "
+                           f"20 um (rms {target * 1e3:.2f} um) level at {m_near:.2f} and {m_far:.2f} mm "
+                           f"(exact {near:.3f}, {far:.3f})")]
+
+
 def lens_edge_blur(s: Settings):
     """Eq. (17) by a second method: the blur fitted to a defocused slanted edge (an extended object)."""
     from .. import measure  # noqa: PLC0415
@@ -1021,7 +1062,7 @@ def lateral_shift(s: Settings):
 
 
 EXPERIMENTS = [pinhole_spots, pinhole_blur_slow, pinhole_illuminance, pinhole_falloff, lens_focal_plane,
-               lens_magnification, lens_defocus, lens_edge_blur, lens_illuminance, lens_falloff, skew_rays, imaging_3d_map,
+               lens_magnification, lens_defocus, dof_through_depth, lens_edge_blur, lens_illuminance, lens_falloff, skew_rays, imaging_3d_map,
                scheimpflug, compound_lens, thick_lens, lateral_shift]
 
 

@@ -1,7 +1,6 @@
 """Rendering scene files: every scene renders, determinism, interruption, photometry, patterns."""
 
 import math
-import os
 import signal
 import subprocess
 import sys

@@ -9,7 +9,6 @@ against curves from :mod:`imageform.optics`, and writes PNG and PDF.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -192,5 +191,3 @@ def draw_all(data: dict, folder) -> dict[str, list[str]]:
     folder = Path(folder)
     return {name: plot(data, folder) for name, plot in PLOTS.items()}
 
-
-_ = math  # used by callers' formatting

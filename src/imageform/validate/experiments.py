@@ -22,8 +22,8 @@ import math
 import numpy as np
 
 from ..optics import compound, depth_of_field, illuminance, imaging_3d, pinhole, thin_lens, tilted_planes
-from .checks import K, judge
-from .harness import FIGURE_DATA, Settings, measure_spot, point_source, render_batches, spot_films, wall_films, world
+from .checks import judge
+from .harness import FIGURE_DATA, Settings, measure_spot, point_source, render_batches, spot_films, wall_films, world  # noqa: E501
 
 __all__ = ["EXPERIMENTS", "run_all"]
 
@@ -324,7 +324,6 @@ def lens_magnification(s: Settings):
     x, radius = 3.0, 0.02
     camera = {"type": "thin_lens", "focal_length": f, "f_number": f_no, "image_distance": s_i,
               "film": {"width": 1, "height": 1, "pixels": [1, 1], "readout": "as_formed"}}
-    a = 2 * radius * s_i / s_o
     films, u, v, _ = spot_films(s, camera, point_source(x, 0, s_o, radius), (m * x, 0), 0.1, 64, 64, salt=50)
     spot = measure_spot(films, u, v)
     m_meas = spot.centroid_u.value / x
@@ -1079,5 +1078,3 @@ def run_all(quick: bool = True, only=None, progress=print):
             progress(f"  {experiment.__name__}: " + ", ".join(f"{c.id} {c.status}" for c in rows))
     return checks
 
-
-_ = (K, world)  # re-exported names used by the report

@@ -9,7 +9,6 @@ figure), ``figure_data.json`` (the measured series) and the figures.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from pathlib import Path
@@ -105,5 +104,3 @@ def validate(quick: bool = True, folder="renders/validation", only=None, progres
     seconds = time.perf_counter() - start
     return write_report(checks, seconds, folder, quick)
 
-
-_ = json

@@ -15,7 +15,7 @@ from imageform.cameras import CameraModel, Film, sensor_dict
 from imageform.optics import compound, imaging_3d, tilted_planes
 
 FILM = Film(width=0.012, height=0.008, pixels=(12, 8))
-TOL = 2e-6  # m: float32 rounding of ~0.5 m lengths
+TOL = 8 * 0.55 * 2.0**-24  # m: 8 float32 ulps of the 0.55 m object distances (observed: 7.5e-8 m)
 SAMPLES_AP = [(0.5, 0.5), (0.1, 0.2), (0.9, 0.5), (0.3, 0.85), (0.75, 0.05)]
 
 
@@ -136,7 +136,7 @@ class TestThinLens:
         for s in samples:
             o, d, _ = trace(mono, sensor, [s], SAMPLES_AP)
             target = self.conjugate_world(model, s)
-            assert distance_to_rays(target, o, d).max() < 5 * TOL
+            assert distance_to_rays(target, o, d).max() < TOL
             conj.append(target)
         conj = np.array(conj)
         normal = np.cross(conj[1] - conj[0], conj[2] - conj[0])

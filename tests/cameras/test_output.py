@@ -34,8 +34,10 @@ class TestOrientation:
         image = render_film(model, spot_scene(mono, 0.03, 0.02, z), spp=64)
         u, v = centroid(image, film)
         m = abs(thin_lens.magnification(f, z))
-        assert u == pytest.approx(sign * m * 0.03, abs=0.6 * film.width / 24)
-        assert v == pytest.approx(sign * m * 0.02, abs=0.6 * film.height / 24)
+        # the sharp image of the 8 mm square (0.89 mm, under two 0.5 mm pixels) is box-sampled: its centroid
+        # is within half a pitch of the true image point
+        assert u == pytest.approx(sign * m * 0.03, abs=0.5 * film.width / 24)
+        assert v == pytest.approx(sign * m * 0.02, abs=0.5 * film.height / 24)
 
 
 class TestDeterminism:

@@ -60,13 +60,17 @@ class TestUniformWall:
         assert exact[7:9, 7:9].mean() == pytest.approx(on_axis, rel=2e-3)  # pixel averaging near the axis
 
     def test_cos4_emerges_for_small_aperture(self, mono):
-        # f/16: the profile is cos^4 to within the disk-view-factor correction (< 0.1 % here)
+        # f/16: the corner-to-centre ratio is cos^4 of the corner's field angle, to within the disk-view-factor
+        # correction and the pixel averaging, both computed (not fitted) as the model error
         f = 0.05
         model = CameraModel.thin_lens(f, f / 16, thin_lens.image_distance(f, 1.0), FILM)
-        result, _ = check_against_view_factor(mono, model)
-        corner_angle = math.atan(math.hypot(0.0105, 0.0105) / model.image_distance)
-        ratio = result.mean[0, 0] / result.mean[7:9, 7:9].mean()
-        assert ratio == pytest.approx(math.cos(corner_angle) ** 4, rel=0.02)
+        result, exact = check_against_view_factor(mono, model)
+        ratios = result.films[:, 0, 0] / result.films[:, 7:9, 7:9].mean(axis=(1, 2))
+        mean, se = ratios.mean(), ratios.std(ddof=1) / math.sqrt(BATCHES)
+        corner_angle = math.atan(math.hypot(0.01125, 0.01125) / model.image_distance)
+        cos4 = math.cos(corner_angle) ** 4
+        model_error = abs(exact[0, 0] / exact[7:9, 7:9].mean() - cos4)
+        assert abs(mean - cos4) <= K * se + model_error, (mean, cos4, se, model_error)
 
 
 CONFIGS = {

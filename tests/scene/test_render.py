@@ -122,14 +122,16 @@ class TestPhotometry:
         assert abs(mean - expected) <= 5 * se + 1e-4 * expected, (mean, expected, se)
 
     def test_reflector_luminance(self, mono_variant):
-        # a pinhole-free check of luminance: an ideal thin lens focused on the plane sees L = rho E / pi through
-        # the aperture, so E_film / (pi sin^2 alpha) is the plane's luminance
+        # an ideal thin lens sees L = rho E / pi through the aperture, so E_film / (pi F_disk) is the plane's
+        # luminance; k = 5 SE over 4 seeds plus the pixel averaging of the view factor (1e-4, stated)
         scene = imf.load_scene(ROOT / "scenes" / "example6.toml")
         model = scene.camera.model
-        image = imf.render(scene, spp=64, seed=9)
         sin2 = illuminance.disk_view_factor(model.aperture_diameter / 2, model.image_distance)
-        measured_luminance = image.data[28:36, 28:36].mean() / (math.pi * sin2)
-        assert measured_luminance == pytest.approx(500 / math.pi, rel=0.02)
+        values = [imf.render(scene, spp=16, seed=9 + k).data[28:36, 28:36].mean() / (math.pi * sin2)
+                  for k in range(4)]
+        mean, se = np.mean(values), np.std(values, ddof=1) / 2
+        expected = 500 / math.pi
+        assert abs(mean - expected) <= 5 * se + 1e-4 * expected, (mean, expected, se)
 
 
 class TestEveryPattern:

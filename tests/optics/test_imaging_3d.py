@@ -80,3 +80,35 @@ class TestPointMap:
         assume(abs(z) > 1e-4)
         p = imaging_3d.image_point(0.05, [0.0, 0.01, -abs(z)])
         assert p[2] < 0  # virtual image on the object side
+
+
+class TestChiefRayIntersection:
+    @given(coords, coords, depths)
+    def test_sharp_image_lies_on_the_chief_ray(self, x, y, z):
+        f = 0.05
+        p = np.array([x, y, z])
+        image = imaging_3d.image_point(f, p)
+        q = imaging_3d.chief_ray_intersection(p, image, [0.0, 0.3, 1.0])
+        assert q == pytest.approx(image, rel=1e-9, abs=1e-12)
+
+    def test_parallel_rejected(self):
+        with pytest.raises(ValueError, match="never meets"):
+            imaging_3d.chief_ray_intersection([1.0, 0.0, 0.0], [0, 0, 0.05], [0, 0, 1])
+
+
+class TestDiskImageAxes:
+    def test_projection(self):
+        # project the rim of a disk facing the lens through the lens centre onto z = S_I (independent check)
+        r, s_i, s_o, phi = 1e-3, 0.05, 0.5, np.radians(20)
+        centre = np.array([s_o * np.tan(phi), 0.0, -s_o])
+        axis = centre / np.linalg.norm(centre)
+        e1 = np.cross(axis, [0.0, 1.0, 0.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(axis, e1)
+        angles = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+        rim = centre + r * (np.cos(angles)[:, None] * e1 + np.sin(angles)[:, None] * e2)
+        img = imaging_3d.chief_ray_intersection(rim, [0, 0, s_i], [0, 0, 1])
+        radial = np.ptp(img[:, 0])
+        tangential = np.ptp(img[:, 1])
+        t, rad = imaging_3d.disk_image_axes(r, s_i, s_o, phi)
+        assert tangential == pytest.approx(t, rel=1e-3) and radial == pytest.approx(rad, rel=1e-3)

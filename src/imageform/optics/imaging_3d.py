@@ -42,6 +42,8 @@ __all__ = [
     "inverse_point_map_matrix",
     "point_map_matrix_as_printed",
     "apply_homogeneous",
+    "chief_ray_intersection",
+    "disk_image_axes",
 ]
 
 
@@ -180,3 +182,61 @@ def apply_homogeneous(matrix, points):
     w = homogeneous[..., 3:]
     check(w, w != 0, "points", "not mapped to infinity (w != 0)")
     return homogeneous[..., :3] / w
+
+
+def chief_ray_intersection(points, plane_point, plane_normal):
+    """Where the chief rays of ``points`` (through the lens centre at the origin) meet a plane.
+
+    The chief ray is undeviated (eq. 11 with ``r = 0``), so a point ``P`` images
+    along the line ``t P``; the plane ``n . (Q - C) = 0`` is met at
+    ``t = (n . C) / (n . P)``. Frame-agnostic (any frame with the lens centre at
+    the origin); the sharp image of a point lies on this line wherever the film is.
+
+    Parameters
+    ----------
+    points : array_like
+        ``(..., 3)`` object points (m).
+    plane_point, plane_normal : array_like
+        A point of the plane and its normal (m).
+
+    Returns
+    -------
+    ndarray
+        ``(..., 3)`` intersection points (m).
+
+    Examples
+    --------
+    >>> np.round(chief_ray_intersection([0.1, 0.0, -1.0], [0, 0, 0.05], [0, 0, 1]), 12).tolist()
+    [-0.005, -0.0, 0.05]
+    """
+    p = vectors(points, "points", 3)
+    c = vectors(plane_point, "plane_point", 3)
+    n = vectors(plane_normal, "plane_normal", 3)
+    denominator = p @ n
+    check(denominator, denominator != 0, "points", "not parallel to the plane (chief ray never meets it)")
+    t = (c @ n) / denominator
+    return t[..., None] * p
+
+
+def disk_image_axes(radius, image_distance, object_distance, field_angle):
+    """Full axes (tangential, radial) of the chief-ray image of a small disk facing the lens (m).
+
+    A disk of radius ``r`` at depth ``S_O``, seen at field angle ``phi`` (distance
+    ``S_O / cos(phi)``, angular radius ``rho = r cos(phi) / S_O``), lands on a film
+    parallel to the lens at ``S_I``: an angular offset maps to ``(S_I / cos(phi))``
+    tangentially and ``(S_I / cos^2(phi))`` radially, so the axes are
+    ``2 r S_I / S_O`` and ``2 r S_I / (S_O cos(phi))``. First order in ``rho``.
+
+    Examples
+    --------
+    >>> [round(x * 1e3, 6) for x in disk_image_axes(1e-3, 0.05, 1.0, 0.0)]
+    [0.1, 0.1]
+    """
+    r = finite(radius, "radius")
+    s_i = finite(image_distance, "image_distance")
+    s_o = finite(object_distance, "object_distance")
+    check(s_o, s_o > 0, "object_distance", "> 0")
+    phi = finite(field_angle, "field_angle")
+    check(phi, np.abs(phi) < np.pi / 2, "field_angle", "in (-pi/2, pi/2) rad")
+    tangential = 2 * r * s_i / s_o
+    return result(tangential), result(tangential / np.cos(phi))

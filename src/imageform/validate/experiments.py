@@ -35,16 +35,11 @@ def _camera(kind, film_w=8.0, film_h=8.0, pixels=(64, 64), **params):
 
 
 def _oblique_source_image(radius, image_distance, distance, field_angle):
-    """Second-moment diameter of the image of a source disk that faces the lens, seen at ``field_angle``.
-
-    Through the lens centre the disk (angular radius ``rho = radius / distance``) lands on a film parallel
-    to the lens at ``S_I``: an angular offset maps to ``(S_I / cos(phi)) d_tangential`` and
-    ``(S_I / cos^2(phi)) d_radial``, so the image is an ellipse of axes ``a = 2 rho S_I / cos(phi)`` and
-    ``a / cos(phi)``; the uniform-disk equivalent of its second moment is their quadratic mean.
-    """
-    a = 2 * radius * image_distance / (distance * math.cos(field_angle))  # tangential axis on the film
-    radial = a / math.cos(field_angle)
-    return math.sqrt((a**2 + radial**2) / 2)
+    """Uniform-disk-equivalent (second-moment) diameter of a source disk's image: the quadratic mean of
+    the ellipse axes of :func:`imaging_3d.disk_image_axes` (``distance`` is along the line of sight)."""
+    tangential, radial = imaging_3d.disk_image_axes(radius, image_distance, distance * math.cos(field_angle),
+                                                    field_angle)
+    return math.sqrt((tangential**2 + radial**2) / 2)
 
 
 def _obliquity_centroid_error(blur, field_angle, aperture, image_distance):
@@ -727,12 +722,10 @@ def imaging_3d_map(s: Settings):
 
 
 def _chief_ray_image(points_cam, film_frame):
-    """Upright film coordinates (mm) where chief rays (through the lens centre, undeviated by eq. 11) from
-    camera-frame points (m) meet a film plane (centre, e_a, e_b, normal)."""
+    """Upright film coordinates (mm) where the chief rays of camera-frame points (m) meet the film
+    (:func:`imaging_3d.chief_ray_intersection`)."""
     centre, e_a, e_b, normal = film_frame
-    points = np.atleast_2d(points_cam)
-    t = -(normal @ centre) / (points @ normal)
-    q = -t[:, None] * points - centre
+    q = imaging_3d.chief_ray_intersection(np.atleast_2d(points_cam), centre, normal) - centre
     return np.stack([q @ e_a, q @ e_b], axis=-1) / MM
 
 

@@ -50,14 +50,47 @@ def _obliquity_centroid_error(blur, field_angle, aperture, image_distance):
     return gradient * blur / 8
 
 
-def _exact_film_average(luminance, aperture, image_distance, u, v, sub=4):
-    """Exact illuminance (view factor of the aperture) averaged over the pixels' areas (u, v in mm)."""
+def _exact_film_pixels(luminance, aperture, image_distance, u, v, sub=4):
+    """Exact illuminance (view factor of the aperture) of each pixel, averaged over its area by a
+    ``sub x sub`` midpoint rule (u, v in mm; H x W)."""
     du, dv = abs(u[1] - u[0]) if len(u) > 1 else 0.0, abs(v[1] - v[0]) if len(v) > 1 else 0.0
     offsets = (np.arange(sub) + 0.5) / sub - 0.5
     uu = (np.asarray(u)[:, None] + offsets[None, :] * du).ravel()
     vv = (np.asarray(v)[:, None] + offsets[None, :] * dv).ravel()
     r = np.hypot(uu[None, :], vv[:, None]) * MM
-    return float(np.mean(illuminance.film_illuminance_exact(luminance, aperture, image_distance, r)))
+    values = illuminance.film_illuminance_exact(luminance, aperture, image_distance, r)
+    return values.reshape(len(v), sub, len(u), sub).mean(axis=(1, 3))
+
+
+def _exact_film_average(luminance, aperture, image_distance, u, v, sub=4):
+    """Exact illuminance averaged over all the pixels' areas (see :func:`_exact_film_pixels`)."""
+    return float(np.mean(_exact_film_pixels(luminance, aperture, image_distance, u, v, sub)))
+
+
+def _exact_falloff_exponent(luminance, aperture, image_distance_mm, u, v):
+    """cos^n exponent of the exact, pixel-averaged profile fitted like the renders, and its quadrature error
+    (8 x 8 against 4 x 4 sub-pixels), which is the stated model error of the falloff checks."""
+    from .. import measure  # noqa: PLC0415
+
+    fits = []
+    for sub in (4, 8):
+        exact = _exact_film_pixels(luminance, aperture, image_distance_mm * MM, u, v, sub)
+        fits.append(measure.falloff_exponent(np.stack([exact, exact]), u, v, image_distance_mm).value)
+    return fits[1], abs(fits[1] - fits[0]), _exact_film_pixels(luminance, aperture, image_distance_mm * MM, u, v, 8)
+
+
+def _law_exponent(power, image_distance_mm, u, v, sub=8):
+    """The cos^n exponent that the film's pixel averaging makes of an exact cos^power law (fitted like the
+    renders): what a printed cos^4 or cos^3 law predicts for the measured exponent."""
+    from .. import measure  # noqa: PLC0415
+
+    du, dv = abs(u[1] - u[0]), abs(v[1] - v[0])
+    offsets = (np.arange(sub) + 0.5) / sub - 0.5
+    uu = (np.asarray(u)[:, None] + offsets[None, :] * du).ravel()
+    vv = (np.asarray(v)[:, None] + offsets[None, :] * dv).ravel()
+    phi = np.arctan(np.hypot(uu[None, :], vv[:, None]) / image_distance_mm)
+    law = (np.cos(phi) ** power).reshape(len(v), sub, len(u), sub).mean(axis=(1, 3))
+    return measure.falloff_exponent(np.stack([law, law]), u, v, image_distance_mm).value
 
 
 def _float32_film(value, spp):
@@ -149,17 +182,22 @@ def pinhole_spots(s: Settings):
                       as_printed="M = R_I/R_O = -S_I/S_O",
                       evidence="(centroid - its computed offset) / object radius; the upright readout is the film "
                                "rotated by 180 deg"))
-    # off-axis blur: a circle on the film, not the printed ellipse
+    # off-axis blur: a circle on the film, not the printed ellipse. Second moments add: the blur circle C and
+    # the source disk's own (slightly elliptical, imaging_3d.disk_image_axes) chief-ray image
+    tangential, radial = imaging_3d.disk_image_axes(radius, s_i, s_o, phi)
+    circle = math.sqrt((blur**2 + tangential**2) / (blur**2 + radial**2))
     ratio = off.minor.value / off.major.value
     ratio_se = ratio * math.hypot(off.minor.stderr / off.minor.value, off.major.stderr / off.major.value)
+    # pixel sampling moves each axis's variance by <= 0.05 pitch^2 (see _spot_model_error)
+    ratio_bound = 0.05 * off.pitch**2 / (blur**2 / 16)
     rows.append(judge("offaxis_blur_shape", "off-axis pinhole blur: minor/major axis ratio (30 deg)",
-                      measured=ratio, stderr=ratio_se, predicted=1.0, unit="", model_error=0.02,
-                      printed_value=math.cos(phi),
+                      measured=ratio, stderr=ratio_se, predicted=circle, unit="", model_error=ratio_bound,
+                      printed_value=math.cos(phi) * circle,
                       as_printed="blur ellipse with major axis d(1-M), minor axis d(1-M) cos(theta)",
                       correct="a circle of diameter d(1-M) on a film parallel to the pinhole (errata E2)",
                       evidence="equivalent-ellipse axes of the spot of a source 30 deg off axis "
-                               f"(major {off.major.value:.4f} mm, minor {off.minor.value:.4f} mm); model error "
-                               "0.02: the source disk faces the camera and is seen 30 deg obliquely"))
+                               f"(major {off.major.value:.4f} mm, minor {off.minor.value:.4f} mm); the prediction "
+                               "includes the source disk's own oblique image; model error: pixel sampling"))
     # eq. (8): flux through the hole from an off-axis source (its disk faces the hole: intensity L A)
     flux_ratio = off.flux.value / on.flux.value
     flux_se = flux_ratio * math.hypot(off.flux.stderr / off.flux.value, on.flux.stderr / on.flux.value)
@@ -257,18 +295,20 @@ def pinhole_falloff(s: Settings):
     camera = _camera("pinhole", 40.0, 40.0, (32, 32), aperture_diameter=d, image_distance=s_i)
     films, u, v, _ = wall_films(s, camera, 100.0, 300.0, 4000.0, spp=64, salt=30)
     n = measure.falloff_exponent(films, u, v, s_i)
-    # the exact view factor of the hole differs from cos^4 by (d/2S_I)^2 terms: fit the exact law the same way
-    uu, vv = np.meshgrid(u, v)
-    exact = illuminance.film_illuminance_exact(100.0, d * MM, s_i * MM, np.hypot(uu, vv) * MM)
-    n_exact = measure.falloff_exponent(np.stack([exact, exact]), u, v, s_i).value
+    # the exact view factor of the hole differs from cos^4 by (d/2S_I)^2 terms: fit the exact law, averaged over
+    # each pixel as the film measures it, the same way
+    n_exact, quadrature, exact = _exact_falloff_exponent(100.0, d * MM, s_i, u, v)
+    s_i_mm = s_i
     _falloff_series("pinhole d = 0.2 mm", films, u, v, s_i, exact)
     rows = [judge("eq10", "pinhole falloff of a Lambertian object: cos^4", measured=n.value, stderr=n.stderr,
-                  predicted=n_exact, unit="exponent n", model_error=0.01, printed_value=4.0, approximation=True,
+                  predicted=n_exact, unit="exponent n", model_error=quadrature,
+                  printed_value=_law_exponent(4, s_i_mm, u, v), approximation=True,
                   as_printed="E_I = pi d^2 L_O cos^4(phi) / (4 S_I^2)",
-                  evidence="exponent of cos^n fitted to every pixel of a film reaching 45 deg; model error 0.01: "
-                           "pixel averaging of the profile"),
+                  evidence="exponent of cos^n fitted to every pixel of a film reaching 45 deg, against the same fit "
+                           "of the exact pixel-averaged profile; model error: its sub-pixel quadrature"),
             judge("eq9", "pinhole falloff for the luminance towards the hole: cos^3 as printed", measured=n.value,
-                  stderr=n.stderr, predicted=n_exact, unit="exponent n", model_error=0.01, printed_value=3.0,
+                  stderr=n.stderr, predicted=n_exact, unit="exponent n", model_error=quadrature,
+                  printed_value=_law_exponent(3, s_i_mm, u, v),
                   as_printed="E_I = pi d^2 L(phi) cos^3(phi) / (4 S_I^2), with L(phi) = L_O cos(phi) for a "
                              "diffuse emitter",
                   correct="E_I = pi d^2 L(phi) cos^4(phi) / (4 S_I^2); a Lambertian surface has constant "
@@ -337,7 +377,7 @@ def lens_magnification(s: Settings):
     # through-focus: blur at film distances around S_I; the V's apex is the lens-equation image distance
     d = f / f_no
     offsets = (-0.6, -0.3, 0.3, 0.6)
-    diam, diam_se = [], []
+    diam, diam_se, diam_bound = [], [], []
     for k, delta in enumerate(offsets):
         cam = {**camera, "image_distance": s_i + delta, "film": {**camera["film"], "readout": "upright"}}
         blur = d * abs(delta) / s_i
@@ -346,6 +386,7 @@ def lens_magnification(s: Settings):
         sp = measure_spot(films, u, v)
         diam.append(sp.diameter.value)
         diam_se.append(sp.diameter.stderr)
+        diam_bound.append(_spot_model_error(sp.pitch, sp.diameter.value))
     # C = D |s - S_I'| / S_I' on each arm: the blur, source image removed in quadrature, is linear in s
     a_at = [2 * radius * (s_i + o) / s_o for o in offsets]
     c = [math.sqrt(max(dm**2 - aa**2, 0.0)) for dm, aa in zip(diam, a_at)]
@@ -355,11 +396,14 @@ def lens_magnification(s: Settings):
     apex_right = s_i + offsets[2] - c[2] / slope_right
     apex = 0.5 * (apex_left + apex_right)
     apex_se = 0.5 * math.hypot(*[diam_se[i] / slope_left for i in (0, 1)], *[diam_se[i] / slope_right for i in (2, 3)])
+    # each arm's apex moves by (its diameters' pixel-sampling bounds) / slope; the two arms are averaged
+    apex_bound = 0.5 * (sum(diam_bound[i] for i in (0, 1)) * 2 / abs(slope_left)
+                        + sum(diam_bound[i] for i in (2, 3)) * 2 / abs(slope_right))
     rows.append(judge("eq15", "lens equation 1/f = 1/S_O + 1/S_I (through-focus apex)", measured=apex,
-                      stderr=apex_se, predicted=s_i, unit="mm", model_error=0.002,
+                      stderr=apex_se, predicted=s_i, unit="mm", model_error=apex_bound,
                       as_printed="1/f = 1/S_O + 1/S_I",
                       evidence="blur diameters at S_I +- 0.3 and +- 0.6 mm; the two arms of C(s) meet at the image "
-                               "distance (model error 2 um: pixelisation of the small spots)"))
+                               "distance (model error: the spots' pixel-sampling bounds over the arms' slopes)"))
     return rows
 
 
@@ -620,32 +664,31 @@ def lens_falloff(s: Settings):
         films, u, v, scene = wall_films(s, camera, 100.0, 500.0, 8000.0, spp=64, salt=100 + k)
         model = scene.camera.model
         n = measure.falloff_exponent(films, u, v, model.image_distance / MM)
-        uu, vv = np.meshgrid(u, v)
-        exact = illuminance.film_illuminance_exact(100.0, model.aperture_diameter, model.image_distance,
-                                                   np.hypot(uu, vv) * MM)
-        n_exact = measure.falloff_exponent(np.stack([exact, exact]), u, v, model.image_distance / MM).value
+        n_exact, quadrature, exact = _exact_falloff_exponent(100.0, model.aperture_diameter,
+                                                             model.image_distance / MM, u, v)
+        s_i_mm = model.image_distance / MM
         _falloff_series(f"thin lens f/{f_no:g}", films, u, v, model.image_distance / MM, exact)
         if f_no == 16.0:
             rows.append(judge("eq29b", "lens falloff of a Lambertian object: cos^4 (f/16)", measured=n.value,
-                              stderr=n.stderr, predicted=n_exact, unit="exponent n", model_error=0.01,
-                              printed_value=4.0, approximation=True,
+                              stderr=n.stderr, predicted=n_exact, unit="exponent n", model_error=quadrature,
+                              printed_value=_law_exponent(4, s_i_mm, u, v), approximation=True,
                               as_printed="E_I = pi N^2 L_O cos^4(phi) / (4 (1 - M)^2)",
                               evidence="exponent fitted to a film reaching 45 deg"))
             for eq, printed in (("eq29a", "E_I = pi N^2 L(phi) cos^3(phi) / (4 (1 - M)^2)"),
                                 ("eq30a", "E_I = pi N^2 L(phi) cos^3(phi) / 4")):
                 rows.append(judge(eq, f"lens falloff for the luminance towards the lens: cos^3 as printed ({eq})",
                                   measured=n.value, stderr=n.stderr, predicted=n_exact, unit="exponent n",
-                                  model_error=0.01, printed_value=3.0, as_printed=printed,
+                                  model_error=quadrature, printed_value=_law_exponent(3, s_i_mm, u, v), as_printed=printed,
                                   correct=printed.replace("cos^3", "cos^4") + " (errata E3)",
                                   evidence="a Lambertian wall (constant luminance) falls off as cos^4"))
             rows.append(judge("eq30b", "E_I = N^2 E_O cos^4(phi) / 4 for a diffuse object (M ~ 0)",
                               measured=n.value, stderr=n.stderr, predicted=n_exact, unit="exponent n",
-                              model_error=0.01, printed_value=4.0, approximation=True,
+                              model_error=quadrature, printed_value=_law_exponent(4, s_i_mm, u, v), approximation=True,
                               as_printed="E_I = N^2 E_O cos^4(phi) / 4", evidence="same render as eq29b"))
         else:
             rows.append(judge("falloff_wide_aperture", "cos^4 at f/1.4: the exact falloff is the aperture's view "
                               "factor", measured=n.value, stderr=n.stderr, predicted=n_exact, unit="exponent n",
-                              model_error=0.01, printed_value=4.0, approximation=True,
+                              model_error=quadrature, printed_value=_law_exponent(4, s_i_mm, u, v), approximation=True,
                               as_printed="the cos^4 law of eq. (29b)",
                               evidence="fitted exponent against the exact view-factor profile, fitted the same way"))
     return rows
@@ -696,12 +739,13 @@ def imaging_3d_map(s: Settings):
                               unit="mm", model_error=0.01 * sp.pitch, as_printed="P_I = (Mx, My, Mz)",
                               evidence="as-formed centroid with the film at the mapped depth z_I"))
             sharp = sp.diameter
+            sharp_bound = _spot_model_error(sp.pitch, sp.diameter.value)
         else:
             defocused = sp.diameter
             printed_blur = math.hypot(blur, a)
     a_c = 2 * radius * float(image[2]) / p[2]
     rows.append(judge("eq21", "M(z) = f/(z - f) as printed: where the point is sharp", measured=sharp.value,
-                      stderr=sharp.stderr, predicted=a_c, unit="mm (spot diameter)", model_error=0.004,
+                      stderr=sharp.stderr, predicted=a_c, unit="mm (spot diameter)", model_error=sharp_bound,
                       printed_value=float(defocused.value),
                       as_printed="M = f/(z - f) in the frame with z < 0 in object space",
                       correct="M = f/(f + z) (errata E8)",
@@ -710,11 +754,11 @@ def imaging_3d_map(s: Settings):
                                f"there; geometric prediction {printed_blur:.4f} mm)"))
     rows.append(judge("eq22a", "P_I = T P_O in homogeneous coordinates (with the corrected T)",
                       measured=sharp.value, stderr=sharp.stderr, predicted=a_c, unit="mm (spot diameter)",
-                      model_error=0.004, as_printed="P_I = T P_O, P_O = T^-1 P_I",
+                      model_error=sharp_bound, as_printed="P_I = T P_O, P_O = T^-1 P_I",
                       evidence="the corrected T (imaging_3d.point_map_matrix) puts the film where the point is sharp"))
     rows.append(judge("eq22b", "homogeneous T = [[I,0],[0,0,1/f,-1]] as printed, self-inverse",
                       measured=sharp.value, stderr=sharp.stderr, predicted=a_c, unit="mm (spot diameter)",
-                      model_error=0.004, printed_value=float(defocused.value),
+                      model_error=sharp_bound, printed_value=float(defocused.value),
                       as_printed="T = T^-1 = [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,1/f,-1]]",
                       correct="T = [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,1/f,1]], T^-1 with -1/f (errata E8)",
                       evidence="same renders as eq21: the printed T puts the image where the point is blurred"))

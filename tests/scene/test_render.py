@@ -121,6 +121,33 @@ class TestPhotometry:
         expected = illuminance.film_illuminance_exact(lum, model.aperture_diameter, model.image_distance)
         assert abs(mean - expected) <= 5 * se + 1e-4 * expected, (mean, expected, se)
 
+    def test_variants_agree_to_1e4(self, mono_variant):
+        """mono, rgb and spectral give the same lux to 1e-4, with the power to see 1e-4.
+
+        Example 6, 6 seeds x 256 spp, the central 32 x 32 pixels. Each variant's mean has an SE from
+        its 6 seeds; the difference of two is judged at k(t_5, 2 comparisons, family rate 1 %) SE and
+        the test first asserts that this bound is below 1e-4 of the value (else it could not see
+        the 0.1 % bias that Mitsuba's spectral film had)."""
+        from imageform.validate.bounds import k_factor
+        from imageform.variants import probe_report
+
+        scene = imf.load_scene(ROOT / "scenes" / "example6.toml")
+        means = {}
+        for variant in ("llvm_ad_mono", "llvm_ad_rgb", "llvm_ad_spectral"):
+            kind = variant.rsplit("_", 1)[1]
+            if not probe_report(kind)[variant][0]:
+                pytest.skip(f"{variant} does not work here")
+            values = [imf.render(scene, spp=256, seed=100 + s, variant=variant).channel("Y")[16:48, 16:48].mean()
+                      for s in range(6)]
+            means[variant] = (np.mean(values), np.std(values, ddof=1) / math.sqrt(len(values)))
+        k = k_factor(6, 2)
+        mono, mono_se = means["llvm_ad_mono"]
+        for variant in ("llvm_ad_rgb", "llvm_ad_spectral"):
+            value, se = means[variant]
+            bound = k * math.hypot(se, mono_se)
+            assert bound < 1e-4 * mono, (variant, bound / mono)
+            assert abs(value - mono) <= bound, (variant, value, mono, bound)
+
     def test_reflector_luminance(self, mono_variant):
         # an ideal thin lens sees L = rho E / pi through the aperture, so E_film / (pi F_disk) is the plane's
         # luminance; k = 5 SE over 4 seeds plus the pixel averaging of the view factor (1e-4, stated)

@@ -26,10 +26,17 @@ estimates, so standard errors from batches stay valid.
 
 Photometry: values pass through the renderer linearly, so in ``illuminance``
 scenes (cd/m^2, lux in) every pixel is in lux and in ``irradiance`` scenes in
-W/m^2. Mono variants carry the one quantity directly. RGB and spectral
-variants render grey (equal R, G, B; a constant spectrum, CIE illuminant E
-for spectral) and give R, G, B (linear Rec. 709) and a photometric Y computed
-with colour-science from R, G, B.
+W/m^2. Mono variants carry the one quantity directly. RGB variants render
+grey (equal R, G, B) and give R, G, B (linear Rec. 709) and a photometric Y
+computed with colour-science from R, G, B. Spectral variants render a
+constant spectrum (CIE illuminant E) into an XYZ film: Y is read from
+Mitsuba's own spectral integration (divided by
+:func:`spectral_luminance_scale`, which corrects Mitsuba's CIE normalisation
+constant, 0.100 % off its own table), and R, G, B are that XYZ in linear Rec. 709
+(colour-science's matrix, no chromatic adaptation): illuminant E is not the
+D65 white of Rec. 709, so a "grey" spectrum has R > G > B (18.67, 14.67, 13.99
+for 15.44 lux). All three variants give the same lux within 1e-4
+(``tests/scene/test_render.py``).
 """
 
 from __future__ import annotations
@@ -121,6 +128,34 @@ def luminance_from_rgb(rgb: np.ndarray) -> np.ndarray:
     return rgb @ row
 
 
+def spectral_luminance_scale() -> float:
+    """Y that Mitsuba's spectral film gives a constant spectrum of value 1 (to divide spectral films by).
+
+    The film converts spectra to XYZ with its CIE 1931 table times ``MI_CIE_Y_NORMALIZATION``, but
+    that constant is ``1/106.7503`` while the same table integrates to 106.8570 over
+    ``[MI_CIE_MIN, MI_CIE_MAX]`` (trapezoids on a 0.0047 nm grid of the table's piecewise-linear
+    interpolant, which is exact): every spectral render comes out 0.100 % bright. Dividing by this
+    scale makes a constant spectrum of luminance L render L, as in the mono and rgb variants.
+    Must be called with a spectral variant set.
+    """
+    import mitsuba as mi  # noqa: PLC0415
+
+    grid = np.linspace(mi.MI_CIE_MIN, mi.MI_CIE_MAX, 100_001)
+    y_bar = np.asarray(mi.cie1931_y(mi.Float(grid)), dtype=np.float64)
+    return float(np.trapezoid(y_bar, grid) * mi.MI_CIE_Y_NORMALIZATION)
+
+
+def rgb_from_xyz(xyz: np.ndarray) -> np.ndarray:
+    """Linear Rec. 709 RGB of CIE XYZ (colour-science's BT.709 XYZ -> RGB matrix, no chromatic adaptation)."""
+    import warnings  # noqa: PLC0415
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import colour  # noqa: PLC0415
+    matrix = np.asarray(colour.RGB_COLOURSPACES["ITU-R BT.709"].matrix_XYZ_to_RGB)
+    return xyz @ matrix.T
+
+
 class _Progress:
     def __init__(self, total: int, enabled: bool):
         self.total, self.enabled, self.done = total, enabled, 0
@@ -165,7 +200,7 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     camera = scene.camera
     model = camera.model
     w, h = model.film.pixels
-    pixel_format = "luminance" if channel_kind(chosen) == "mono" else "rgb"
+    pixel_format = {"mono": "luminance", "rgb": "rgb", "spectral": "xyz"}[channel_kind(chosen)]
     sampler = scene.render.sampler
     if sampler in ("stratified", "orthogonal", "ldsampler"):
         _check_sampler_count(sampler, spp, w * h)
@@ -192,6 +227,9 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     film = accumulated / spp
     if pixel_format == "luminance":
         data, channels = film[..., 0], ("Y",)
+    elif pixel_format == "xyz":
+        xyz = film[..., :3] / spectral_luminance_scale()
+        data, channels = np.concatenate([rgb_from_xyz(xyz), xyz[..., 1:2]], axis=-1), ("R", "G", "B", "Y")
     else:
         rgb = film[..., :3]
         data, channels = np.concatenate([rgb, luminance_from_rgb(rgb)[..., None]], axis=-1), ("R", "G", "B", "Y")

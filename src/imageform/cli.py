@@ -65,11 +65,9 @@ def _cmd_validate(args) -> int:
 
     print(f"imageform validate ({'quick' if args.quick else 'full'}): rendering every experiment ...")
     report = validate(quick=args.quick, folder=args.output, only=args.only or None)
-    counts = {}
-    for c in report["checks"]:
-        counts[c["status"]] = counts.get(c["status"], 0) + 1
-    print(f"{len(report['checks'])} checks in {report['seconds']:.0f} s: "
-          + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
+    from .validate.report import summary_text  # noqa: PLC0415
+
+    print(f"{summary_text(report['summary'])}; {report['seconds']:.0f} s")
     print(f"report: {args.output}/report.md, {args.output}/report.json")
     failed = [c["id"] for c in report["checks"] if c["status"] == "failed"]
     if failed:
@@ -87,12 +85,11 @@ def _cmd_figures(args) -> int:
     drawn = raydiagrams.draw_all(folder)
     data_file = Path(args.data)
     if not data_file.is_file():
-        from .validate.harness import FIGURE_DATA  # noqa: PLC0415
         from .validate.report import validate  # noqa: PLC0415
 
         print(f"{data_file} not found: running the quick validation for the measured figures ...")
         validate(quick=True, folder=str(data_file.parent), progress=None)
-        data = FIGURE_DATA
+        data = json.loads(data_file.read_text())
     else:
         data = json.loads(data_file.read_text())
     drawn |= measured.draw_all(data, folder)

@@ -28,6 +28,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from ._atomic import write_text_atomic
+
 __all__ = [
     "CANDIDATES",
     "ENV_VARIABLE",
@@ -109,10 +111,7 @@ def _load_cache() -> dict:
 def _store_cache(results: dict) -> None:
     path = _cache_path()
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps({"fingerprint": _fingerprint(), "results": results}, indent=1))
-        tmp.replace(path)
+        write_text_atomic(path, json.dumps({"fingerprint": _fingerprint(), "results": results}, indent=1))
     except OSError:
         pass  # a read-only home only costs a re-probe next time
 

@@ -61,18 +61,54 @@ def test_approximations_measured(report):
     for k in EXPECTED_APPROXIMATIONS:
         assert statuses[k]["status"] == "approximation", k
         assert statuses[k]["approximation_error"] is not None
-    # the measured approximation error is the model's own (printed - exact)/exact within the bound (errata A1)
-    for k in ("eq27_f2.8", "eq27_f1.4", "eq7", "example6"):
+    # golden values, derived by hand: the paraxial illuminance pi L D^2 / (4 S_I^2) over the exact
+    # pi L sin^2(alpha) is 1 + tan^2(alpha), tan(alpha) = D / (2 S_I). Eq. (7): d = 10 mm, S_I = 25 mm;
+    # eq. (27): a 50 mm lens focused at 1 m (S_I = 50000/950 mm) at f/2.8 and f/1.4
+    s_i = 50.0 * 1000.0 / 950.0
+    golden = {"eq7": (10.0 / 50.0) ** 2, "eq27_f2.8": (50.0 / 2.8 / (2 * s_i)) ** 2,
+              "eq27_f1.4": (50.0 / 1.4 / (2 * s_i)) ** 2}
+    for k, expected in golden.items():
         c = statuses[k]
-        model = (c["printed_value"] - c["predicted"]) / c["predicted"]
-        assert abs(c["approximation_error"] - model) <= c["tolerance"] / c["measured"] * (1 + abs(model)) + 1e-12, k
+        bound = c["tolerance"] / c["measured"] * (1 + expected)
+        assert abs(c["approximation_error"] - expected) <= bound, (k, c["approximation_error"], expected, bound)
+
+
+def test_errata_carry_evidence(report):
+    """A render erratum measures the printed form's prediction of the same quantity; a derivation says why
+    there is nothing to render. No erratum rests on a missing number."""
+    for c in checks(report).values():
+        assert c["evidence"] in ("render", "derivation"), c["id"]
+        if c["status"] != "erratum":
+            continue
+        assert abs(c["measured"] - c["predicted"]) <= c["tolerance"], c["id"]
+        if c["evidence"] == "render":
+            assert isinstance(c["printed_value"], float), c["id"]
+            assert abs(c["measured"] - c["printed_value"]) > c["tolerance"], c["id"]
+        else:
+            assert c["printed_value"] is None and c["correct"] and c["evidence_note"], c["id"]
+    derivations = {k for k, c in checks(report).items() if c["evidence"] == "derivation"}
+    assert derivations == {"eq19a_near", "eq19a_far", "eq23c", "eq26a", "eq26b", "eq26c"}
+
+
+def test_measurements_counted_apart(report):
+    result, folder = report
+    summary = result["summary"]
+    assert summary["claims"] == len(result["checks"])
+    assert summary["measurements"] == len({c["measurement"] for c in result["checks"]})
+    # eq1-eq3 rest on one centroid; Example 4's construction steps on one worst excess variance
+    ids = checks(report)
+    assert ids["eq1"]["measurement"] == ids["eq2"]["measurement"] == ids["eq3"]["measurement"]
+    assert ids["eq25a"]["measurement"] == ids["eq24a"]["measurement"]
+    assert ids["eq25e"]["measurement"] != ids["eq25a"]["measurement"]
+    assert summary["measurements"] < summary["claims"]
+    assert "claims on" in (folder / "report.md").read_text()
 
 
 def test_report_files(report):
     result, folder = report
     data = json.loads((folder / "report.json").read_text())
     assert data["checks"] and {"id", "title", "status", "predicted", "measured", "unit", "tolerance", "stderr",
-                               "as_printed", "correct", "evidence"} <= set(data["checks"][0])
+                               "as_printed", "correct", "printed_value", "evidence", "evidence_note"} <= set(data["checks"][0])
     text = (folder / "report.md").read_text()
     assert "| `eq5` |" in text
     figures = {p.stem for p in (folder / "figures").glob("*.png")}

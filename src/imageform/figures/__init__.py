@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .._atomic import atomic_path
+
 __all__ = ["save_figure"]
 
 
@@ -22,7 +24,8 @@ def save_figure(fig, folder, name) -> list[str]:
     paths = []
     for ext in ("png", "pdf"):
         path = folder / f"{name}.{ext}"
-        fig.savefig(path, dpi=130, bbox_inches="tight")
+        with atomic_path(path, suffix=f".partial.{ext}") as tmp:
+            fig.savefig(tmp, dpi=130, bbox_inches="tight", format=ext)
         paths.append(str(path))
     plt.close(fig)
     return paths

@@ -42,6 +42,7 @@ __all__ = [
     "blur_circle_area",
     "emitting_object_area",
     "pinhole_solid_angle",
+    "pinhole_solid_angle_exact",
     "illuminance_on_axis",
     "illuminance_off_axis",
     "illuminance_off_axis_as_printed",
@@ -317,6 +318,42 @@ def pinhole_solid_angle(pinhole_diameter, object_distance, field_angle=0.0):
     phi = finite(field_angle, "field_angle")
     check(phi, np.abs(phi) < np.pi / 2, "field_angle", "in (-pi/2, pi/2) rad")
     return result(np.pi * d**2 * np.cos(phi) ** 3 / (4.0 * s_o**2))
+
+
+def pinhole_solid_angle_exact(pinhole_diameter, object_distance, field_angle=0.0, nodes=64):
+    """Solid angle of a round hole seen from an object point, exactly (quadrature).
+
+    ``Omega = int_hole (n . (x - p)) / |x - p|^3 dA`` for a point ``p`` at axial
+    distance ``S_O`` and field angle ``phi`` (distance ``S_O / cos(phi)`` to the
+    hole's centre): Gauss-Legendre in the radius (``nodes`` points) and the
+    trapezoidal rule in azimuth (``2 nodes``, exact for the smooth periodic
+    integrand). Eq. (8), :func:`pinhole_solid_angle`, is its first-order limit in
+    ``(d / S_O)^2``.
+
+    Examples
+    --------
+    >>> exact = pinhole_solid_angle_exact(2e-3, 1.0)          # on axis: 2 pi (1 - cos(alpha))
+    >>> round(exact / (2 * np.pi * (1 - 1 / np.sqrt(1 + 1e-6))), 9)
+    1.0
+    >>> small = pinhole_solid_angle(0.5e-3, 0.2, np.radians(30))
+    >>> bool(abs(pinhole_solid_angle_exact(0.5e-3, 0.2, np.radians(30)) / small - 1) < 1e-5)
+    True
+    """
+    d = float(positive(pinhole_diameter, "pinhole_diameter"))
+    s_o = float(positive(object_distance, "object_distance"))
+    phi = float(finite(field_angle, "field_angle"))
+    check(phi, abs(phi) < np.pi / 2, "field_angle", "in (-pi/2, pi/2) rad")
+    radius = d / 2
+    x, w = np.polynomial.legendre.leggauss(int(nodes))
+    r = radius * (x + 1) / 2
+    wr = w * radius / 2
+    azimuth = np.arange(2 * int(nodes)) * (np.pi / int(nodes))
+    rr, aa = np.meshgrid(r, azimuth, indexing="ij")
+    # hole in the plane z = 0, point at (s_o tan(phi), 0, -s_o); n = +z
+    px, pz = s_o * np.tan(phi), -s_o
+    dx, dy, dz = rr * np.cos(aa) - px, rr * np.sin(aa), -pz
+    integrand = dz / (dx**2 + dy**2 + dz**2) ** 1.5 * rr
+    return float(np.sum(integrand * wr[:, None]) * (np.pi / int(nodes)))
 
 
 def illuminance_on_axis(luminance, pinhole_diameter, image_distance):

@@ -38,6 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._atomic import write_text_atomic
+
 from .schema import LightSpec, ObjectSpec, Scene
 
 __all__ = ["TEXTURE_TEXELS", "object_entries", "light_entries", "scene_entries", "plane_frame", "pattern_value",
@@ -141,9 +143,7 @@ def _write_ply(name: str, vertices: np.ndarray, faces: np.ndarray) -> str:
     digest = hashlib.sha1(text.encode()).hexdigest()[:16]
     path = cache_dir() / f"{name}-{digest}.ply"
     if not path.exists():
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(text)
-        tmp.replace(path)
+        write_text_atomic(path, text)
     return str(path)
 
 

@@ -6,7 +6,7 @@ import json
 import math
 from pathlib import Path
 
-from .._atomic import atomic_path
+from .._atomic import write_text_atomic
 from ..optics.photometry import luminous_efficacy
 from .predict import opencv_intrinsics, predictions
 from .render import render
@@ -31,12 +31,13 @@ def _clean(value):
     return value
 
 
+def json_text(data) -> str:
+    """The JSON text imageform writes (infinities as strings, 2-space indent, final newline)."""
+    return json.dumps(_clean(data), indent=2) + "\n"
+
+
 def write_json_atomic(path, data) -> Path:
-    with atomic_path(path) as tmp:
-        with open(tmp, "w") as handle:
-            json.dump(_clean(data), handle, indent=2)
-            handle.write("\n")
-    return Path(path)
+    return write_text_atomic(path, json_text(data))
 
 
 def resolved_scene(scene: Scene) -> dict:

@@ -1,6 +1,6 @@
 """
-Statistical bounds of the validation: k from the t distribution, Šidák across checks
-====================================================================================
+Bounds of the validation: k from the t distribution, Šidák across checks, model errors
+======================================================================================
 
 Every check compares a measurement with a prediction using the bound
 ``k * SE + model_error``. ``SE`` comes from ``B`` independent batches (seeds),
@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["FAMILYWISE_RATE", "sidak_rate", "k_factor"]
+__all__ = ["FAMILYWISE_RATE", "sidak_rate", "k_factor", "spot_sampling_error", "float32_film_error",
+           "obliquity_centroid_error"]
 
 FAMILYWISE_RATE = 0.01
 """Probability that a correct model fails at least one check of a whole run (fresh seeds)."""
@@ -65,3 +66,33 @@ def k_factor(batches: int, checks: int = 1, family_rate: float = FAMILYWISE_RATE
         raise ValueError(f"batches = {batches!r} is out of range: must be an integer >= 2")
     alpha = sidak_rate(family_rate, checks)
     return float(stats.t.ppf(1 - alpha / 2, batches - 1))
+
+
+# ------------------------------------------------------------------ model-error terms of the experiments
+def obliquity_centroid_error(blur, field_angle, aperture, image_distance):
+    """Bound on the centroid shift of a defocused off-axis spot: the film weight cos(th_x)cos(th_y)/r^2
+    varies across the aperture by about 4 tan(phi) D / (2 S_I) (relative), a linear gradient g over the blur
+    disk of radius C/2 moves its centroid by g C / 8."""
+    gradient = 4 * math.tan(abs(field_angle)) * aperture / (2 * image_distance)
+    return gradient * blur / 8
+
+
+def float32_film_error(value, spp):
+    """Systematic rounding of Mitsuba's float32 film sums: ``spp`` near-equal values per pixel can
+    accumulate up to ``spp * 2^-24 / 2`` relative error in the same direction (stated model error)."""
+    return abs(value) * spp * 2.0**-24 / 2
+
+
+def spot_sampling_error(pitch, diameter=None):
+    """Stated bound on a second-moment diameter from pixel sampling.
+
+    After removing the box pixel's ``pitch^2/12`` the variance along each axis is still off by up to
+    ``0.05 pitch^2``, depending on where a sharp-edged spot's rim falls within the pixels (synthetic
+    box-filtered disks of 3.6-24 pixels at random sub-pixel positions: at most 0.040 pitch^2);
+    ``D^2 = 8 (var_u + var_v)`` then moves by up to ``0.8 pitch^2``, i.e. ``D`` by ``0.4 pitch^2 / D``.
+    Plus 5 % of a pixel for the centring of the window.
+    """
+    bound = 0.05 * pitch
+    if diameter:
+        bound += 0.4 * pitch**2 / diameter
+    return bound

@@ -24,12 +24,8 @@ import numpy as np
 
 from .. import measure
 
-__all__ = ["FIGURE_DATA", "Settings", "world", "render_batches", "point_source", "SpotMeasurement", "measure_spot",
+__all__ = ["Settings", "through_focus_apex", "world", "render_batches", "point_source", "SpotMeasurement", "measure_spot",
            "spot_films", "wall_films"]
-
-
-FIGURE_DATA: dict = {}
-"""Measured series that experiments leave for the report's figures (name -> dict of lists)."""
 
 
 @dataclass(frozen=True)
@@ -42,10 +38,10 @@ class Settings:
     seed: int = 1000
 
     @classmethod
-    def make(cls, quick: bool):
-        # 16 batches: the SE estimate has 15 degrees of freedom, so a K = 4 bound is exceeded by chance with
-        # p = 1.2e-3 per check (Student t), not the 2.8e-2 that 4 batches would give
-        return cls(quick=True, batches=16, spp_scale=1) if quick else cls(quick=False, batches=16, spp_scale=8)
+    def make(cls, quick: bool, seed: int = 1000):
+        """16 batches (15 degrees of freedom for every SE; k follows in :mod:`.bounds`); the full run has 8x
+        the samples. ``seed``: the first batch's seed (a fresh seed set is any other value)."""
+        return cls(quick=bool(quick), batches=16, spp_scale=1 if quick else 8, seed=int(seed))
 
 
 def world(x_right, y_up, z_front):
@@ -121,3 +117,47 @@ def measure_spot(films, u, v) -> SpotMeasurement:
         minor.append(b)
         flux.append(film.sum() * pitch * abs(v[1] - v[0]))
     return SpotMeasurement(*(measure.combine_batches(x) for x in (cu, cv, dia, major, minor, flux)), pitch=pitch)
+
+
+def through_focus_apex(settings: Settings, camera: dict, source: dict, image_distance: float, offsets, salt: int):
+    """Film distance (mm) where an on-axis point source is sharp, from a through-focus series.
+
+    The film is rendered at ``image_distance + offsets`` (two offsets on each side, mm). On each arm the
+    blur, the source's own image removed in quadrature, is linear in the film distance,
+    ``C = D |s - S_I'| / S_I'``; each arm's line is extended to zero and the two apexes are averaged.
+    Returns ``(apex, apex_se, apex_bound)``: the bound moves each diameter by its pixel-sampling error
+    (:func:`.bounds.spot_sampling_error`), divided by the arm's slope.
+    """
+    import math  # noqa: PLC0415
+
+    from . import bounds  # noqa: PLC0415
+
+    offsets = sorted(float(o) for o in offsets)
+    if len(offsets) != 4 or not offsets[1] < 0 < offsets[2]:
+        raise ValueError(f"offsets = {offsets!r} is invalid: must be two negative and two positive film offsets")
+    aperture = camera["focal_length"] / camera["f_number"]
+    depth = source["center"][2]
+    radius = source["radius"]
+    diam, diam_se, diam_bound = [], [], []
+    for k, delta in enumerate(offsets):
+        cam = {**camera, "image_distance": image_distance + delta, "film": {**camera.get("film", {}),
+                                                                            "readout": "upright"}}
+        cam.pop("focus_distance", None)
+        blur = aperture * abs(delta) / image_distance
+        films, u, v, _ = spot_films(settings, cam, source, (0, 0), 1.8 * blur + 0.05, 64, 64, salt=salt + k)
+        sp = measure_spot(films, u, v)
+        diam.append(sp.diameter.value)
+        diam_se.append(sp.diameter.stderr)
+        diam_bound.append(bounds.spot_sampling_error(sp.pitch, sp.diameter.value))
+    a_at = [2 * radius * (image_distance + o) / depth for o in offsets]
+    c = [math.sqrt(max(dm**2 - aa**2, 0.0)) for dm, aa in zip(diam, a_at)]
+    slope_left = (c[0] - c[1]) / (offsets[1] - offsets[0])
+    apex_left = image_distance + offsets[1] + c[1] / slope_left
+    slope_right = (c[3] - c[2]) / (offsets[3] - offsets[2])
+    apex_right = image_distance + offsets[2] - c[2] / slope_right
+    apex = 0.5 * (apex_left + apex_right)
+    apex_se = 0.5 * math.hypot(*[diam_se[i] / slope_left for i in (0, 1)],
+                               *[diam_se[i] / slope_right for i in (2, 3)])
+    apex_bound = 0.5 * (sum(diam_bound[i] for i in (0, 1)) * 2 / abs(slope_left)
+                        + sum(diam_bound[i] for i in (2, 3)) * 2 / abs(slope_right))
+    return apex, apex_se, apex_bound

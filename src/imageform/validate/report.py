@@ -14,11 +14,12 @@ import time
 from pathlib import Path
 
 from .. import __version__
+from .._atomic import write_text_atomic
 from ..scene.output import write_json_atomic
+from .bounds import FAMILYWISE_RATE
 from .experiments import run_all
-from .harness import FIGURE_DATA
 
-__all__ = ["validate", "write_report", "markdown_table", "FIGURE_FOR"]
+__all__ = ["validate", "write_report", "markdown_table", "summary", "FIGURE_FOR"]
 
 # which figure documents which checks (prefix match on the id)
 FIGURE_FOR = {
@@ -55,52 +56,67 @@ def _fmt(x) -> str:
 
 
 def markdown_table(checks, figure_folder="figures") -> str:
-    lines = ["| id | claim | predicted | printed | measured +- SE | unit | status | figure |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| id | claim | predicted | printed | measured +- SE | unit | status | evidence | figure |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for c in checks:
-        figure = f"[{c.figure}]({figure_folder}/{c.figure}.png)" if c.figure else ""
+        name = Path(c.figure).stem if c.figure else ""
+        figure = f"[{name}]({figure_folder}/{name}.png)" if name else ""
         lines.append(f"| `{c.id}` | {c.title.replace('|', chr(92) + '|')} | {_fmt(c.predicted)} | {_fmt(c.printed_value)} | "
-                     f"{_fmt(c.measured)} +- {_fmt(c.stderr)} | {c.unit} | **{c.status}** | {figure} |")
+                     f"{_fmt(c.measured)} +- {_fmt(c.stderr)} | {c.unit} | **{c.status}** | {c.evidence} | {figure} |")
     return "\n".join(lines)
 
 
-def write_report(checks, seconds: float, folder, quick: bool) -> dict:
+def summary(checks) -> dict:
+    """Counts of the report: claims, distinct measurements, statuses, errata by evidence."""
+    statuses, errata = {}, {}
+    for c in checks:
+        statuses[c.status] = statuses.get(c.status, 0) + 1
+        if c.status == "erratum":
+            errata[c.evidence] = errata.get(c.evidence, 0) + 1
+    return {"claims": len(checks), "measurements": len({c.measurement for c in checks}), "statuses": statuses,
+            "errata_by_evidence": errata, "k": checks[0].k if checks else None, "family_rate": FAMILYWISE_RATE}
+
+
+def summary_text(counts: dict) -> str:
+    statuses = ", ".join(f"{n} {s}" for s, n in sorted(counts["statuses"].items()))
+    errata = ", ".join(f"{n} by {e}" for e, n in sorted(counts["errata_by_evidence"].items()))
+    return (f"{counts['claims']} claims on {counts['measurements']} measurements: {statuses}"
+            + (f" (errata: {errata})" if errata else ""))
+
+
+def write_report(checks, figure_data, seconds: float, folder, quick: bool) -> dict:
     from ..figures import measured, raydiagrams  # noqa: PLC0415
 
     folder = Path(folder)
     figures = folder / "figures"
-    drawn = measured.draw_all(FIGURE_DATA, figures) | raydiagrams.draw_all(figures)
+    drawn = measured.draw_all(figure_data, figures) | raydiagrams.draw_all(figures)
     for c in checks:
         name = _figure(c.id)
         if name in drawn and drawn[name]:
-            c.figure = name
-    report = {"version": __version__, "seconds": round(seconds, 2), "quick": quick,
-              "checks": [c.to_json() | {"evidence": c.evidence + (f" Figure: figures/{c.figure}.png" if c.figure
-                                                                   else "")} for c in checks]}
+            c.figure = f"figures/{name}.png"
+    counts = summary(checks)
+    report = {"version": __version__, "seconds": round(seconds, 2), "quick": quick, "summary": counts,
+              "checks": [c.to_json() for c in checks]}
     write_json_atomic(folder / "report.json", report)
-    write_json_atomic(folder / "figure_data.json", FIGURE_DATA)
-    counts = {}
-    for c in checks:
-        counts[c.status] = counts.get(c.status, 0) + 1
-    summary = ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
+    write_json_atomic(folder / "figure_data.json", figure_data)
+    k = counts["k"] or float("nan")
     text = [f"# imageform validation report ({'quick' if quick else 'full'})", "",
-            f"imageform {__version__}; {len(checks)} checks in {seconds:.0f} s: {summary}.", "",
-            "Each check renders a scene through a physical camera, measures the film, and compares the measurement "
-            "with imageform.optics. Bound = 4 SE (from 16 independent seeds) + the stated model error. "
-            "`erratum`: the render and a derivation both contradict the printed formula (see `docs/errata.md`); "
-            "`approximation`: a stated approximation, its measured error is in report.json "
-            "(`approximation_error`).", "", markdown_table(checks), ""]
-    tmp = folder / "report.md.partial"
-    tmp.write_text("\n".join(text))
-    tmp.replace(folder / "report.md")
+            f"imageform {__version__}; {summary_text(counts)}; {seconds:.0f} s.", "",
+            "Each claim renders a scene through a physical camera, measures the film, and compares the measurement "
+            f"with imageform.optics. Bound = k SE + the stated model error, k = {k:.3f}: Student t for 16 "
+            f"independent seeds and a family-wise false-failure rate of {FAMILYWISE_RATE:g} over all "
+            f"{counts['claims']} claims (Šidák). Several claims can rest on one measurement. "
+            "`erratum`: the model agrees and the printed form does not: `render` evidence measures the printed "
+            "form's prediction of the same quantity, `derivation` where the printed form predicts nothing that "
+            "can be rendered (see `docs/errata.md`); `approximation`: a stated approximation, its measured error "
+            "is in report.json (`approximation_error`).", "", markdown_table(checks, "figures"), ""]
+    write_text_atomic(folder / "report.md", "\n".join(text))
     return report
 
 
-def validate(quick: bool = True, folder="renders/validation", only=None, progress=print) -> dict:
+def validate(quick: bool = True, folder="renders/validation", only=None, progress=print, seed=None) -> dict:
     """Run the validation experiments and write the report; returns the report dict."""
-    FIGURE_DATA.clear()
     start = time.perf_counter()
-    checks = run_all(quick=quick, only=only, progress=progress)
+    checks, figure_data = run_all(quick=quick, only=only, progress=progress, seed=seed)
     seconds = time.perf_counter() - start
-    return write_report(checks, seconds, folder, quick)
-
+    return write_report(checks, figure_data, seconds, folder, quick)

@@ -1,0 +1,60 @@
+"""
+The validation experiments: every claim of the notes against a render
+=====================================================================
+
+One module per topic of the notes. Each experiment builds scenes with the
+contract's keys, asks :mod:`imageform.optics` for the prediction and the
+printed form, measures the render with :mod:`imageform.measure` and returns an
+:class:`~imageform.validate.claims.Outcome`: its claims (unjudged) and the
+measured series of its figures. :func:`run_all` runs them and judges every
+claim in one loop (:func:`~imageform.validate.claims.judge_all`).
+
+Spot sizes are second-moment diameters (``measure.second_moment_diameter``),
+the uniform-disk equivalent: the blur circle of geometric optics is a
+uniformly lit disk, and the finite source adds its own geometric image ``a``
+in quadrature (second moments of convolved distributions add), so the
+prediction is ``sqrt(C^2 + a^2)``.
+"""
+
+from __future__ import annotations
+
+from ..claims import judge_all
+from ..harness import Settings
+from .compound import compound_lens, thick_lens
+from .depth_of_field import dof_through_depth, lens_defocus, lens_edge_blur
+from .illuminance import lens_falloff, lens_illuminance
+from .imaging_3d import imaging_3d_map, lateral_shift, skew_rays
+from .pinhole import pinhole_blur_slow, pinhole_falloff, pinhole_illuminance, pinhole_spots
+from .thin_lens import lens_focal_plane, lens_magnification
+from .tilted_planes import scheimpflug
+
+__all__ = ["EXPERIMENTS", "run_all", "run_claims"]
+
+EXPERIMENTS = [pinhole_spots, pinhole_blur_slow, pinhole_illuminance, pinhole_falloff, lens_focal_plane,
+               lens_magnification, lens_defocus, dof_through_depth, lens_edge_blur, lens_illuminance, lens_falloff,
+               skew_rays, imaging_3d_map, scheimpflug, compound_lens, thick_lens, lateral_shift]
+
+
+def run_claims(settings: Settings, only=None, progress=print):
+    """Run the experiments; returns ``(claims, figure_data)``, nothing judged."""
+    claims, figures = [], {}
+    for experiment in EXPERIMENTS:
+        if only and experiment.__name__ not in only:
+            continue
+        outcome = experiment(settings)
+        claims.extend(outcome.claims)
+        for name, data in outcome.figures.items():
+            if isinstance(data, dict) and isinstance(figures.get(name), dict):
+                figures[name] = figures[name] | data
+            else:
+                figures[name] = data
+        if progress:
+            progress(f"  {experiment.__name__}: {len(outcome.claims)} claims")
+    return claims, figures
+
+
+def run_all(quick: bool = True, only=None, progress=print, seed: int | None = None):
+    """Run every experiment and judge its claims; returns ``(checks, figure_data)``."""
+    settings = Settings.make(quick) if seed is None else Settings.make(quick, seed=seed)
+    claims, figures = run_claims(settings, only, progress)
+    return judge_all(claims, settings.batches), figures

@@ -47,10 +47,14 @@ class TestVariants:
         with pytest.raises(ValueError, match="variant = 'cuda_ad_nonsense' is not available"):
             variants.select_variant("mono", "cuda_ad_nonsense")
 
-    def test_auto_picks_first_working(self):
-        report = variants.probe_report("mono")
-        working = [v for v, (ok, _) in report.items() if ok]
-        assert variants.select_variant("mono") == working[0]
+    @pytest.mark.parametrize("works, chosen", [((False, True, True), "llvm_ad_mono"),
+                                               ((True, True, True), "cuda_ad_mono"),
+                                               ((False, False, True), "scalar_rgb")])
+    def test_auto_picks_the_fastest_working(self, monkeypatch, works, chosen):
+        fake = dict(zip(("cuda_ad_mono", "llvm_ad_mono", "scalar_rgb"), ((ok, "probe") for ok in works)))
+        monkeypatch.setattr(variants, "probe_report", lambda kind, refresh=False: fake)
+        monkeypatch.delenv(variants.ENV_VARIABLE, raising=False)
+        assert variants.select_variant("mono") == chosen
 
     def test_probe_runs_in_subprocess(self):
         ok, reason = variants.probe("not_a_variant")

@@ -24,9 +24,13 @@ from .scene.schema import SceneError, load_scene
 
 
 def render(scene, spp=None, seed=None, **kwargs):
-    """Render a scene (see :func:`imageform.scene.render.render`)."""
+    """Render a scene: a loaded :class:`~imageform.scene.schema.Scene`, a scene file path or a dict
+    (see :func:`imageform.scene.render.render`)."""
     from .scene.render import render as _render  # noqa: PLC0415
+    from .scene.schema import Scene  # noqa: PLC0415
 
+    if not isinstance(scene, Scene):
+        scene = load_scene(scene)
     return _render(scene, spp, seed, **kwargs)
 
 

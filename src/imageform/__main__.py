@@ -1,3 +1,11 @@
-from .cli import main
+"""``python -m imageform``: the command line (:func:`imageform.cli.main`)."""
+
+import sys
+
+try:
+    from .cli import main
+except KeyboardInterrupt:  # Ctrl-C while the command is still being imported
+    print("imageform: interrupted", file=sys.stderr)
+    raise SystemExit(130) from None
 
 raise SystemExit(main())

@@ -6,7 +6,8 @@ Subcommands:
 
 - ``imageform example N``: worked example N of the notes (1-6), computed by
   the analytic model, beside the values the notes print;
-- ``imageform render SCENE.toml [-o OUT.exr] [--spp N] [--seed S] [--variant V]``;
+- ``imageform render SCENE.toml [-o OUT.exr] [--spp N] [--seed S] [--variant V] [--force] [--preview]``;
+- ``imageform show FILE.exr``: header, units and statistics of an EXR;
 - ``imageform validate [--quick]``: the validation report;
 - ``imageform figures``: every figure into ``renders/figures``;
 - ``imageform variants``: which Mitsuba variants work here (probed in
@@ -49,14 +50,43 @@ def _cmd_variants(args) -> int:
 
 def _cmd_render(args) -> int:
     from .scene import load_scene  # noqa: PLC0415
-    from .scene.output import render_to_files  # noqa: PLC0415
+    from .scene.output import check_output, render_to_files  # noqa: PLC0415
 
     scene = load_scene(args.scene)
-    exr, side, image, _ = render_to_files(scene, args.output, spp=args.spp, seed=args.seed, variant=args.variant)
+    output = args.output or f"renders/{scene.name}.exr"
+    check_output(output, args.scene, args.force)
+    if args.preview:
+        _check_preview_path(output, args.force)
+    print(f"imageform: rendering {args.scene} -> {output}", file=sys.stderr, flush=True)
+    exr, side, image, _ = render_to_files(scene, output, spp=args.spp, seed=args.seed, variant=args.variant,
+                                          force=args.force, scene_path=args.scene)
     meta = image.metadata
     print(f"{exr}  ({image.data.shape[1]}x{image.data.shape[0]}, {meta['imageform:spp']} spp, "
           f"{meta['imageform:variant']}, {meta['imageform:integrator']}, {image.info['seconds']:.1f} s)")
     print(f"{side}")
+    if args.preview:
+        from .preview import write_preview  # noqa: PLC0415
+
+        print(write_preview(image, _preview_path(exr)))
+    return 0
+
+
+def _preview_path(exr):
+    from pathlib import Path  # noqa: PLC0415
+
+    return Path(exr).with_suffix(".png")
+
+
+def _check_preview_path(output, force):
+    from .preview import check_preview_path  # noqa: PLC0415
+
+    check_preview_path(_preview_path(output), force)
+
+
+def _cmd_show(args) -> int:
+    from .preview import describe  # noqa: PLC0415
+
+    print(describe(args.file))
     return 0
 
 
@@ -118,13 +148,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--refresh", action="store_true", help="ignore the cached probe results")
     p.set_defaults(func=_cmd_variants)
 
-    p = sub.add_parser("render", help="render a scene file to EXR plus a JSON sidecar")
+    p = sub.add_parser("render", help="render a scene file to EXR plus a JSON sidecar",
+                       description="Render SCENE through its physical camera. Writes OUT.exr (float32 film "
+                                   "illuminance in lux, or irradiance in W/m^2) and OUT.json (the resolved scene, "
+                                   "analytic predictions, OpenCV intrinsics, timing), committed together. The "
+                                   "output is checked before rendering: an existing file that imageform did not "
+                                   "write is never replaced without --force; a directory, FIFO or the scene file "
+                                   "itself never.")
     p.add_argument("scene", help="scene file (TOML)")
-    p.add_argument("-o", "--output", default=None, help="output EXR (default renders/<scene-name>.exr)")
-    p.add_argument("--spp", type=int, default=None, help="samples per pixel (overrides the file)")
-    p.add_argument("--seed", type=int, default=None, help="random seed (overrides the file)")
-    p.add_argument("--variant", default=None, help="Mitsuba variant (overrides the file; default auto)")
+    p.add_argument("-o", "--output", default=None, help="output EXR, must end in .exr (default "
+                                                        "renders/<scene-name>.exr); the sidecar is OUT.json")
+    p.add_argument("--spp", type=int, default=None, help="samples per pixel, 1 to 2^24 (overrides the file)")
+    p.add_argument("--seed", type=int, default=None, help="random seed, 0 to 2^31-1 (overrides the file)")
+    p.add_argument("--variant", default=None, help="Mitsuba variant (overrides the file; default auto; "
+                                                   "'imageform variants' lists the working ones)")
+    p.add_argument("--force", action="store_true", help="replace existing output files that imageform did not write")
+    p.add_argument("--preview", action="store_true", help="also write OUT.png, a tone-mapped 8-bit view (exposure "
+                                                         "and scale in its text chunk)")
     p.set_defaults(func=_cmd_render)
+
+    p = sub.add_parser("show", help="print the header, units and statistics of an EXR",
+                       description="Print an EXR's size, channels, units, imageform header attributes (camera, "
+                                   "variant, spp, seed) and per-channel statistics (min, mean, max, NaNs).")
+    p.add_argument("file", help="EXR file")
+    p.set_defaults(func=_cmd_show)
 
     p = sub.add_parser("validate", help="render every validation experiment and write the report")
     p.add_argument("--quick", action="store_true", help="the fast tier (within 3 minutes on 2 cores)")
@@ -144,21 +191,48 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return 2
-    try:
-        return args.func(args)
-    except ValueError as error:
-        print(f"imageform: error: {error}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("imageform: interrupted", file=sys.stderr)
-        return 130
+_INTERRUPTED = False
 
+
+def _on_sigint(signum, frame):
+    global _INTERRUPTED
+    _INTERRUPTED = True
+    raise KeyboardInterrupt
+
+
+def main(argv: list[str] | None = None) -> int:
+    import signal  # noqa: PLC0415
+    import warnings  # noqa: PLC0415
+
+    global _INTERRUPTED
+    _INTERRUPTED = False
+    # Ctrl-C anywhere ends with one line and status 130, also where native code (a Mitsuba kernel, a
+    # callback) turns the KeyboardInterrupt into another exception: the flag says it was the user
+    signal.signal(signal.SIGINT, _on_sigint)
+    warnings.showwarning = lambda message, category, *rest, **kw: print(f"imageform: warning: {message}",
+                                                                          file=sys.stderr)
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return 2
+        return args.func(args)
+    except BaseException as error:  # noqa: BLE001 - every exit path is one line
+        if _INTERRUPTED or isinstance(error, KeyboardInterrupt):
+            print("imageform: interrupted", file=sys.stderr)
+            return 130
+        if isinstance(error, SystemExit):
+            raise
+        if isinstance(error, ValueError):
+            print(f"imageform: error: {str(error).splitlines()[0] if str(error) else type(error).__name__}",
+                  file=sys.stderr)
+            return 2
+        if isinstance(error, OSError):
+            where = f" {error.filename!r}:" if getattr(error, "filename", None) else ""
+            print(f"imageform: error:{where} {error.strerror or error}", file=sys.stderr)
+            return 1
+        raise
 
 if __name__ == "__main__":
     raise SystemExit(main())

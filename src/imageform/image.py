@@ -26,7 +26,7 @@ import numpy as np
 
 from ._atomic import atomic_path
 
-__all__ = ["Image", "read_exr", "write_exr"]
+__all__ = ["Image", "read_exr", "write_exr", "write_exr_file", "is_imageform_exr"]
 
 _STANDARD = {"channels", "compression", "dataWindow", "displayWindow", "lineOrder", "pixelAspectRatio",
              "screenWindowCenter", "screenWindowWidth", "type"}
@@ -77,6 +77,48 @@ class Image:
         return write_exr(path, self.data, self.channels, self.metadata)
 
 
+def _header(metadata) -> dict:
+    """EXR header attributes from ``metadata``; refuses what the file cannot store exactly."""
+    import OpenEXR  # noqa: PLC0415
+
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    for key, value in (metadata or {}).items():
+        if not isinstance(key, str) or not key or key in _STANDARD:
+            raise ValueError(f"metadata key {key!r} is invalid: must be a non-empty string other than the EXR "
+                             f"standard attributes {sorted(_STANDARD)}")
+        if isinstance(value, (bool, np.bool_)):
+            value = int(value)
+        if isinstance(value, (np.integer, np.floating)):
+            value = value.item()
+        if isinstance(value, int):
+            if not -2**31 <= value < 2**31:
+                raise ValueError(f"metadata[{key!r}] = {value!r} is out of range: EXR header integers are 32-bit, "
+                                 "[-2^31, 2^31); store larger numbers as strings")
+        elif isinstance(value, float):
+            if value == value and float(np.float32(value)) != value:
+                raise ValueError(f"metadata[{key!r}] = {value!r} cannot be stored exactly: EXR header floats are "
+                                 "32-bit; pass float(numpy.float32(x)) or a string")
+        elif isinstance(value, str):
+            if "\0" in value:
+                raise ValueError(f"metadata[{key!r}] is invalid: a string with a NUL character cannot be stored")
+        else:
+            raise ValueError(f"metadata[{key!r}] = {value!r} is invalid: header values must be str, int or float")
+        header[key] = value
+    return header
+
+
+def write_exr_file(tmp, data, channels, metadata=None) -> None:
+    """Write float32 channels and header attributes to ``tmp`` (not atomic: see :func:`write_exr`)."""
+    import OpenEXR  # noqa: PLC0415
+
+    data = np.asarray(data, dtype=np.float32)
+    planes = [data] if data.ndim == 2 else [data[..., i] for i in range(data.shape[2])]
+    if len(planes) != len(channels):
+        raise ValueError(f"channels = {list(channels)!r} do not match data of shape {data.shape}")
+    exr = OpenEXR.File(_header(metadata), {name: np.ascontiguousarray(p) for name, p in zip(channels, planes)})
+    exr.write(str(tmp))
+
+
 def write_exr(path, data, channels, metadata=None) -> Path:
     """Write float32 channels and header attributes to ``path`` atomically.
 
@@ -89,26 +131,27 @@ def write_exr(path, data, channels, metadata=None) -> Path:
     channels : sequence of str
         Channel names, one per plane of ``data``.
     metadata : dict, optional
-        Header attributes: str, int or float values.
+        Header attributes: str, int (32-bit) or float (exactly representable in 32 bits); anything
+        else is refused (``ValueError``) before a file is touched.
     """
-    import OpenEXR  # noqa: PLC0415
-
     path = Path(path)
-    data = np.asarray(data, dtype=np.float32)
-    planes = [data] if data.ndim == 2 else [data[..., i] for i in range(data.shape[2])]
-    if len(planes) != len(channels):
-        raise ValueError(f"channels = {list(channels)!r} do not match data of shape {data.shape}")
-    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
-    for key, value in (metadata or {}).items():
-        if isinstance(value, (bool, np.bool_)):
-            value = int(value)
-        if not isinstance(value, (str, int, float, np.integer, np.floating)):
-            raise ValueError(f"metadata[{key!r}] = {value!r} is invalid: header values must be str, int or float")
-        header[key] = value.item() if isinstance(value, (np.integer, np.floating)) else value
+    _header(metadata)
     with atomic_path(path, suffix=".partial.exr") as tmp:
-        exr = OpenEXR.File(header, {name: np.ascontiguousarray(p) for name, p in zip(channels, planes)})
-        exr.write(tmp)
+        write_exr_file(tmp, data, channels, metadata)
     return path
+
+
+def is_imageform_exr(path) -> bool:
+    """Whether ``path`` is an EXR file that imageform wrote (its header has ``imageform:version``)."""
+    try:
+        with open(path, "rb") as handle:
+            if handle.read(4) != b"\x76\x2f\x31\x01":   # OpenEXR magic number
+                return False
+        import OpenEXR  # noqa: PLC0415
+
+        return "imageform:version" in OpenEXR.File(str(path)).header()
+    except Exception:  # noqa: BLE001 - unreadable means "not ours"
+        return False
 
 
 def read_exr(path) -> Image:
@@ -120,10 +163,21 @@ def read_exr(path) -> Image:
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"path = {str(path)!r} is not a file")
-    exr = OpenEXR.File(str(path), separate_channels=True)
+    with open(path, "rb") as handle:
+        if handle.read(4) != b"\x76\x2f\x31\x01":
+            raise ValueError(f"path = {str(path)!r} is not an OpenEXR file (no EXR magic number)")
+    try:
+        exr = OpenEXR.File(str(path), separate_channels=True)
+        stored_check = exr.channels()
+        for channel in stored_check.values():
+            np.asarray(channel.pixels)
+    except Exception as error:  # noqa: BLE001 - the decoder's message names the damage
+        raise ValueError(f"path = {str(path)!r} is not a readable EXR file (truncated or damaged: "
+                         f"{str(error).splitlines()[0] if str(error) else type(error).__name__})") from None
     header = exr.header()
     stored = exr.channels()
-    order = [c for c in ("R", "G", "B", "Y") if c in stored] + sorted(c for c in stored if c not in "RGBY")
+    order = [c for c in ("R", "G", "B", "Y") if c in stored] + sorted(c for c in stored
+                                                                   if c not in ("R", "G", "B", "Y"))
     planes = [np.asarray(stored[name].pixels, dtype=np.float32) for name in order]
     data = planes[0] if len(planes) == 1 else np.stack(planes, axis=-1)
     metadata = {k: v for k, v in header.items() if k not in _STANDARD}

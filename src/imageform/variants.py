@@ -176,6 +176,12 @@ def select_variant(kind: str = "mono", requested: str = "auto") -> str:
         names = available_variants()
         if requested not in names:
             raise ValueError(f"variant = {requested!r} is not available: the installed mitsuba has {names}")
+        report = probe_report(channel_kind(requested))
+        if requested in report and not report[requested][0]:
+            working = list(dict.fromkeys(v for kind in ("mono", "rgb", "spectral")
+                                         for v, (ok, _) in probe_report(kind).items() if ok))
+            raise ValueError(f"variant = {requested!r} does not work here ({report[requested][1]}); working "
+                             f"variants: {', '.join(working) or 'none'}")
         return requested
     report = probe_report(kind)
     for variant, (works, _) in report.items():

@@ -77,14 +77,14 @@ class TestVariants:
 class TestExr:
     def test_round_trip(self, tmp_path):
         data = np.random.default_rng(0).random((3, 4, 4)).astype(np.float32)
-        meta = {"imageform:quantity": "illuminance", "imageform:spp": 16, "aperture": 2.8,
+        meta = {"imageform:quantity": "illuminance", "imageform:spp": 16, "aperture": float(np.float32(2.8)),
                 "imageform:camera": '{"film": {"width": 4.0, "height": 3.0, "shift": [1.0, 0.0]}}'}
         path = Image(data, ("R", "G", "B", "Y"), np.zeros(4), np.zeros(3), meta).save(tmp_path / "x.exr")
         back = read_exr(path)
         assert back.channels == ("R", "G", "B", "Y")
         assert np.array_equal(back.data, data)
         assert back.metadata["imageform:spp"] == 16 and back.metadata["imageform:quantity"] == "illuminance"
-        assert back.metadata["aperture"] == pytest.approx(2.8, rel=1e-7)
+        assert back.metadata["aperture"] == float(np.float32(2.8))
         assert back.u == pytest.approx([-0.5, 0.5, 1.5, 2.5]) and back.v == pytest.approx([1.0, 0.0, -1.0])
 
     def test_float32_never_half(self, tmp_path):
@@ -92,10 +92,59 @@ class TestExr:
         write_exr(tmp_path / "big.exr", value, ("Y",))
         assert read_exr(tmp_path / "big.exr").data[0, 0] == value[0, 0]
 
-    def test_failed_write_leaves_no_file(self, tmp_path):
-        with pytest.raises(ValueError, match="metadata"):
-            write_exr(tmp_path / "bad.exr", np.zeros((2, 2)), ("Y",), {"x": [1, 2]})
+    def test_failed_write_leaves_no_file(self, tmp_path, monkeypatch):
+        """The writer fails after it has put bytes into the temporary file: neither the target nor the
+        temporary remains, and an existing target keeps its old content."""
+        import OpenEXR
+
+        target = tmp_path / "x.exr"
+        write_exr(target, np.ones((2, 2)), ("Y",))
+        before = target.read_bytes()
+
+        def broken_write(self, path):
+            with open(path, "wb") as handle:
+                handle.write(b"v/1\x01 partial")
+            raise OSError("disk full")
+
+        monkeypatch.setattr(OpenEXR.File, "write", broken_write)
+        with pytest.raises(OSError, match="disk full"):
+            write_exr(target, np.zeros((2, 2)), ("Y",))
+        with pytest.raises(OSError, match="disk full"):
+            write_exr(tmp_path / "new.exr", np.zeros((2, 2)), ("Y",))
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["x.exr"]
+        assert target.read_bytes() == before
+
+    @pytest.mark.parametrize("meta, match", [({"x": [1, 2]}, "must be str, int or float"),
+                                             ({"x": 2**31}, "32-bit"), ({"x": 0.1}, "cannot be stored exactly"),
+                                             ({"x": "a\0b"}, "NUL"), ({"channels": "Y"}, "standard")])
+    def test_metadata_it_cannot_store_is_refused(self, tmp_path, meta, match):
+        with pytest.raises(ValueError, match=match):
+            write_exr(tmp_path / "bad.exr", np.zeros((2, 2)), ("Y",), meta)
         assert list(tmp_path.iterdir()) == []
+
+    def test_umask_mode(self, tmp_path):
+        import os
+
+        old = os.umask(0o022)
+        try:
+            path = write_exr(tmp_path / "m.exr", np.zeros((2, 2)), ("Y",))
+        finally:
+            os.umask(old)
+        assert path.stat().st_mode & 0o777 == 0o644
+
+    @pytest.mark.parametrize("content", [b"not an exr at all", b"v/1\x01" + b"\x00" * 40])
+    def test_read_exr_refuses_non_exr_and_truncated(self, tmp_path, content):
+        path = tmp_path / "bad.exr"
+        path.write_bytes(content)
+        with pytest.raises(ValueError, match="bad.exr"):
+            read_exr(path)
+
+    def test_read_exr_truncated_real_file(self, tmp_path):
+        path = write_exr(tmp_path / "t.exr", np.random.default_rng(1).random((64, 64)), ("Y",))
+        data = path.read_bytes()
+        path.write_bytes(data[: len(data) // 2])
+        with pytest.raises(ValueError, match="truncated or damaged|not a readable"):
+            read_exr(path)
 
     def test_channel_mismatch(self, tmp_path):
         with pytest.raises(ValueError, match="channels"):

@@ -71,8 +71,9 @@ class TestParaxialForms:
     def test_off_axis_cos4_and_printed_cos3(self):
         phi = np.radians(30)
         on = illuminance.lens_illuminance_f_number(1.0, 2.0)
-        assert illuminance.lens_illuminance_off_axis(1.0, 2.0, phi) == pytest.approx(on * np.cos(phi) ** 4)
-        assert illuminance.lens_illuminance_off_axis_as_printed(1.0, 2.0, phi) == pytest.approx(on * np.cos(phi) ** 3)
+        # cos(30 deg)^4 = 9/16 and cos^3 = 3 sqrt(3)/8: golden numbers
+        assert illuminance.lens_illuminance_off_axis(1.0, 2.0, phi) == pytest.approx(on * 9 / 16)
+        assert illuminance.lens_illuminance_off_axis_as_printed(1.0, 2.0, phi) == pytest.approx(on * 3 * np.sqrt(3) / 8)
 
     def test_magnification_one_rejected(self):
         with pytest.raises(ValueError, match="magnification = 1.0"):

@@ -9,11 +9,9 @@ from imageform.optics import examples, photometry
 
 
 class TestPhotometry:
-    def test_efficacy_of_e_from_colour(self):
-        import colour
-
-        sd = colour.sd_ones(colour.SpectralShape(360, 830, 1))
-        assert photometry.luminous_efficacy("E") == pytest.approx(float(colour.luminous_efficacy(sd)))
+    def test_efficacy_of_e_golden(self):
+        # K_m * sum(y_bar, 360-830 nm, 1 nm) / 470 nm = 683.002 * 106.8569 / 470 = 155.28 lm/W (CIE 015 tables)
+        assert photometry.luminous_efficacy("E") == pytest.approx(155.28, abs=0.01)
 
     def test_roundtrip(self):
         for spectrum in ("E", "D65", "A"):

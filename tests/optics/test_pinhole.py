@@ -128,10 +128,11 @@ class TestIlluminanceAreas:
 
 
 class TestOffAxisIlluminance:
-    @given(st.floats(0, 1.4))
-    def test_cos4(self, phi):
+    @pytest.mark.parametrize("degrees, relative", [(0, 1.0), (45, 0.25), (60, 0.0625)])
+    def test_cos4_golden(self, degrees, relative):
+        # cos^4 at 45 and 60 degrees is 1/4 and 1/16: golden numbers, not the formula again
         e0 = pinhole.illuminance_on_axis(1.0, 1e-4, 0.05)
-        assert pinhole.illuminance_off_axis(1.0, 1e-4, 0.05, phi) == pytest.approx(e0 * np.cos(phi) ** 4)
+        assert pinhole.illuminance_off_axis(1.0, 1e-4, 0.05, np.radians(degrees)) == pytest.approx(e0 * relative)
 
     def test_small_hole_limit_of_exact(self):
         # The exact view-factor illuminance tends to eq. (10) as d -> 0, at every field angle.

@@ -165,8 +165,9 @@ def edge_blur_diameter(film, u, v, angle, centre=(0.0, 0.0)):
     low, high = np.percentile(y, 2), np.percentile(y, 98)
     guess = (0.0, max(np.ptp(x) / 8, 1e-6), low, high)
     (edge, radius, low, high), _ = curve_fit(disk_edge_spread, x, y, p0=guess, maxfev=20000)
-    pitch = abs(u[1] - u[0])
-    box = pitch**2 * (np.cos(angle) ** 2 + np.sin(angle) ** 2) / 12
+    # a box pixel of pitch du x dv adds (du^2 cos^2 + dv^2 sin^2)/12 to the variance across the edge
+    du, dv = abs(u[1] - u[0]), abs(v[1] - v[0])
+    box = ((du * np.cos(angle)) ** 2 + (dv * np.sin(angle)) ** 2) / 12
     radius = np.sqrt(max(radius**2 - 4 * box, 0.0))
     return float(2 * abs(radius))
 

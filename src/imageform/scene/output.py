@@ -6,13 +6,18 @@ import json
 import math
 from pathlib import Path
 
-from .._atomic import write_text_atomic
-from ..optics.photometry import luminous_efficacy
+import fcntl
+import os
+from contextlib import contextmanager
+
+from .._atomic import atomic_pair, write_text_atomic
+from ..image import is_imageform_exr, write_exr_file
 from .predict import opencv_intrinsics, predictions
 from .render import render
 from .schema import Scene
 
-__all__ = ["render_to_files", "sidecar_path", "write_json_atomic"]
+__all__ = ["render_to_files", "sidecar_path", "write_json_atomic", "check_output", "commit_render", "OutputError",
+           "json_text"]
 
 
 def sidecar_path(exr_path) -> Path:
@@ -82,13 +87,88 @@ def resolved_scene(scene: Scene) -> dict:
 MM = 1e-3
 
 
-def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=None, progress=None):
+class OutputError(ValueError):
+    """An output path that imageform refuses to write (one line: the path and why)."""
+
+
+def _is_imageform_sidecar(path: Path) -> bool:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError, UnicodeDecodeError):
+        return False
+    return isinstance(data, dict) and "resolved_scene" in data and "version" in data
+
+
+def check_output(exr, scene_path=None, force: bool = False) -> tuple[Path, Path]:
+    """Refuse an output before any work starts; returns ``(exr, sidecar)``.
+
+    Refused: a name not ending in ``.exr``; the scene file itself (as EXR or as sidecar); a directory or a
+    special file (FIFO, device, socket) at either path; an existing file that imageform did not write
+    (not an imageform EXR, not an imageform sidecar) unless ``force``; a folder that cannot be created
+    or written.
+    """
+    exr = Path(exr)
+    if exr.suffix.lower() != ".exr":
+        raise OutputError(f"output = {str(exr)!r} is invalid: must be a file name ending in .exr (the sidecar "
+                          "goes beside it as .json)")
+    side = sidecar_path(exr)
+    scene_resolved = Path(scene_path).resolve() if scene_path else None
+    for path, what, ours in ((exr, "output", is_imageform_exr), (side, "sidecar", _is_imageform_sidecar)):
+        if scene_resolved is not None and path.resolve() == scene_resolved:
+            raise OutputError(f"{what} = {str(path)!r} is the scene file: choose another output")
+        if path.is_dir():
+            raise OutputError(f"{what} = {str(path)!r} is a directory: give a file name ending in .exr")
+        if path.exists() or path.is_symlink():
+            if not path.is_file():
+                raise OutputError(f"{what} = {str(path)!r} is not a regular file (a FIFO, device or socket): "
+                                  "it is never replaced")
+            if not force and not ours(path):
+                raise OutputError(f"{what} = {str(path)!r} exists and was not written by imageform: "
+                                  "not replaced (use --force to replace it)")
+    folder = exr.parent if str(exr.parent) else Path(".")
+    existing = folder
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise OutputError(f"output folder {str(folder)!r} cannot be created: {str(existing)!r} is not a directory")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise OutputError(f"output folder {str(existing)!r} is not writable")
+    return exr, side
+
+
+@contextmanager
+def _folder_lock(folder: Path):
+    """An exclusive lock on the output folder while an EXR and its sidecar are committed, so that two renders
+    to one output cannot interleave their renames."""
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)
+
+
+def commit_render(image, exr: Path, side: Path, sidecar: dict) -> None:
+    """Write the EXR and its sidecar as a pair: both new files or, on any failure, both old ones."""
+    text = json_text(sidecar)
+    exr.parent.mkdir(parents=True, exist_ok=True)
+    with _folder_lock(exr.parent):
+        with atomic_pair([exr, side], [".partial.exr", ".partial.json"]) as (tmp_exr, tmp_side):
+            write_exr_file(tmp_exr, image.data, image.channels, image.metadata)
+            with open(tmp_side, "w") as handle:
+                handle.write(text)
+
+
+def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=None, progress=None, force=False,
+                    scene_path=None):
     """Render ``scene`` to ``output`` (default ``renders/<name>.exr``) and its sidecar.
 
-    Returns ``(exr_path, sidecar_path, image, sidecar_dict)``. Nothing is
-    written unless the render completes: an interrupted render leaves no file.
+    Returns ``(exr_path, sidecar_path, image, sidecar_dict)``. The output is checked before rendering
+    (:func:`check_output`); nothing is written unless the render completes, and the EXR and sidecar are
+    committed together under a lock on their folder.
     """
-    exr = Path(output) if output else Path("renders") / f"{scene.name}.exr"
+    exr, side = check_output(Path(output) if output else Path("renders") / f"{scene.name}.exr", scene_path, force)
     image = render(scene, spp, seed, variant=variant, progress=progress)
     meta = image.metadata
     sidecar = {
@@ -101,11 +181,15 @@ def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=N
         "timing": {"seconds": image.info["seconds"]},
         "predictions": predictions(scene),
         "opencv": opencv_intrinsics(scene),
-        "photometry": {"white": "CIE illuminant E (equal energy, 360-830 nm)",
-                       "luminous_efficacy_lm_per_W": luminous_efficacy("E"),
-                       "note": "values pass linearly: cd/m^2 in, lux out (or W m^-2 sr^-1 in, W/m^2 out)"},
+        "photometry": photometry_note(scene),
         "version": meta["imageform:version"],
     }
-    image.save(exr)
-    side = write_json_atomic(sidecar_path(exr), sidecar)
+    commit_render(image, exr, side, sidecar)
     return exr, side, image, sidecar
+
+
+def photometry_note(scene: Scene) -> dict:
+    """How values pass through the render (no colour-science import on the render path: its efficacy of the
+    white is :func:`imageform.optics.photometry.luminous_efficacy`)."""
+    units = "cd/m^2 in, lux out" if scene.render.quantity == "illuminance" else "W m^-2 sr^-1 in, W/m^2 out"
+    return {"white": "CIE illuminant E (equal energy, 360-830 nm)", "note": f"values pass linearly: {units}"}

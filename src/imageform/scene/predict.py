@@ -18,7 +18,7 @@ import numpy as np
 from ..optics import depth_of_field, illuminance, pinhole, thin_lens  # noqa: F401
 from .schema import Scene
 
-__all__ = ["object_luminance", "predictions", "opencv_intrinsics", "object_depth"]
+__all__ = ["object_luminance", "predictions", "opencv_intrinsics", "object_depth", "scene_warnings"]
 
 MM = 1e-3
 
@@ -133,4 +133,40 @@ def predictions(scene: Scene) -> dict:
                 entry["in_focus"] = bool(math.isclose(depth, focus, rel_tol=1e-9))
         objects.append(entry)
     out["objects"] = objects
+    return out
+
+
+def scene_warnings(scene: Scene, integrator: str) -> list[str]:
+    """Degenerate scenes that render but record nothing useful: each a one-line warning."""
+    out = []
+    emissive = any(o.luminance is not None or (o.pattern is not None and o.emissive) for o in scene.objects)
+    if scene.render.max_depth == 0:
+        out.append("render.max_depth = 0: no light reaches the film, every pixel will be 0 (use >= 1; 2 for "
+                   "reflectors lit by [[lights]])")
+    elif scene.render.max_depth == 1 and not emissive and integrator != "ptracer":
+        out.append("render.max_depth = 1 with no self-luminous object: reflectors are not lit, the film will be "
+                   "black (use max_depth >= 2)")
+    position = np.asarray(scene.camera.position, float)
+    for i, spec in enumerate(scene.objects):
+        centre = np.asarray(spec.center, float)
+        inside = False
+        if spec.type == "sphere":
+            inside = np.linalg.norm(position - centre) < spec.radius
+        elif spec.type == "box":
+            normal = np.asarray(spec.normal, float)
+            up = np.asarray(spec.up, float)
+            up = up - np.dot(up, normal) * normal
+            up /= np.linalg.norm(up)
+            right = np.cross(up, normal)
+            local = np.array([np.dot(position - centre, axis) for axis in (right, up, normal)])
+            inside = bool(np.all(np.abs(local) < np.asarray(spec.size) / 2))
+        if inside:
+            out.append(f"the camera lies inside objects[{i}] (a closed {spec.type}): the film sees only its "
+                       "inside")
+    model = scene.camera.model
+    film = model.film
+    pitch = min(film.width / film.pixels[0], film.height / film.pixels[1])
+    if model.rear_image_distance() < pitch:
+        out.append(f"the film is {model.rear_image_distance() / MM:.3g} mm behind the lens, less than one pixel "
+                   f"({pitch / MM:.3g} mm): every object images into a fraction of a pixel")
     return out

@@ -53,9 +53,67 @@ from ..variants import channel_kind, select_variant
 from .builders import scene_entries
 from .schema import Scene
 
-__all__ = ["render", "resolve_integrator", "MAX_SAMPLES_PER_PASS", "pass_plan", "luminance_from_rgb"]
+__all__ = ["render", "resolve_integrator", "MAX_SAMPLES_PER_PASS", "pass_plan", "luminance_from_rgb", "memory_estimate",
+           "available_memory", "spectral_luminance_scale", "rgb_from_xyz", "KNOWN_INTEGRATORS", "SceneWarning"]
 
-MAX_SAMPLES_PER_PASS = 1 << 22
+class SceneWarning(UserWarning):
+    """A scene that renders, but not what its author probably wants (black film, camera inside an object)."""
+
+
+KNOWN_INTEGRATORS = ("path", "ptracer", "direct", "volpath")
+"""Mitsuba integrators the physical cameras work with (camera tracing, or light tracing for ptracer)."""
+
+MAX_SAMPLES_PER_PASS = 1 << 28
+"""Samples in one pass at most. In symbolic loops the LLVM backend keeps no wavefront in memory, so memory
+does not grow with samples (measured: 1024^2 px, 1 to 128 spp in one pass, 169-173 MB peak); passes only
+keep Ctrl-C responsive (a pass of 2^28 samples takes about 10 s at 25 M samples/s: KeyboardInterrupt is
+taken between passes) and the film's float32 sums short (``spp`` per pass bounds their rounding)."""
+
+MEMORY_BASE = 250e6
+"""Bytes of a render process before its film (Mitsuba, LLVM, the scene): measured 120-240 MB."""
+
+MEMORY_PER_PIXEL = {"mono": 50, "rgb": 125, "spectral": 170}
+"""Peak bytes per film pixel of one render: Mitsuba's image block and developed film, the float64
+accumulation and the float32 result (measured with /usr/bin/time at 2048^2 and 4096^2 px: 43-49, 121 and
+164 bytes per pixel)."""
+
+
+MEMORY_FRACTION = 0.8
+"""Share of the available memory a render may plan to use (the estimate's own error and the system's margin)."""
+
+
+def memory_estimate(pixels: int, kind: str) -> float:
+    """Estimated peak bytes of rendering a film of ``pixels`` pixels in a ``kind`` variant."""
+    return MEMORY_BASE + MEMORY_PER_PIXEL[kind] * pixels
+
+
+def available_memory() -> float:
+    """Bytes this process may still use: MemAvailable of /proc/meminfo (else physical memory)."""
+    try:
+        with open("/proc/meminfo") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    import os  # noqa: PLC0415
+
+    return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+
+
+def _integer(value, name, low, high):
+    """``value`` as a Python int in [low, high] (numpy integers accepted; bools and floats refused)."""
+    import operator  # noqa: PLC0415
+
+    if isinstance(value, bool) or isinstance(value, float):
+        raise ValueError(f"{name} = {value!r} is invalid: must be an integer in [{low}, {high}]")
+    try:
+        number = operator.index(value)
+    except TypeError:
+        raise ValueError(f"{name} = {value!r} is invalid: must be an integer in [{low}, {high}]") from None
+    if not low <= number <= high:
+        raise ValueError(f"{name} = {number!r} is out of range: must be an integer in [{low}, {high}]")
+    return number
 
 
 def resolve_integrator(scene: Scene, requested: str | None = None) -> str:
@@ -186,20 +244,40 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
 
     from ..cameras import sensor_dict  # noqa: PLC0415
 
-    spp = scene.render.spp if spp is None else spp
-    seed = scene.render.seed if seed is None else seed
-    if isinstance(spp, bool) or not isinstance(spp, int) or spp < 1:
-        raise ValueError(f"spp = {spp!r} is out of range: must be an integer >= 1")
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
-        raise ValueError(f"seed = {seed!r} is out of range: must be an integer in [0, 2^31)")
-    requested = variant or scene.render.variant
-    kind = "mono" if requested == "auto" else channel_kind(requested)
-    chosen = select_variant(kind, requested)
-    mi.set_variant(chosen)
+    from .schema import MAX_SPP  # noqa: PLC0415
+
+    spp = _integer(scene.render.spp if spp is None else spp, "spp", 1, MAX_SPP)
+    seed = _integer(scene.render.seed if seed is None else seed, "seed", 0, 2**31 - 1)
     integrator_name = resolve_integrator(scene, integrator)
     camera = scene.camera
     model = camera.model
     w, h = model.film.pixels
+    requested = variant or scene.render.variant
+    kind = "mono" if requested == "auto" else channel_kind(requested)
+    need = memory_estimate(w * h, kind)
+    have = available_memory()
+    if need > MEMORY_FRACTION * have:
+        raise ValueError(f"camera.film.pixels = [{w}, {h}] is out of range: the render needs about "
+                         f"{need / 1e9:.3g} GB ({MEMORY_BASE / 1e6:.0f} MB + {MEMORY_PER_PIXEL[kind]} bytes per pixel in "
+                         f"a {kind} variant), {MEMORY_FRACTION * have / 1e9:.3g} GB can be used here "
+                         f"({MEMORY_FRACTION:.0%} of the memory available)")
+    if w * h >= 2**31:
+        raise ValueError(f"camera.film.pixels = [{w}, {h}] is out of range: at most 2^31 pixels (Dr.Jit's index range)")
+    chosen = select_variant(kind, requested)
+    mi.set_variant(chosen)
+    import warnings  # noqa: PLC0415
+
+    from .predict import scene_warnings  # noqa: PLC0415
+
+    for text in scene_warnings(scene, integrator_name):
+        warnings.warn(text, SceneWarning, stacklevel=2)
+    integrator_entry = {"type": integrator_name, "max_depth": scene.render.max_depth}
+    try:
+        mi.load_dict(integrator_entry)
+    except Exception as error:  # noqa: BLE001 - Mitsuba's plugin loader says why
+        first = next((line for line in str(error).splitlines() if line.strip()), type(error).__name__)
+        raise ValueError(f"render.integrator = {integrator_name!r} is invalid: Mitsuba cannot make it ({first.strip()}); "
+                         f"imageform's cameras work with {', '.join(KNOWN_INTEGRATORS)}") from None
     pixel_format = {"mono": "luminance", "rgb": "rgb", "spectral": "xyz"}[channel_kind(chosen)]
     sampler = scene.render.sampler
     if sampler in ("stratified", "orthogonal", "ldsampler"):
@@ -212,17 +290,31 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     # one scene for all passes (loading one per pass would keep every pass's film alive); each pass
     # overrides the seed and spp
     mi_scene = mi.load_dict({
-        "type": "scene", "integrator": {"type": integrator_name, "max_depth": scene.render.max_depth},
+        "type": "scene", "integrator": integrator_entry,
         "sensor": sensor_dict(model, camera.position, camera.look_at, camera.up, spp=passes[0], seed=seed,
                               sampler=scene.render.sampler, pixel_format=pixel_format),
         **entries})
     accumulated = None
-    for index, pass_spp in enumerate(passes):
-        pass_seed = _pass_seed(seed, index)
-        film = np.array(mi.render(mi_scene, seed=pass_seed, spp=pass_spp), dtype=np.float64)
-        accumulated = film * pass_spp if accumulated is None else accumulated + film * pass_spp
-        del film
-        bar.step()
+    # Light tracing splats into the film with atomic float adds from every thread, so the sum's rounding
+    # depends on thread timing (5 runs of one scene gave 4 different files on a loaded machine). One thread
+    # adds in a fixed order: bit-identical output, at 1.9x the time on 2 cores (render.deterministic = false
+    # trades the promise for speed). Camera tracing adds each pixel's samples in one thread: deterministic.
+    import drjit as dr  # noqa: PLC0415
+
+    serial = integrator_name == "ptracer" and scene.render.deterministic and not chosen.startswith("scalar")
+    threads = dr.thread_count()
+    if serial:
+        dr.set_thread_count(1)
+    try:
+        for index, pass_spp in enumerate(passes):
+            pass_seed = _pass_seed(seed, index)
+            film = np.array(mi.render(mi_scene, seed=pass_seed, spp=pass_spp), dtype=np.float64)
+            accumulated = film * pass_spp if accumulated is None else accumulated + film * pass_spp
+            del film
+            bar.step()
+    finally:
+        if serial:
+            dr.set_thread_count(threads)
     seconds = time.perf_counter() - start
     film = accumulated / spp
     if pixel_format == "luminance":
@@ -246,8 +338,10 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
         "imageform:integrator": integrator_name,
     }
     if model.kind != "pinhole":
-        metadata["aperture"] = float(model.f_number())
+        # the EXR standard's aperture and focus are 32-bit floats: stored rounded to float32 (exactly what the
+        # file holds); the exact values are in imageform:camera
+        metadata["aperture"] = float(np.float32(model.f_number()))
         focus = model.focus_distance()
-        metadata["focus"] = float(focus) if math.isfinite(focus) else float("inf")
+        metadata["focus"] = float(np.float32(focus)) if math.isfinite(focus) else float("inf")
     info = {"seconds": float(seconds), "passes": len(passes), "samples": int(spp) * w * h}
     return Image(data=data.astype(np.float32), channels=channels, u=u / 1e-3, v=v / 1e-3, metadata=metadata, info=info)

@@ -143,6 +143,7 @@ class RenderSettings:
     max_depth: int = 3
     quantity: str = "illuminance"
     sampler: str = "multijitter"
+    deterministic: bool = True
 
 
 @dataclass(frozen=True)
@@ -198,10 +199,22 @@ class Scene:
         return "lux" if self.render.quantity == "illuminance" else "W/m^2"
 
 
+MAX_SPP = 1 << 24
+"""Samples per pixel at most (16.8 M: a day of rendering for a 1-megapixel film at 25 M samples/s)."""
+
+
+def _boolean(table, key, where, *, default):
+    value = table.get(key, default)
+    if not isinstance(value, bool):
+        raise SceneError(f"{where}.{key} = {_fmt(value)} is invalid: must be true or false")
+    return value
+
+
 # ---------------------------------------------------------------------------------------------- sections
 def _render(table) -> RenderSettings:
     where = "render"
-    _check_keys(table, where, {"spp", "seed", "variant", "integrator", "max_depth", "quantity", "sampler"})
+    _check_keys(table, where, {"spp", "seed", "variant", "integrator", "max_depth", "quantity", "sampler",
+                               "deterministic"})
     variant = table.get("variant", "auto")
     if not isinstance(variant, str) or not variant:
         raise SceneError(f"render.variant = {_fmt(variant)} is invalid: must be \"auto\" or a Mitsuba variant name")
@@ -210,12 +223,13 @@ def _render(table) -> RenderSettings:
         raise SceneError(f"render.integrator = {_fmt(integrator)} is invalid: must be one of "
                          f"{', '.join(INTEGRATORS)} or another Mitsuba integrator name")
     return RenderSettings(
-        spp=_number(table, "spp", where, default=256, integer=True, minimum=1),
+        spp=_number(table, "spp", where, default=256, integer=True, minimum=1, maximum=MAX_SPP),
         seed=_number(table, "seed", where, default=0, integer=True, minimum=0, maximum=2**31 - 1),
         variant=variant, integrator=integrator,
         max_depth=_number(table, "max_depth", where, default=3, integer=True, minimum=-1),
         quantity=_choice(table, "quantity", where, QUANTITIES, default="illuminance"),
-        sampler=_choice(table, "sampler", where, SAMPLERS, default="multijitter"))
+        sampler=_choice(table, "sampler", where, SAMPLERS, default="multijitter"),
+        deterministic=_boolean(table, "deterministic", where, default=True))
 
 
 def _film(table) -> Film:
@@ -454,6 +468,58 @@ def _light(table, index) -> LightSpec:
 
 
 # ---------------------------------------------------------------------------------------------- entry point
+MAX_CHECKER_SQUARES = 250_000
+"""Checkers are exact geometry (two triangles per square): at most this many squares on one object."""
+
+
+def _plain(value):
+    """A dict scene with tuples, numpy arrays and numpy scalars turned into lists and Python numbers."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    tolist = getattr(value, "tolist", None)   # numpy arrays and scalars
+    if callable(tolist) and type(value).__module__ == "numpy":
+        return _plain(tolist())
+    return value
+
+
+def _resolve_image_paths(specs, base_folder):
+    """Image pattern paths relative to the scene file's folder (or the working folder for a dict scene);
+    the file must be an image that can be decoded."""
+    for index, spec in enumerate(specs):
+        pattern = spec.pattern
+        if pattern is None or pattern["type"] != "image":
+            continue
+        where = f"objects[{index}].pattern.path"
+        path = Path(pattern["path"])
+        if not path.is_absolute() and base_folder is not None:
+            path = base_folder / path
+        if not path.is_file():
+            raise SceneError(f"{where} = {pattern['path']!r} is invalid: {str(path)!r} is not a file")
+        try:
+            import matplotlib.image  # noqa: PLC0415
+
+            matplotlib.image.imread(path)
+        except Exception as error:  # noqa: BLE001 - any decoder error is the user's file
+            raise SceneError(f"{where} = {pattern['path']!r} is invalid: {str(path)!r} is not an image that "
+                             f"can be read ({type(error).__name__})") from None
+        pattern["path"] = str(path)
+
+
+def _check_checker_size(specs):
+    for index, spec in enumerate(specs):
+        if spec.pattern is None or spec.pattern["type"] != "checker" or spec.size is None:
+            continue
+        period = spec.pattern["period"]
+        squares = (spec.size[0] / period + 1) * (spec.size[1] / period + 1)
+        if squares > MAX_CHECKER_SQUARES:
+            smallest = ((spec.size[0] * spec.size[1]) / MAX_CHECKER_SQUARES) ** 0.5 / MM
+            raise SceneError(f"objects[{index}].pattern.period = {period / MM:g} is out of range: the checker "
+                             f"would have {squares:.3g} squares on this object; at most {MAX_CHECKER_SQUARES} "
+                             f"(period >= {smallest:.3g} mm here)")
+
+
 def _dumps(data) -> str:
     """A readable TOML-ish rendering of a dict scene for the EXR header (exact TOML is not needed)."""
     import json  # noqa: PLC0415
@@ -469,18 +535,33 @@ def load_scene(source, *, name: str | None = None) -> Scene:
     SceneError
         One line naming the key, its value and what is valid.
     """
+    base_folder = None
     if isinstance(source, dict):
-        data, text, scene_name = source, _dumps(source), name or "scene"
+        data, text, scene_name = _plain(source), _dumps(_plain(source)), name or "scene"
     else:
+        if not isinstance(source, (str, Path)):
+            raise SceneError(f"scene = {_fmt(source)} is invalid: must be a file path or a dict")
         path = Path(source)
-        if not path.is_file():
+        if path.is_dir():
+            raise SceneError(f"scene file {str(path)!r} is a directory: give a scene file (TOML)")
+        if not path.exists():
             raise SceneError(f"scene file {str(path)!r} does not exist")
-        text = path.read_text()
+        if not path.is_file():
+            raise SceneError(f"scene file {str(path)!r} is not a regular file")
+        try:
+            raw_bytes = path.read_bytes()
+        except OSError as error:
+            raise SceneError(f"scene file {str(path)!r} cannot be read: {error.strerror}") from None
+        try:
+            text = raw_bytes.decode("utf-8-sig")   # a UTF-8 byte-order mark is accepted
+        except UnicodeDecodeError as error:
+            raise SceneError(f"scene file {str(path)!r} is not UTF-8 text (byte {error.start})") from None
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as error:
             raise SceneError(f"{path}: not valid TOML: {error}") from None
         scene_name = name or path.stem
+        base_folder = path.resolve().parent
     _check_keys(data, "scene", {"render", "camera", "objects", "lights"}, {"camera"})
     settings = _render(data.get("render", {}))
     camera = _camera(data["camera"])
@@ -491,6 +572,8 @@ def load_scene(source, *, name: str | None = None) -> Scene:
     if not isinstance(lights, list):
         raise SceneError(f"lights = {_fmt(lights)} is invalid: must be an array of tables ([[lights]])")
     object_specs = tuple(_object(o, i) for i, o in enumerate(objects))
+    _check_checker_size(object_specs)
+    _resolve_image_paths(object_specs, base_folder)
     light_specs = tuple(_light(x, i) for i, x in enumerate(lights))
     if not object_specs:
         raise SceneError("objects is empty: a scene needs at least one [[objects]] entry")

@@ -187,10 +187,9 @@ def read_exr(path) -> Image:
     if camera:
         cam = json.loads(camera)
         film = cam.get("film", cam)
-        width, height = film["width"], film["height"]
-        shift = film.get("shift", [0.0, 0.0])
-        u = (np.arange(w) + 0.5) * width / w - width / 2 + shift[0]
-        v = height / 2 - (np.arange(h) + 0.5) * height / h + shift[1]
+        from .cameras.model import pixel_centres  # noqa: PLC0415
+
+        u, v = pixel_centres(film["width"], film["height"], (w, h), film.get("shift", [0.0, 0.0]))
     if u is None:
         u, v = np.arange(w) + 0.5, -(np.arange(h) + 0.5)
     return Image(data=data, channels=tuple(order), u=u, v=v, metadata=metadata)

@@ -104,3 +104,43 @@ class TestLightTracingAgrees:
         se = np.sqrt(c.var(0, ddof=1) / BATCHES + l_.var(0, ddof=1) / BATCHES)
         assert c.mean() > 0
         assert np.all(np.abs(diff) <= K * se), np.round(diff / se, 1)
+
+
+class TestApertureStop:
+    """A compound lens whose stop is its front element: the film's on-axis illuminance is that of the cone to
+    the exit pupil (the stop imaged by the rear element), not of the last element's rim."""
+
+    SCENE = {"render": {"integrator": "path", "max_depth": 2},
+             "camera": {"type": "compound", "image_distance": 120,
+                        "elements": [{"focal_length": 100, "behind": 0, "diameter": 10},
+                                     {"focal_length": -50, "behind": 60, "diameter": 40}],
+                        "film": {"width": 0.4, "height": 0.4, "pixels": [8, 8]}},
+             "objects": [{"type": "plane", "center": [0, 0, 3000], "size": [20000, 20000], "luminance": 100}]}
+
+    def test_stop_and_pupils(self):
+        import imageform as imf
+
+        model = imf.load_scene(self.SCENE).camera.model
+        assert model.aperture_stop() == 0
+        # the rear element (f = -50 mm, 60 mm behind the stop) images it at 1/s' = -1/50 - 1/60: 27.27 mm in
+        # front of the rear element, magnified 27.27/60
+        depth, diameter = model.exit_pupil()
+        assert -depth * 1e3 == pytest.approx(60 - 300 / 11, rel=1e-12)
+        assert diameter * 1e3 == pytest.approx(10 * (300 / 11) / 60, rel=1e-12)
+        assert model.f_number() == pytest.approx(model.focal_length / 0.010, rel=1e-12)
+
+    def test_render_measures_the_exit_pupil_cone(self):
+        import imageform as imf
+
+        scene = imf.load_scene(self.SCENE)
+        values = [imf.render(scene, spp=256, seed=s).data.mean() for s in range(6)]
+        mean, se = np.mean(values), np.std(values, ddof=1) / np.sqrt(6)
+        model = scene.camera.model
+        expected = model.on_axis_illuminance(100.0)
+        last_rim = float(illuminance.film_illuminance_exact(100.0, 0.040, model.image_distance))
+        from imageform.validate.bounds import k_factor
+
+        # the 0.4 mm film spans 0.1 deg: the falloff over it is below 1e-6 (stated)
+        bound = k_factor(6, 1) * se + 1e-6 * expected
+        assert abs(mean - expected) <= bound, (mean, expected, bound)
+        assert abs(last_rim - expected) > 100 * bound

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..optics import compound, illuminance, thin_lens
 
-__all__ = ["Element", "Film", "CameraModel", "READOUTS", "CAMERA_TYPES"]
+__all__ = ["Element", "Film", "CameraModel", "READOUTS", "CAMERA_TYPES", "pixel_centres"]
 
 READOUTS = ("upright", "as_formed")
 CAMERA_TYPES = ("pinhole", "thin_lens", "thick_lens", "compound")
@@ -54,6 +54,21 @@ def _finite(name, value, *, positive=False, nonzero=False, allow_inf=False):
     if nonzero and x == 0:
         raise ValueError(f"{name} = {x!r} is out of range: must be non-zero")
     return x
+
+
+def pixel_centres(width, height, pixels, shift=(0.0, 0.0)):
+    """Image coordinates ``(u, v)`` of the pixel centres of a ``W x H`` film (contract, any length unit).
+
+    ``u = (j + 1/2) width / W - width/2 + shift_u``, ``v = height/2 - (i + 1/2) height / H + shift_v``
+    for column ``j`` and row ``i`` (row 0 at the top).
+
+    >>> [float(x) for x in pixel_centres(4.0, 2.0, (2, 1), (1.0, 0.0))[0]]
+    [0.0, 2.0]
+    """
+    w, h = (int(n) for n in pixels)
+    u = (np.arange(w) + 0.5) * width / w - width / 2 + shift[0]
+    v = height / 2 - (np.arange(h) + 0.5) * height / h + shift[1]
+    return u, v
 
 
 @dataclass(frozen=True)
@@ -167,10 +182,7 @@ class Film:
 
     def pixel_centres(self):
         """``(u, v)`` of pixel centres (1-D, length W and H), contract formula (m)."""
-        w, h = self.pixels
-        u = (np.arange(w) + 0.5) * self.width / w - self.width / 2 + self.shift[0]
-        v = self.height / 2 - (np.arange(h) + 0.5) * self.height / h + self.shift[1]
-        return u, v
+        return pixel_centres(self.width, self.height, self.pixels, self.shift)
 
 
 @dataclass(frozen=True)
@@ -304,19 +316,48 @@ class CameraModel:
             return math.inf
         return float(thin_lens.object_distance(self.focal_length, self.rear_image_distance()))
 
+    def aperture_stop(self) -> int:
+        """Index of the element that is the aperture stop (paraxial marginal ray from infinity)."""
+        if len(self.elements) == 1:
+            return 0
+        return self.lens_system().aperture_stop([e.radius for e in self.elements])
+
+    def entrance_pupil(self):
+        """``(depth, diameter)`` of the entrance pupil: camera-frame depth (m, +z towards the scene) and
+        diameter (m). One element: the element itself (its front plane)."""
+        if len(self.elements) == 1:
+            return self.elements[0].z_front, 2 * self.elements[0].radius
+        position, diameter = self.lens_system().entrance_pupil([e.radius for e in self.elements])
+        return -position, diameter
+
+    def exit_pupil(self):
+        """``(depth, diameter)`` of the exit pupil (camera frame, m). One element: its back plane."""
+        if len(self.elements) == 1:
+            return self.elements[0].z_back, 2 * self.elements[0].radius
+        position, diameter = self.lens_system().exit_pupil([e.radius for e in self.elements])
+        return -position, diameter
+
     def f_number(self) -> float | None:
-        """Standard f-number ``f / D`` (entrance element diameter; None for the pinhole)."""
+        """Standard f-number ``f / D_EP`` with the entrance-pupil diameter (None for the pinhole)."""
         if self.kind == "pinhole":
             return None
-        return float(self.focal_length / self.aperture_diameter)
+        return float(self.focal_length / self.entrance_pupil()[1])
 
     def on_axis_illuminance(self, luminance: float) -> float:
-        """Exact on-axis film illuminance for a uniform scene of ``luminance``, single-aperture cameras.
+        """Exact on-axis film illuminance for a uniform scene of ``luminance`` (cd/m^2 -> lux).
 
-        ``pi L sin^2(alpha)`` with the cone from the film's axial point to the
-        last element (``illuminance.film_illuminance_exact``).
+        ``pi L sin^2(alpha)`` with the cone from the film's axial point to the exit pupil
+        (``illuminance.film_illuminance_exact``): the stop seen from the film. For ideal thin lenses the
+        paraxial exit pupil is exact (their ray map is linear in the slopes).
         """
-        last = self.elements[-1]
         if self.ideal:
             raise ValueError("the ideal pinhole has no finite illuminance (it measures irradiance per unit hole area)")
-        return float(illuminance.film_illuminance_exact(luminance, 2 * last.radius, self.image_distance))
+        depth, diameter = self.exit_pupil()
+        return float(illuminance.film_illuminance_exact(luminance, diameter, depth - self.film_z))
+
+    def on_axis_illuminance_paraxial(self, luminance: float) -> float:
+        """Notes eq. (27) with the exit pupil: ``pi L D_XP^2 / (4 d^2)`` (lux)."""
+        if self.ideal:
+            raise ValueError("the ideal pinhole has no finite illuminance (it measures irradiance per unit hole area)")
+        depth, diameter = self.exit_pupil()
+        return float(illuminance.lens_illuminance_paraxial(luminance, diameter, depth - self.film_z))

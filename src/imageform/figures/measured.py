@@ -14,11 +14,11 @@ from pathlib import Path
 import numpy as np
 
 from ..optics import compound, depth_of_field, illuminance, pinhole, thin_lens
+from ..units import MM
 from . import save_figure
 
 __all__ = ["PLOTS", "draw_all"]
 
-MM = 1e-3
 
 
 def _save(fig, folder, name: str) -> list[str]:
@@ -30,7 +30,7 @@ def falloff(data, folder):
 
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     phi = np.linspace(0, 46, 200)
-    ax.plot(phi, np.cos(np.radians(phi)) ** 4, "k-", label="cos$^4\\varphi$ (eqs. 10, 29b)")
+    ax.plot(phi, illuminance.relative_illuminance_cos4(np.radians(phi)), "k-", label="cos$^4\\varphi$ (eqs. 10, 29b)")
     ax.plot(phi, np.cos(np.radians(phi)) ** 3, "k--", label="cos$^3\\varphi$ (eqs. 9, 29a as printed)")
     markers = iter("osD^v")
     for label, series in data.items():

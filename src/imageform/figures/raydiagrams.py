@@ -11,15 +11,14 @@ object space on the left (z < 0). Lengths in mm.
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from ..optics import compound, depth_of_field, pinhole, thin_lens, tilted_planes
+from ..units import MM
 from . import save_figure
 
 __all__ = ["DIAGRAMS", "draw_all"]
 
-MM = 1e-3
 
 
 def _axes(title):

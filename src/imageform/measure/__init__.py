@@ -31,6 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..optics import pinhole
+
 __all__ = ["Measurement", "combine_batches", "region_mask", "region_mean", "centroid", "second_moment_diameter",
            "axis_variances", "disk_edge_spread", "edge_blur_diameter", "band_limits",
            "spot_ellipse", "encircled_energy_diameter", "radial_profile", "falloff_exponent", "window_mask"]
@@ -251,7 +253,7 @@ def falloff_exponent(films, u, v, image_distance_mm, max_angle_deg=None):
     """
     films = np.asarray(films, float)
     uu, vv = _grid(u, v)
-    phi = np.arctan(np.hypot(uu, vv) / image_distance_mm)
+    phi = pinhole.field_angle(np.hypot(uu, vv), image_distance_mm)
     keep = np.ones_like(phi, bool) if max_angle_deg is None else phi <= np.radians(max_angle_deg)
     x = np.log(np.cos(phi[keep]))
     design = np.stack([np.ones_like(x), x], axis=1)

@@ -3,7 +3,7 @@ imageform.optics: the analytic model
 ====================================
 
 Pure numpy, SI units, vectorised. One module per topic of the reference notes
-(``shared/reference/optics-notes.md``):
+(the reference optics notes):
 
 - :mod:`~imageform.optics.pinhole`: eqs. (1)-(10);
 - :mod:`~imageform.optics.thin_lens`: eqs. (11)-(16), Examples 1-2;

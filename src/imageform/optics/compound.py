@@ -36,12 +36,13 @@ References
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import thin_lens
-from ._validation import as_float_array, check, finite, nonzero, positive, result
+from ._validation import as_float_array, check, finite, nonzero, positive, positive_or_infinite, result
 
 __all__ = [
     "two_lens_focal_length",
@@ -295,6 +296,85 @@ class ThinLensSystem:
             heights.append(y)
             slopes.append(u)
         return np.array(heights), np.array(slopes)
+
+    # ------------------------------------------------------------------ aperture stop and pupils
+    def _radii(self, radii) -> np.ndarray:
+        r = positive(radii, "radii")
+        if r.shape != (len(self.focal_lengths),):
+            raise ValueError(f"radii has shape {r.shape}: must give one clear-aperture radius per element "
+                             f"({len(self.focal_lengths)})")
+        return r
+
+    def _front_matrix(self, stop: int) -> np.ndarray:
+        """Matrix from just before the first element to just before element ``stop``."""
+        m = np.eye(2)
+        for k in range(stop):
+            m = _lens(self.focal_lengths[k]) @ m
+            m = _transfer(self.positions[k + 1] - self.positions[k]) @ m
+        return m
+
+    def _rear_matrix(self, stop: int) -> np.ndarray:
+        """Matrix from just before element ``stop`` (its lens included) to just after the last element."""
+        m = _lens(self.focal_lengths[stop])
+        for k in range(stop + 1, len(self.focal_lengths)):
+            m = _lens(self.focal_lengths[k]) @ _transfer(self.positions[k] - self.positions[k - 1]) @ m
+        return m
+
+    def aperture_stop(self, radii, object_distance=float("inf")) -> int:
+        """Index of the element whose rim limits the axial cone from an object at ``object_distance``.
+
+        A paraxial marginal ray from the axial object point (for ``inf``, parallel to the axis) has
+        height ``h_k`` at element ``k``; the stop is the element with the smallest ``radius_k / |h_k|``
+        (the first such element on a tie). Paraxial: valid for the ideal thin lenses of this model.
+
+        Examples
+        --------
+        >>> system = ThinLensSystem([0.1, 0.1], [0.0, 0.05])
+        >>> system.aperture_stop([0.02, 0.005]), system.aperture_stop([0.005, 0.02])
+        (1, 0)
+        """
+        r = self._radii(radii)
+        s_o = float(positive_or_infinite(object_distance, "object_distance"))
+        heights, _ = self.trace(1.0, 0.0) if math.isinf(s_o) else self.trace(s_o, 1.0)
+        heights = np.abs(heights)
+        with np.errstate(divide="ignore"):
+            ratio = np.where(heights > 0, r / np.where(heights > 0, heights, 1.0), np.inf)
+        return int(np.argmin(ratio))
+
+    def entrance_pupil(self, radii, object_distance=float("inf")):
+        """Position (absolute, on the ``positions`` axis) and diameter of the entrance pupil (m).
+
+        The paraxial image of the stop through the elements in front of it. With ``[[A, B], [C, D]]``
+        from the first element to the stop, a plane a distance ``d`` in front of the first element is
+        conjugate to the stop when ``A d + B = 0``, with magnification ``A``: the pupil lies at
+        ``positions[0] + B/A`` and has radius ``r_stop / |A|``.
+
+        Examples
+        --------
+        >>> system = ThinLensSystem([0.1, 0.1], [0.0, 0.05])
+        >>> [round(x, 12) for x in system.entrance_pupil([0.02, 0.005])]   # stop 50 mm behind a 100 mm lens
+        [0.1, 0.02]
+        """
+        r = self._radii(radii)
+        stop = self.aperture_stop(r, object_distance)
+        (a, b), _ = self._front_matrix(stop)
+        return float(self.positions[0] + b / a), float(2 * r[stop] / abs(a))
+
+    def exit_pupil(self, radii, object_distance=float("inf")):
+        """Position (absolute) and diameter of the exit pupil (m): the paraxial image of the stop through
+        the elements behind it (the stop's own lens included), ``d' = -B'/D'`` behind the last element
+        with magnification ``1/D'``.
+
+        Examples
+        --------
+        >>> system = ThinLensSystem([0.05], [0.0])
+        >>> system.exit_pupil([0.01])
+        (0.0, 0.02)
+        """
+        r = self._radii(radii)
+        stop = self.aperture_stop(r, object_distance)
+        (_, b), (_, d) = self._rear_matrix(stop)
+        return float(self.positions[-1] - b / d), float(2 * r[stop] * abs(1 / d))
 
     def image_distance(self, object_distance):
         """Image distance behind the last element for an object ``S_O`` in front of the first.

@@ -20,11 +20,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..units import MM
 from . import depth_of_field, illuminance, photometry, pinhole, thin_lens, tilted_planes  # noqa: F401
 
 __all__ = ["Row", "WorkedExample", "example", "EXAMPLES"]
 
-MM = 1e-3
 UM = 1e-6
 
 

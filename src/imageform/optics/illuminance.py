@@ -156,9 +156,7 @@ def on_axis_illuminance_exact(luminance, aperture_diameter, image_distance):
     >>> round(on_axis_illuminance_exact(1.0, 2.0, 1.0) / np.pi, 12)
     0.5
     """
-    lum = _luminance(luminance)
-    alpha = np.asarray(cone_half_angle(aperture_diameter, image_distance))
-    return result(np.pi * lum * np.sin(alpha) ** 2)
+    return film_illuminance_exact(luminance, aperture_diameter, image_distance)
 
 
 def lens_illuminance_paraxial(luminance, aperture_diameter, image_distance):

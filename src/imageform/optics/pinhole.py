@@ -13,7 +13,7 @@ a negative radius (the image is inverted, ``M < 0``). SI units throughout.
 References
 ----------
 :cite:`Notes` Optics notes, section "Pinhole Optics", equations (1)-(10),
-``shared/reference/optics-notes.md``.
+the reference optics notes.
 
 Examples
 --------

@@ -39,7 +39,6 @@ from pathlib import Path
 import numpy as np
 
 from .._atomic import write_text_atomic
-
 from .schema import LightSpec, ObjectSpec, Scene
 
 __all__ = ["TEXTURE_TEXELS", "object_entries", "light_entries", "scene_entries", "plane_frame", "pattern_value",

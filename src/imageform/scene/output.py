@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
+import fcntl
 import json
 import math
-from pathlib import Path
-
-import fcntl
 import os
 from contextlib import contextmanager
+from pathlib import Path
 
 from .._atomic import atomic_pair, write_text_atomic
 from ..image import is_imageform_exr, write_exr_file
+from ..units import MM
 from .predict import opencv_intrinsics, predictions
 from .render import render
 from .schema import Scene
@@ -84,7 +84,6 @@ def resolved_scene(scene: Scene) -> dict:
     return {"render": asdict(scene.render), "camera": scene.camera.table, "objects": objects, "lights": lights}
 
 
-MM = 1e-3
 
 
 class OutputError(ValueError):

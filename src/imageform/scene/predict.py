@@ -16,11 +16,11 @@ import math
 import numpy as np
 
 from ..optics import depth_of_field, illuminance, pinhole, thin_lens  # noqa: F401
+from ..units import MM
 from .schema import Scene
 
 __all__ = ["object_luminance", "predictions", "opencv_intrinsics", "object_depth", "scene_warnings"]
 
-MM = 1e-3
 
 
 def object_depth(scene: Scene, point) -> float:
@@ -99,10 +99,14 @@ def predictions(scene: Scene) -> dict:
         focus = model.focus_distance()
         out |= {"focal_length_mm": model.focal_length / MM, "f_number": model.f_number(),
                 "focus_distance_mm": None if math.isinf(focus) else focus / MM,
-                "magnification_at_focus": 0.0 if math.isinf(focus) else -s_i / focus,
+                "magnification_at_focus": 0.0 if math.isinf(focus) else float(pinhole.magnification(focus, s_i)),
                 "image_distance_from_rear_principal_plane_mm": s_i / MM}
         planes = model.principal_planes()
         out["principal_planes_mm"] = [planes[0] / MM, planes[1] / MM]
+        (ep_z, ep_d), (xp_z, xp_d) = model.entrance_pupil(), model.exit_pupil()
+        out["aperture_stop"] = model.aperture_stop()
+        out["entrance_pupil"] = {"depth_mm": ep_z / MM, "diameter_mm": ep_d / MM}
+        out["exit_pupil"] = {"depth_mm": xp_z / MM, "diameter_mm": xp_d / MM}
     front_plane = model.principal_planes()[0] if kind != "pinhole" else 0.0
     objects = []
     for i, spec in enumerate(scene.objects):
@@ -110,18 +114,16 @@ def predictions(scene: Scene) -> dict:
         depth = object_depth(scene, spec.center) - front_plane
         entry = {"index": i, "type": spec.type, "depth_mm": depth / MM}
         if depth > 0:
-            entry["magnification"] = -s_i / depth
+            entry["magnification"] = float(pinhole.magnification(depth, s_i))  # eq. (4): the chief ray
         lum = object_luminance(scene, spec)
         if lum is not None and depth > 0 and not model.ideal and spec.type != "point":
-            # film illuminance where the object fills the view through the whole aperture
+            # film illuminance where the object fills the view through the stop (seen as the exit pupil)
             entry["luminance"] = lum
-            aperture = 2 * model.elements[-1].radius
-            entry["on_axis_illuminance_exact"] = float(illuminance.film_illuminance_exact(
-                lum, aperture, model.image_distance))
-            entry["on_axis_illuminance_paraxial"] = float(illuminance.lens_illuminance_paraxial(
-                lum, aperture, model.image_distance))  # eq. (27); = eq. (7) for the pinhole, (28) at focus
+            entry["on_axis_illuminance_exact"] = model.on_axis_illuminance(lum)
+            # eq. (27); = eq. (7) for the pinhole, (28) at focus
+            entry["on_axis_illuminance_paraxial"] = model.on_axis_illuminance_paraxial(lum)
         if spec.type == "point" and depth > 0:
-            entry["geometric_image_diameter_mm"] = 2 * spec.radius * s_i / depth / MM
+            entry["geometric_image_diameter_mm"] = 2 * abs(float(pinhole.image_radius(spec.radius, depth, s_i))) / MM
             if kind == "pinhole" and not model.ideal:
                 entry["blur_circle_diameter_mm"] = float(pinhole.blur_circle_diameter(
                     model.aperture_diameter, depth, s_i)) / MM

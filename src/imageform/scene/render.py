@@ -243,7 +243,6 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     import mitsuba as mi  # noqa: PLC0415
 
     from ..cameras import sensor_dict  # noqa: PLC0415
-
     from .schema import MAX_SPP  # noqa: PLC0415
 
     spp = _integer(scene.render.spp if spp is None else spp, "spp", 1, MAX_SPP)

@@ -4,7 +4,7 @@ Scene files: strict validation and resolution to SI
 
 :func:`load_scene` reads a TOML scene file (or a dict with the same keys),
 validates every key and returns a resolved :class:`Scene` in SI units. The
-rules are those of the contract (``shared/spec/scene-format.md``):
+rules are those of the contract (``docs/scene-format.md``):
 
 - an unknown key is an error that lists the allowed keys;
 - a missing required key, a wrong type, an out-of-range value or two
@@ -26,11 +26,11 @@ from pathlib import Path
 
 from ..cameras.model import CAMERA_TYPES, READOUTS, CameraModel, Film
 from ..optics import compound, thin_lens
+from ..units import MM
 
 __all__ = ["SceneError", "Scene", "RenderSettings", "CameraSpec", "ObjectSpec", "LightSpec", "load_scene",
            "OBJECT_TYPES", "LIGHT_TYPES", "PATTERN_TYPES", "QUANTITIES"]
 
-MM = 1e-3
 QUANTITIES = ("illuminance", "irradiance")
 INTEGRATORS = ("auto", "path", "ptracer", "direct", "volpath")
 SAMPLERS = ("multijitter", "independent", "stratified", "orthogonal", "ldsampler")

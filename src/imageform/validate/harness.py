@@ -23,9 +23,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import measure
+from ..optics import pinhole
 
-__all__ = ["Settings", "through_focus_apex", "world", "render_batches", "point_source", "SpotMeasurement", "measure_spot",
+__all__ = ["Settings", "through_focus_apex", "source_image_diameter", "world", "render_batches", "point_source", "SpotMeasurement", "measure_spot",
            "spot_films", "wall_films"]
+
+
+def source_image_diameter(radius, object_distance, image_distance):
+    """Diameter of a source disk's geometric (chief-ray) image, ``2 |R_I|`` of Notes eq. (3) (any unit)."""
+    return 2 * abs(float(pinhole.image_radius(radius, object_distance, image_distance)))
 
 
 @dataclass(frozen=True)
@@ -149,7 +155,7 @@ def through_focus_apex(settings: Settings, camera: dict, source: dict, image_dis
         diam.append(sp.diameter.value)
         diam_se.append(sp.diameter.stderr)
         diam_bound.append(bounds.spot_sampling_error(sp.pitch, sp.diameter.value))
-    a_at = [2 * radius * (image_distance + o) / depth for o in offsets]
+    a_at = [source_image_diameter(radius, depth, image_distance + o) for o in offsets]
     c = [math.sqrt(max(dm**2 - aa**2, 0.0)) for dm, aa in zip(diam, a_at)]
     slope_left = (c[0] - c[1]) / (offsets[1] - offsets[0])
     apex_left = image_distance + offsets[1] + c[1] / slope_left

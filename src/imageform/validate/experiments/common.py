@@ -5,16 +5,16 @@ Helpers shared by the experiments: exact pixel-averaged films and falloff series
 
 from __future__ import annotations
 
-import numpy as np
-
 import math
 
-from ...optics import illuminance, imaging_3d
+import numpy as np
+
+from ...optics import illuminance, imaging_3d, pinhole
 
 __all__ = ["MM", "camera_table", "oblique_source_image", "exact_film_pixels", "exact_film_average",
            "exact_falloff_exponent", "law_exponent", "falloff_series"]
 
-MM = 1e-3
+from ...units import MM
 
 
 def camera_table(kind, film_w=8.0, film_h=8.0, pixels=(64, 64), **params):
@@ -69,7 +69,7 @@ def law_exponent(power, image_distance_mm, u, v, sub=8):
     offsets = (np.arange(sub) + 0.5) / sub - 0.5
     uu = (np.asarray(u)[:, None] + offsets[None, :] * du).ravel()
     vv = (np.asarray(v)[:, None] + offsets[None, :] * dv).ravel()
-    phi = np.arctan(np.hypot(uu[None, :], vv[:, None]) / image_distance_mm)
+    phi = pinhole.field_angle(np.hypot(uu[None, :], vv[:, None]), image_distance_mm)
     law = (np.cos(phi) ** power).reshape(len(v), sub, len(u), sub).mean(axis=(1, 3))
     return measure.falloff_exponent(np.stack([law, law]), u, v, image_distance_mm).value
 
@@ -81,7 +81,7 @@ def law_exponent(power, image_distance_mm, u, v, sub=8):
 def falloff_series(films, u, v, image_distance_mm, exact):
     """Relative illuminance against field angle (batch means and SE in rings) for the falloff figure."""
     uu, vv = np.meshgrid(u, v)
-    phi = np.degrees(np.arctan(np.hypot(uu, vv) / image_distance_mm))
+    phi = np.degrees(pinhole.field_angle(np.hypot(uu, vv), image_distance_mm))
     bins = np.linspace(0, phi.max() + 1e-9, 13)
     index = np.digitize(phi, bins) - 1
     centre = films[:, index == 0].mean(axis=1)

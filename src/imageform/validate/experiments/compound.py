@@ -7,11 +7,10 @@ from __future__ import annotations
 
 import math
 
-
 from ...optics import compound, thin_lens
 from .. import bounds
 from ..claims import Outcome, claim
-from ..harness import Settings, measure_spot, point_source, spot_films
+from ..harness import Settings, measure_spot, point_source, source_image_diameter, spot_films
 from .common import MM
 
 __all__ = ['compound_lens', 'thick_lens']
@@ -79,7 +78,7 @@ def compound_lens(s: Settings):
                                                {"focal_length": f2, "behind": length, "diameter": 20}],
               "image_distance": image_distance, "film": {"width": 1, "height": 1, "pixels": [1, 1]}}
     radius = 0.01
-    a = 2 * radius * s_i_h / s_o_h
+    a = source_image_diameter(radius, s_o_h, s_i_h)
     films, u, v, _ = spot_films(s, camera, point_source(0, 0, z_obj, radius), (0, 0), 0.03, 64, 64, salt=150)
     sp = measure_spot(films, u, v)
     delta = system.principal_plane_separation / MM
@@ -102,7 +101,7 @@ def thick_lens(s: Settings):
     for k, delta in enumerate((12.0, -12.0)):
         camera = {"type": "thick_lens", "focal_length": f, "f_number": f_no, "principal_plane_separation": delta,
                   "image_distance": s_i, "film": {"width": 1, "height": 1, "pixels": [1, 1], "readout": "as_formed"}}
-        a = 2 * radius * s_i / s_o
+        a = source_image_diameter(radius, s_o, s_i)
         films, u, v, _ = spot_films(s, camera, point_source(x, 0, s_o, radius), (m * x, 0), 0.02, 64, 64,
                                     salt=170 + k)
         sp = measure_spot(films, u, v)

@@ -7,11 +7,10 @@ from __future__ import annotations
 
 import math
 
-
 from ...optics import depth_of_field, thin_lens
 from .. import bounds
 from ..claims import Outcome, claim
-from ..harness import Settings, measure_spot, point_source, render_batches, spot_films
+from ..harness import Settings, measure_spot, point_source, render_batches, source_image_diameter, spot_films
 from .common import MM
 
 __all__ = ['lens_defocus', 'dof_through_depth', 'lens_edge_blur']
@@ -40,7 +39,7 @@ def lens_defocus(s: Settings):
     for k, (label, depth) in enumerate((("near", near), ("far", far), ("approx_near", a_near),
                                         ("approx_far", a_far), ("near400", 400.0))):
         expected_c = rms_blur(depth)
-        a = 2 * radius * s_i / depth
+        a = source_image_diameter(radius, depth, s_i)
         window = max(1.8 * math.hypot(expected_c, a), 0.045)
         films, u, v, _ = spot_films(s, camera, point_source(0, 0, depth, radius), (0, 0), window, 64, 128,
                                     salt=70 + k)
@@ -71,7 +70,7 @@ def lens_defocus(s: Settings):
     cam_printed = {"type": "thin_lens", "focal_length": f, "f_number": f_no, "image_distance": printed_image,
                    "film": {"width": 1, "height": 1, "pixels": [1, 1]}}
     c_there = float(depth_of_field.blur_spot_rms_diameter(d * MM, printed_image * MM, point_image * MM)) / MM
-    a_there = 2 * radius * printed_image / 400.0
+    a_there = source_image_diameter(radius, 400.0, printed_image)
     films, u, v, _ = spot_films(s, cam_printed, point_source(0, 0, 400.0, radius), (0, 0),
                                 1.8 * math.hypot(c_there, a_there), 64, 128, salt=79)
     sp_p = measure_spot(films, u, v)
@@ -153,7 +152,7 @@ def dof_through_depth(s: Settings):
     for k, depth in enumerate(depths):
         point_image = float(thin_lens.image_distance(f * MM, depth * MM))
         expected = float(depth_of_field.blur_spot_rms_diameter(d * MM, s_i * MM, point_image)) / MM
-        a = 2 * radius * s_i / depth
+        a = source_image_diameter(radius, depth, s_i)
         films, u, v, _ = spot_films(s, camera, point_source(0, 0, depth, radius), (0, 0),
                                     max(1.8 * math.hypot(expected, a), 0.045), 64, 64, salt=210 + k)
         sp = measure_spot(films, u, v)

@@ -13,7 +13,7 @@ from ...optics import illuminance, thin_lens
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings, wall_films
-from .common import MM, camera_table, exact_film_average, exact_falloff_exponent, law_exponent, falloff_series
+from .common import MM, camera_table, exact_falloff_exponent, exact_film_average, falloff_series, law_exponent
 
 __all__ = ['lens_illuminance', 'lens_falloff']
 

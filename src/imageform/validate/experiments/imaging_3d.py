@@ -12,7 +12,7 @@ import numpy as np
 from ...optics import depth_of_field, imaging_3d, thin_lens
 from .. import bounds
 from ..claims import Outcome, claim
-from ..harness import Settings, measure_spot, point_source, spot_films
+from ..harness import Settings, measure_spot, point_source, source_image_diameter, spot_films
 from .common import MM, oblique_source_image
 
 __all__ = ['skew_rays', 'imaging_3d_map', 'lateral_shift']
@@ -55,7 +55,7 @@ def imaging_3d_map(s: Settings):
                   "film": {"width": 1, "height": 1, "pixels": [1, 1], "readout": "as_formed"}}
         centre = (image[0] * s_i / image[2], image[1] * s_i / image[2])  # chief ray at this film distance
         blur = float(depth_of_field.blur_circle_diameter(f / f_no * MM, s_i * MM, image[2] * MM)) / MM
-        a = 2 * radius * s_i / p[2]
+        a = source_image_diameter(radius, p[2], s_i)
         films, u, v, _ = spot_films(s, camera, point_source(*p, radius), centre, 1.8 * blur + 0.04, 64, 64,
                                     salt=120 + k)
         sp = measure_spot(films, u, v)
@@ -69,7 +69,7 @@ def imaging_3d_map(s: Settings):
         else:
             defocused = sp.diameter
             printed_blur = math.hypot(blur, a)
-    a_c = 2 * radius * float(image[2]) / p[2]
+    a_c = source_image_diameter(radius, p[2], float(image[2]))
     rows.append(claim("eq21", "M(z) = f/(z - f) as printed: where the point is sharp", measured=sharp.value,
                       stderr=sharp.stderr, predicted=a_c, unit="mm (spot diameter)", model_error=sharp_bound,
                       printed_value=float(defocused.value),

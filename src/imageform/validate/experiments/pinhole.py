@@ -12,8 +12,8 @@ import numpy as np
 from ...optics import illuminance, imaging_3d, pinhole
 from .. import bounds
 from ..claims import Outcome, claim
-from ..harness import Settings, measure_spot, point_source, spot_films, wall_films
-from .common import MM, camera_table, exact_film_average, exact_falloff_exponent, law_exponent, falloff_series
+from ..harness import Settings, measure_spot, point_source, source_image_diameter, spot_films, wall_films
+from .common import MM, camera_table, exact_falloff_exponent, exact_film_average, falloff_series, law_exponent
 
 __all__ = ['pinhole_spots', 'pinhole_blur_slow', 'pinhole_illuminance', 'pinhole_falloff']
 
@@ -27,7 +27,7 @@ def pinhole_spots(s: Settings):
     camera = {"type": "pinhole", "aperture_diameter": d, "image_distance": s_i, "film": {"width": 1, "height": 1,
                                                                                        "pixels": [1, 1]}}
     blur = float(pinhole.blur_circle_diameter(d * MM, s_o * MM, s_i * MM)) / MM
-    a = 2 * radius * s_i / s_o                       # the source's own geometric image
+    a = source_image_diameter(radius, s_o, s_i)     # the source's own geometric image
     m = float(pinhole.magnification(s_o * MM, s_i * MM))
     phi = math.radians(30)
     x_off = s_o * math.tan(phi)
@@ -111,7 +111,7 @@ def pinhole_blur_slow(s: Settings):
         blur = float(pinhole.blur_circle_diameter(d * MM, s_o * MM, s_i * MM)) / MM
         films, u, v, _ = spot_films(s, camera, point_source(0, 0, s_o, radius), (0, 0), 1.6 * blur, 64, 64,
                                     salt=10 + k)
-        sizes[s_i] = (measure_spot(films, u, v), blur, 2 * radius * s_i / s_o)
+        sizes[s_i] = (measure_spot(films, u, v), blur, source_image_diameter(radius, s_o, s_i))
     (m40, b40, a40), (m60, b60, a60) = sizes[40.0], sizes[60.0]
     slope = (m60.diameter.value - m40.diameter.value) / 20.0
     slope_se = math.hypot(m60.diameter.stderr, m40.diameter.stderr) / 20.0
@@ -127,7 +127,7 @@ def pinhole_blur_slow(s: Settings):
         films, u, v, _ = spot_films(s, camera, point_source(0, 0, depth, radius), (0, 0), 1.6 * blur, 64, 32,
                                     salt=12 + k)
         sp = measure_spot(films, u, v)
-        a = 2 * radius * 50.0 / depth
+        a = source_image_diameter(radius, depth, 50.0)
         series["object_distance_mm"].append(depth)
         series["measured_mm"].append(math.sqrt(max(sp.diameter.value**2 - a**2, 0.0)))
         series["stderr_mm"].append(sp.diameter.stderr)

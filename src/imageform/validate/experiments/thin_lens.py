@@ -7,11 +7,10 @@ from __future__ import annotations
 
 import math
 
-
 from ...optics import depth_of_field, thin_lens
 from .. import bounds
 from ..claims import Outcome, claim
-from ..harness import Settings, through_focus_apex, measure_spot, point_source, spot_films
+from ..harness import Settings, measure_spot, point_source, spot_films, through_focus_apex
 from .common import MM, oblique_source_image
 
 __all__ = ['lens_focal_plane', 'lens_magnification']

@@ -11,7 +11,7 @@ import numpy as np
 
 from ...optics import imaging_3d, thin_lens, tilted_planes
 from ..claims import Outcome, claim
-from ..harness import Settings, through_focus_apex, point_source, render_batches, world
+from ..harness import Settings, point_source, render_batches, through_focus_apex, world
 from .common import MM
 
 __all__ = ['scheimpflug']
@@ -45,9 +45,9 @@ def _source_image_moments(centre_cam, radius_m, normal_cam, film_frame, n=200):
 def scheimpflug(s: Settings):
     """Example 4, Scheimpflug, lines to lines, tilted planes not similar: point sources on a floor."""
     figures: dict = {}
-    import imageform as imf  # noqa: PLC0415
-
     from scipy import ndimage  # noqa: PLC0415
+
+    import imageform as imf  # noqa: PLC0415
 
     from ... import measure  # noqa: PLC0415
 

@@ -243,6 +243,58 @@ def validation_time(full):
     return out
 
 
+def whole_process(repeats):
+    """`imageform render` of scenes/bench_thin_lens.toml against a plain Mitsuba script with the built-in
+    `thinlens` (benchmarks/builtin_thinlens.py), whole process (start-up, imports, render, EXR), alternating,
+    each 2 x repeats times; and `imageform --help`. Medians; ratio = ours / built-in (target <= 1.05)."""
+    import statistics  # noqa: PLC0415
+    import subprocess  # noqa: PLC0415
+    import tempfile  # noqa: PLC0415
+    import time  # noqa: PLC0415
+
+    scene = HERE.parent / "scenes" / "bench_thin_lens.toml"
+    ours, builtin = [], []
+    with tempfile.TemporaryDirectory() as folder:
+        commands = {
+            "ours": [sys.executable, "-m", "imageform", "render", str(scene), "-o", f"{folder}/ours.exr"],
+            "builtin": [sys.executable, str(HERE / "builtin_thinlens.py"), f"{folder}/builtin.exr"]}
+        for _ in range(2 * repeats):
+            for name, times in (("ours", ours), ("builtin", builtin)):
+                start = time.perf_counter()
+                subprocess.run(commands[name], check=True, capture_output=True)
+                times.append(time.perf_counter() - start)
+        helps = []
+        for _ in range(5):
+            start = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "imageform", "--help"], check=True, capture_output=True)
+            helps.append(time.perf_counter() - start)
+    return {"ours_s": statistics.median(ours), "builtin_s": statistics.median(builtin),
+            "ratio": statistics.median(ours) / statistics.median(builtin), "help_s": statistics.median(helps),
+            "runs": 2 * repeats}
+
+
+def deterministic_cost(repeats):
+    """Light tracing (scenes/example3.toml, 512 spp) with render.deterministic true (one thread, bit-identical)
+    and false (every core), side by side, medians of 2 x repeats."""
+    import statistics  # noqa: PLC0415
+    import time  # noqa: PLC0415
+
+    import imageform as imf  # noqa: PLC0415
+
+    raw = imf.load_scene(HERE.parent / "scenes" / "example3.toml").raw
+    scenes = {flag: imf.load_scene({**raw, "render": {**raw.get("render", {}), "deterministic": flag}})
+              for flag in (True, False)}
+    imf.render(scenes[True], spp=8)  # compile the kernels once
+    times = {True: [], False: []}
+    for _ in range(2 * repeats):
+        for flag, scene in scenes.items():
+            start = time.perf_counter()
+            imf.render(scene)
+            times[flag].append(time.perf_counter() - start)
+    one, many = statistics.median(times[True]), statistics.median(times[False])
+    return {"deterministic_s": one, "parallel_s": many, "ratio": one / many}
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--variant", default=None, help="Mitsuba variant (default: imageform's auto choice)")
@@ -252,7 +304,7 @@ def main(argv=None):
     parser.add_argument("--out", default=str(HERE))
     parser.add_argument("--full", action="store_true", help="also time the full validation suite")
     parser.add_argument("--only", nargs="*", default=None,
-                        help="sections: overhead accuracy samplers scaling validation")
+                        help="sections: overhead process accuracy samplers scaling validation")
     args = parser.parse_args(argv)
 
     import drjit as dr  # noqa: PLC0415
@@ -272,7 +324,7 @@ def main(argv=None):
                                             capture_output=True, text=True).stdout.strip()
         except OSError:
             pass
-    sections = set(args.only or ["overhead", "accuracy", "samplers", "scaling", "validation"])
+    sections = set(args.only or ["overhead", "process", "accuracy", "samplers", "scaling", "validation"])
     results = {"machine": machine, "settings": {"size": args.size, "spp": args.spp, "repeats": args.repeats}}
     previous = Path(args.out) / "results.json"
     if args.only and previous.is_file():  # a partial run keeps the other sections of the last full one
@@ -282,6 +334,9 @@ def main(argv=None):
     if "overhead" in sections:
         results["camera_overhead"] = camera_overhead(mi, dr, args.size, args.spp, args.repeats)
     overhead = results.get("camera_overhead", [])
+    if "process" in sections:
+        results["whole_process"] = whole_process(args.repeats)
+        results["deterministic_cost"] = deterministic_cost(args.repeats)
     if "accuracy" in sections:
         results["time_to_accuracy"] = time_to_accuracy(mi, dr, args.repeats)
     if "samplers" in sections:
@@ -304,6 +359,22 @@ def main(argv=None):
     for row in overhead:
         lines.append(f"| {row['camera']} | {row['msamples_per_s']:.1f} | {row['builtin']} | "
                      f"{row['builtin_msamples_per_s']:.1f} | {row['ratio']:.2f} |")
+    if "whole_process" in results:
+        w = results["whole_process"]
+        lines += ["", "## Whole process: `imageform render` against a Mitsuba script with the built-in `thinlens`", "",
+                  "scenes/bench_thin_lens.toml (1024 x 1024 px, 128 spp, 50 mm f/2.8, camera tracing, independent "
+                  "sampler) against benchmarks/builtin_thinlens.py (the same film, aperture, focus, spp and "
+                  f"integrator); process start to EXR on disk, alternating, median of {w['runs']}.", "",
+                  "| imageform render (s) | built-in script (s) | ratio (target <= 1.05) | `imageform --help` (s, "
+                  "target < 0.5) |", "|---|---|---|---|",
+                  f"| {w['ours_s']:.2f} | {w['builtin_s']:.2f} | {w['ratio']:.3f} | {w['help_s']:.2f} |"]
+    if "deterministic_cost" in results:
+        d = results["deterministic_cost"]
+        lines += ["", "## Bit-identical light tracing", "",
+                  "scenes/example3.toml (light tracing, 512 spp) with `render.deterministic = true` (splats added in "
+                  "one thread) and `false` (every core), side by side:", "",
+                  "| deterministic (s) | every core (s) | ratio |", "|---|---|---|",
+                  f"| {d['deterministic_s']:.3f} | {d['parallel_s']:.3f} | {d['ratio']:.2f} |"]
     if "time_to_accuracy" in results:
         t = results["time_to_accuracy"]
         lines += ["", "## Time to 1 % SE of a point source's blur diameter", "",
@@ -327,9 +398,9 @@ def main(argv=None):
             lines.append(f"| {name}{' (best)' if name == best else ''} | {errs} | {r['slope']:.2f} | "
                          f"{r['spp_to_0.1_percent']:.3g} | {r['seconds_to_0.1_percent']:.3g} |")
     if "scaling" in results:
-        lines += ["", "## Scaling and memory (imageform.render, bounded-memory passes of 4 M samples)", "",
-                  "Each case in its own process; peak RSS includes Python, Mitsuba and the film. At 2048 x 2048 the "
-                  "peak does not grow with spp: memory is set by the film and one pass.", "",
+        lines += ["", "## Scaling and memory (imageform.render, passes of at most 2^28 samples)", "",
+                  "Each case in its own process; peak RSS includes Python, Mitsuba and the film. The peak does not "
+                  "grow with spp: in symbolic loops no wavefront is kept, memory is set by the film.", "",
                   "| pixels | spp | passes | s | M samples/s | peak RSS (MB) |", "|---|---|---|---|---|---|"]
         for r in results["scaling"]:
             lines.append(f"| {r['size']}x{r['size']} | {r['spp']} | {r['passes']} | {r['seconds']:.2f} | "

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..optics import compound, illuminance, thin_lens
+from ..optics import _validation, compound, illuminance, thin_lens
 
 __all__ = ["Element", "Film", "CameraModel", "READOUTS", "CAMERA_TYPES", "pixel_centres"]
 
@@ -40,20 +40,14 @@ READOUTS = ("upright", "as_formed")
 CAMERA_TYPES = ("pinhole", "thin_lens", "thick_lens", "compound")
 
 
-def _finite(name, value, *, positive=False, nonzero=False, allow_inf=False):
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r} is not a number") from None
-    if math.isnan(x):
-        raise ValueError(f"{name} = nan is out of range: NaN is not allowed")
-    if math.isinf(x) and not allow_inf:
-        raise ValueError(f"{name} = {x!r} is out of range: must be finite")
-    if positive and not x > 0:
-        raise ValueError(f"{name} = {x!r} is out of range: must be > 0")
-    if nonzero and x == 0:
-        raise ValueError(f"{name} = {x!r} is out of range: must be non-zero")
-    return x
+def _finite(name, value, *, positive=False, nonzero=False):
+    """One number through the analytic model's validators (one validation layer for the physics:
+    :mod:`imageform.optics._validation`; the scene loader checks names and units)."""
+    check = _validation.positive if positive else _validation.nonzero if nonzero else _validation.finite
+    array = check(value, name)
+    if array.ndim:
+        raise ValueError(f"{name} = {value!r} is invalid: must be one number")
+    return float(array)
 
 
 def pixel_centres(width, height, pixels, shift=(0.0, 0.0)):

@@ -132,11 +132,12 @@ def scheimpflug(s: Settings):
     # eq. (23c): the printed rotation R_z(-theta_z) turns N_O onto x, so y.N_O = 0 and eq. (25a) divides by zero
     n_o = tilted_planes.plane_normal_from_points(a_pt * MM, b_pt * MM, c_pt * MM)
     n_printed = tilted_planes.rotation_as_printed(tilted_planes.meridional_angle_as_printed(n_o)) @ n_o
+    n_printed = n_printed / np.linalg.norm(n_printed)
     rows.append(claim("eq23c", "Example 4 construction, rotation R_z(-theta_z) with theta_z = atan(N.y/N.x)",
                       measured=blur_t, stderr=blur_se, predicted=0.0, unit="mm^2 (worst excess variance)",
                       model_error=bound, evidence="derivation", as_printed="R_z(-theta_z)",
                       correct="R_z(pi/2 - theta_z): the normal goes into the y-z plane (errata E9)",
-                      evidence_note=f"the printed rotation gives N_O = ({n_printed[0]:.4f}, {n_printed[1]:.1e}, "
+                      evidence_note=f"the printed rotation gives the unit normal ({n_printed[0]:.4f}, {n_printed[1]:.1e}, "
                                     f"{n_printed[2]:.4f}): y.N_O = 0, so the hinge height of eq. (25a) is a division "
                                     "by zero and the printed construction yields no film to render; the corrected "
                                     "rotation's film renders the floor sharp (measured)"))

@@ -8,6 +8,7 @@ Subcommands:
   the analytic model, beside the values the notes print;
 - ``imageform render SCENE.toml [-o OUT.exr] [--spp N] [--seed S] [--variant V] [--force] [--preview]``;
 - ``imageform show FILE.exr``: header, units and statistics of an EXR;
+- ``imageform emva1288 SCENE.toml [-o DIR] [--steps N]``: the EMVA 1288 photon transfer series;
 - ``imageform validate [--quick]``: the validation report;
 - ``imageform figures``: every figure into ``renders/figures``;
 - ``imageform variants``: which Mitsuba variants work here (probed in
@@ -57,6 +58,8 @@ def _cmd_render(args) -> int:
     check_output(output, args.scene, args.force)
     if args.preview:
         _check_preview_path(output, args.force)
+    if args.raw:
+        _check_raw(args.raw, scene, args.force)
     print(f"imageform: rendering {args.scene} -> {output}", file=sys.stderr, flush=True)
     exr, side, image, _ = render_to_files(scene, output, spp=args.spp, seed=args.seed, variant=args.variant,
                                           force=args.force, scene_path=args.scene)
@@ -68,6 +71,53 @@ def _cmd_render(args) -> int:
         from .preview import write_preview  # noqa: PLC0415
 
         print(write_preview(image, _preview_path(exr)))
+    if args.raw:
+        import numpy as np  # noqa: PLC0415
+
+        from .rawfile import write_raw  # noqa: PLC0415
+
+        names = [c for c in image.channels if c.startswith("DN")]
+        planes = image.channel(names[0]) if len(names) == 1 else np.stack([image.channel(n) for n in names], -1)
+        print(write_raw(args.raw, planes))
+    return 0
+
+
+def _check_raw(path, scene, force):
+    from pathlib import Path  # noqa: PLC0415
+
+    from .rawfile import RAW_SUFFIXES  # noqa: PLC0415
+
+    path = Path(path)
+    if scene.sensor is None:
+        raise ValueError(f"--raw {str(path)!r} needs a [sensor] table in the scene (the raw file holds its DN)")
+    if path.suffix.lower() not in RAW_SUFFIXES:
+        raise ValueError(f"--raw {str(path)!r} is invalid: must end in {', '.join(RAW_SUFFIXES)}")
+    if scene.sensor.cfa == "none" and path.suffix.lower() != ".png" and scene.render.variant not in ("auto",) \
+            and not scene.render.variant.endswith("mono"):
+        raise ValueError(f"--raw {str(path)!r} is invalid: three DN channels (colour without a mosaic) need a .png")
+    if path.is_dir() or (path.exists() and not path.is_file()):
+        raise ValueError(f"--raw {str(path)!r} is not a regular file: it is never replaced")
+    if path.exists() and not force:
+        raise ValueError(f"--raw {str(path)!r} exists: not replaced (use --force to replace it)")
+
+
+def _cmd_emva1288(args) -> int:
+    from pathlib import Path  # noqa: PLC0415
+
+    from .photon_transfer import run  # noqa: PLC0415
+    from .scene import load_scene  # noqa: PLC0415
+
+    scene = load_scene(args.scene)
+    folder = Path(args.output or f"renders/emva1288/{scene.name}")
+    if folder.exists() and (not folder.is_dir() or (any(folder.iterdir()) and not args.force
+                                                    and not (folder / "EMVA1288descriptor.txt").is_file())):
+        raise ValueError(f"output = {str(folder)!r} exists and is not an imageform EMVA 1288 folder: not replaced "
+                         "(use --force, or an empty or new folder)")
+    report = run(scene, folder, steps=args.steps, spp=args.spp, seed=args.seed)
+    m, c = report["measured"], report["configured"]
+    print(f"{folder}/EMVA1288descriptor.txt, report.json, report.md ({report['seconds']:.1f} s)")
+    for key in ("K", "QE", "sigma_d", "saturation_capacity"):
+        print(f"  {key}: {m[key]:.6g} (configured {c[key]:.6g})")
     return 0
 
 
@@ -166,6 +216,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preview", action="store_true", help="also write OUT.png, a tone-mapped 8-bit view (exposure "
                                                          "and scale in its text chunk)")
     p.set_defaults(func=_cmd_render)
+
+    p.add_argument("--raw", default=None, help="also write the sensor's DN as a 16-bit file (.tiff or .png; "
+                                              "needs a [sensor] table)")
+
+    p = sub.add_parser("emva1288", help="the EMVA 1288 photon transfer series of the scene's camera and sensor",
+                       description="Render the scene's film once, expose a uniform film at its mean level through "
+                                   "the [sensor] from dark to beyond saturation (two images and two dark images "
+                                   "per step, 16 of each at half saturation) and write DIR/EMVA1288descriptor.txt "
+                                   "(the EMVA 1288 reference implementation's format), the 16-bit TIFF images, "
+                                   "DIR/report.json and report.md (K, QE, sigma_d, saturation capacity, SNR_max, "
+                                   "dynamic range, linearity error, DSNU, PRNU beside the configured values) and "
+                                   "the photon transfer, SNR and linearity figures.")
+    p.add_argument("scene", help="scene file (TOML) with a [sensor] table")
+    p.add_argument("-o", "--output", default=None, help="output folder (default renders/emva1288/<scene-name>)")
+    p.add_argument("--steps", type=int, default=50, help="exposure steps, 50 to 1000 (default 50)")
+    p.add_argument("--spp", type=int, default=None, help="samples per pixel of the one render (overrides the file)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the render and the sensor noise")
+    p.add_argument("--force", action="store_true", help="write into a non-empty folder that is not an earlier "
+                                                        "EMVA 1288 output")
+    p.set_defaults(func=_cmd_emva1288)
 
     p = sub.add_parser("show", help="print the header, units and statistics of an EXR",
                        description="Print an EXR's size, channels, units, imageform header attributes (camera, "

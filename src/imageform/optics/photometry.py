@@ -37,6 +37,8 @@ __all__ = [
     "radiance_to_luminance",
     "illuminance_to_irradiance",
     "irradiance_to_illuminance",
+    "electrons_per_lumen_second",
+    "electrons_per_joule",
 ]
 
 WHITE = "E"
@@ -144,3 +146,66 @@ def irradiance_to_illuminance(irradiance, spectrum=WHITE):
     1.0
     """
     return result(_nonnegative(irradiance, "irradiance") * luminous_efficacy(spectrum))
+
+
+# ------------------------------------------------------------------ photons (for the sensor model)
+def _quantum_efficiency_weights(wavelengths_nm, quantum_efficiency):
+    """eta(lambda) on a wavelength grid: a constant, or a table ``[[nm, qe], ...]`` interpolated linearly
+    (zero outside the table)."""
+    if np.ndim(quantum_efficiency) == 0:
+        return np.full_like(wavelengths_nm, float(quantum_efficiency))
+    table = as_float_array(quantum_efficiency, "quantum_efficiency")
+    return np.interp(wavelengths_nm, table[:, 0], table[:, 1], left=0.0, right=0.0)
+
+
+@functools.lru_cache(maxsize=64)
+def _photon_integrals(name, qe_key):
+    colour = _colour()
+    sd = spectral_distribution(name).copy().align(colour.SpectralShape(360, 830, 1))
+    lam = np.asarray(sd.wavelengths, float)
+    s = np.asarray(sd.values, float)
+    qe = _quantum_efficiency_weights(lam, qe_key if not isinstance(qe_key, tuple) else np.array(qe_key))
+    cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"].copy().align(colour.SpectralShape(360, 830, 1))
+    y_bar = np.asarray(cmfs.values, float)[:, 1]
+    h, c = colour.constants.CONSTANT_PLANCK, colour.constants.CONSTANT_LIGHT_SPEED
+    k_m = colour.constants.CONSTANT_K_M
+    photons = np.trapezoid(s * qe * lam * 1e-9 / (h * c), lam)   # electrons per unit of S
+    luminous = k_m * np.trapezoid(s * y_bar, lam)
+    radiant = np.trapezoid(s, lam)
+    return float(photons), float(luminous), float(radiant)
+
+
+def _qe_key(quantum_efficiency):
+    if np.ndim(quantum_efficiency) == 0:
+        return float(quantum_efficiency)
+    return tuple(map(tuple, np.asarray(quantum_efficiency, float).tolist()))
+
+
+def electrons_per_lumen_second(spectrum=WHITE, quantum_efficiency=1.0):
+    """Photo-electrons per lumen per second of light of ``spectrum`` (1/(lm s)).
+
+    ``int S(l) eta(l) l/(h c) dl / (K_m int S(l) y_bar(l) dl)`` over 360-830 nm with colour-science's
+    CIE 1931 2-degree observer and constants (``K_m`` = 683 lm/W); ``quantum_efficiency = 1`` gives
+    photons. A lux on a pixel of area A for a time t gives ``A t`` times this.
+
+    Examples
+    --------
+    >>> round(electrons_per_lumen_second("E") / 1e16, 4)   # (1/155.3 J per lm) x 2.995e18 photons per J
+    1.9289
+    """
+    photons, luminous, _ = _photon_integrals(spectrum if isinstance(spectrum, str) else spectrum,
+                                             _qe_key(quantum_efficiency))
+    return photons / luminous
+
+
+def electrons_per_joule(spectrum=WHITE, quantum_efficiency=1.0):
+    """Photo-electrons per joule of light of ``spectrum`` in 360-830 nm: ``int S eta l/(hc) / int S`` (1/J).
+
+    Examples
+    --------
+    >>> round(electrons_per_joule("E") / 1e18, 4)          # mean photon energy: that of 595 nm
+    2.9953
+    """
+    photons, _, radiant = _photon_integrals(spectrum if isinstance(spectrum, str) else spectrum,
+                                            _qe_key(quantum_efficiency))
+    return photons / radiant

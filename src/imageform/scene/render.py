@@ -214,6 +214,17 @@ def rgb_from_xyz(xyz: np.ndarray) -> np.ndarray:
     return xyz @ matrix.T
 
 
+def _film_channels(film, pixel_format):
+    """The contract's channels of a developed Mitsuba film: ``(data, names)``."""
+    if pixel_format == "luminance":
+        return film[..., 0], ("Y",)
+    if pixel_format == "xyz":
+        xyz = film[..., :3] / spectral_luminance_scale()
+        return np.concatenate([rgb_from_xyz(xyz), xyz[..., 1:2]], axis=-1), ("R", "G", "B", "Y")
+    rgb = film[..., :3]
+    return np.concatenate([rgb, luminance_from_rgb(rgb)[..., None]], axis=-1), ("R", "G", "B", "Y")
+
+
 class _Progress:
     def __init__(self, total: int, enabled: bool):
         self.total, self.enabled, self.done = total, enabled, 0
@@ -252,7 +263,8 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     model = camera.model
     w, h = model.film.pixels
     requested = variant or scene.render.variant
-    kind = "mono" if requested == "auto" else channel_kind(requested)
+    needs_colour = scene.sensor is not None and scene.sensor.cfa != "none"
+    kind = ("rgb" if needs_colour else "mono") if requested == "auto" else channel_kind(requested)
     need = memory_estimate(w * h, kind)
     have = available_memory()
     if need > MEMORY_FRACTION * have:
@@ -281,7 +293,14 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     sampler = scene.render.sampler
     if sampler in ("stratified", "orthogonal", "ldsampler"):
         _check_sampler_count(sampler, spp, w * h)
-    passes = pass_plan(w * h, spp, sampler=sampler)
+    sensor = scene.sensor
+    if sensor is not None and sensor.cfa != "none" and channel_kind(chosen) == "mono":
+        raise ValueError(f"sensor.cfa = {sensor.cfa!r} needs a colour variant (rgb or spectral); the scene renders "
+                         f"in {chosen} (set render.variant)")
+    # with a sensor, two independent halves of the samples give the render's Monte Carlo noise
+    halves = [spp // 2, spp - spp // 2] if sensor is not None and spp >= 2 else [spp]
+    passes = [n for half in halves for n in pass_plan(w * h, half, sampler=sampler)]
+    half_of_pass = [k for k, half in enumerate(halves) for _ in pass_plan(w * h, half, sampler=sampler)]
     show = sys.stderr.isatty() if progress is None else progress
     bar = _Progress(len(passes), show)
     entries = scene_entries(mi, scene)
@@ -293,7 +312,7 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
         "sensor": sensor_dict(model, camera.position, camera.look_at, camera.up, spp=passes[0], seed=seed,
                               sampler=scene.render.sampler, pixel_format=pixel_format),
         **entries})
-    accumulated = None
+    accumulated = [None] * len(halves)
     # Light tracing splats into the film with atomic float adds from every thread, so the sum's rounding
     # depends on thread timing (5 runs of one scene gave 4 different files on a loaded machine). One thread
     # adds in a fixed order: bit-identical output, at 1.9x the time on 2 cores (render.deterministic = false
@@ -308,22 +327,16 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
         for index, pass_spp in enumerate(passes):
             pass_seed = _pass_seed(seed, index)
             film = np.array(mi.render(mi_scene, seed=pass_seed, spp=pass_spp), dtype=np.float64)
-            accumulated = film * pass_spp if accumulated is None else accumulated + film * pass_spp
+            k = half_of_pass[index]
+            accumulated[k] = film * pass_spp if accumulated[k] is None else accumulated[k] + film * pass_spp
             del film
             bar.step()
     finally:
         if serial:
             dr.set_thread_count(threads)
     seconds = time.perf_counter() - start
-    film = accumulated / spp
-    if pixel_format == "luminance":
-        data, channels = film[..., 0], ("Y",)
-    elif pixel_format == "xyz":
-        xyz = film[..., :3] / spectral_luminance_scale()
-        data, channels = np.concatenate([rgb_from_xyz(xyz), xyz[..., 1:2]], axis=-1), ("R", "G", "B", "Y")
-    else:
-        rgb = film[..., :3]
-        data, channels = np.concatenate([rgb, luminance_from_rgb(rgb)[..., None]], axis=-1), ("R", "G", "B", "Y")
+    film = sum(accumulated) / spp
+    data, channels = _film_channels(film, pixel_format)
     u, v = model.film.pixel_centres()
     metadata = {
         "imageform:quantity": scene.render.quantity,
@@ -343,4 +356,28 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
         focus = model.focus_distance()
         metadata["focus"] = float(np.float32(focus)) if math.isfinite(focus) else float("inf")
     info = {"seconds": float(seconds), "passes": len(passes), "samples": int(spp) * w * h}
-    return Image(data=data.astype(np.float32), channels=channels, u=u / 1e-3, v=v / 1e-3, metadata=metadata, info=info)
+    image = Image(data=data.astype(np.float32), channels=channels, u=u / 1e-3, v=v / 1e-3, metadata=metadata,
+                  info=info)
+    if sensor is None:
+        return image
+    from .. import sensor as sensor_model  # noqa: PLC0415
+
+    metadata["imageform:sensor"] = json.dumps(sensor.table())
+    digital = sensor_model.expose(image, sensor, seed, pixel_area=model.film.pixel_area)
+    if len(halves) == 2:
+        y_halves = [_film_channels(a / n, pixel_format)[0] for a, n in zip(accumulated, halves)]
+        y_halves = [y if y.ndim == 2 else y[..., -1] for y in y_halves]
+        electrons = float(np.mean(image.channel("Y"))) * model.film.pixel_area * sensor.exposure_time \
+            * sensor.electrons_per_unit(scene.render.quantity)
+        ratio = sensor_model.monte_carlo_noise_ratio(*y_halves, electrons)
+        info["monte_carlo_over_photon_noise"] = ratio
+        if ratio > sensor_model.MC_NOISE_FRACTION:
+            needed = math.ceil(spp * (ratio / sensor_model.MC_NOISE_FRACTION) ** 2)
+            warnings.warn(f"the render's Monte Carlo noise is {ratio:.2f} of the photon noise (limit "
+                          f"{sensor_model.MC_NOISE_FRACTION}): the DN noise is not the sensor's; render with at "
+                          f"least {needed} spp", SceneWarning, stacklevel=2)
+    names = tuple(digital)
+    planes = [image.data] if image.data.ndim == 3 else [image.data[..., None]]
+    planes += [digital[name][..., None] for name in names]
+    return Image(data=np.concatenate(planes, axis=-1), channels=image.channels + names, u=image.u, v=image.v,
+                 metadata=metadata, info=info)

@@ -144,6 +144,7 @@ class RenderSettings:
     quantity: str = "illuminance"
     sampler: str = "multijitter"
     deterministic: bool = True
+    white: str = "E"
 
 
 @dataclass(frozen=True)
@@ -193,6 +194,7 @@ class Scene:
     name: str = "scene"
     source: str = ""
     raw: dict = field(default_factory=dict, repr=False)
+    sensor: object = None
 
     @property
     def units(self) -> str:
@@ -214,7 +216,18 @@ def _boolean(table, key, where, *, default):
 def _render(table) -> RenderSettings:
     where = "render"
     _check_keys(table, where, {"spp", "seed", "variant", "integrator", "max_depth", "quantity", "sampler",
-                               "deterministic"})
+                               "deterministic", "white"})
+    white = table.get("white", "E")
+    if not isinstance(white, str) or not white:
+        raise SceneError(f"render.white = {_fmt(white)} is invalid: must be an illuminant name (\"E\", \"D65\", "
+                         "\"A\", or any colour-science illuminant)")
+    if white != "E":
+        from ..optics import photometry  # noqa: PLC0415
+
+        try:
+            photometry.spectral_distribution(white)
+        except ValueError as error:
+            raise SceneError(f"render.white = {white!r} is invalid: {error}") from None
     variant = table.get("variant", "auto")
     if not isinstance(variant, str) or not variant:
         raise SceneError(f"render.variant = {_fmt(variant)} is invalid: must be \"auto\" or a Mitsuba variant name")
@@ -229,7 +242,7 @@ def _render(table) -> RenderSettings:
         max_depth=_number(table, "max_depth", where, default=3, integer=True, minimum=-1),
         quantity=_choice(table, "quantity", where, QUANTITIES, default="illuminance"),
         sampler=_choice(table, "sampler", where, SAMPLERS, default="multijitter"),
-        deterministic=_boolean(table, "deterministic", where, default=True))
+        deterministic=_boolean(table, "deterministic", where, default=True), white=white)
 
 
 def _film(table) -> Film:
@@ -562,8 +575,16 @@ def load_scene(source, *, name: str | None = None) -> Scene:
             raise SceneError(f"{path}: not valid TOML: {error}") from None
         scene_name = name or path.stem
         base_folder = path.resolve().parent
-    _check_keys(data, "scene", {"render", "camera", "objects", "lights"}, {"camera"})
+    _check_keys(data, "scene", {"render", "camera", "objects", "lights", "sensor"}, {"camera"})
     settings = _render(data.get("render", {}))
+    sensor = None
+    if "sensor" in data:
+        from ..sensor import Sensor  # noqa: PLC0415
+
+        try:
+            sensor = Sensor.from_table(data["sensor"], white=settings.white)
+        except ValueError as error:
+            raise SceneError(str(error)) from None
     camera = _camera(data["camera"])
     objects = data.get("objects", [])
     if not isinstance(objects, list):
@@ -578,4 +599,4 @@ def load_scene(source, *, name: str | None = None) -> Scene:
     if not object_specs:
         raise SceneError("objects is empty: a scene needs at least one [[objects]] entry")
     return Scene(render=settings, camera=camera, objects=object_specs, lights=light_specs, name=scene_name,
-                 source=text, raw=data)
+                 source=text, raw=data, sensor=sensor)

@@ -1,0 +1,327 @@
+"""
+The sensor: from film illuminance to digital numbers (EMVA 1288 linear camera model)
+=====================================================================================
+
+A rendered film holds illuminance (lux) or irradiance (W/m^2) averaged over
+each pixel. :func:`expose` turns it into the digital numbers (DN) a camera of
+the EMVA 1288 linear model records, with its noise, its saturation and its
+quantisation. Numpy only: the model is neither optics nor Mitsuba, and one
+render serves any number of exposures.
+
+=====================  ==========================================================
+parameter (SI inside)   meaning (scene file unit)
+=====================  ==========================================================
+``exposure_time``       t (ms in the file), > 0
+``quantum_efficiency``  eta, electrons per photon: a number in [0, 1], or a table
+                        ``[[nm, qe], ...]`` (increasing wavelengths, qe in [0, 1]),
+                        interpolated linearly and weighted by the white's spectrum
+``gain``                K, DN per electron, > 0
+``dark_noise``          sigma_d, electrons rms, >= 0 (read-out noise)
+``dark_current``        electrons per second, >= 0 (mean; its shot noise is added)
+``full_well``           saturation capacity, electrons, > 0
+``bits``                ADC resolution, 1-16: DN in [0, 2^bits - 1]
+``black_level``         DN added before quantisation, in [0, 2^bits - 1]
+``prnu``                photo-response non-uniformity, relative sigma, >= 0
+``dsnu``                dark-signal non-uniformity, electrons sigma, >= 0
+``cfa``                 "none" | "RGGB" | "BGGR" | "GRBG" | "GBRG" (colour variants)
+=====================  ==========================================================
+
+The model, per pixel and frame (EMVA 1288 release 4.0, section 2)::
+
+    mu_p  = E A t n(S)                    photons: film value E, pixel area A, time t,
+                                          n(S) photons per lux s m^2 (or per J) of the
+                                          white S (imageform.optics.photometry)
+    q     = Poisson(eta mu_p (1 + prnu P)) + Poisson(dark_current t)   collected charge
+    s     = q + dsnu Q + Normal(0, sigma_d)                            dark signal and noise
+    s     = min(s, full_well)             the well saturates (no lower clip: the black level
+                                          holds negative noise, the ADC clips at 0)
+    DN    = clip(round(K s + black_level), 0, 2^bits - 1)             ADC
+
+As in the EMVA 1288 reference implementation's camera simulator, the dark noise
+is added before the full-well clip, so a saturated pixel has no temporal noise.
+
+``P`` and ``Q`` are fixed patterns (standard normal per pixel) drawn once per
+seed; the temporal noise is drawn per frame. Both come from numpy ``Generator``
+streams of ``SeedSequence([seed, stream])``, so the same image, sensor, seed and
+frame give the same DN. Away from clipping the DN of a uniformly lit film have
+mean ``K eta mu_p + K dark_current t + black_level`` and variance
+``K^2 (sigma_d^2 + dsnu^2 [spatial] + eta mu_p + dark_current t) + 1/12``
+(:func:`dn_variance`; temporal variance without the ``dsnu`` term).
+
+Colour: in rgb and spectral variants each filter of the mosaic sees its film
+channel (R, G or B, linear Rec. 709, in the film's unit) in place of Y and
+converts it to photons with the same white spectrum and quantum efficiency: a
+grey film gives every filter the same signal. Filter transmission curves are
+not modelled. Without a mosaic (``cfa = "none"``) each of R, G, B gets its own
+DN channel.
+
+References
+----------
+:cite:`EMVA1288` EMVA Standard 1288, *Standard for Characterization of Image
+Sensors and Cameras*, release 4.0 (2021), sections 2 (linear model) and 3-6.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["CFA_PATTERNS", "Sensor", "expose", "photons_per_pixel", "mean_dn", "dn_variance", "cfa_channels",
+           "MC_NOISE_FRACTION", "monte_carlo_noise_ratio"]
+
+CFA_PATTERNS = ("none", "RGGB", "BGGR", "GRBG", "GBRG")
+
+MC_NOISE_FRACTION = 0.1
+"""The render's relative Monte Carlo SE must stay below this fraction of the photon noise 1/sqrt(eta mu_p)
+(then its variance is below 1 % of the photon variance) for DN statistics to be those of the sensor."""
+
+
+def _number(name, value, *, low=None, high=None, low_open=False, integer=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"sensor.{name} = {value!r} is invalid: must be a number")
+    x = float(value)
+    if math.isnan(x):
+        raise ValueError(f"sensor.{name} = nan is invalid: NaN is not allowed")
+    if not math.isfinite(x):
+        raise ValueError(f"sensor.{name} = {x!r} is out of range: must be finite")
+    if integer and x != int(x):
+        raise ValueError(f"sensor.{name} = {value!r} is invalid: must be an integer")
+    if low is not None and (x <= low if low_open else x < low):
+        rng = f"> {low:g}" if low_open else f">= {low:g}"
+        raise ValueError(f"sensor.{name} = {value!r} is out of range: must be {rng}"
+                         + (f" and <= {high:g}" if high is not None else ""))
+    if high is not None and x > high:
+        raise ValueError(f"sensor.{name} = {value!r} is out of range: must be <= {high:g}"
+                         + (f" and >= {low:g}" if low is not None else ""))
+    return int(x) if integer else x
+
+
+def _qe(value):
+    if isinstance(value, (list, tuple, np.ndarray)):
+        rows = list(value)
+        if len(rows) < 2:
+            raise ValueError(f"sensor.quantum_efficiency = {value!r} is invalid: a table needs at least two "
+                             "[wavelength_nm, qe] rows")
+        table = []
+        for i, row in enumerate(rows):
+            if not isinstance(row, (list, tuple, np.ndarray)) or len(row) != 2:
+                raise ValueError(f"sensor.quantum_efficiency[{i}] = {row!r} is invalid: must be [wavelength_nm, qe]")
+            nm = _number(f"quantum_efficiency[{i}][0]", row[0], low=0, low_open=True)
+            qe = _number(f"quantum_efficiency[{i}][1]", row[1], low=0, high=1)
+            table.append((nm, qe))
+        for i in range(1, len(table)):
+            if not table[i][0] > table[i - 1][0]:
+                raise ValueError(f"sensor.quantum_efficiency[{i}][0] = {table[i][0]!r} is out of range: "
+                                 f"wavelengths must increase (previous {table[i - 1][0]!r} nm)")
+        return tuple(table)
+    return _number("quantum_efficiency", value, low=0, high=1)
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """An EMVA 1288 linear camera (SI units: seconds, electrons, DN). See the module table."""
+
+    exposure_time: float
+    quantum_efficiency: float | tuple
+    gain: float
+    dark_noise: float
+    dark_current: float = 0.0
+    full_well: float = 10000.0
+    bits: int = 12
+    black_level: float = 0.0
+    prnu: float = 0.0
+    dsnu: float = 0.0
+    cfa: str = "none"
+    white: str = "E"
+    extra: dict = field(default_factory=dict, compare=False)
+
+    def __post_init__(self):
+        set_ = object.__setattr__
+        set_(self, "exposure_time", _number("exposure_time", self.exposure_time, low=0, low_open=True))
+        set_(self, "quantum_efficiency", _qe(self.quantum_efficiency))
+        set_(self, "gain", _number("gain", self.gain, low=0, low_open=True))
+        set_(self, "dark_noise", _number("dark_noise", self.dark_noise, low=0))
+        set_(self, "dark_current", _number("dark_current", self.dark_current, low=0))
+        set_(self, "full_well", _number("full_well", self.full_well, low=0, low_open=True))
+        set_(self, "bits", _number("bits", self.bits, low=1, high=16, integer=True))
+        set_(self, "black_level", _number("black_level", self.black_level, low=0, high=self.max_dn))
+        set_(self, "prnu", _number("prnu", self.prnu, low=0))
+        set_(self, "dsnu", _number("dsnu", self.dsnu, low=0))
+        if self.cfa not in CFA_PATTERNS:
+            raise ValueError(f"sensor.cfa = {self.cfa!r} is invalid: must be one of {', '.join(CFA_PATTERNS)}")
+
+    @property
+    def max_dn(self) -> int:
+        return 2 ** int(self.bits) - 1
+
+    @classmethod
+    def from_table(cls, table: dict, white: str = "E") -> "Sensor":
+        """From a scene file's ``[sensor]`` table (``exposure_time`` in ms); unknown keys are refused."""
+        allowed = {"exposure_time", "quantum_efficiency", "gain", "dark_noise", "dark_current", "full_well",
+                   "bits", "black_level", "prnu", "dsnu", "cfa"}
+        if not isinstance(table, dict):
+            raise ValueError(f"sensor = {table!r} is invalid: must be a table ([sensor])")
+        for key in table:
+            if key not in allowed:
+                raise ValueError(f"sensor.{key} is not a valid key; allowed keys: {', '.join(sorted(allowed))}")
+        for key in ("exposure_time", "quantum_efficiency", "gain", "dark_noise"):
+            if key not in table:
+                raise ValueError(f"sensor.{key} is missing: it is required")
+        values = dict(table)
+        values["exposure_time"] = _number("exposure_time", values["exposure_time"], low=0, low_open=True) * 1e-3
+        return cls(**values, white=white)
+
+    def table(self) -> dict:
+        """The sensor in the scene file's units (exposure in ms), for sidecars and headers."""
+        qe = self.quantum_efficiency
+        return {"exposure_time": self.exposure_time * 1e3,
+                "quantum_efficiency": [list(r) for r in qe] if isinstance(qe, tuple) else qe,
+                "gain": self.gain, "dark_noise": self.dark_noise, "dark_current": self.dark_current,
+                "full_well": self.full_well, "bits": self.bits, "black_level": self.black_level,
+                "prnu": self.prnu, "dsnu": self.dsnu, "cfa": self.cfa, "white": self.white}
+
+    def electrons_per_unit(self, quantity: str) -> float:
+        """Mean photo-electrons per (film unit x m^2 x s): per lux s m^2, or per J (W/m^2 s m^2)."""
+        from .optics import photometry  # noqa: PLC0415
+
+        if quantity == "illuminance":
+            return photometry.electrons_per_lumen_second(self.white, self.quantum_efficiency)
+        return photometry.electrons_per_joule(self.white, self.quantum_efficiency)
+
+    def photons_per_unit(self, quantity: str) -> float:
+        """Mean photons per (film unit x m^2 x s)."""
+        from .optics import photometry  # noqa: PLC0415
+
+        if quantity == "illuminance":
+            return photometry.electrons_per_lumen_second(self.white, 1.0)
+        return photometry.electrons_per_joule(self.white, 1.0)
+
+    @property
+    def effective_quantum_efficiency(self) -> float:
+        """eta weighted by the white's spectrum: electrons per photon of that light."""
+        return self.electrons_per_unit("irradiance") / self.photons_per_unit("irradiance")
+
+
+def photons_per_pixel(values, quantity: str, pixel_area: float, sensor: Sensor) -> np.ndarray:
+    """Mean photons per pixel ``mu_p = E A t n(S)`` of film values (lux or W/m^2), pixel area in m^2."""
+    values = np.asarray(values, float)
+    if np.any(values < 0) or not np.all(np.isfinite(values)):
+        raise ValueError("image values must be finite and >= 0 to be exposed")
+    return values * pixel_area * sensor.exposure_time * sensor.photons_per_unit(quantity)
+
+
+def mean_dn(mean_photons, sensor: Sensor) -> np.ndarray:
+    """Expected DN of the linear model away from clipping: ``K (eta mu_p + dark_current t) + black_level``."""
+    electrons = sensor.effective_quantum_efficiency * np.asarray(mean_photons, float) \
+        + sensor.dark_current * sensor.exposure_time
+    return sensor.gain * electrons + sensor.black_level
+
+
+def dn_variance(mean_photons, sensor: Sensor, spatial: bool = False) -> np.ndarray:
+    """Temporal DN variance of the linear model away from clipping (EMVA 1288 eq. 8):
+    ``K^2 (sigma_d^2 + eta mu_p + dark_current t) + 1/12``; ``spatial`` adds the fixed patterns."""
+    electrons = sensor.effective_quantum_efficiency * np.asarray(mean_photons, float) \
+        + sensor.dark_current * sensor.exposure_time
+    variance = sensor.gain**2 * (sensor.dark_noise**2 + electrons) + 1 / 12
+    if spatial:
+        variance = variance + sensor.gain**2 * (sensor.dsnu**2 + (sensor.prnu * electrons) ** 2)
+    return variance
+
+
+def cfa_channels(pattern: str, shape) -> np.ndarray:
+    """For each pixel the index of its filter (0 R, 1 G, 2 B) for a 2x2 mosaic such as "RGGB"."""
+    if pattern not in CFA_PATTERNS or pattern == "none":
+        raise ValueError(f"cfa = {pattern!r} is invalid: must be one of {', '.join(CFA_PATTERNS[1:])}")
+    h, w = shape
+    tile = np.array(["RGB".index(c) for c in pattern]).reshape(2, 2)
+    return np.tile(tile, ((h + 1) // 2, (w + 1) // 2))[:h, :w]
+
+
+def _generator(seed: int, stream: int) -> np.random.Generator:
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(seed), int(stream)])))
+
+
+def _digitise(mean_electrons: np.ndarray, sensor: Sensor, seed: int, frame: int) -> np.ndarray:
+    patterns = _generator(seed, 0)
+    prnu = patterns.standard_normal(mean_electrons.shape)
+    dsnu = patterns.standard_normal(mean_electrons.shape)
+    noise = _generator(seed, 1 + int(frame))
+    light = mean_electrons * np.clip(1 + sensor.prnu * prnu, 0, None)
+    charge = noise.poisson(light).astype(np.float64)
+    if sensor.dark_current:
+        charge += noise.poisson(sensor.dark_current * sensor.exposure_time, size=light.shape)
+    signal = charge + sensor.dsnu * dsnu + sensor.dark_noise * noise.standard_normal(light.shape)
+    signal = np.minimum(signal, sensor.full_well)          # the well holds at most full_well electrons
+    dn = np.rint(sensor.gain * signal + sensor.black_level)
+    return np.clip(dn, 0, sensor.max_dn).astype(np.float32)
+
+
+def expose(image, sensor: Sensor, seed: int = 0, frame: int = 0, pixel_area: float | None = None) -> dict:
+    """The digital numbers of one exposure of ``image``: ``{"DN": H x W}`` (mono, or one mosaic channel),
+    or ``{"DN.R": ..., "DN.G": ..., "DN.B": ...}`` for colour without a mosaic (float32 holding integers).
+
+    Parameters
+    ----------
+    image : imageform.Image
+        A rendered film (its ``imageform:quantity`` and pixel pitch from ``u``, ``v`` in mm).
+    sensor : Sensor
+    seed : int
+        Fixed patterns (PRNU, DSNU) depend on the seed only; the temporal noise on seed and frame.
+    frame : int
+        The frame of a series (>= 0): same fixed patterns, new temporal noise.
+    pixel_area : float, optional
+        m^2; by default from the pixel pitch of ``image.u`` and ``image.v``.
+    """
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed = {seed!r} is out of range: must be an integer >= 0")
+    if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)) or frame < 0:
+        raise ValueError(f"frame = {frame!r} is out of range: must be an integer >= 0")
+    quantity = image.metadata.get("imageform:quantity", "illuminance")
+    if quantity not in ("illuminance", "irradiance"):
+        raise ValueError(f"imageform:quantity = {quantity!r} is invalid: must be illuminance or irradiance")
+    if pixel_area is None:
+        if len(image.u) < 2 or len(image.v) < 2:
+            raise ValueError("image has fewer than 2 x 2 pixels: give pixel_area (m^2)")
+        pixel_area = abs(float(image.u[1] - image.u[0]) * float(image.v[1] - image.v[0])) * 1e-6
+    elif not (isinstance(pixel_area, (int, float)) and pixel_area > 0 and math.isfinite(pixel_area)):
+        raise ValueError(f"pixel_area = {pixel_area!r} is out of range: must be > 0 and finite (m^2)")
+    colour = image.channels != ("Y",)
+    if sensor.cfa != "none" and not colour:
+        raise ValueError(f"sensor.cfa = {sensor.cfa!r} needs a colour image (an rgb or spectral variant); this "
+                         "image has only Y (mono)")
+    per_unit = pixel_area * sensor.exposure_time * sensor.electrons_per_unit(quantity)
+
+    def electrons(values):
+        values = np.asarray(values, np.float64)
+        if np.any(values < 0) or not np.all(np.isfinite(values)):
+            raise ValueError("image values must be finite and >= 0 to be exposed")
+        return values * per_unit
+
+    if not colour:
+        return {"DN": _digitise(electrons(image.channel("Y")), sensor, seed, frame)}
+    rgb = np.stack([image.channel(c) for c in ("R", "G", "B")], axis=-1)
+    if sensor.cfa == "none":
+        out = {}
+        for k, name in enumerate("RGB"):
+            out[f"DN.{name}"] = _digitise(electrons(rgb[..., k]), sensor, seed * 3 + k, frame)
+        return out
+    index = cfa_channels(sensor.cfa, rgb.shape[:2])
+    mosaic = np.take_along_axis(rgb, index[..., None], axis=-1)[..., 0]
+    return {"DN": _digitise(electrons(mosaic), sensor, seed, frame)}
+
+
+def monte_carlo_noise_ratio(half_a, half_b, mean_electrons) -> float:
+    """The render's relative Monte Carlo SE over the photon noise ``1/sqrt(eta mu_p)``.
+
+    ``half_a``, ``half_b``: two independent renders of half the samples each; the full render's pixel
+    variance is estimated as ``mean((a - b)^2) / 4`` (the mean of two halves), relative to the mean value,
+    and compared with the relative photon noise at the mean number of photo-electrons.
+    """
+    a, b = np.asarray(half_a, float), np.asarray(half_b, float)
+    mean = 0.5 * (a.mean() + b.mean())
+    if mean <= 0 or mean_electrons <= 0:
+        return 0.0
+    relative_se = math.sqrt(float(np.mean((a - b) ** 2)) / 4) / mean
+    return relative_se * math.sqrt(mean_electrons)

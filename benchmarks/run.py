@@ -295,6 +295,36 @@ def deterministic_cost(repeats):
     return {"deterministic_s": one, "parallel_s": many, "ratio": one / many}
 
 
+def sensor_cost(repeats):
+    """The sensor model on a 4096 x 3000 film against rendering that film at 16 spp (scenes/bench_thin_lens.toml
+    with that film and scenes/sensor_example6.toml's sensor), side by side, medians of `repeats`. An exposure is
+    timed as one frame of a series (the fixed patterns of the seed drawn at its first frame, which is timed
+    apart)."""
+    import statistics  # noqa: PLC0415
+    import time  # noqa: PLC0415
+
+    import imageform as imf  # noqa: PLC0415
+    from imageform.sensor import expose  # noqa: PLC0415
+
+    raw = imf.load_scene(HERE.parent / "scenes" / "bench_thin_lens.toml").raw
+    raw = {**raw, "camera": {**raw["camera"], "film": {"width": 14.13, "height": 10.35, "pixels": [4096, 3000]}}}
+    scene = imf.load_scene(raw)
+    sensor = imf.load_scene(HERE.parent / "scenes" / "sensor_example6.toml").sensor
+    render_s, sensor_s, first_s = [], [], []
+    for k in range(repeats):
+        start = time.perf_counter()
+        image = imf.render(scene, spp=16)
+        render_s.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        expose(image, sensor, seed=100 + k, frame=0)       # a new seed: its fixed patterns are drawn
+        first_s.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        expose(image, sensor, seed=100 + k, frame=1)
+        sensor_s.append(time.perf_counter() - start)
+    r, e, f = statistics.median(render_s), statistics.median(sensor_s), statistics.median(first_s)
+    return {"render_s": r, "sensor_s": e, "first_frame_s": f, "ratio": e / r, "first_frame_ratio": f / r}
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--variant", default=None, help="Mitsuba variant (default: imageform's auto choice)")
@@ -304,7 +334,7 @@ def main(argv=None):
     parser.add_argument("--out", default=str(HERE))
     parser.add_argument("--full", action="store_true", help="also time the full validation suite")
     parser.add_argument("--only", nargs="*", default=None,
-                        help="sections: overhead process accuracy samplers scaling validation")
+                        help="sections: overhead process sensor accuracy samplers scaling validation")
     args = parser.parse_args(argv)
 
     import drjit as dr  # noqa: PLC0415
@@ -324,7 +354,7 @@ def main(argv=None):
                                             capture_output=True, text=True).stdout.strip()
         except OSError:
             pass
-    sections = set(args.only or ["overhead", "process", "accuracy", "samplers", "scaling", "validation"])
+    sections = set(args.only or ["overhead", "process", "sensor", "accuracy", "samplers", "scaling", "validation"])
     results = {"machine": machine, "settings": {"size": args.size, "spp": args.spp, "repeats": args.repeats}}
     previous = Path(args.out) / "results.json"
     if args.only and previous.is_file():  # a partial run keeps the other sections of the last full one
@@ -337,6 +367,8 @@ def main(argv=None):
     if "process" in sections:
         results["whole_process"] = whole_process(args.repeats)
         results["deterministic_cost"] = deterministic_cost(args.repeats)
+    if "sensor" in sections:
+        results["sensor_cost"] = sensor_cost(args.repeats)
     if "accuracy" in sections:
         results["time_to_accuracy"] = time_to_accuracy(mi, dr, args.repeats)
     if "samplers" in sections:
@@ -375,6 +407,15 @@ def main(argv=None):
                   "one thread) and `false` (every core), side by side:", "",
                   "| deterministic (s) | every core (s) | ratio |", "|---|---|---|",
                   f"| {d['deterministic_s']:.3f} | {d['parallel_s']:.3f} | {d['ratio']:.2f} |"]
+    if "sensor_cost" in results:
+        c = results["sensor_cost"]
+        lines += ["", "## The sensor model against rendering", "",
+                  "A 4096 x 3000 film (3.45 um pixels) rendered at 16 spp (bench_thin_lens.toml's camera), then exposed "
+                  "through sensor_example6.toml's sensor (Poisson, PRNU, DSNU, read noise, ADC), side by side:", "",
+                  "| render (s) | sensor, a frame (s) | ratio (target < 0.10) | first frame of a seed (s) | ratio |",
+                  "|---|---|---|---|---|",
+                  f"| {c['render_s']:.2f} | {c['sensor_s']:.2f} | {c['ratio']:.3f} | {c['first_frame_s']:.2f} | "
+                  f"{c['first_frame_ratio']:.3f} |"]
     if "time_to_accuracy" in results:
         t = results["time_to_accuracy"]
         lines += ["", "## Time to 1 % SE of a point source's blur diameter", "",

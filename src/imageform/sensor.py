@@ -239,23 +239,73 @@ def cfa_channels(pattern: str, shape) -> np.ndarray:
     return np.tile(tile, ((h + 1) // 2, (w + 1) // 2))[:h, :w]
 
 
-def _generator(seed: int, stream: int) -> np.random.Generator:
-    return np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(seed), int(stream)])))
+CHUNK_ROWS = 256
+"""Rows per block of the noise generators: each block has its own streams, so the DN do not depend on how many
+threads draw them."""
+
+
+def _generator(seed: int, stream: int, block: int = 0) -> np.random.Generator:
+    return np.random.Generator(np.random.SFC64(np.random.SeedSequence([int(seed), int(stream), int(block)])))
+
+
+_PATTERNS: dict = {}
+"""The fixed patterns of the last seed and film shape (standard normal, float32, read-only): the frames of a
+series, and every exposure of one render, reuse them."""
+
+
+def _pattern(seed: int, kind: int, block: int, shape) -> np.ndarray:
+    key = (int(seed), kind, block, tuple(shape))
+    if key not in _PATTERNS:
+        if len(_PATTERNS) > 4096 or any(k[0] != key[0] for k in list(_PATTERNS)[:1]):
+            _PATTERNS.clear()
+        pattern = _generator(seed, 0, block + (kind << 20)).standard_normal(shape, dtype=np.float32)
+        pattern.flags.writeable = False
+        _PATTERNS[key] = pattern
+    return _PATTERNS[key]
+
+
+def _digitise_block(mean_electrons: np.ndarray, sensor: Sensor, seed: int, frame: int, block: int) -> np.ndarray:
+    shape = mean_electrons.shape
+    light = mean_electrons
+    if sensor.prnu:
+        light = mean_electrons * np.maximum(1 + np.float32(sensor.prnu) * _pattern(seed, 0, block, shape), 0)
+    noise = _generator(seed, 1 + int(frame), block)
+    signal = noise.poisson(light).astype(np.float32)
+    if sensor.dark_current:
+        signal += noise.poisson(sensor.dark_current * sensor.exposure_time, size=shape)
+    if sensor.dsnu:
+        signal += np.float32(sensor.dsnu) * _pattern(seed, 1, block, shape)
+    if sensor.dark_noise:
+        signal += np.float32(sensor.dark_noise) * noise.standard_normal(shape, dtype=np.float32)
+    np.minimum(signal, np.float32(sensor.full_well), out=signal)   # the well holds at most full_well electrons
+    signal *= np.float32(sensor.gain)
+    signal += np.float32(sensor.black_level)
+    np.rint(signal, out=signal)
+    return np.clip(signal, 0, sensor.max_dn, out=signal)
 
 
 def _digitise(mean_electrons: np.ndarray, sensor: Sensor, seed: int, frame: int) -> np.ndarray:
-    patterns = _generator(seed, 0)
-    prnu = patterns.standard_normal(mean_electrons.shape)
-    dsnu = patterns.standard_normal(mean_electrons.shape)
-    noise = _generator(seed, 1 + int(frame))
-    light = mean_electrons * np.clip(1 + sensor.prnu * prnu, 0, None)
-    charge = noise.poisson(light).astype(np.float64)
-    if sensor.dark_current:
-        charge += noise.poisson(sensor.dark_current * sensor.exposure_time, size=light.shape)
-    signal = charge + sensor.dsnu * dsnu + sensor.dark_noise * noise.standard_normal(light.shape)
-    signal = np.minimum(signal, sensor.full_well)          # the well holds at most full_well electrons
-    dn = np.rint(sensor.gain * signal + sensor.black_level)
-    return np.clip(dn, 0, sensor.max_dn).astype(np.float32)
+    """DN of one frame, in blocks of :data:`CHUNK_ROWS` rows drawn in parallel threads (numpy's generators
+    release the GIL); the streams of block ``b`` are ``SeedSequence([seed, stream, b])``."""
+    from concurrent.futures import ThreadPoolExecutor  # noqa: PLC0415
+    import os  # noqa: PLC0415
+
+    mean_electrons = np.atleast_2d(np.asarray(mean_electrons, np.float64))
+    h = mean_electrons.shape[0]
+    starts = list(range(0, h, CHUNK_ROWS))
+    out = np.empty(mean_electrons.shape, np.float32)
+
+    def work(index):
+        start = starts[index]
+        out[start:start + CHUNK_ROWS] = _digitise_block(mean_electrons[start:start + CHUNK_ROWS], sensor, seed,
+                                                        frame, index)
+
+    if len(starts) == 1:
+        work(0)
+    else:
+        with ThreadPoolExecutor(max_workers=min(len(starts), os.cpu_count() or 1)) as pool:
+            list(pool.map(work, range(len(starts))))
+    return out
 
 
 def expose(image, sensor: Sensor, seed: int = 0, frame: int = 0, pixel_area: float | None = None) -> dict:
@@ -287,7 +337,7 @@ def expose(image, sensor: Sensor, seed: int = 0, frame: int = 0, pixel_area: flo
         pixel_area = abs(float(image.u[1] - image.u[0]) * float(image.v[1] - image.v[0])) * 1e-6
     elif not (isinstance(pixel_area, (int, float)) and pixel_area > 0 and math.isfinite(pixel_area)):
         raise ValueError(f"pixel_area = {pixel_area!r} is out of range: must be > 0 and finite (m^2)")
-    colour = image.channels != ("Y",)
+    colour = "R" in image.channels
     if sensor.cfa != "none" and not colour:
         raise ValueError(f"sensor.cfa = {sensor.cfa!r} needs a colour image (an rgb or spectral variant); this "
                          "image has only Y (mono)")

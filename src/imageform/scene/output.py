@@ -191,4 +191,7 @@ def photometry_note(scene: Scene) -> dict:
     """How values pass through the render (no colour-science import on the render path: its efficacy of the
     white is :func:`imageform.optics.photometry.luminous_efficacy`)."""
     units = "cd/m^2 in, lux out" if scene.render.quantity == "illuminance" else "W m^-2 sr^-1 in, W/m^2 out"
-    return {"white": "CIE illuminant E (equal energy, 360-830 nm)", "note": f"values pass linearly: {units}"}
+    white = scene.render.white
+    rendered = "renders are grey: a constant spectrum (CIE illuminant E) in spectral variants"
+    return {"white": white, "rendered": rendered, "note": f"values pass linearly: {units}; the white's spectrum "
+            "converts them to photons for the sensor"}

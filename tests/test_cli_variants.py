@@ -35,7 +35,7 @@ class TestCli:
         sidecar = json.loads(out.with_suffix(".json").read_text())
         assert {"resolved_scene", "predictions", "opencv", "timing", "render"} <= set(sidecar)
         assert sidecar["opencv"]["dist_coeffs"] == [0.0] * 5
-        assert sidecar["photometry"]["white"].startswith("CIE illuminant E")
+        assert sidecar["photometry"]["white"] == "E" and "illuminant E" in sidecar["photometry"]["rendered"]
 
 
 class TestVariants:

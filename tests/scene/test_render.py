@@ -29,8 +29,9 @@ class TestEveryScene:
         scene = imf.load_scene(path)
         image = imf.render(scene, spp=2, seed=1)
         w, h = scene.camera.model.film.pixels
-        assert image.data.shape == (h, w) and image.channels == ("Y",)
-        assert np.all(np.isfinite(image.data)) and image.data.max() > 0
+        expected = ("Y",) if scene.sensor is None else ("Y", "DN")
+        assert image.data.shape[:2] == (h, w) and image.channels == expected
+        assert np.all(np.isfinite(image.data)) and image.channel("Y").max() > 0
         assert image.metadata["imageform:units"] == "lux"
 
 

@@ -325,6 +325,47 @@ def sensor_cost(repeats):
     return {"render_s": r, "sensor_s": e, "first_frame_s": f, "ratio": e / r, "first_frame_ratio": f / r}
 
 
+def sweep_overhead(cases=64):
+    """A `cases`-case sweep serially (one process, a loop of imf.render of the resolved cases) against the
+    embedded cluster with 2 workers, in one run. Each case is a path-traced 256 x 256 film at a spp that takes
+    about 2 s on one core. Overhead per case = (cluster wall time x workers - serial core time) / cases, the
+    extra core-seconds Dask spends on a case."""
+    import tempfile  # noqa: PLC0415
+    import time  # noqa: PLC0415
+
+    import drjit as dr  # noqa: PLC0415
+
+    import imageform as imf  # noqa: PLC0415
+    from imageform import sweeps  # noqa: PLC0415
+
+    scene = {"render": {"spp": 768, "integrator": "path", "sampler": "independent"},
+             "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 2.8, "focus_distance": 600,
+                        "film": {"width": 8, "height": 8, "pixels": [256, 256]}},
+             "objects": [{"type": "plane", "center": [0, 0, 600], "size": [400, 400], "luminance": 100}]}
+    plan = {"scene": scene, "measure": ["mean"],
+            "grid": {"objects.0.center.2": {"from": 500.0, "to": 700.0, "steps": cases}}}
+    resolved = sweeps.load_sweep(plan).resolved
+    threads = dr.thread_count()
+    dr.set_thread_count(1)          # serial on one core, as each worker
+    try:
+        imf.render(resolved[0][1])  # compile once
+        start = time.perf_counter()
+        for _, raw in resolved:
+            imf.render(raw)
+        serial = time.perf_counter() - start
+    finally:
+        dr.set_thread_count(threads)
+    with tempfile.TemporaryDirectory() as folder:
+        start = time.perf_counter()
+        frame = sweeps.sweep(plan, folder, workers=2, progress=False, figures=False)
+        parallel = time.perf_counter() - start
+    case_s = serial / cases
+    overhead = (parallel * 2 - serial) / cases
+    return {"cases": cases, "serial_s": serial, "cluster_s": parallel, "speedup": serial / parallel,
+            "case_s": case_s, "overhead_per_case_s": overhead, "overhead_fraction": overhead / case_s,
+            "errors": int(frame.attrs["errors"])}
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--variant", default=None, help="Mitsuba variant (default: imageform's auto choice)")
@@ -334,7 +375,7 @@ def main(argv=None):
     parser.add_argument("--out", default=str(HERE))
     parser.add_argument("--full", action="store_true", help="also time the full validation suite")
     parser.add_argument("--only", nargs="*", default=None,
-                        help="sections: overhead process sensor accuracy samplers scaling validation")
+                        help="sections: overhead process sensor sweep accuracy samplers scaling validation")
     args = parser.parse_args(argv)
 
     import drjit as dr  # noqa: PLC0415
@@ -354,7 +395,8 @@ def main(argv=None):
                                             capture_output=True, text=True).stdout.strip()
         except OSError:
             pass
-    sections = set(args.only or ["overhead", "process", "sensor", "accuracy", "samplers", "scaling", "validation"])
+    sections = set(args.only or ["overhead", "process", "sensor", "sweep", "accuracy", "samplers", "scaling",
+                                 "validation"])
     results = {"machine": machine, "settings": {"size": args.size, "spp": args.spp, "repeats": args.repeats}}
     previous = Path(args.out) / "results.json"
     if args.only and previous.is_file():  # a partial run keeps the other sections of the last full one
@@ -369,6 +411,8 @@ def main(argv=None):
         results["deterministic_cost"] = deterministic_cost(args.repeats)
     if "sensor" in sections:
         results["sensor_cost"] = sensor_cost(args.repeats)
+    if "sweep" in sections:
+        results["sweep"] = sweep_overhead()
     if "accuracy" in sections:
         results["time_to_accuracy"] = time_to_accuracy(mi, dr, args.repeats)
     if "samplers" in sections:
@@ -416,6 +460,16 @@ def main(argv=None):
                   "|---|---|---|---|---|",
                   f"| {c['render_s']:.2f} | {c['sensor_s']:.2f} | {c['ratio']:.3f} | {c['first_frame_s']:.2f} | "
                   f"{c['first_frame_ratio']:.3f} |"]
+    if "sweep" in results:
+        w = results["sweep"]
+        lines += ["", "## Sweeps: Dask against a serial loop", "",
+                  f"{w['cases']} cases (a 256 x 256 path-traced film, about {w['case_s']:.1f} s on one core each) in "
+                  "a loop of `imf.render` on one core, and by `imf.sweep` on the embedded cluster with 2 workers "
+                  "(one core each; EXR, sidecar and measurement included), in one run:", "",
+                  "| serial (s) | cluster (s) | speed-up | overhead per case (s) | overhead / case (target < 5 %) |",
+                  "|---|---|---|---|---|",
+                  f"| {w['serial_s']:.1f} | {w['cluster_s']:.1f} | {w['speedup']:.2f} | {w['overhead_per_case_s']:.3f} | "
+                  f"{100 * w['overhead_fraction']:.1f} % |"]
     if "time_to_accuracy" in results:
         t = results["time_to_accuracy"]
         lines += ["", "## Time to 1 % SE of a point source's blur diameter", "",

@@ -37,6 +37,16 @@ def test_scene_examples_render(index, tmp_path):
     assert scene.raw == tomllib.loads(text)
 
 
+def test_sweep_example_loads(tmp_path):
+    from imageform.sweeps import load_sweep
+
+    (text,) = [b for b in blocks("toml") if "[grid]" in b]
+    path = tmp_path / "sweep.toml"
+    path.write_text(text.replace('scene = "example3_point.toml"', f'scene = "{ROOT / "scenes" / "example3_point.toml"}"'))
+    plan = load_sweep(path)
+    assert len(plan.cases) == 2 * 11 and plan.measure == ("spot",)
+
+
 def test_python_examples_run(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
     for code in blocks("python"):
@@ -54,7 +64,8 @@ def test_command_examples_run():
 
 def test_keys_in_the_reference_are_the_loaders():
     """Every [render] key the loader accepts is documented (and nothing else is claimed)."""
-    for key in ("spp", "seed", "variant", "integrator", "max_depth", "quantity", "sampler", "deterministic"):
+    for key in ("spp", "seed", "variant", "integrator", "max_depth", "quantity", "sampler", "deterministic", "white",
+                "batches"):
         assert f"| `{key}` |" in DOC, key
     with pytest.raises(imf.SceneError, match="allowed keys"):
         imf.load_scene({"render": {"undocumented": 1}, "camera": {}, "objects": []})

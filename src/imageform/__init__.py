@@ -34,4 +34,11 @@ def render(scene, spp=None, seed=None, **kwargs):
     return _render(scene, spp, seed, **kwargs)
 
 
-__all__ = ["__version__", "Image", "SceneError", "load_scene", "read_exr", "render"]
+def sweep(source, output=None, **kwargs):
+    """Run a parameter sweep on Dask; returns a pandas DataFrame (see :func:`imageform.sweeps.sweep`)."""
+    from .sweeps import sweep as _sweep  # noqa: PLC0415
+
+    return _sweep(source, output, **kwargs)
+
+
+__all__ = ["__version__", "Image", "SceneError", "load_scene", "read_exr", "render", "sweep"]

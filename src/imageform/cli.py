@@ -9,6 +9,7 @@ Subcommands:
 - ``imageform render SCENE.toml [-o OUT.exr] [--spp N] [--seed S] [--variant V] [--force] [--preview]``;
 - ``imageform show FILE.exr``: header, units and statistics of an EXR;
 - ``imageform emva1288 SCENE.toml [-o DIR] [--steps N]``: the EMVA 1288 photon transfer series;
+- ``imageform sweep FILE [-o DIR] [--scheduler ADDRESS] [--workers N]``: parameter grids on Dask;
 - ``imageform validate [--quick]``: the validation report;
 - ``imageform figures``: every figure into ``renders/figures``;
 - ``imageform variants``: which Mitsuba variants work here (probed in
@@ -99,6 +100,20 @@ def _check_raw(path, scene, force):
         raise ValueError(f"--raw {str(path)!r} is not a regular file: it is never replaced")
     if path.exists() and not force:
         raise ValueError(f"--raw {str(path)!r} exists: not replaced (use --force to replace it)")
+
+
+def _cmd_sweep(args) -> int:
+    from .sweeps import sweep  # noqa: PLC0415
+
+    frame = sweep(args.file, args.output, workers=args.workers, scheduler=args.scheduler, force=args.force)
+    folder = frame.attrs["folder"]
+    errors = int(frame.attrs["errors"])
+    print(f"{folder}/results.parquet: {len(frame)} cases, {errors} failed")
+    if errors:
+        for _, row in frame[frame["error"].astype(bool)].iterrows():
+            print(f"  case {row['case']}: {row['error']}", file=sys.stderr)
+        return 1
+    return 0
 
 
 def _cmd_emva1288(args) -> int:
@@ -236,6 +251,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="write into a non-empty folder that is not an earlier "
                                                         "EMVA 1288 output")
     p.set_defaults(func=_cmd_emva1288)
+
+    p = sub.add_parser("sweep", help="render a grid of scene parameters on Dask into one Parquet table",
+                       description="Render every case of a sweep file (a base scene, a [grid] and [zip] of dotted "
+                                   "scene keys) as Dask tasks, on an embedded local cluster (one worker process per "
+                                   "core) or a running cluster (--scheduler), into DIR/cases/*.exr (+ sidecars) and "
+                                   "DIR/results.parquet (one row per case: parameters, pred.* predictions, "
+                                   "measurements with .se columns, exr, seconds, error) and DIR/figures. A rerun "
+                                   "renders only the cases whose row or EXR is missing. Exit status 1 when a case "
+                                   "failed (its row holds the error).")
+    p.add_argument("file", help="sweep file (TOML)")
+    p.add_argument("-o", "--output", default=None, help="output folder (default renders/sweeps/<sweep-name>)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes of the embedded cluster "
+                                                              "(default: one per core)")
+    p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (tcp://host:8786)")
+    p.add_argument("--force", action="store_true", help="use a non-empty folder that is not a sweep's")
+    p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("show", help="print the header, units and statistics of an EXR",
                        description="Print an EXR's size, channels, units, imageform header attributes (camera, "

@@ -160,7 +160,7 @@ def commit_render(image, exr: Path, side: Path, sidecar: dict) -> None:
 
 
 def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=None, progress=None, force=False,
-                    scene_path=None):
+                    scene_path=None, keep_batches=False):
     """Render ``scene`` to ``output`` (default ``renders/<name>.exr``) and its sidecar.
 
     Returns ``(exr_path, sidecar_path, image, sidecar_dict)``. The output is checked before rendering
@@ -168,7 +168,7 @@ def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=N
     committed together under a lock on their folder.
     """
     exr, side = check_output(Path(output) if output else Path("renders") / f"{scene.name}.exr", scene_path, force)
-    image = render(scene, spp, seed, variant=variant, progress=progress)
+    image = render(scene, spp, seed, variant=variant, progress=progress, keep_batches=keep_batches)
     meta = image.metadata
     sidecar = {
         "scene": scene.camera.table | {"name": scene.name},

@@ -132,6 +132,10 @@ def predictions(scene: Scene) -> dict:
                 point_image = float(thin_lens.image_distance(model.focal_length, depth))
                 entry["blur_circle_diameter_mm"] = float(depth_of_field.blur_circle_diameter(
                     model.aperture_diameter, s_i, point_image)) / MM
+                # the image's second-moment (uniform-disk-equivalent) diameter: the cos^4-weighted blur circle
+                # and the source's own image add in quadrature (second moments of a convolution add)
+                rms = float(depth_of_field.blur_spot_rms_diameter(model.aperture_diameter, s_i, point_image)) / MM
+                entry["spot_rms_diameter_mm"] = math.hypot(rms, entry["geometric_image_diameter_mm"])
                 entry["in_focus"] = bool(math.isclose(depth, focus, rel_tol=1e-9))
         objects.append(entry)
     out["objects"] = objects

@@ -241,13 +241,16 @@ class _Progress:
 
 
 def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, variant: str | None = None,
-           integrator: str | None = None, progress: bool | None = None) -> Image:
+           integrator: str | None = None, progress: bool | None = None, keep_batches: bool = False) -> Image:
     """Render ``scene``; ``spp``, ``seed``, ``variant`` and ``integrator`` override the scene's.
 
     Returns an :class:`~imageform.image.Image` whose metadata holds the
     contract's header attributes plus ``imageform:integrator``; timing and
     pass counts are in ``image.info`` (not in the file, which stays
-    bit-identical for the same scene, seed and variant).
+    bit-identical for the same scene, seed and variant). With ``render.batches
+    = B > 1`` the samples are rendered as B independent batches (their own pass
+    seeds) and averaged; ``keep_batches`` puts each batch's film (the contract's
+    channels, before any sensor) in ``image.info["batches"]``.
     """
     import json  # noqa: PLC0415
 
@@ -297,8 +300,14 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     if sensor is not None and sensor.cfa != "none" and channel_kind(chosen) == "mono":
         raise ValueError(f"sensor.cfa = {sensor.cfa!r} needs a colour variant (rgb or spectral); the scene renders "
                          f"in {chosen} (set render.variant)")
-    # with a sensor, two independent halves of the samples give the render's Monte Carlo noise
-    halves = [spp // 2, spp - spp // 2] if sensor is not None and spp >= 2 else [spp]
+    # render.batches: the samples in independent batches (own pass seeds), averaged; they give every
+    # measurement a standard error. A sensor needs two, for the render's Monte Carlo noise.
+    groups = max(scene.render.batches, 2 if sensor is not None else 1)
+    if groups > spp:
+        if scene.render.batches > spp:
+            raise ValueError(f"render.batches = {scene.render.batches} is out of range: must be <= spp = {spp}")
+        groups = 1
+    halves = [spp // groups + (1 if k < spp % groups else 0) for k in range(groups)]
     passes = [n for half in halves for n in pass_plan(w * h, half, sampler=sampler)]
     half_of_pass = [k for k, half in enumerate(halves) for _ in pass_plan(w * h, half, sampler=sampler)]
     show = sys.stderr.isatty() if progress is None else progress
@@ -356,6 +365,9 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
         focus = model.focus_distance()
         metadata["focus"] = float(np.float32(focus)) if math.isfinite(focus) else float("inf")
     info = {"seconds": float(seconds), "passes": len(passes), "samples": int(spp) * w * h}
+    if keep_batches and len(halves) > 1:
+        info["batches"] = [_film_channels(a / n, pixel_format)[0].astype(np.float32)
+                           for a, n in zip(accumulated, halves)]
     image = Image(data=data.astype(np.float32), channels=channels, u=u / 1e-3, v=v / 1e-3, metadata=metadata,
                   info=info)
     if sensor is None:
@@ -364,8 +376,8 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
 
     metadata["imageform:sensor"] = json.dumps(sensor.table())
     digital = sensor_model.expose(image, sensor, seed, pixel_area=model.film.pixel_area)
-    if len(halves) == 2:
-        y_halves = [_film_channels(a / n, pixel_format)[0] for a, n in zip(accumulated, halves)]
+    if len(halves) >= 2:
+        y_halves = [_film_channels(a / n, pixel_format)[0] for a, n in zip(accumulated[:2], halves[:2])]
         y_halves = [y if y.ndim == 2 else y[..., -1] for y in y_halves]
         electrons = float(np.mean(image.channel("Y"))) * model.film.pixel_area * sensor.exposure_time \
             * sensor.electrons_per_unit(scene.render.quantity)

@@ -145,6 +145,7 @@ class RenderSettings:
     sampler: str = "multijitter"
     deterministic: bool = True
     white: str = "E"
+    batches: int = 1
 
 
 @dataclass(frozen=True)
@@ -216,7 +217,7 @@ def _boolean(table, key, where, *, default):
 def _render(table) -> RenderSettings:
     where = "render"
     _check_keys(table, where, {"spp", "seed", "variant", "integrator", "max_depth", "quantity", "sampler",
-                               "deterministic", "white"})
+                               "deterministic", "white", "batches"})
     white = table.get("white", "E")
     if not isinstance(white, str) or not white:
         raise SceneError(f"render.white = {_fmt(white)} is invalid: must be an illuminant name (\"E\", \"D65\", "
@@ -242,7 +243,8 @@ def _render(table) -> RenderSettings:
         max_depth=_number(table, "max_depth", where, default=3, integer=True, minimum=-1),
         quantity=_choice(table, "quantity", where, QUANTITIES, default="illuminance"),
         sampler=_choice(table, "sampler", where, SAMPLERS, default="multijitter"),
-        deterministic=_boolean(table, "deterministic", where, default=True), white=white)
+        deterministic=_boolean(table, "deterministic", where, default=True), white=white,
+        batches=_number(table, "batches", where, default=1, integer=True, minimum=1, maximum=64))
 
 
 def _film(table) -> Film:

@@ -243,3 +243,33 @@ class TestScheduler:
                 if p is not None:
                     p.terminate()
                     p.wait(timeout=30)
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "scenes" / "sweeps").glob("*.toml")), ids=lambda p: p.stem)
+def test_shipped_sweeps_load(path):
+    plan = sw.load_sweep(path)
+    assert plan.cases and len(plan.resolved) == len(plan.cases)
+
+
+def test_example3_sweep_reproduces_the_depth_of_field(tmp_path):
+    """scenes/sweeps/example3_dof.toml: the measured spot diameters follow eq. (17)'s blur (with the source's
+    own image) and cross the 20 um circle of confusion where the exact limits are."""
+    from imageform.measure import band_limits
+    from imageform.optics import depth_of_field, thin_lens
+    from imageform.validate.bounds import k_factor, spot_sampling_error
+
+    frame = imf.sweep(ROOT / "scenes" / "sweeps" / "example3_dof.toml", tmp_path / "out", workers=2, progress=False)
+    f28 = frame[frame["camera.f_number"] == 2.8].sort_values("objects.0.center.2")
+    k = k_factor(4, len(frame))
+    pitch = 0.06 / 48
+    for _, row in f28.iterrows():
+        if row["pred.objects.0.blur_circle_diameter_mm"] > 0.01:
+            bound = k * row["spot.diameter.se"] + spot_sampling_error(pitch, row["spot.diameter"])
+            assert abs(row["spot.diameter"] - row["pred.objects.0.spot_rms_diameter_mm"]) <= bound
+    near, far = (x * 1e3 for x in depth_of_field.depth_of_field_limits_exact(0.05, 0.05 / 2.8, 0.55, 20e-6))
+    s_i = float(thin_lens.image_distance(0.05, 0.55))
+    target = float(np.hypot(depth_of_field.blur_spot_rms_diameter(0.05 / 2.8, s_i, thin_lens.image_distance(
+        0.05, near * 1e-3)) * 1e3, 2 * 0.01 * s_i * 1e3 / near))
+    m_near, m_far = band_limits(f28["objects.0.center.2"].to_numpy(), f28["spot.diameter"].to_numpy(), target)
+    # 2 mm steps: linear interpolation of the blur between them is good to 0.05 mm here
+    assert abs(m_near - near) < 0.05 and abs(m_far - far) < 0.05, (m_near, m_far, near, far)

@@ -5,6 +5,7 @@ import os
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -296,12 +297,15 @@ class TestApi:
 
 
 class TestCli:
-    def test_ctrl_c_exits_130_with_one_line(self, tmp_path):
+    @pytest.mark.parametrize("delay", [0.0, 0.05, 0.3, 1.0])
+    def test_ctrl_c_exits_130_with_one_line(self, tmp_path, delay):
+        """At any moment (while Mitsuba initialises too: a Ctrl-C there once crashed the process)."""
         out = tmp_path / "big.exr"
         proc = subprocess.Popen([sys.executable, "-m", "imageform", "render", str(ROOT / "scenes" / "bench_thin_lens.toml"),
                                  "--spp", "100000", "-o", str(out)], stderr=subprocess.PIPE, text=True)
         first = proc.stderr.readline()          # progress: the render has started
         assert first.startswith("imageform: rendering"), first
+        time.sleep(delay)
         proc.send_signal(2)
         rest = proc.stderr.read()
         proc.wait(timeout=120)

@@ -254,9 +254,12 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     """
     import json  # noqa: PLC0415
 
-    import mitsuba as mi  # noqa: PLC0415
+    from .._signals import sigint_deferred  # noqa: PLC0415
 
-    from ..cameras import sensor_dict  # noqa: PLC0415
+    with sigint_deferred():                 # native modules initialise: a Ctrl-C waits for the end of it
+        import mitsuba as mi  # noqa: PLC0415
+
+        from ..cameras import sensor_dict  # noqa: PLC0415
     from .schema import MAX_SPP  # noqa: PLC0415
 
     spp = _integer(scene.render.spp if spp is None else spp, "spp", 1, MAX_SPP)
@@ -278,7 +281,8 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     if w * h >= 2**31:
         raise ValueError(f"camera.film.pixels = [{w}, {h}] is out of range: at most 2^31 pixels (Dr.Jit's index range)")
     chosen = select_variant(kind, requested)
-    mi.set_variant(chosen)
+    with sigint_deferred():
+        mi.set_variant(chosen)
     import warnings  # noqa: PLC0415
 
     from .predict import scene_warnings  # noqa: PLC0415
@@ -316,11 +320,12 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     start = time.perf_counter()
     # one scene for all passes (loading one per pass would keep every pass's film alive); each pass
     # overrides the seed and spp
-    mi_scene = mi.load_dict({
-        "type": "scene", "integrator": integrator_entry,
-        "sensor": sensor_dict(model, camera.position, camera.look_at, camera.up, spp=passes[0], seed=seed,
-                              sampler=scene.render.sampler, pixel_format=pixel_format),
-        **entries})
+    with sigint_deferred():
+        mi_scene = mi.load_dict({
+            "type": "scene", "integrator": integrator_entry,
+            "sensor": sensor_dict(model, camera.position, camera.look_at, camera.up, spp=passes[0], seed=seed,
+                                  sampler=scene.render.sampler, pixel_format=pixel_format),
+            **entries})
     accumulated = [None] * len(halves)
     # Light tracing splats into the film with atomic float adds from every thread, so the sum's rounding
     # depends on thread timing (5 runs of one scene gave 4 different files on a loaded machine). One thread

@@ -1,9 +1,10 @@
 """Ctrl-C at a safe point: SIGINT held back while native libraries initialise.
 
-A KeyboardInterrupt raised while Mitsuba's and Dr.Jit's extension modules are being imported or a variant
-is being set leaves them half initialised, and the process then crashes at exit (a segmentation fault
-instead of status 130, measured: SIGINT right after the render started). :func:`sigint_deferred` blocks
-SIGINT for such a section; a Ctrl-C that arrives meanwhile is delivered as soon as it ends.
+A KeyboardInterrupt raised while Mitsuba's and Dr.Jit's extension modules are being imported (their
+import runs Python code that can take the interrupt) or while a scene is being built leaves them half
+initialised, and the process then aborts (measured: a SIGINT right after the render started ended in
+SIGSEGV or SIGABRT instead of status 130). :func:`sigint_deferred` installs, for the ``with`` block, a
+SIGINT handler that only notes the interrupt; at the end of the block the previous handler takes it.
 """
 
 from __future__ import annotations
@@ -17,12 +18,18 @@ __all__ = ["sigint_deferred"]
 
 @contextmanager
 def sigint_deferred():
-    """Hold SIGINT back for the ``with`` block (main thread only; elsewhere a no-op)."""
-    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
+    """Defer SIGINT to the end of the ``with`` block (main thread only; elsewhere a no-op)."""
+    if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append((signum, frame)))
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        signal.signal(signal.SIGINT, previous)
+        if caught:
+            if callable(previous):
+                previous(*caught[0])
+            elif previous == signal.SIG_DFL:
+                signal.default_int_handler(*caught[0])

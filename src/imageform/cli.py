@@ -24,7 +24,7 @@ import sys
 
 from . import __version__
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "run", "build_parser"]
 
 
 def _cmd_example(args) -> int:
@@ -301,6 +301,21 @@ def _on_sigint(signum, frame):
     raise KeyboardInterrupt
 
 
+def run() -> None:
+    """The ``imageform`` program: :func:`main`, then exit. After a Ctrl-C the process ends at once with 130:
+    Dr.Jit can be stopped inside a kernel's tracing, and its clean-up at interpreter exit would then abort
+    (measured: 2 of 60 interrupts at random moments ended in SIGABRT). Every file was already removed or
+    committed by then (temporary files are cleaned as the KeyboardInterrupt unwinds)."""
+    import os  # noqa: PLC0415
+
+    status = main()
+    if status == 130:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)
+    raise SystemExit(status)
+
+
 def main(argv: list[str] | None = None) -> int:
     import signal  # noqa: PLC0415
     import warnings  # noqa: PLC0415
@@ -336,4 +351,4 @@ def main(argv: list[str] | None = None) -> int:
         raise
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    run()

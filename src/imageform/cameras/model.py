@@ -193,6 +193,21 @@ class CameraModel:
     film: Film
     ideal: bool = False
     focal_lengths: tuple = field(default=())
+    diffraction: bool = False
+    wavelength: float = 550e-9
+
+    def with_diffraction(self, wavelength: float = 550e-9) -> "CameraModel":
+        """The same camera with the wave-optics spread of its aperture stop (``wavelength`` in m, used by mono
+        and rgb variants; spectral variants diffract each ray at its own wavelength)."""
+        import dataclasses  # noqa: PLC0415
+
+        lam = _finite("wavelength", wavelength, positive=True)
+        if not 100e-9 <= lam <= 10e-6:
+            raise ValueError(f"wavelength = {lam * 1e9:g} nm is out of range: must be in [100, 10000] nm")
+        if self.ideal:
+            raise ValueError("diffraction needs a finite aperture: the ideal pinhole (aperture_diameter = 0) would "
+                             "spread every point over the whole half space")
+        return dataclasses.replace(self, diffraction=True, wavelength=lam)
 
     # ------------------------------------------------------------------ constructors
     @classmethod

@@ -122,6 +122,9 @@ def properties_from_model(model: CameraModel) -> dict:
         props["focal_length"] = model.focal_lengths[0]
     if model.kind == "thick_lens":
         props["principal_plane_separation"] = model.elements[0].z_front - model.elements[0].z_back
+    if model.diffraction:
+        props["diffraction"] = True
+        props["wavelength"] = float(model.wavelength)
     return props
 
 
@@ -140,15 +143,19 @@ def model_from_properties(kind: str, get, pixels) -> CameraModel:
                 shift=(get("shift_u", 0.0), get("shift_v", 0.0)), tilt=(get("tilt_0", 0.0), get("tilt_1", 0.0)),
                 readout=get("readout", "upright"))
     if kind == "pinhole":
-        return CameraModel.pinhole(need("aperture_diameter"), need("image_distance"), film)
-    if kind == "thin_lens":
-        return CameraModel.thin_lens(need("focal_length"), need("aperture_diameter"), need("image_distance"), film)
-    if kind == "thick_lens":
-        return CameraModel.thick_lens(need("focal_length"), need("aperture_diameter"), need("image_distance"),
-                                      get("principal_plane_separation", 0.0), film)
-    if kind == "compound":
-        return CameraModel.compound(_elements_from_text(need("elements")), need("image_distance"), film)
-    raise ValueError(f"camera type {kind!r} is unknown: must be one of {list(PLUGINS)}")
+        model = CameraModel.pinhole(need("aperture_diameter"), need("image_distance"), film)
+    elif kind == "thin_lens":
+        model = CameraModel.thin_lens(need("focal_length"), need("aperture_diameter"), need("image_distance"), film)
+    elif kind == "thick_lens":
+        model = CameraModel.thick_lens(need("focal_length"), need("aperture_diameter"), need("image_distance"),
+                                       get("principal_plane_separation", 0.0), film)
+    elif kind == "compound":
+        model = CameraModel.compound(_elements_from_text(need("elements")), need("image_distance"), film)
+    else:
+        raise ValueError(f"camera type {kind!r} is unknown: must be one of {list(PLUGINS)}")
+    if get("diffraction", False):
+        model = model.with_diffraction(get("wavelength", 550e-9))
+    return model
 
 
 def register(variant: str | None = None) -> dict[str, type]:
@@ -185,7 +192,7 @@ def _make_sensor_class(mi, kind: str):
             self._props = {}
             for name in ("aperture_diameter", "image_distance", "focal_length", "principal_plane_separation",
                          "film_width", "film_height", "shift_u", "shift_v", "tilt_0", "tilt_1", "readout",
-                         "elements"):
+                         "elements", "diffraction", "wavelength"):
                 if name in props:
                     self._props[name] = props[name]
             self.model = model_from_properties(kind, self._props.get, (size[0], size[1]))
@@ -216,6 +223,17 @@ def _make_sensor_class(mi, kind: str):
             self._film_area = model.film.area
             self._ideal = model.ideal
             self._world_from_camera = self.m_to_world
+            # diffraction: a deflection at the aperture stop drawn from its Fraunhofer pattern
+            self._diffraction = bool(model.diffraction)
+            if self._diffraction:
+                from ..optics.diffraction import fraunhofer_angle_quantiles  # noqa: PLC0415
+
+                table, _ = fraunhofer_angle_quantiles()
+                self._quantiles = mi.Float(table.astype(np.float32))
+                self._quantile_count = len(table) - 1
+                self._stop = model.aperture_stop()
+                self._stop_diameter = 2.0 * float(model.elements[self._stop].radius)
+                self._wavelength_nm = float(model.wavelength) * 1e9
 
         # ---------------------------------------------------------------- geometry helpers
         def _film_point(self, position_sample):
@@ -237,6 +255,47 @@ def _make_sensor_class(mi, kind: str):
                 return mi.Point2f(0.0, 0.0), 1.0
             return radius * mi.warp.square_to_uniform_disk_concentric(sample), math.pi * radius**2
 
+        # ---------------------------------------------------------------- diffraction
+        @staticmethod
+        def _hash(x):
+            """A 32-bit integer hash (lowbias32, C. Wellons): decorrelated uniforms from sample bits."""
+            x = x ^ (x >> 16)
+            x = x * 0x7FEB352D
+            x = x ^ (x >> 15)
+            x = x * 0x846CA68B
+            return x ^ (x >> 16)
+
+        def _deflection(self, seed_a, seed_b, wavelengths):
+            """A slope deflection drawn from the aperture stop's Fraunhofer pattern (Airy): ``|delta| =
+            sin(theta) = v lambda / (pi D)``, ``v`` from the inverse of the Airy encircled energy
+            (optics.diffraction.fraunhofer_angle_quantiles), azimuth uniform. The two uniforms come from a
+            hash of the ray's own samples (the sampler has no further dimensions for a sensor).
+
+            Returns ``(delta, spectral_weight)``: spectral variants deflect by their first wavelength
+            ("hero") and carry the others with weight 0 (the first with weight n), so each wavelength is
+            diffracted on its own; mono and rgb variants use ``camera.wavelength``."""
+            bits_a = dr.reinterpret_array(mi.UInt32, seed_a.x) ^ self._hash(dr.reinterpret_array(mi.UInt32, seed_a.y))
+            h1 = self._hash(bits_a ^ self._hash(dr.reinterpret_array(mi.UInt32, mi.Float(seed_b)) + 0x9E3779B9))
+            h2 = self._hash(h1 + 0x85EBCA6B)
+            u1 = mi.Float(h1 >> 8) * (1.0 / 16777216.0)
+            u2 = mi.Float(h2 >> 8) * (1.0 / 16777216.0)
+            f = u1 * self._quantile_count
+            i = mi.UInt32(dr.floor(f))
+            t = f - mi.Float(i)
+            v = dr.lerp(dr.gather(mi.Float, self._quantiles, i), dr.gather(mi.Float, self._quantiles, i + 1), t)
+            if mi.is_spectral:
+                lam = wavelengths[0]
+                n = dr.size_v(mi.UnpolarizedSpectrum)
+                weights = mi.UnpolarizedSpectrum(0.0)
+                weights[0] = float(n)
+                spectral = mi.Spectrum(weights)
+            else:
+                lam = mi.Float(self._wavelength_nm)
+                spectral = mi.Spectrum(1.0)
+            sin_theta = v * lam * 1e-9 / (math.pi * self._stop_diameter)
+            phi = 2.0 * math.pi * u2
+            return mi.Vector2f(sin_theta * dr.cos(phi), sin_theta * dr.sin(phi)), spectral
+
         # ---------------------------------------------------------------- camera tracing
         def sample_ray(self, time, sample1, sample2, sample3, active=True):
             wavelengths, wav_weight = self.sample_wavelengths(dr.zeros(mi.SurfaceInteraction3f), sample1, active)
@@ -254,9 +313,13 @@ def _make_sensor_class(mi, kind: str):
             # trace through the elements towards the scene: slope t = dr/dz (rays move to +z)
             t = mi.Vector2f(seg.x, seg.y) / seg.z
             h = mi.Vector2f(r.x, r.y)
+            spectral = mi.Spectrum(1.0)
             for k in range(len(self._elements) - 1, -1, -1):
                 zk_front, _, power_k, _ = self._elements[k]
                 t = t - h * power_k                          # Notes eq. (11)
+                if self._diffraction and k == self._stop:
+                    delta, spectral = self._deflection(sample3, sample2.x, wavelengths)
+                    t = t + delta                            # the stop's Fraunhofer spread, scene-wards
                 if k > 0:
                     z_prev_front, z_prev_back, _, radius_prev = self._elements[k - 1]
                     h = h + t * (z_prev_back - zk_front)      # free flight to the previous element
@@ -267,18 +330,21 @@ def _make_sensor_class(mi, kind: str):
             world = self._world_from_camera
             ray = mi.Ray3f(world @ origin, world @ direction, time, wavelengths)
             weight = dr.select(valid, weight, 0.0)
-            return ray, wav_weight * mi.Spectrum(weight)
+            return ray, wav_weight * spectral * mi.Spectrum(weight)
 
         def sample_ray_differential(self, time, sample1, sample2, sample3, active=True):
             ray, weight = self.sample_ray(time, sample1, sample2, sample3, active)
             return mi.RayDifferential3f(ray), weight
 
         # ---------------------------------------------------------------- light tracing
-        def _trace_to_film(self, p_cam, sample, active):
+        def _trace_to_film(self, p_cam, sample, active, wavelengths=None):
             """Connect a camera-frame point through the front element to the film.
 
-            Returns ``(y0, uv, weight, pdf_solid_angle, valid)``.
+            Returns ``(y0, uv, weight, pdf_solid_angle, valid, spectral)``. With diffraction the ray is
+            deflected at the stop by a draw from its Fraunhofer pattern: the film then records the geometric
+            image convolved with that pattern (the kernel integrates to 1, so the weight is unchanged).
             """
+            spectral = mi.Spectrum(1.0)
             z0, _, _, radius0 = self._elements[0]
             r, area = self._aperture_point(radius0, sample)
             y0 = mi.Point3f(r.x, r.y, z0)
@@ -294,6 +360,9 @@ def _make_sensor_class(mi, kind: str):
             for k in range(n):
                 _, zk_back, power_k, _ = self._elements[k]
                 t = t + h * power_k                              # eq. (11), traversed film-wards
+                if self._diffraction and k == self._stop:
+                    delta, spectral = self._deflection(sample, p_cam.z, wavelengths)
+                    t = t + delta
                 if k < n - 1:
                     z_next_front, _, _, radius_next = self._elements[k + 1]
                     h = h + t * (z_next_front - zk_back)
@@ -318,12 +387,12 @@ def _make_sensor_class(mi, kind: str):
             jacobian = dr.square(cos_film2 / cos_scene2)    # cos^4(th_film) / cos^4(th_scene)
             weight = jacobian * cos_scene / dist2 * (area / self._film_area)
             pdf = dist2 / (cos_scene * area) if not self._ideal else dr.full(mi.Float, 1.0, dr.width(dist2))
-            return y0, mi.Point2f(col, row), weight, pdf, valid
+            return y0, mi.Point2f(col, row), weight, pdf, valid, spectral
 
         def sample_direction(self, it, sample, active=True):
             world = self._world_from_camera
             p_cam = self._camera_from_world() @ it.p
-            y0, uv, weight, pdf, valid = self._trace_to_film(p_cam, sample, active)
+            y0, uv, weight, pdf, valid, spectral = self._trace_to_film(p_cam, sample, active, it.wavelengths)
             ds = dr.zeros(mi.DirectionSample3f)
             ds.p = world @ y0
             ds.n = dr.normalize(world @ mi.Vector3f(0.0, 0.0, 1.0))
@@ -334,7 +403,7 @@ def _make_sensor_class(mi, kind: str):
             ds.d = d / ds.dist
             ds.delta = mi.Bool(self._ideal)
             ds.pdf = dr.select(valid, pdf, 0.0)
-            return ds, mi.Spectrum(dr.select(valid, weight, 0.0))
+            return ds, spectral * mi.Spectrum(dr.select(valid, weight, 0.0))
 
         def pdf_direction(self, it, ds, active=True):
             if self._ideal:
@@ -350,8 +419,8 @@ def _make_sensor_class(mi, kind: str):
             y0_cam = self._camera_from_world() @ ds.p
             radius0 = max(self._elements[0][3], 1e-300)
             sample = mi.warp.uniform_disk_to_square_concentric(mi.Point2f(y0_cam.x, y0_cam.y) / radius0)
-            _, _, weight, pdf, valid = self._trace_to_film(p_cam, sample, active)
-            return mi.Spectrum(dr.select(valid, weight / pdf, 0.0))
+            _, _, weight, pdf, valid, spectral = self._trace_to_film(p_cam, sample, active, it.wavelengths)
+            return spectral * mi.Spectrum(dr.select(valid, weight / pdf, 0.0))
 
         def sample_position(self, time, sample, active=True):
             z0, _, _, radius0 = self._elements[0]

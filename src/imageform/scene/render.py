@@ -121,6 +121,8 @@ def resolve_integrator(scene: Scene, requested: str | None = None) -> str:
     name = requested or scene.render.integrator
     if name != "auto":
         return name
+    if scene.camera.model.diffraction and "spectral" in (scene.render.variant or ""):
+        return "path"          # light tracing cannot diffract each wavelength (see render)
     has_points = any(o.type == "point" for o in scene.objects)
     has_uniform = any(light.type == "uniform" for light in scene.lights)
     emissive_texture = any(o.pattern is not None and o.emissive and o.pattern["type"] not in ("checker", "slanted_edge")
@@ -281,6 +283,11 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     if w * h >= 2**31:
         raise ValueError(f"camera.film.pixels = [{w}, {h}] is out of range: at most 2^31 pixels (Dr.Jit's index range)")
     chosen = select_variant(kind, requested)
+    if model.diffraction and integrator_name == "ptracer" and channel_kind(chosen) == "spectral":
+        raise ValueError(f"camera.diffraction = true with integrator 'ptracer' in {chosen} is not supported: "
+                         "Mitsuba's light tracer does not pass a path's wavelengths to the sensor, so each "
+                         "wavelength cannot be diffracted on its own; use render.integrator = \"path\" or a "
+                         "mono or rgb variant")
     with sigint_deferred():
         mi.set_variant(chosen)
     import warnings  # noqa: PLC0415

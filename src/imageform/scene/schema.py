@@ -274,7 +274,7 @@ def _camera(table) -> CameraSpec:
     where = "camera"
     if not isinstance(table, dict):
         raise SceneError(f"camera = {_fmt(table)} is invalid: must be a table ([camera])")
-    common = {"type", "position", "look_at", "up", "film"}
+    common = {"type", "position", "look_at", "up", "film", "diffraction", "wavelength"}
     kind = _choice(table, "type", where, CAMERA_TYPES)
     allowed = {
         "pinhole": common | {"aperture_diameter", "image_distance"},
@@ -361,6 +361,16 @@ def _camera(table) -> CameraSpec:
         raise
     except ValueError as error:  # from CameraModel: name the key in the file's terms
         raise SceneError(f"camera: {error}") from None
+    diffraction = _boolean(table, "diffraction", where, default=False)
+    wavelength = _number(table, "wavelength", where, default=550.0, minimum=100.0, maximum=10000.0, unit="nm")
+    if "wavelength" in table and not diffraction:
+        raise SceneError("camera.wavelength is only valid with camera.diffraction = true")
+    if diffraction:
+        try:
+            model = model.with_diffraction(wavelength * 1e-9)
+        except ValueError as error:
+            raise SceneError(f"camera.diffraction = true is invalid here: {error}") from None
+        resolved |= {"diffraction": True, "wavelength": wavelength}
     focus = model.focus_distance()
     resolved |= {"position": list(position), "look_at": list(look_at), "up": list(up),
                  "focus_distance": None if math.isinf(focus) else focus / MM,

@@ -204,16 +204,22 @@ def circular_aperture_psf(radius, wavelength, aperture_radius, film_distance, cu
     a = float(positive(aperture_radius, "aperture_radius"))
     z = float(positive(film_distance, "film_distance"))
     c = float(finite(curvature, "curvature"))
-    k_r = 2 * np.pi * a * np.max(r, initial=0.0) / (lam * z)      # Bessel argument at the rim
+    flat = r.ravel()
+    out = np.empty(flat.shape)
     zones = a**2 * abs(c) / lam
-    n = int(nodes) if nodes else int(64 + 8 * zones + 2 * k_r / np.pi)
-    x, w = np.polynomial.legendre.leggauss(n)
-    rho = a * (x + 1) / 2
-    w = w * a / 2
-    phase = np.exp(-1j * np.pi * c * rho**2 / lam)
-    bessel = special.j0(2 * np.pi * np.outer(r.ravel(), rho) / (lam * z))
-    field = (2 * np.pi / (lam * z)) * (bessel @ (phase * rho * w))
-    return result((np.abs(field) ** 2 / (np.pi * a**2)).reshape(r.shape))
+    chunk = 512                     # radii per block: the (radii x nodes) Bessel matrix stays small
+    for start in range(0, flat.size, chunk):
+        block = flat[start:start + chunk]
+        oscillations = a * float(np.max(block, initial=0.0)) / (lam * z)   # J0's periods across the aperture
+        n = int(nodes) if nodes else int(64 + 8 * zones + 8 * oscillations)
+        x, w = np.polynomial.legendre.leggauss(n)
+        rho = a * (x + 1) / 2
+        w = w * a / 2
+        phase = np.exp(-1j * np.pi * c * rho**2 / lam)
+        bessel = special.j0(2 * np.pi * np.outer(block, rho) / (lam * z))
+        field = (2 * np.pi / (lam * z)) * (bessel @ (phase * rho * w))
+        out[start:start + chunk] = np.abs(field) ** 2 / (np.pi * a**2)
+    return result(out.reshape(r.shape))
 
 
 def encircled_energy(radius, wavelength, aperture_radius, film_distance, curvature=0.0, samples=4000):
@@ -239,11 +245,10 @@ def encircled_energy_radius(fraction, wavelength, aperture_radius, film_distance
     fraction = float(fraction)
     check(np.asarray(fraction), np.asarray(0 < fraction < 0.99), "fraction", "in (0, 0.99)")
     lam, a, z = float(wavelength), float(aperture_radius), float(film_distance)
-    # the larger of the geometric and the diffraction scale bounds the search
-    scale = max(a * abs(float(curvature)) * z, lam * z / (2 * a))
-    r_max = 40 * scale
-    grid = np.linspace(0.0, r_max, 8000)
-    ee = encircled_energy(grid, lam, a, z, curvature, samples=8000)
+    # the geometric blur radius and the diffraction scale bound the search
+    r_max = 1.5 * a * abs(float(curvature)) * z + 30 * lam * z / (2 * a)
+    grid = np.linspace(0.0, r_max, 4000)
+    ee = encircled_energy(grid, lam, a, z, curvature, samples=4000)
     # the EE of the Fresnel PSF approaches 1 from below; find the first crossing
     index = int(np.argmax(ee >= fraction))
     if ee[index] < fraction:

@@ -366,6 +366,32 @@ def sweep_overhead(cases=64):
             "errors": int(frame.attrs["errors"])}
 
 
+def diffraction_cost(repeats):
+    """scenes/bench_thin_lens.toml (camera tracing) and scenes/example3.toml (light tracing) with
+    camera.diffraction true and false, side by side, medians of 2 x repeats."""
+    import statistics  # noqa: PLC0415
+    import time  # noqa: PLC0415
+
+    import imageform as imf  # noqa: PLC0415
+
+    out = {}
+    for name, spp in (("bench_thin_lens", 32), ("example3", 512)):
+        raw = imf.load_scene(HERE.parent / "scenes" / f"{name}.toml").raw
+        scenes = {flag: imf.load_scene({**raw, "camera": {**raw["camera"], "diffraction": flag}})
+                  for flag in (False, True)}
+        for scene in scenes.values():
+            imf.render(scene, spp=2)
+        times = {False: [], True: []}
+        for _ in range(2 * repeats):
+            for flag, scene in scenes.items():
+                start = time.perf_counter()
+                imf.render(scene, spp=spp)
+                times[flag].append(time.perf_counter() - start)
+        off, on = statistics.median(times[False]), statistics.median(times[True])
+        out[name] = {"geometric_s": off, "diffraction_s": on, "extra": on / off - 1}
+    return out
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--variant", default=None, help="Mitsuba variant (default: imageform's auto choice)")
@@ -375,7 +401,8 @@ def main(argv=None):
     parser.add_argument("--out", default=str(HERE))
     parser.add_argument("--full", action="store_true", help="also time the full validation suite")
     parser.add_argument("--only", nargs="*", default=None,
-                        help="sections: overhead process sensor sweep accuracy samplers scaling validation")
+                        help="sections: overhead process sensor sweep diffraction accuracy samplers scaling "
+                             "validation")
     args = parser.parse_args(argv)
 
     import drjit as dr  # noqa: PLC0415
@@ -395,8 +422,8 @@ def main(argv=None):
                                             capture_output=True, text=True).stdout.strip()
         except OSError:
             pass
-    sections = set(args.only or ["overhead", "process", "sensor", "sweep", "accuracy", "samplers", "scaling",
-                                 "validation"])
+    sections = set(args.only or ["overhead", "process", "sensor", "sweep", "diffraction", "accuracy", "samplers",
+                                 "scaling", "validation"])
     results = {"machine": machine, "settings": {"size": args.size, "spp": args.spp, "repeats": args.repeats}}
     previous = Path(args.out) / "results.json"
     if args.only and previous.is_file():  # a partial run keeps the other sections of the last full one
@@ -413,6 +440,8 @@ def main(argv=None):
         results["sensor_cost"] = sensor_cost(args.repeats)
     if "sweep" in sections:
         results["sweep"] = sweep_overhead()
+    if "diffraction" in sections:
+        results["diffraction_cost"] = diffraction_cost(args.repeats)
     if "accuracy" in sections:
         results["time_to_accuracy"] = time_to_accuracy(mi, dr, args.repeats)
     if "samplers" in sections:
@@ -470,6 +499,13 @@ def main(argv=None):
                   "|---|---|---|---|---|",
                   f"| {w['serial_s']:.1f} | {w['cluster_s']:.1f} | {w['speedup']:.2f} | {w['overhead_per_case_s']:.3f} | "
                   f"{100 * w['overhead_fraction']:.1f} % |"]
+    if "diffraction_cost" in results:
+        lines += ["", "## Diffraction sampling", "",
+                  "The same scene with `camera.diffraction` false and true, side by side (camera tracing: "
+                  "bench_thin_lens.toml at 32 spp; light tracing: example3.toml at 512 spp):", "",
+                  "| scene | geometric (s) | diffraction (s) | extra (target < 10 %) |", "|---|---|---|---|"]
+        for name, d in results["diffraction_cost"].items():
+            lines.append(f"| {name} | {d['geometric_s']:.3f} | {d['diffraction_s']:.3f} | {100 * d['extra']:.1f} % |")
     if "time_to_accuracy" in results:
         t = results["time_to_accuracy"]
         lines += ["", "## Time to 1 % SE of a point source's blur diameter", "",

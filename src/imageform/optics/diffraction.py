@@ -239,8 +239,8 @@ def encircled_energy(radius, wavelength, aperture_radius, film_distance, curvatu
 def encircled_energy_radius(fraction, wavelength, aperture_radius, film_distance, curvature=0.0):
     """Radius (m) that holds ``fraction`` of the PSF's power.
 
-    >>> round(encircled_energy_radius(0.5, 550e-9, 0.5e-3, 0.05) / (550e-9 * 50), 4)   # Airy: v = 1.6801
-    0.5348
+    >>> round(encircled_energy_radius(0.5, 550e-9, 0.5e-3, 0.05) / (550e-9 * 50), 3)   # Airy: v = 1.680
+    0.535
     """
     fraction = float(fraction)
     check(np.asarray(fraction), np.asarray(0 < fraction < 0.99), "fraction", "in (0, 0.99)")

@@ -177,10 +177,57 @@ def compound_focal_length(data, folder):
     return _save(fig, folder, "compound_focal_length")
 
 
+def optimal_pinhole(data, folder):
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    d = data.get("optimal_pinhole")
+    if not d:
+        return []
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    x = np.array(d["d_mm"])
+    ax.errorbar(x, np.array(d["render_mm"]) * 1e3, yerr=np.array(d["render_se_mm"]) * 1e3, fmt="o",
+                label="render (diffraction at the hole)")
+    ax.plot(x, np.array(d["deflection_model_mm"]) * 1e3, "-", label="disk (x) Airy: the renders' model")
+    ax.plot(x, np.array(d["wave_mm"]) * 1e3, "k-", label="Fresnel-Kirchhoff wave model")
+    ax.plot(x, np.array(d["ray_mm"]) * 1e3, "k--", label="ray optics d (1 - M) (notes)")
+    ax.axvline(d["wave_optimum_mm"], color="0.6", lw=0.8)
+    ax.set_xlabel("pinhole diameter d (mm)")
+    ax.set_ylabel("half-power diameter (um)")
+    ax.set_title("Pinhole blur, S_I = 50 mm, distant point, 550 nm")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, folder, "optimal_pinhole")
+
+
+def airy_psf(data, folder):
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    from ..optics import diffraction  # noqa: PLC0415
+
+    d = data.get("airy")
+    if not d:
+        return []
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for label, entry in d.items():
+        n = float(label.split("/")[1])
+        r = np.linspace(0, 3 * entry["r1_mm"], 400)
+        psf = diffraction.airy_intensity(r * MM, 550e-9, n)
+        line, = ax.plot(r * 1e3, psf / psf.max(), label=f"Airy {label}")
+        ax.axvline(entry["ring_mm"] * 1e3, color=line.get_color(), ls=":", lw=1)
+    ax.set_yscale("log")
+    ax.set_ylim(1e-4, 1.2)
+    ax.set_xlabel("film radius (um)")
+    ax.set_ylabel("PSF / peak")
+    ax.set_title("Focused point with camera.diffraction: dotted, the rendered first dark ring")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    return _save(fig, folder, "airy_psf")
+
+
 PLOTS = {"falloff": lambda data, folder: falloff(data.get("falloff", {}), folder) if data.get("falloff") else [],
          "blur_vs_distance": blur_vs_distance, "depth_of_field": depth_of_field_band,
          "illuminance_f_number": illuminance_f_number, "scheimpflug": scheimpflug_map,
-         "compound_focal_length": compound_focal_length}
+         "compound_focal_length": compound_focal_length, "optimal_pinhole": optimal_pinhole, "airy_psf": airy_psf}
 
 
 def draw_all(data: dict, folder) -> dict[str, list[str]]:

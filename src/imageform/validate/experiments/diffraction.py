@@ -15,7 +15,7 @@ from ..claims import Outcome, claim
 from ..harness import Settings, render_batches
 from .common import MM
 
-__all__ = ["airy_pattern"]
+__all__ = ["airy_pattern", "pinhole_optimum"]
 
 LAMBDA_NM = 550.0
 
@@ -101,4 +101,106 @@ def airy_pattern(s: Settings):
                                         "model error: pixel quadrature and the power beyond the sampling table"))
         figures["airy"][f"f/{n:g}"] = {"radius_mm": [float(x) for x in np.linspace(0, 3 * r1, 60)],
                                        "ring_mm": ring.value, "r1_mm": r1}
+    return Outcome(rows, figures)
+
+
+def _disk_convolved_film(u, v, disk_diameter, n_w, sub=4):
+    """A uniform disk (the geometric pinhole image) convolved with the Airy pattern of working f-number
+    ``n_w``, averaged over the pixels: what the render's Fraunhofer deflection at the hole makes of a point."""
+    from scipy import signal  # noqa: PLC0415
+
+    pitch = abs(u[1] - u[0]) / sub
+    n = len(u) * sub
+    x = (np.arange(n) - (n - 1) / 2) * pitch
+    xx, yy = np.meshgrid(x, x)
+    rr = np.hypot(xx, yy)
+    disk = (rr <= disk_diameter / 2).astype(float)
+    if disk.sum() == 0:
+        disk[n // 2, n // 2] = 1.0
+    airy = diffraction.airy_intensity(rr * MM, LAMBDA_NM * 1e-9, n_w)
+    film = signal.fftconvolve(disk / disk.sum(), airy / airy.sum(), mode="same")
+    return film.reshape(len(v), sub, len(u), sub).mean(axis=(1, 3))
+
+
+def _wave_film(u, v, hole_diameter, image_distance, object_distance):
+    uu, vv = np.meshgrid(u, v)
+    c = diffraction.aperture_curvature(image_distance * MM, object_distance * MM)
+    return diffraction.circular_aperture_psf(np.hypot(uu, vv).ravel() * MM, LAMBDA_NM * 1e-9, hole_diameter * MM / 2,
+                                             image_distance * MM, c).reshape(uu.shape)
+
+
+def pinhole_optimum(s: Settings):
+    """The optimal pinhole (S_I = 50 mm, a distant point, 550 nm): the half-power diameter of renders with
+    ``camera.diffraction`` against the hole diameter, beside the Fraunhofer-deflection model the renders
+    implement, the Fresnel-Kirchhoff wave model and the notes' ray optics d (1 - M)."""
+    from ...optics import pinhole  # noqa: PLC0415
+
+    s_i, s_o = 50.0, 1e7
+    diameters = (0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.6)
+    rows, curve = [], {"d_mm": [], "render_mm": [], "render_se_mm": [], "deflection_model_mm": [], "wave_mm": [],
+                       "ray_mm": []}
+    for k, d in enumerate(diameters):
+        ray = float(pinhole.blur_circle_diameter(d * MM, s_o * MM, s_i * MM)) / MM
+        wave = diffraction.pinhole_blur_diameter_wave(d * MM, s_i * MM, LAMBDA_NM * 1e-9, s_o * MM) / MM
+        window = 4 * max(wave, ray)
+        camera = {"type": "pinhole", "aperture_diameter": d, "image_distance": s_i, "diffraction": True,
+                  "wavelength": LAMBDA_NM, "film": {"width": window, "height": window, "pixels": [96, 96]}}
+        scene = {"render": {"integrator": "ptracer", "max_depth": 2}, "camera": camera,
+                 "objects": [{"type": "point", "center": [0, 0, s_o], "radius": 1.0, "luminance": 1e14}]}
+        films, u, v, _ = render_batches(s, scene, 64, "ptracer", salt=450 + k)
+        m = measure.combine_batches([measure.encircled_energy_diameter(f, u, v, 0.5) for f in films])
+        model = measure.encircled_energy_diameter(_disk_convolved_film(u, v, ray, s_i / d), u, v, 0.5)
+        coarse = measure.encircled_energy_diameter(_disk_convolved_film(u, v, ray, s_i / d, sub=2), u, v, 0.5)
+        curve.setdefault("deflection_model_coarse_mm", []).append(coarse)
+        wave_film = measure.encircled_energy_diameter(_wave_film(u, v, d, s_i, s_o), u, v, 0.5)
+        curve["d_mm"].append(d)
+        curve["render_mm"].append(m.value)
+        curve["render_se_mm"].append(m.stderr)
+        curve["deflection_model_mm"].append(model)
+        curve["wave_mm"].append(wave_film)
+        curve["ray_mm"].append(ray / math.sqrt(2))
+        n_f = diffraction.fresnel_number(d * MM / 2, diffraction.aperture_curvature(s_i * MM, s_o * MM),
+                                         LAMBDA_NM * 1e-9)
+        rows.append(claim(f"pinhole_diffraction_d{d:g}", f"pinhole blur with diffraction, d = {d:g} mm "
+                          "(half-power diameter, S_I = 50 mm, distant point)", measured=m.value, stderr=m.stderr,
+                          predicted=model, unit="mm", model_error=abs(model - coarse) + 0.02 * abs(u[1] - u[0]),
+                          printed_value=ray / math.sqrt(2), approximation=True,
+                          as_printed="d_b = d (1 - M) (ray optics)",
+                          evidence_note=f"renders with the Fraunhofer deflection at the hole against that model "
+                                        f"(the ray-optics disk convolved with the hole's Airy pattern); Fresnel "
+                                        f"number {n_f:.2f}; the Fresnel-Kirchhoff wave model gives {wave_film:.5f} mm "
+                                        f"(the renders' approximation: {100 * (m.value / wave_film - 1):+.1f} %)",
+                          wave_model=wave_film, fresnel_number=n_f))
+
+    def minimum(xs, ys):
+        i = int(np.argmin(ys))
+        i = min(max(i, 1), len(xs) - 2)
+        a, b, c = np.polyfit(xs[i - 1:i + 2], ys[i - 1:i + 2], 2)
+        return -b / (2 * a)
+
+    best_wave, blur_wave = diffraction.optimal_pinhole(s_i * MM, LAMBDA_NM * 1e-9, s_o * MM)
+    figures = {"optimal_pinhole": curve | {"wave_optimum_mm": best_wave / MM, "wave_optimum_blur_mm": blur_wave / MM}}
+    xs = np.array(diameters)
+    render_best = minimum(xs, np.array(curve["render_mm"]))
+    model_best = minimum(xs, np.array(curve["deflection_model_mm"]))
+    # SE of the minimum: the estimator applied to the curve perturbed by its standard errors (fixed draws)
+    rng = np.random.default_rng(12)
+    draws = [minimum(xs, np.array(curve["render_mm"]) + rng.standard_normal(len(xs)) * np.array(curve["render_se_mm"]))
+             for _ in range(200)]
+    quadrature = abs(minimum(xs, np.array(curve["deflection_model_coarse_mm"])) - model_best)
+    rows.append(claim("pinhole_optimum", "the optimal pinhole (S_I = 50 mm, 550 nm): the hole of the smallest blur",
+                      measured=render_best, stderr=float(np.std(draws, ddof=1)),
+                      predicted=model_best, unit="mm", model_error=quadrature,
+                      printed_value=0.0, approximation=True,
+                      as_printed="d_b = d (1 - M): the smaller the hole the sharper (the optimum: d = 0)",
+                      evidence_note="ray optics puts the optimum at d = 0 (its blur falls to 0 with the hole); the "
+                                    "renders' curve (parabola through its three lowest points) has its minimum "
+                                    f"where the deflection model has it; the Fresnel-Kirchhoff wave model's is "
+                                    f"{best_wave / MM:.3f} mm, {100 * (best_wave / MM / render_best - 1):+.0f} % "
+                                    "from the renders': near one Fresnel zone the hole focuses like a zone plate, "
+                                    "which a deflection at the hole does not model "
+                                    f"(Rayleigh 1.9 sqrt(lambda S_I) = "
+                                    f"{diffraction.rayleigh_pinhole_diameter(s_i * MM, LAMBDA_NM * 1e-9) / MM:.3f}, "
+                                    f"Petzval sqrt(2 lambda S_I) = "
+                                    f"{diffraction.petzval_pinhole_diameter(s_i * MM, LAMBDA_NM * 1e-9) / MM:.3f} mm)"))
     return Outcome(rows, figures)

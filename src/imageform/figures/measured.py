@@ -224,10 +224,29 @@ def airy_psf(data, folder):
     return _save(fig, folder, "airy_psf")
 
 
+def mtf_f16(data, folder):
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    d = data.get("mtf_f16")
+    if not d:
+        return []
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    s = np.linspace(0, 1, 200)
+    ax.plot(s, (2 / np.pi) * (np.arccos(s) - s * np.sqrt(1 - s * s)), "k-", label="diffraction-limited MTF")
+    ax.plot(d["fraction"], d["measured"], "o", label="slanted-edge render, f/16")
+    ax.set_xlabel("frequency / cut-off 1/(lambda N_w)")
+    ax.set_ylabel("MTF")
+    ax.set_title("In-focus edge with camera.diffraction")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    return _save(fig, folder, "mtf_f16")
+
+
 PLOTS = {"falloff": lambda data, folder: falloff(data.get("falloff", {}), folder) if data.get("falloff") else [],
          "blur_vs_distance": blur_vs_distance, "depth_of_field": depth_of_field_band,
          "illuminance_f_number": illuminance_f_number, "scheimpflug": scheimpflug_map,
-         "compound_focal_length": compound_focal_length, "optimal_pinhole": optimal_pinhole, "airy_psf": airy_psf}
+         "compound_focal_length": compound_focal_length, "optimal_pinhole": optimal_pinhole, "airy_psf": airy_psf,
+         "mtf_f16": mtf_f16}
 
 
 def draw_all(data: dict, folder) -> dict[str, list[str]]:

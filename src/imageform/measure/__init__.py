@@ -34,7 +34,7 @@ import numpy as np
 from ..optics import pinhole
 
 __all__ = ["Measurement", "combine_batches", "region_mask", "region_mean", "centroid", "second_moment_diameter",
-           "axis_variances", "disk_edge_spread", "edge_blur_diameter", "band_limits",
+           "axis_variances", "disk_edge_spread", "edge_blur_diameter", "band_limits", "edge_mtf",
            "spot_ellipse", "encircled_energy_diameter", "radial_profile", "falloff_exponent", "window_mask"]
 
 
@@ -172,6 +172,38 @@ def edge_blur_diameter(film, u, v, angle, centre=(0.0, 0.0)):
     box = ((du * np.cos(angle)) ** 2 + (dv * np.sin(angle)) ** 2) / 12
     radius = np.sqrt(max(radius**2 - 4 * box, 0.0))
     return float(2 * abs(radius))
+
+
+def edge_mtf(film, u, v, angle, frequencies, centre=(0.0, 0.0), half_width=None):
+    """MTF at ``frequencies`` (cycles/mm) from the image of a slanted edge (ISO 12233-style).
+
+    The pixels are projected onto the edge normal ``x = (u - c_u) cos(angle) - (v - c_v) sin(angle)`` and
+    averaged in bins of a quarter pixel (an oversampled edge spread function), differentiated into the line
+    spread function within ``|x| <= half_width`` (default: 0.4 of the film's smaller side), Fourier-transformed
+    and normalised at zero frequency. The box pixel (its projection on the normal) and the bins are
+    divided out: ``sinc(nu p_u cos) sinc(nu p_v sin) sinc(nu bin)``.
+    """
+    film = np.asarray(film, float)
+    uu, vv = _grid(u, v)
+    x = ((uu - centre[0]) * np.cos(angle) - (vv - centre[1]) * np.sin(angle)).ravel()
+    y = film.ravel()
+    pitch_u, pitch_v = abs(u[1] - u[0]), abs(v[1] - v[0])
+    width = 0.4 * min(abs(u[-1] - u[0]), abs(v[-1] - v[0])) if half_width is None else half_width
+    step = 0.25 * min(pitch_u, pitch_v)
+    edges = np.arange(-width, width + step, step)
+    index = np.digitize(x, edges) - 1
+    keep = (index >= 0) & (index < len(edges) - 1)
+    sums = np.bincount(index[keep], weights=y[keep], minlength=len(edges) - 1)
+    counts = np.bincount(index[keep], minlength=len(edges) - 1)
+    if np.any(counts == 0):
+        raise ValueError("edge_mtf: some quarter-pixel bins hold no pixel (the edge angle gives no oversampling)")
+    esf = sums / counts
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    lsf = np.gradient(esf, centres)
+    nu = np.asarray(frequencies, float)
+    transform = np.abs(np.exp(-2j * np.pi * np.outer(nu, centres)) @ lsf) / abs(lsf.sum())
+    pixel = np.sinc(nu * pitch_u * np.cos(angle)) * np.sinc(nu * pitch_v * np.sin(angle)) * np.sinc(nu * step)
+    return transform / pixel
 
 
 def band_limits(positions, sizes, limit):

@@ -33,6 +33,7 @@ FIGURE_FOR = {
     "eq1": "figure03", "eq2": "figure03", "offaxis": "figure07", "eq11": "figure10", "example1": "figure10",
     "eq14": "figure11", "eq15": "figure11", "eq31": "figure19", "eq32": "figure19", "eq33": "figure19",
     "eq34": "figure19", "airy": "airy_psf", "pinhole_diffraction": "optimal_pinhole", "pinhole_optimum": "optimal_pinhole",
+    "diffraction_mtf": "mtf_f16",
 }
 
 

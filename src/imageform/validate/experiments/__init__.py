@@ -22,7 +22,7 @@ from ..claims import judge_all
 from ..harness import Settings
 from .compound import compound_lens, thick_lens
 from .depth_of_field import dof_through_depth, lens_defocus, lens_edge_blur
-from .diffraction import airy_pattern, pinhole_optimum
+from .diffraction import airy_pattern, dof_f22, edge_mtf_f16, pinhole_optimum
 from .illuminance import lens_falloff, lens_illuminance
 from .imaging_3d import imaging_3d_map, lateral_shift, skew_rays
 from .pinhole import pinhole_blur_slow, pinhole_falloff, pinhole_illuminance, pinhole_spots
@@ -35,7 +35,7 @@ __all__ = ["EXPERIMENTS", "run_all", "run_claims"]
 EXPERIMENTS = [pinhole_spots, pinhole_blur_slow, pinhole_illuminance, pinhole_falloff, lens_focal_plane,
                lens_magnification, lens_defocus, dof_through_depth, lens_edge_blur, lens_illuminance, lens_falloff,
                skew_rays, imaging_3d_map, scheimpflug, compound_lens, thick_lens, lateral_shift, sensor_example6,
-               airy_pattern, pinhole_optimum]
+               airy_pattern, pinhole_optimum, dof_f22, edge_mtf_f16]
 
 
 def run_claims(settings: Settings, only=None, progress=print):

@@ -15,7 +15,7 @@ from ..claims import Outcome, claim
 from ..harness import Settings, render_batches
 from .common import MM
 
-__all__ = ["airy_pattern", "pinhole_optimum"]
+__all__ = ["airy_pattern", "pinhole_optimum", "dof_f22", "edge_mtf_f16"]
 
 LAMBDA_NM = 550.0
 
@@ -204,3 +204,106 @@ def pinhole_optimum(s: Settings):
                                     f"Petzval sqrt(2 lambda S_I) = "
                                     f"{diffraction.petzval_pinhole_diameter(s_i * MM, LAMBDA_NM * 1e-9) / MM:.3f} mm)"))
     return Outcome(rows, figures)
+
+
+def dof_f22(s: Settings):
+    """Example 3's lens stopped down to f/22: at the exact depth-of-field limits for C = 20 um the Airy disk
+    (2.44 lambda N_w = 30 um) is larger than C, so the blur there is not C (eqs. 18-19 fail)."""
+    from ...optics import depth_of_field, thin_lens  # noqa: PLC0415
+
+    f, f_no, s_o, c_allow = 50.0, 22.0, 550.0, 0.020
+    d = f / f_no
+    s_i = float(thin_lens.image_distance(f * MM, s_o * MM)) / MM
+    near, _ = (x / MM for x in depth_of_field.depth_of_field_limits_exact(f * MM, d * MM, s_o * MM, c_allow * MM))
+    point_image = float(thin_lens.image_distance(f * MM, near * MM)) / MM
+    c_geometric = float(depth_of_field.blur_circle_diameter(d * MM, s_i * MM, point_image * MM)) / MM
+    n_w = s_i / d
+    airy = 2 * float(diffraction.airy_first_zero_radius(LAMBDA_NM * 1e-9, n_w)) / MM
+    window = 4 * max(airy, c_geometric)
+    camera = {"type": "thin_lens", "focal_length": f, "f_number": f_no, "focus_distance": s_o, "diffraction": True,
+              "wavelength": LAMBDA_NM, "film": {"width": window, "height": window, "pixels": [96, 96]}}
+    scene = {"render": {"integrator": "ptracer", "max_depth": 2}, "camera": camera,
+             "objects": [{"type": "point", "center": [0, 0, near], "radius": 1e-4, "luminance": 1e14}]}
+    films, u, v, _ = render_batches(s, scene, 64, "ptracer", salt=480)
+    m = measure.combine_batches([measure.encircled_energy_diameter(f_, u, v, 0.5) for f_ in films])
+    model = measure.encircled_energy_diameter(_disk_convolved_film(u, v, c_geometric, n_w), u, v, 0.5)
+    coarse = measure.encircled_energy_diameter(_disk_convolved_film(u, v, c_geometric, n_w, sub=2), u, v, 0.5)
+    uu, vv = np.meshgrid(u, v)
+    curvature = 1 / (s_i * MM) - 1 / (point_image * MM)
+    wave_psf = diffraction.circular_aperture_psf(np.hypot(uu, vv).ravel() * MM, LAMBDA_NM * 1e-9, d * MM / 2,
+                                                 s_i * MM, curvature).reshape(uu.shape)
+    wave = measure.encircled_energy_diameter(wave_psf, u, v, 0.5)
+    printed = c_geometric / math.sqrt(2)     # ray optics: a uniform disk of diameter C
+    return Outcome([claim("eq19a_f22_diffraction", "f/22: blur at the exact near depth-of-field limit for C = 20 um "
+                          "(half-power diameter)", measured=m.value, stderr=m.stderr, predicted=model, unit="mm",
+                          model_error=abs(model - coarse) + 0.02 * abs(u[1] - u[0]), printed_value=printed,
+                          approximation=True, as_printed="the blur at the limits of eq. (19a) is C",
+                          evidence_note=f"a point at the exact near limit {near:.2f} mm, lens 50 mm f/22 focused at "
+                                        f"550 mm, with camera.diffraction: ray optics gives a 20 um disk (half-power "
+                                        f"{printed * 1e3:.1f} um) but the Airy disk is {airy * 1e3:.1f} um wide; the "
+                                        f"Fresnel wave model gives {wave * 1e3:.1f} um "
+                                        f"({100 * (wave / printed - 1):+.0f} % over ray optics); the renders' "
+                                        f"deflection model gives {model * 1e3:.1f} um, {100 * (model / wave - 1):+.0f} % "
+                                        "over the wave model: near one Fresnel zone of defocus a deflection at the "
+                                        "stop overestimates the blur (the regime in which it is approximate)",
+                          wave_model=wave, airy_diameter=airy)], {})
+
+
+def _edge_spread(x_mm, n_w, samples=4000):
+    """The edge spread function of the diffraction-limited pupil: ``1/2 + int_0^nu_c MTF(nu) sin(2 pi nu x) /
+    (pi nu) d nu`` (the edge is the integral of the line spread function, the inverse transform of the MTF)."""
+    nu_c = float(diffraction.cutoff_frequency(LAMBDA_NM * 1e-9, n_w)) * MM      # cycles per mm
+    nu = (np.arange(samples) + 0.5) / samples * nu_c
+    mtf = diffraction.diffraction_mtf(nu / MM, LAMBDA_NM * 1e-9, n_w)
+    x = np.asarray(x_mm, float)
+    return 0.5 + (np.sin(2 * np.pi * np.multiply.outer(x, nu)) / (np.pi * nu)) @ (mtf * nu_c / samples)
+
+
+def edge_mtf_f16(s: Settings):
+    """An in-focus slanted edge through a 50 mm lens at f/16 with ``camera.diffraction``: the MTF from the edge
+    against the diffraction-limited MTF of a circular pupil (Goodman 6.3)."""
+    f, n, focus, angle = 50.0, 16.0, 1000.0, 5.0
+    s_i = f * focus / (focus - f)
+    n_w = s_i / (f / n)
+    nu_c = float(diffraction.cutoff_frequency(LAMBDA_NM * 1e-9, n_w)) * MM
+    fractions = (0.2, 0.4, 0.6)
+    pixels, width = 100, 0.2
+    camera = {"type": "thin_lens", "focal_length": f, "f_number": n, "focus_distance": focus, "diffraction": True,
+              "wavelength": LAMBDA_NM, "film": {"width": width, "height": width, "pixels": [pixels, pixels]}}
+    scene = {"render": {"integrator": "path", "max_depth": 2}, "camera": camera,
+             "objects": [{"type": "plane", "center": [0, 0, focus], "size": [60, 60], "emissive": True,
+                          "pattern": {"type": "slanted_edge", "angle": angle, "low": 10, "high": 100}}]}
+    films, u, v, _ = render_batches(s, scene, 64, "path", salt=490)
+    nus = np.array(fractions) * nu_c
+    values = np.array([measure.edge_mtf(film, u, v, math.radians(angle), nus) for film in films])
+    # the same estimator on the exact edge image: the ESF averaged over each pixel (n x n sub-pixels); the
+    # change from 2 x 2 to 4 x 4 bounds that quadrature's error
+    pitch = abs(u[1] - u[0])
+    uu, vv = np.meshgrid(u, v)
+
+    def exact_film(n_sub):
+        sub = (np.arange(n_sub) + 0.5) / n_sub - 0.5
+        out = np.zeros_like(uu)
+        for du in sub:
+            for dv in sub:
+                x = (uu + du * pitch) * math.cos(math.radians(angle)) - (vv + dv * pitch) * math.sin(math.radians(angle))
+                out += _edge_spread(x, n_w)
+        return out / n_sub**2
+
+    predicted = measure.edge_mtf(exact_film(4), u, v, math.radians(angle), nus)
+    quadrature = np.abs(predicted - measure.edge_mtf(exact_film(2), u, v, math.radians(angle), nus))
+    rows = []
+    for k, fraction in enumerate(fractions):
+        m = measure.combine_batches(values[:, k])
+        theory = float(diffraction.diffraction_mtf(nus[k] / MM, LAMBDA_NM * 1e-9, n_w))
+        rows.append(claim(f"diffraction_mtf_f16_{fraction:g}", f"MTF of an in-focus slanted edge at f/16, "
+                          f"{fraction:g} of the cut-off ({nus[k]:.1f} cycles/mm)", measured=m.value, stderr=m.stderr,
+                          predicted=float(predicted[k]), unit="", model_error=float(quadrature[k]),
+                          as_printed="(the notes' ray optics: an in-focus edge is sharp, MTF 1)",
+                          evidence_note=f"{len(films)} camera-traced films of a 5 deg edge; the edge estimator "
+                                        f"(measure.edge_mtf) on the exact pixel-averaged edge gives "
+                                        f"{float(predicted[k]):.4f}, the diffraction-limited MTF {theory:.4f} "
+                                        f"(N_w = {n_w:.2f}); model error: the pixel quadrature of the exact edge"))
+    return Outcome(rows, {"mtf_f16": {"fraction": list(fractions), "measured": values.mean(0).tolist(),
+                                      "theory": [float(diffraction.diffraction_mtf(x / MM, LAMBDA_NM * 1e-9, n_w))
+                                                 for x in nus]}})

@@ -102,3 +102,53 @@ class TestBadInput:
     def test_spectral_light_tracing_is_refused(self):
         with pytest.raises(ValueError, match="does not pass a path's wavelengths"):
             imf.render(lens_scene("ptracer", extra={"variant": "llvm_ad_spectral"}), spp=1)
+
+
+class TestEveryCamera:
+    @pytest.mark.parametrize("camera", [
+        {"type": "thick_lens", "focal_length": 50, "f_number": 16, "image_distance": 50,
+         "principal_plane_separation": 5},
+        {"type": "compound", "image_distance": 100 * 90 / 190,     # the back focal distance: in focus
+         "elements": [{"focal_length": 100, "behind": 0, "diameter": 20},
+                      {"focal_length": 100, "behind": 10, "diameter": 3.0}]}], ids=["thick", "compound"])
+    def test_both_directions_agree(self, camera):
+        """The stop's spread is the same whichever way light is traced (block means, 6 seeds, k from t)."""
+        r1 = 10.7e-3
+        scene = {"render": {"max_depth": 2},
+                 "camera": {**camera, "diffraction": True, "film": {"width": 8 * r1, "height": 8 * r1,
+                                                                      "pixels": [32, 32]}},
+                 "objects": [{"type": "disk", "center": [0, 0, 1e5], "radius": 20.0, "normal": [0, 0, -1],
+                              "luminance": 1e6}]}
+        blocks = {}
+        for integrator in ("path", "ptracer"):
+            films = [imf.render({**scene, "render": {**scene["render"], "integrator": integrator}}, spp=256,
+                                seed=s).data.astype(float) for s in range(6)]
+            blocks[integrator] = np.array([f.reshape(4, 8, 4, 8).mean(axis=(1, 3)) for f in films])
+        a, b = blocks["path"], blocks["ptracer"]
+        se = np.hypot(a.std(0, ddof=1), b.std(0, ddof=1)) / np.sqrt(6)
+        assert np.all(np.abs(a.mean(0) - b.mean(0)) <= k_factor(6, 16) * se + 1e-6 * a.mean())
+        geometric = {**scene, "render": {**scene["render"], "integrator": "ptracer"},
+                     "camera": {**scene["camera"], "diffraction": False}}
+        sharp = imf.render(geometric, spp=256).data.astype(float).reshape(4, 8, 4, 8).mean(axis=(1, 3))
+        assert b.mean(0)[0, 0] > 2 * sharp[0, 0]               # the spread reaches the corners
+
+
+class TestEdgeMtf:
+    def test_gaussian_edge(self):
+        """A Gaussian-blurred edge (sigma 4 um) on 2 um pixels: MTF exp(-2 pi^2 sigma^2 nu^2)."""
+        from scipy import special
+
+        sigma, pitch, angle = 0.004, 0.002, np.radians(5)
+        u = (np.arange(100) + 0.5) * pitch - 0.1
+        v = 0.1 - (np.arange(100) + 0.5) * pitch
+        uu, vv = np.meshgrid(u, v)
+        sub = (np.arange(8) + 0.5) / 8 - 0.5
+        film = np.zeros_like(uu)
+        for du in sub:
+            for dv in sub:
+                x = (uu + du * pitch) * np.cos(angle) - (vv + dv * pitch) * np.sin(angle)
+                film += 0.5 * (1 + special.erf(x / (np.sqrt(2) * sigma)))
+        film /= 64
+        nu = np.array([10.0, 30.0, 60.0])
+        assert np.allclose(measure.edge_mtf(film, u, v, angle, nu), np.exp(-2 * np.pi**2 * sigma**2 * nu**2),
+                           atol=5e-3)

@@ -246,18 +246,9 @@ def _measure(name, batches, u, v, window, scene):
 
     out = {}
     if name == "spot":
-        cu, cv, dia, flux = [], [], [], []
-        pitch = abs(u[1] - u[0]) * abs(v[1] - v[0])
-        for film in batches:
-            if not film.sum() > 0:
-                raise ValueError("spot: the film received no light")
-            c = measure.centroid(film, u, v)
-            cu.append(c[0])
-            cv.append(c[1])
-            dia.append(measure.second_moment_diameter(film, u, v))
-            flux.append(float(film.sum()) * pitch)
-        for key, values in (("spot.u", cu), ("spot.v", cv), ("spot.diameter", dia), ("spot.flux", flux)):
-            m = measure.combine_batches(values)
+        spot = measure.measure_spot(batches, u, v)
+        for key, m in (("spot.u", spot.centroid_u), ("spot.v", spot.centroid_v), ("spot.diameter", spot.diameter),
+                       ("spot.flux", spot.flux)):
             out[key], out[key + ".se"] = m.value, m.stderr
     elif name == "mean":
         uu, vv = np.meshgrid(u, v)

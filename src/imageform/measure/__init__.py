@@ -33,7 +33,7 @@ import numpy as np
 
 from ..optics import pinhole
 
-__all__ = ["Measurement", "combine_batches", "region_mask", "region_mean", "centroid", "second_moment_diameter",
+__all__ = ["Measurement", "SpotMeasurement", "measure_spot", "combine_batches", "region_mask", "region_mean", "centroid", "second_moment_diameter",
            "axis_variances", "disk_edge_spread", "edge_blur_diameter", "band_limits", "edge_mtf",
            "spot_ellipse", "encircled_energy_diameter", "radial_profile", "falloff_exponent", "window_mask"]
 
@@ -295,3 +295,33 @@ def falloff_exponent(films, u, v, image_distance_mm, max_angle_deg=None):
         coef, *_ = np.linalg.lstsq(design, y, rcond=None)
         exponents.append(coef[1])
     return combine_batches(exponents)
+
+
+@dataclass(frozen=True)
+class SpotMeasurement:
+    centroid_u: Measurement
+    centroid_v: Measurement
+    diameter: Measurement       # second-moment (uniform-disk equivalent)
+    major: Measurement          # equivalent-ellipse full axes
+    minor: Measurement
+    flux: Measurement           # sum of pixel values x pixel area (lux mm^2 = 1e-6 lm)
+    pitch: float                        # mm
+
+
+def measure_spot(films, u, v) -> SpotMeasurement:
+    """Centroid, second-moment diameter, equivalent-ellipse axes and flux of a spot, each the mean of
+    independent batches (films) with its standard error."""
+    cu, cv, dia, major, minor, flux = [], [], [], [], [], []
+    pitch = abs(u[1] - u[0])
+    for film in films:
+        if not film.sum() > 0:
+            raise ValueError("a spot window received no light: the predicted position or window is wrong")
+        c = centroid(film, u, v)
+        cu.append(c[0])
+        cv.append(c[1])
+        dia.append(second_moment_diameter(film, u, v))
+        a, b, _ = spot_ellipse(film, u, v)
+        major.append(a)
+        minor.append(b)
+        flux.append(film.sum() * pitch * abs(v[1] - v[0]))
+    return SpotMeasurement(*(combine_batches(x) for x in (cu, cv, dia, major, minor, flux)), pitch=pitch)

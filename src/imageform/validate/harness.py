@@ -97,32 +97,9 @@ def wall_films(settings: Settings, camera: dict, luminance: float, distance: flo
     return render_batches(settings, scene, spp, "path", salt)
 
 
-@dataclass(frozen=True)
-class SpotMeasurement:
-    centroid_u: measure.Measurement
-    centroid_v: measure.Measurement
-    diameter: measure.Measurement       # second-moment (uniform-disk equivalent)
-    major: measure.Measurement          # equivalent-ellipse full axes
-    minor: measure.Measurement
-    flux: measure.Measurement           # sum of pixel values x pixel area (lux mm^2 = 1e-6 lm)
-    pitch: float                        # mm
+SpotMeasurement = measure.SpotMeasurement
+measure_spot = measure.measure_spot
 
-
-def measure_spot(films, u, v) -> SpotMeasurement:
-    cu, cv, dia, major, minor, flux = [], [], [], [], [], []
-    pitch = abs(u[1] - u[0])
-    for film in films:
-        if not film.sum() > 0:
-            raise ValueError("a spot window received no light: the predicted position or window is wrong")
-        c = measure.centroid(film, u, v)
-        cu.append(c[0])
-        cv.append(c[1])
-        dia.append(measure.second_moment_diameter(film, u, v))
-        a, b, _ = measure.spot_ellipse(film, u, v)
-        major.append(a)
-        minor.append(b)
-        flux.append(film.sum() * pitch * abs(v[1] - v[0]))
-    return SpotMeasurement(*(measure.combine_batches(x) for x in (cu, cv, dia, major, minor, flux)), pitch=pitch)
 
 
 def through_focus_apex(settings: Settings, camera: dict, source: dict, image_distance: float, offsets, salt: int):

@@ -304,7 +304,7 @@ def petzval_pinhole_diameter(image_distance, wavelength):
                                                                                    "image_distance")))
 
 
-def fraunhofer_angle_quantiles(samples: int = 4096, v_max: float = 2000.0) -> tuple[np.ndarray, float]:
+def fraunhofer_angle_quantiles(samples: int = 1 << 16, v_max: float = 2000.0) -> tuple[np.ndarray, float]:
     """The inverse of the Airy encircled energy: ``v(u)`` on ``u = (0, ..., 1) * EE(v_max)`` for sampling
     deflections (``sin(theta) = v lambda / (pi D)``), and the power beyond ``v_max`` that the table omits.
 

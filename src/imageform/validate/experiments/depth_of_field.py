@@ -214,13 +214,15 @@ def lens_edge_blur(s: Settings):
     (m, pitch), (m_p, pitch_p) = out["focused"], out["printed"]
     return Outcome([
         claim("eq17_edge_magnitude", "defocus blur C from a slanted edge at 400 mm (lens focused at 550 mm)",
-              measured=m.value, stderr=m.stderr, predicted=c, unit="mm", model_error=abs(c - c_rms) + 0.05 * pitch,
+              measured=m.value, stderr=m.stderr, predicted=c_rms, unit="mm", model_error=abs(c - c_rms) + 0.05 * pitch,
               as_printed="|S_I - S_I'| = S_I' C/D",
               evidence_note="blur-disk diameter fitted to the edge spread function of a 5 deg slanted edge (exact "
-                            "geometry), a second method beside the point source of eq17_magnitude; model error: the "
-                            f"cos^4 weighting of the blur (C - C_rms = {(c - c_rms) * 1e3:.2f} um) and 5 % of a pixel"),
+                            "geometry), a second method beside the point source of eq17_magnitude, against the rms "
+                            "diameter of the cos^4-weighted blur circle; model error: a uniform-disk edge fitted to "
+                            f"that weighted disk lands within C - C_rms = {(c - c_rms) * 1e3:.2f} um of C_rms, and "
+                            "5 % of a pixel"),
         claim("eq17_edge", "defocus sign: edge blur at 400 mm with the film where the printed eq. (17) puts the image",
-              measured=m_p.value, stderr=m_p.stderr, predicted=c_there, unit="mm",
+              measured=m_p.value, stderr=m_p.stderr, predicted=c_there_rms, unit="mm",
               model_error=abs(c_there - c_there_rms) + 0.05 * pitch_p, printed_value=0.0,
               as_printed="S_I = S_I'(1 +- C/D), + for the object too close",
               correct="S_I = S_I'(1 -+ C/D) (errata E5)",

@@ -100,17 +100,25 @@ class TestHomography:
         return tilted_planes.scheimpflug_image_plane(F, [0, 0, -0.6], [0, np.sin(theta), np.cos(theta)])
 
     def test_matches_point_map(self):
+        """The homography against the 3-D point map, with the plane frames built here from the documented
+        convention (s, u along the hinge direction x; t, v in the plane with increasing y), not the module's."""
         sol = self._solution()
         h = tilted_planes.tilted_plane_homography(sol)
-        world_from_object = tilted_planes._plane_frame(sol.object_point, sol.object_normal, sol.meridional_from_world)
-        world_from_image = tilted_planes._plane_frame(sol.image_point, sol.image_normal, sol.meridional_from_world)
+
+        def frame(normal):
+            n = np.asarray(normal, float) / np.linalg.norm(normal)
+            e_1 = np.array([1.0, 0.0, 0.0])            # the meridional rotation is the identity here
+            e_2 = np.cross(n, e_1)
+            return e_1, (e_2 if e_2[1] >= 0 else -e_2), n
+
+        e_s, e_t, _ = frame(sol.object_normal)
+        e_u, e_v, n_i = frame(sol.image_normal)
         st_points = np.array([[0.0, 0.0], [0.05, 0.02], [-0.1, 0.08], [0.03, -0.07]])
         for s, t in st_points:
-            world = world_from_object @ [s, t, 0, 1]
-            image = imaging_3d.image_point(F, world[:3])
-            local = np.linalg.inv(world_from_image) @ np.append(image, 1)
-            assert local[2] == pytest.approx(0, abs=1e-12)
-            assert tilted_planes.apply_homography(h, [s, t]) == pytest.approx(local[:2], abs=1e-12)
+            world = np.asarray(sol.object_point) + s * e_s + t * e_t
+            image = imaging_3d.image_point(F, world) - np.asarray(sol.image_point)
+            assert image @ n_i == pytest.approx(0, abs=1e-12)               # on the image plane
+            assert tilted_planes.apply_homography(h, [s, t]) == pytest.approx([image @ e_u, image @ e_v], abs=1e-12)
 
     def test_tilted_map_not_affine(self):
         h = tilted_planes.tilted_plane_homography(self._solution())

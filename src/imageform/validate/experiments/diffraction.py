@@ -61,26 +61,25 @@ def airy_pattern(s: Settings):
         source = {"type": "point", "center": [0, 0, 1e7], "radius": 1.0, "luminance": 1e10}
         scene = {"render": {"integrator": "ptracer", "max_depth": 2}, "camera": camera, "objects": [source]}
         films, u, v, _ = render_batches(s, scene, 64, "ptracer", salt=400 + k)
-        geometric = {**scene, "camera": {**camera, "diffraction": False}}
-        geometric["camera"].pop("wavelength")
-        flux_films, _, _, _ = render_batches(s, geometric, 16, "ptracer", salt=410 + k)
         pitch = abs(u[1] - u[0])
         uu, vv = np.meshgrid(u, v)
         radii, energies = [], []
-        for film, ref in zip(films, flux_films):
+        # the share of the window's flux inside r_1, from each film alone (a reference render would put its
+        # whole point image into one pixel, whose float32 sum of ~1e6 splats is itself biased)
+        for film in films:
             c = measure.centroid(film, u, v)
             radii.append(_ring_estimator(film, u, v, c, r1))
             inside = np.hypot(uu - c[0], vv - c[1]) <= r1
-            energies.append(float(film[inside].sum() / ref.sum()))
+            energies.append(float(film[inside].sum() / film.sum()))
         ring, energy = measure.combine_batches(radii), measure.combine_batches(energies)
         exact = _exact_film(u, v, n)
         exact_ring = _ring_estimator(exact, u, v, (0.0, 0.0), r1)
-        exact_inside = float(exact[np.hypot(uu, vv) <= r1].sum() * pitch**2)
+        exact_inside = float(exact[np.hypot(uu, vv) <= r1].sum() / exact.sum())
         # the 6 x 6 midpoint rule of the pixel averages: its change from 3 x 3 bounds its error
         coarse = _exact_film(u, v, n, sub=3)
-        quadrature = abs(float(coarse[np.hypot(uu, vv) <= r1].sum() * pitch**2) - exact_inside)
+        quadrature = abs(float(coarse[np.hypot(uu, vv) <= r1].sum() / coarse.sum()) - exact_inside)
         ring_quadrature = abs(_ring_estimator(coarse, u, v, (0.0, 0.0), r1) - exact_ring)
-        table_omission = diffraction.fraunhofer_angle_quantiles()[1]     # power beyond the sampling table
+        window_share = float(exact.sum() * pitch**2)          # of all the power, in the window
         rows.append(claim(f"airy_ring_f{n:g}", f"first dark ring of a focused point at f/{n:g}: radius 1.22 lambda N_w",
                           measured=ring.value, stderr=ring.stderr, predicted=exact_ring, unit="mm",
                           model_error=ring_quadrature, printed_value=None,
@@ -90,15 +89,17 @@ def airy_pattern(s: Settings):
                                         f"pixel-averaged Airy pattern; 1.22 lambda N_w = {r1 * 1e3:.4f} um at "
                                         f"{LAMBDA_NM:g} nm (the estimator on exact pixels: {exact_ring * 1e3:.4f} um; "
                                         f"{100 * (ring.value / r1 - 1):+.2f} % from 1.22 lambda N_w)"))
-        rows.append(claim(f"airy_energy_f{n:g}", f"encircled energy inside the first dark ring at f/{n:g} (83.8 %)",
-                          measured=energy.value, stderr=energy.stderr, predicted=exact_inside, unit="",
-                          model_error=quadrature + table_omission,
+        rows.append(claim(f"airy_energy_f{n:g}", f"encircled energy inside the first dark ring at f/{n:g} (83.8 %), "
+                          "as a share of the film window's flux", measured=energy.value, stderr=energy.stderr,
+                          predicted=exact_inside, unit="", model_error=quadrature,
                           as_printed="(the notes' ray optics: all the energy in the point image)",
-                          evidence_note="film flux within r_1 of the centroid over the flux of the same scene "
-                                        "without diffraction; predicted: the pixels within r_1 of the "
-                                        f"pixel-averaged Airy pattern ({exact_inside:.4f}; the continuous disk holds "
+                          evidence_note="film flux within r_1 of the centroid over the film's flux (a 6 r_1 "
+                                        f"window, which holds {window_share:.4f} of the power); predicted: the same "
+                                        f"share of the pixel-averaged Airy pattern ({exact_inside:.4f}, i.e. "
+                                        f"{exact_inside * window_share:.4f} of all the power; the continuous disk "
+                                        f"holds "
                                         f"{float(diffraction.airy_encircled_energy(r1 * MM, LAMBDA_NM * 1e-9, n)):.4f}); "
-                                        "model error: pixel quadrature and the power beyond the sampling table"))
+                                        "model error: pixel quadrature"))
         figures["airy"][f"f/{n:g}"] = {"radius_mm": [float(x) for x in np.linspace(0, 3 * r1, 60)],
                                        "ring_mm": ring.value, "r1_mm": r1}
     return Outcome(rows, figures)

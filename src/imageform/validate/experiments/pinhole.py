@@ -90,7 +90,7 @@ def pinhole_spots(s: Settings):
     printed = float(pinhole.pinhole_solid_angle(d * MM, s_o * MM, phi) / pinhole.pinhole_solid_angle(d * MM, s_o * MM))
     rows.append(claim("eq8", "solid angle of the pinhole off axis: pi d^2 cos^3(phi) / (4 S_O^2)",
                       measured=flux_ratio, stderr=flux_se, predicted=predicted, unit="",
-                      model_error=2 * bounds.float32_film_error(flux_ratio, 64), printed_value=printed,
+                      model_error=2 * bounds.float32_film_error(flux_ratio, 64 * s.spp_scale), printed_value=printed,
                       approximation=True,
                       as_printed="Omega_P = pi d^2 cos(phi) / (4 (S_O / cos(phi))^2)",
                       evidence_note="film flux of a source 30 deg off axis over that of an on-axis source, both "

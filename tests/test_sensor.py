@@ -190,6 +190,16 @@ class TestRenderWithSensor:
         assert np.array_equal(read_raw(tmp_path / "s.tiff"), image.channel("DN"))
         assert "imageform:sensor" in image.metadata
 
+    def test_raw_tiff_for_three_channels_is_refused_before_rendering(self, tmp_path):
+        import subprocess
+        import sys
+
+        result = subprocess.run([sys.executable, "-m", "imageform", "render", str(ROOT / "scenes" / "sensor_example6.toml"),
+                                 "-o", str(tmp_path / "s.exr"), "--variant", "llvm_ad_rgb", "--raw",
+                                 str(tmp_path / "s.tiff")], capture_output=True, text=True)
+        assert result.returncode == 2 and "need a .png" in result.stderr
+        assert list(tmp_path.iterdir()) == []
+
     def test_enough_samples_no_warning(self, recwarn):
         image = imf.render(ROOT / "scenes" / "sensor_example6.toml", spp=1024)
         assert image.info["monte_carlo_over_photon_noise"] < sm.MC_NOISE_FRACTION

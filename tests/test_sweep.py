@@ -164,12 +164,17 @@ def wait_for_exrs(folder, n, proc, timeout=120):
     raise AssertionError("the sweep made no progress")
 
 
+def start_sweep(path, out):
+    """`imageform sweep` on 2 workers in its own process (for the fault tests)."""
+    return subprocess.Popen([sys.executable, "-m", "imageform", "sweep", str(path), "-o", str(out), "--workers", "2"],
+                            stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+
+
 class TestFaults:
     def test_kill_a_worker(self, reference, tmp_path):
         path, ref_out, ref_frame = reference
         out = tmp_path / "out"
-        proc = subprocess.Popen([sys.executable, "-m", "imageform", "sweep", str(path), "-o", str(out), "--workers", "2"],
-                                stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        proc = start_sweep(path, out)
         wait_for_exrs(out, 2, proc)
         workers = [p for p, args in children(proc.pid) if "spawn_main" in args or "multiprocessing" in args]
         assert workers, children(proc.pid)
@@ -187,8 +192,7 @@ class TestFaults:
     def test_ctrl_c_then_resume(self, reference, tmp_path):
         path, _, ref_frame = reference
         out = tmp_path / "out"
-        proc = subprocess.Popen([sys.executable, "-m", "imageform", "sweep", str(path), "-o", str(out), "--workers", "2"],
-                                stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        proc = start_sweep(path, out)
         wait_for_exrs(out, 3, proc)
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=120)

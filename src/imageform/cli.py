@@ -60,7 +60,7 @@ def _cmd_render(args) -> int:
     if args.preview:
         _check_preview_path(output, args.force)
     if args.raw:
-        _check_raw(args.raw, scene, args.force)
+        _check_raw(args.raw, scene, args.force, args.variant or scene.render.variant)
     print(f"imageform: rendering {args.scene} -> {output}", file=sys.stderr, flush=True)
     exr, side, image, _ = render_to_files(scene, output, spp=args.spp, seed=args.seed, variant=args.variant,
                                           force=args.force, scene_path=args.scene)
@@ -83,18 +83,19 @@ def _cmd_render(args) -> int:
     return 0
 
 
-def _check_raw(path, scene, force):
+def _check_raw(path, scene, force, variant):
     from pathlib import Path  # noqa: PLC0415
 
     from .rawfile import RAW_SUFFIXES  # noqa: PLC0415
+    from .variants import channel_kind  # noqa: PLC0415
 
     path = Path(path)
     if scene.sensor is None:
         raise ValueError(f"--raw {str(path)!r} needs a [sensor] table in the scene (the raw file holds its DN)")
     if path.suffix.lower() not in RAW_SUFFIXES:
         raise ValueError(f"--raw {str(path)!r} is invalid: must end in {', '.join(RAW_SUFFIXES)}")
-    if scene.sensor.cfa == "none" and path.suffix.lower() != ".png" and scene.render.variant not in ("auto",) \
-            and not scene.render.variant.endswith("mono"):
+    colour = variant != "auto" and channel_kind(variant) != "mono"      # auto renders mono without a mosaic
+    if scene.sensor.cfa == "none" and colour and path.suffix.lower() != ".png":
         raise ValueError(f"--raw {str(path)!r} is invalid: three DN channels (colour without a mosaic) need a .png")
     if path.is_dir() or (path.exists() and not path.is_file()):
         raise ValueError(f"--raw {str(path)!r} is not a regular file: it is never replaced")

@@ -33,11 +33,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..optics import _validation, compound, illuminance, thin_lens
+from ..optics import lens as real_lens
 
 __all__ = ["Element", "Film", "CameraModel", "READOUTS", "CAMERA_TYPES", "pixel_centres"]
 
 READOUTS = ("upright", "as_formed")
-CAMERA_TYPES = ("pinhole", "thin_lens", "thick_lens", "compound")
+CAMERA_TYPES = ("pinhole", "thin_lens", "thick_lens", "compound", "lens")
 
 
 def _finite(name, value, *, positive=False, nonzero=False):
@@ -195,6 +196,7 @@ class CameraModel:
     focal_lengths: tuple = field(default=())
     diffraction: bool = False
     wavelength: float = 550e-9
+    prescription: object = None
 
     def with_diffraction(self, wavelength: float = 550e-9) -> "CameraModel":
         """The same camera with the wave-optics spread of its aperture stop (``wavelength`` in m, used by mono
@@ -204,6 +206,8 @@ class CameraModel:
         lam = _finite("wavelength", wavelength, positive=True)
         if not 100e-9 <= lam <= 10e-6:
             raise ValueError(f"wavelength = {lam * 1e9:g} nm is out of range: must be in [100, 10000] nm")
+        if self.kind == "lens" and self.prescription.stop_blades:
+            raise ValueError("diffraction is modelled for a circular stop: stop_blades must be 0")
         if self.ideal:
             raise ValueError("diffraction needs a finite aperture: the ideal pinhole (aperture_diameter = 0) would "
                              "spread every point over the whole half space")
@@ -272,11 +276,29 @@ class CameraModel:
         s_i = _finite("image_distance", image_distance, positive=True)
         return cls("compound", tuple(chain), s_i, film, focal_lengths=tuple(focal))
 
+    @classmethod
+    def lens(cls, prescription, image_distance, film: Film):
+        """A real lens (:class:`imageform.optics.lens.Prescription`): the camera origin is the front vertex,
+        the film ``image_distance`` behind the last vertex."""
+        if not isinstance(prescription, real_lens.Prescription):
+            raise ValueError(f"prescription = {prescription!r} is invalid: must be an imageform.optics.lens."
+                             "Prescription")
+        s_i = _finite("image_distance", image_distance, positive=True)
+        fo = real_lens.first_order(prescription)
+        return cls("lens", (), s_i, film, focal_lengths=(fo.focal_length,), prescription=prescription)
+
     # ------------------------------------------------------------------ geometry
     @property
     def film_z(self) -> float:
-        """Camera-frame depth of the (untilted) film centre: ``S_I`` behind the last back plane."""
+        """Camera-frame depth of the (untilted) film centre: ``S_I`` behind the last back plane (for a real
+        lens: behind its last vertex)."""
+        if self.kind == "lens":
+            return -(self.prescription.last_vertex + self.image_distance)
         return self.elements[-1].z_back - self.image_distance
+
+    def first_order(self):
+        """First-order data of a real lens (:class:`imageform.optics.lens.FirstOrder`), else None."""
+        return real_lens.first_order(self.prescription) if self.kind == "lens" else None
 
     def film_frame(self):
         return self.film.frame(self.film_z)
@@ -284,7 +306,7 @@ class CameraModel:
     # ------------------------------------------------------------------ predictions (imageform.optics)
     def lens_system(self) -> compound.ThinLensSystem | None:
         """Paraxial model of the lens elements (None for the pinhole)."""
-        if self.kind == "pinhole":
+        if self.kind in ("pinhole", "lens"):
             return None
         if self.kind == "compound":
             return compound.ThinLensSystem(self.focal_lengths, tuple(-e.z_front for e in self.elements))
@@ -292,12 +314,17 @@ class CameraModel:
 
     @property
     def focal_length(self) -> float | None:
+        if self.kind == "lens":
+            return self.first_order().focal_length
         system = self.lens_system()
         return None if system is None else system.focal_length
 
     @property
     def aperture_diameter(self) -> float:
-        """Diameter of the front element (the entrance aperture for one element)."""
+        """Diameter of the front element (the entrance aperture for one element; the entrance pupil of a real
+        lens)."""
+        if self.kind == "lens":
+            return self.first_order().entrance_pupil_diameter
         return 2 * self.elements[0].radius
 
     def principal_planes(self):
@@ -306,6 +333,9 @@ class CameraModel:
             return None
         if self.kind == "thick_lens":
             return self.elements[0].z_front, self.elements[0].z_back
+        if self.kind == "lens":
+            fo = self.first_order()
+            return -fo.front_principal_plane, -fo.rear_principal_plane
         system = self.lens_system()
         return -system.front_principal_plane, -system.rear_principal_plane
 
@@ -323,10 +353,16 @@ class CameraModel:
         """
         if self.kind == "pinhole":
             return math.inf
+        if self.kind == "lens":
+            # the object distance (from the front principal plane) whose paraxial image is the film
+            fo = self.first_order()
+            return float(thin_lens.object_distance(fo.focal_length, self.rear_image_distance()))
         return float(thin_lens.object_distance(self.focal_length, self.rear_image_distance()))
 
     def aperture_stop(self) -> int:
         """Index of the element that is the aperture stop (paraxial marginal ray from infinity)."""
+        if self.kind == "lens":
+            return self.prescription.stop_index
         if len(self.elements) == 1:
             return 0
         return self.lens_system().aperture_stop([e.radius for e in self.elements])
@@ -334,6 +370,9 @@ class CameraModel:
     def entrance_pupil(self):
         """``(depth, diameter)`` of the entrance pupil: camera-frame depth (m, +z towards the scene) and
         diameter (m). One element: the element itself (its front plane)."""
+        if self.kind == "lens":
+            fo = self.first_order()
+            return -fo.entrance_pupil_position, fo.entrance_pupil_diameter
         if len(self.elements) == 1:
             return self.elements[0].z_front, 2 * self.elements[0].radius
         position, diameter = self.lens_system().entrance_pupil([e.radius for e in self.elements])
@@ -341,6 +380,9 @@ class CameraModel:
 
     def exit_pupil(self):
         """``(depth, diameter)`` of the exit pupil (camera frame, m). One element: its back plane."""
+        if self.kind == "lens":
+            fo = self.first_order()
+            return -fo.exit_pupil_position, fo.exit_pupil_diameter
         if len(self.elements) == 1:
             return self.elements[0].z_back, 2 * self.elements[0].radius
         position, diameter = self.lens_system().exit_pupil([e.radius for e in self.elements])
@@ -361,6 +403,9 @@ class CameraModel:
         """
         if self.ideal:
             raise ValueError("the ideal pinhole has no finite illuminance (it measures irradiance per unit hole area)")
+        if self.kind == "lens":
+            # a real lens: quadrature over its real exit pupil seen from the film's axial point
+            return real_lens.film_irradiance(self.prescription, (0.0, 0.0, -self.film_z), luminance)
         depth, diameter = self.exit_pupil()
         return float(illuminance.film_illuminance_exact(luminance, diameter, depth - self.film_z))
 

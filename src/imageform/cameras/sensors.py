@@ -4,7 +4,8 @@ Film-plane irradiance sensors for Mitsuba 3
 
 One sensor class traces every physical camera of :mod:`imageform.cameras.model`
 (pinhole, thin lens, thick lens, compound lens) in both directions of
-transport. It is registered under four plugin names:
+transport. It is registered under four plugin names (and the real ``lens``
+camera, :mod:`imageform.cameras.lens_sensor`, under a fifth):
 
 =======================  ===========================================================
 plugin                    parameters (SI: metres, radians)
@@ -82,6 +83,7 @@ PLUGINS = {
     "thin_lens": "imageform_thin_lens",
     "thick_lens": "imageform_thick_lens",
     "compound": "imageform_compound",
+    "lens": "imageform_lens",
 }
 
 _REGISTERED: dict[str, type] = {}
@@ -116,6 +118,8 @@ def properties_from_model(model: CameraModel) -> dict:
     if model.kind == "compound":
         props["elements"] = _elements_to_text(
             (e.focal_length, -e.z_front, 2 * e.radius) for e in model.elements)
+    elif model.kind == "lens":
+        props["prescription"] = json.dumps(model.prescription.to_json())
     else:
         props["aperture_diameter"] = 2 * model.elements[0].radius
     if model.kind in ("thin_lens", "thick_lens"):
@@ -151,6 +155,11 @@ def model_from_properties(kind: str, get, pixels) -> CameraModel:
                                        get("principal_plane_separation", 0.0), film)
     elif kind == "compound":
         model = CameraModel.compound(_elements_from_text(need("elements")), need("image_distance"), film)
+    elif kind == "lens":
+        from ..optics.lens import Prescription  # noqa: PLC0415
+
+        model = CameraModel.lens(Prescription.from_json(json.loads(need("prescription"))), need("image_distance"),
+                                 film)
     else:
         raise ValueError(f"camera type {kind!r} is unknown: must be one of {list(PLUGINS)}")
     if get("diffraction", False):
@@ -192,7 +201,7 @@ def _make_sensor_class(mi, kind: str):
             self._props = {}
             for name in ("aperture_diameter", "image_distance", "focal_length", "principal_plane_separation",
                          "film_width", "film_height", "shift_u", "shift_v", "tilt_0", "tilt_1", "readout",
-                         "elements", "diffraction", "wavelength"):
+                         "elements", "diffraction", "wavelength", "prescription"):
                 if name in props:
                     self._props[name] = props[name]
             self.model = model_from_properties(kind, self._props.get, (size[0], size[1]))
@@ -448,6 +457,10 @@ def _make_sensor_class(mi, kind: str):
             return f"{PLUGINS[kind]}[{json.dumps(self._props, default=str)}]"
 
     FilmSensor.__name__ = f"FilmSensor_{kind}"
+    if kind == "lens":
+        from .lens_sensor import make_lens_sensor_class  # noqa: PLC0415
+
+        return make_lens_sensor_class(mi, FilmSensor)
     return FilmSensor
 
 

@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from ..optics import depth_of_field, illuminance, pinhole, thin_lens  # noqa: F401
+from ..optics import lens as real_lens
 from ..units import MM
 from .schema import Scene
 
@@ -92,7 +93,8 @@ def predictions(scene: Scene) -> dict:
     film = model.film
     kind = model.kind
     s_i = model.rear_image_distance()
-    out = {"camera": kind, "image_distance_mm": model.image_distance / MM,
+    out = {"camera": _lens_camera_predictions(model) if kind == "lens" else kind,
+           "image_distance_mm": model.image_distance / MM,
            "field_of_view_deg": [math.degrees(2 * math.atan(film.width / 2 / s_i)),
                                  math.degrees(2 * math.atan(film.height / 2 / s_i))]}
     if kind != "pinhole":
@@ -137,9 +139,48 @@ def predictions(scene: Scene) -> dict:
                 rms = float(depth_of_field.blur_spot_rms_diameter(model.aperture_diameter, s_i, point_image)) / MM
                 entry["spot_rms_diameter_mm"] = math.hypot(rms, entry["geometric_image_diameter_mm"])
                 entry["in_focus"] = bool(math.isclose(depth, focus, rel_tol=1e-9))
+        if kind == "lens" and spec.type == "point" and depth > 0 and not any(film.tilt):
+            entry |= _lens_point_predictions(scene, spec)
         objects.append(entry)
     out["objects"] = objects
     return out
+
+
+def _lens_camera_predictions(model) -> dict:
+    """A real lens's first-order data (contract keys, mm) and the sampling efficiency of its camera rays."""
+    from ..cameras.lens_sensor import sampling_efficiency  # noqa: PLC0415
+
+    fo = model.first_order()
+    data = {"type": "lens", "name": model.prescription.name, **fo.as_mm(),
+            "image_distance": model.image_distance / MM,
+            "working_f_number": float(real_lens.working_f_number(model.prescription, model.focus_distance() -
+                                                                 fo.front_principal_plane))
+            if math.isfinite(model.focus_distance()) else float(real_lens.working_f_number(model.prescription)),
+            "camera_ray_efficiency": sampling_efficiency(model)}
+    return data
+
+
+def _lens_point_predictions(scene: Scene, spec) -> dict:
+    """Real-ray spot of a point source through a lens: RMS diameter (2 sqrt 2 x RMS radius, the uniform disk of that
+    second moment, as ``spot.diameter`` is measured) and centroid on the upright film (mm)."""
+    from ..cameras.sensors import world_from_camera_matrix  # noqa: PLC0415
+
+    model = scene.camera.model
+    film = model.film
+    matrix = world_from_camera_matrix(scene.camera.position, scene.camera.look_at, scene.camera.up)
+    local = matrix[:3, :3].T @ (np.asarray(spec.center, float) - np.asarray(scene.camera.position, float))
+    x, y, z_lens = local[0], local[1], -local[2]
+    r = math.hypot(x, y)
+    psi = math.atan2(x, y)
+    z_film = -model.film_z
+    rms, centroid = real_lens.spot_rms_radius(model.prescription, ("point", (0.0, r, z_lens)), z_film)
+    cx, cy = centroid[1] * math.sin(psi) + centroid[0] * math.cos(psi), centroid[1] * math.cos(psi) - \
+        centroid[0] * math.sin(psi)
+    centre, e_a, e_b, _ = film.frame(model.film_z)
+    q = np.array([cx, cy, model.film_z]) - centre
+    u = film.readout_sign * float(np.dot(q, e_a)) + film.shift[0]
+    v = film.readout_sign * float(np.dot(q, e_b)) + film.shift[1]
+    return {"real_ray_spot_rms_diameter_mm": 2 * math.sqrt(2) * rms / MM, "real_ray_centroid_mm": [u / MM, v / MM]}
 
 
 def scene_warnings(scene: Scene, integrator: str) -> list[str]:

@@ -288,6 +288,12 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
                          "Mitsuba's light tracer does not pass a path's wavelengths to the sensor, so each "
                          "wavelength cannot be diffracted on its own; use render.integrator = \"path\" or a "
                          "mono or rgb variant")
+    if model.kind == "lens" and model.prescription.dispersive and integrator_name == "ptracer" and \
+            channel_kind(chosen) == "spectral":
+        raise ValueError(f"camera.prescription ({model.prescription.name}) is dispersive, and integrator 'ptracer' in "
+                         f"{chosen} is not supported: Mitsuba's light tracer connects emitters to the sensor before it "
+                         "samples their wavelengths, so rays cannot refract by their own wavelength; use "
+                         "render.integrator = \"path\" or a mono or rgb variant")
     with sigint_deferred():
         mi.set_variant(chosen)
     import warnings  # noqa: PLC0415

@@ -270,7 +270,66 @@ def _film(table) -> Film:
                 readout=readout)
 
 
-def _camera(table) -> CameraSpec:
+def _lens_camera(table, where, film, base_folder):
+    """The ``lens`` camera: prescription (file or inline), stop, focus (contract "Real lenses")."""
+    from ..optics import lens as real_lens  # noqa: PLC0415
+
+    which = _exclusive(table, where, ("prescription", "surfaces"))
+    try:
+        if which == "prescription":
+            source = table["prescription"]
+            if not isinstance(source, str) or not source:
+                raise SceneError(f"camera.prescription = {_fmt(source)} is invalid: must be a file path (a .toml "
+                                 "prescription or a pbrt-v4 .dat lens file)")
+            path = Path(source)
+            if not path.is_absolute() and base_folder is not None:
+                path = base_folder / path
+            if not path.is_file():
+                raise SceneError(f"camera.prescription = {source!r} is invalid: {str(path)!r} is not a file")
+            prescription = real_lens.load_prescription(path)
+            label = source
+        else:
+            prescription = real_lens.prescription_from_table({"surfaces": table["surfaces"]}, name="inline")
+            label = "inline"
+    except SceneError:
+        raise
+    except ValueError as error:
+        raise SceneError(f"camera.{which}: {error}") from None
+    blades = _number(table, "stop_blades", where, default=0, integer=True, minimum=0, maximum=64)
+    if blades in (1, 2):
+        raise SceneError(f"camera.stop_blades = {blades} is out of range: must be 0 (circular) or 3..64")
+    stop = _exclusive(table, where, ("f_number", "stop_diameter"), required=False)
+    try:
+        if stop == "f_number":
+            n = _number(table, "f_number", where, positive=True)
+            prescription = prescription.with_stop(real_lens.stop_diameter_for_f_number(prescription, n))
+        elif stop == "stop_diameter":
+            d = _number(table, "stop_diameter", where, positive=True, unit="mm")
+            prescription = prescription.with_stop(d * MM)
+            real_lens.check_stop_fits(prescription, f"camera.stop_diameter = {d:g}")
+        prescription = prescription.with_stop(blades=blades)
+        fo = real_lens.first_order(prescription)
+    except ValueError as error:
+        raise SceneError(f"camera.{stop or which}: {error}" if not str(error).startswith("camera.") else
+                         str(error)) from None
+    focus = _exclusive(table, where, ("image_distance", "focus_distance"))
+    if focus == "image_distance":
+        s_i = _number(table, "image_distance", where, positive=True, unit="mm") * MM
+    else:
+        s_o = _number(table, "focus_distance", where, positive=True, unit="mm")
+        try:
+            s_i = real_lens.focus_image_distance(prescription, s_o * MM)
+        except ValueError as error:
+            raise SceneError(f"camera.{error}") from None
+    model = CameraModel.lens(prescription, s_i, film)
+    resolved = {"prescription": label, "prescription_name": prescription.name,
+                "surfaces": [{k: v for k, v in row.items()} for row in prescription.table()],
+                "stop_diameter": prescription.stop_diameter / MM, "stop_blades": blades,
+                "f_number": fo.f_number, "image_distance": s_i / MM, "focal_length": fo.focal_length / MM}
+    return model, resolved
+
+
+def _camera(table, base_folder=None) -> CameraSpec:
     where = "camera"
     if not isinstance(table, dict):
         raise SceneError(f"camera = {_fmt(table)} is invalid: must be a table ([camera])")
@@ -282,6 +341,8 @@ def _camera(table) -> CameraSpec:
         "thick_lens": common | {"aperture_diameter", "f_number", "focal_length", "image_distance", "focus_distance",
                                 "principal_plane_separation"},
         "compound": common | {"elements", "image_distance", "focus_distance"},
+        "lens": common | {"prescription", "surfaces", "f_number", "stop_diameter", "stop_blades", "focus_distance",
+                          "image_distance"},
     }[kind]
     _check_keys(table, where, allowed, {"type", "film"})
     position = _vector(table, "position", where, 3, default=(0.0, 0.0, 0.0))
@@ -297,7 +358,10 @@ def _camera(table) -> CameraSpec:
     film = _film(table["film"])
     resolved = {"type": kind}
     try:
-        if kind == "pinhole":
+        if kind == "lens":
+            model, lens_resolved = _lens_camera(table, where, film, base_folder)
+            resolved |= lens_resolved
+        elif kind == "pinhole":
             d = _number(table, "aperture_diameter", where, nonnegative=True, unit="mm")
             s_i = _number(table, "image_distance", where, positive=True, unit="mm")
             model = CameraModel.pinhole(d * MM, s_i * MM, film)
@@ -372,6 +436,8 @@ def _camera(table) -> CameraSpec:
             raise SceneError(f"camera.diffraction = true is invalid here: {error}") from None
         resolved |= {"diffraction": True, "wavelength": wavelength}
     focus = model.focus_distance()
+    if kind == "lens" and not math.isinf(focus):
+        focus -= model.first_order().front_principal_plane    # the contract measures it from the front vertex
     resolved |= {"position": list(position), "look_at": list(look_at), "up": list(up),
                  "focus_distance": None if math.isinf(focus) else focus / MM,
                  "film": {"width": film.width / MM, "height": film.height / MM, "pixels": list(film.pixels),
@@ -597,7 +663,7 @@ def load_scene(source, *, name: str | None = None) -> Scene:
             sensor = Sensor.from_table(data["sensor"], white=settings.white)
         except ValueError as error:
             raise SceneError(str(error)) from None
-    camera = _camera(data["camera"])
+    camera = _camera(data["camera"], base_folder)
     objects = data.get("objects", [])
     if not isinstance(objects, list):
         raise SceneError(f"objects = {_fmt(objects)} is invalid: must be an array of tables ([[objects]])")

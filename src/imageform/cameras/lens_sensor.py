@@ -1,0 +1,451 @@
+"""
+The ``lens`` camera: real refracting surfaces in Dr.Jit
+=======================================================
+
+=========================  =======================================================================
+plugin ``imageform_lens``  parameters (SI: metres, radians)
+=========================  =======================================================================
+``prescription``           the lens as JSON (:meth:`imageform.optics.lens.Prescription.to_json`:
+                           surfaces front first, media tabulated 360-830 nm, ``stop_blades``, ``fresnel``)
+``image_distance``         film distance behind the last vertex
+film and pose              as every imageform camera (``film_width``, ``film_height``, ``shift_u``, ...)
+=========================  =======================================================================
+
+The surfaces are traced exactly (sphere intersection on the vertex hemisphere, Snell's law in vector form,
+:mod:`imageform.optics.lens` has the derivations); a ray outside a clear aperture, off the hemisphere or
+totally reflected carries nothing. Every surface is one unrolled block of vectorised Dr.Jit code (no
+per-ray branching), so the camera runs on ``llvm_ad_*``, ``cuda_ad_*`` and ``scalar_*`` alike.
+
+Frames
+------
+The camera frame has ``z`` towards the scene; the lens frame of :mod:`imageform.optics.lens` has ``z``
+towards the film. The kernels work in the lens frame, ``(x, y, z_lens) = (x, y, -z_camera)``: a mirror
+through the front vertex's plane, which leaves the rotationally symmetric surfaces and the stop polygon
+(a vertex on ``+y``, up) unchanged.
+
+Radiance
+--------
+``L / n^2`` is invariant along a ray through refraction; object and image space are both air, so a ray
+leaves the lens with the radiance it entered with (times the Fresnel transmittances when the prescription
+asks for ``fresnel = true``; without it no reflection loss is modelled).
+
+Camera tracing (``sample_ray``)
+-------------------------------
+A pixel measures ``E = int L cos(th_film) dw``. A film point ``x`` is uniform in the pixel; a point ``y`` is
+uniform by area on a rectangle of the *rear plane* (the plane touching the last surface's rim or vertex,
+whichever is further back), so ``dw = cos(th_y) dA / |x - y|^2`` and the weight is
+``A_rect cos(th_film) cos(th_y) / |x - y|^2``. The rectangle is the exit-pupil bound of
+:func:`imageform.optics.lens.exit_pupil_bounds` for the film point's radius, rotated to its azimuth: it
+contains every ray that passes the lens, so the estimate is exact in expectation, and at ``f/8`` few
+rays are wasted. A tilted film uses one square covering the whole rear element instead.
+
+Light tracing (``sample_direction``)
+------------------------------------
+A scene point ``p`` connects to a point ``y_0`` uniform by area on the *front surface's* cap (the first
+surface within its clear aperture) and the ray ``p -> y_0`` is traced to the film. The étendue
+``n^2 cos(th) dA dw`` of a ray pencil is conserved through refraction and transfer, and ``n = 1`` at both
+ends, so the film-side measure ``cos(th_film) dA_film dw_film`` equals ``cos(th_0) dA_0 dw_0`` at the cap
+(``th_0`` to the cap's local normal). The pixel's importance per unit film measure is ``1 / A_pix``, hence
+per unit cap measure as well, with no Jacobian: the sensor returns ``ds.pdf = |p - y_0|^2 / (cos(th_0)
+A_cap)`` (solid angle at ``p``) and the weight ``cos(th_0) / |p - y_0|^2 * A_cap / A_film`` (``ptracer``'s
+``1/spp`` sample scale turns ``1/A_film`` into ``1/A_pix``); the cosine at ``p`` is Mitsuba's. A sample on
+the back of the cap as seen from ``p`` is not a first hit and carries nothing.
+
+Spectral variants
+-----------------
+Each ray refracts with its own wavelength's index: the first ("hero") wavelength of the four a Mitsuba
+ray carries sets the path and carries weight 4, the others weight 0, so every wavelength is sampled on
+its own (unbiased). Mono and rgb variants use the d-line index. Mitsuba's ``ptracer`` connects an emitter
+to the sensor before it samples the emitter's wavelengths, so a dispersive lens cannot be light-traced
+in spectral variants (refused before rendering); a lens without dispersion can.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+
+import numpy as np
+
+from ..optics import lens as real_lens
+from ..optics.glass import TABLE_WAVELENGTHS_NM
+
+__all__ = ["make_lens_sensor_class", "pupil_bounds", "sampling_efficiency"]
+
+
+@functools.lru_cache(maxsize=32)
+def _bounds_cached(prescription_json: str, film_z_lens: float, max_radius: float):
+    p = real_lens.Prescription.from_json(json.loads(prescription_json))
+    return real_lens.exit_pupil_bounds(p, film_z_lens, max_radius)
+
+
+def _film_corners_lens(model):
+    """Lens-frame positions of the film's corners and centre (m)."""
+    film = model.film
+    us = [-film.width / 2 + film.shift[0], film.width / 2 + film.shift[0]]
+    vs = [-film.height / 2 + film.shift[1], film.height / 2 + film.shift[1]]
+    pts = [film.point(model.film_z, u, v) for u in us for v in vs]
+    pts.append(film.point(model.film_z, film.shift[0], film.shift[1]))
+    out = np.array(pts, float)
+    out[:, 2] = -out[:, 2]
+    return out
+
+
+def pupil_bounds(model):
+    """The camera's sampling region: ``("radial", z_plane, max_radius, bounds)`` for an untilted film, or
+    ``("square", z_plane, half_size)`` for a tilted one (lens frame, m)."""
+    p = model.prescription
+    corners = _film_corners_lens(model)
+    max_radius = float(np.max(np.hypot(corners[:, 0], corners[:, 1]))) * (1 + 1e-9) + 1e-12
+    z_plane = real_lens.rear_plane_z(p)
+    if not any(model.film.tilt):
+        z_s, bounds = _bounds_cached(json.dumps(p.to_json()), float(-model.film_z), max_radius)
+        return ("radial", z_s, max_radius, bounds)
+    last = p.surfaces[-1]
+    sag = abs(float(last.sag(last.semi_diameter)))
+    nearest = float(np.min(corners[:, 2] - z_plane))
+    if not nearest > 0:
+        raise ValueError("the tilted film reaches the lens's last surface: increase image_distance or reduce the "
+                         "tilt")
+    half = last.semi_diameter + sag / nearest * (max_radius + last.semi_diameter)
+    return ("square", z_plane, half)
+
+
+def sampling_efficiency(model, rays: int = 200_000, seed: int = 1) -> float:
+    """Fraction of camera rays (sampled as the sensor samples them) that pass the lens, by a numpy Monte Carlo
+    over the film and the pupil bound."""
+    rng = np.random.default_rng(seed)
+    film = model.film
+    u = (rng.random(rays) - 0.5) * film.width + film.shift[0]
+    v = (rng.random(rays) - 0.5) * film.height + film.shift[1]
+    x = film.point(model.film_z, u, v)
+    x[:, 2] = -x[:, 2]
+    region = pupil_bounds(model)
+    s1, s2 = rng.random(rays), rng.random(rays)
+    if region[0] == "radial":
+        _, z_s, r_max, bounds = region
+        r = np.hypot(x[:, 0], x[:, 1])
+        cos_phi = np.where(r > 0, x[:, 0] / np.where(r > 0, r, 1), 1.0)
+        sin_phi = np.where(r > 0, x[:, 1] / np.where(r > 0, r, 1), 0.0)
+        b = bounds[np.minimum((r / r_max * len(bounds)).astype(int), len(bounds) - 1)]
+        a = b[:, 0] + s1 * (b[:, 1] - b[:, 0])
+        c = b[:, 2] + s2 * (b[:, 3] - b[:, 2])
+        y = np.stack([a * cos_phi - c * sin_phi, a * sin_phi + c * cos_phi, np.full(rays, z_s)], axis=-1)
+        empty = b[:, 0] > b[:, 1]
+    else:
+        _, z_s, half = region
+        y = np.stack([(2 * s1 - 1) * half, (2 * s2 - 1) * half, np.full(rays, z_s)], axis=-1)
+        empty = np.zeros(rays, bool)
+    _, _, alive = real_lens.trace(model.prescription, y, y - x, reverse=True)
+    return float(np.mean(alive & ~empty))
+
+
+def make_lens_sensor_class(mi, base):
+    """The ``imageform_lens`` sensor class, derived from the shared film sensor ``base``."""
+    import drjit as dr  # noqa: PLC0415
+
+    table_size = len(TABLE_WAVELENGTHS_NM)
+    lam0 = float(TABLE_WAVELENGTHS_NM[0])
+
+    class LensSensor(base):
+        """A real lens in front of the film (see the module docstring)."""
+
+        def update(self):
+            model = self.model
+            p = model.prescription
+            centre, e_a, e_b, normal = model.film_frame()
+            mirror = np.array([1.0, 1.0, -1.0])
+            # film frame in camera coordinates (shared helpers) and in the lens frame (kernels)
+            self._centre = mi.ScalarPoint3f(*centre)
+            self._e_a = mi.ScalarVector3f(*e_a)
+            self._e_b = mi.ScalarVector3f(*e_b)
+            self._normal = mi.ScalarVector3f(*normal)
+            self._centre_l = mi.ScalarPoint3f(*(centre * mirror))
+            self._e_a_l = mi.ScalarVector3f(*(e_a * mirror))
+            self._e_b_l = mi.ScalarVector3f(*(e_b * mirror))
+            self._normal_l = mi.ScalarVector3f(*(normal * mirror))
+            self._readout_sign = model.film.readout_sign
+            self._film_size = (float(model.film.width), float(model.film.height))
+            self._pixels = model.film.pixels
+            self._film_area = model.film.area
+            self._ideal = False
+            self._world_from_camera = self.m_to_world
+            self._blades = int(p.stop_blades)
+            self._fresnel = bool(p.fresnel)
+            before, after = p.media()
+            media = []
+            index_of = {}
+            for m in list(before) + list(after):
+                if m.name not in index_of:
+                    index_of[m.name] = len(media)
+                    media.append(m)
+            vertices = p.vertices
+            self._surfaces = [dict(z=float(vertices[k]), c=float(s.curvature), semi2=float(s.semi_diameter ** 2),
+                                   semi=float(s.semi_diameter), stop=bool(s.stop),
+                                   n_before=float(before[k].n_d), n_after=float(s.medium.n_d),
+                                   m_before=index_of[before[k].name], m_after=index_of[s.medium.name],
+                                   air_before=before[k].is_air, air_after=s.medium.is_air)
+                              for k, s in enumerate(p.surfaces)]
+            self._spectral_lens = bool(mi.is_spectral and p.dispersive)
+            if self._spectral_lens:
+                self._index_table = mi.Float(np.concatenate([np.asarray(m.table, np.float32) for m in media]))
+            # camera-ray sampling region on the rear plane
+            region = pupil_bounds(model)
+            self._region_kind = region[0]
+            self._rear_z = float(region[1])
+            if region[0] == "radial":
+                _, _, r_max, bounds = region
+                self._r_max = float(r_max)
+                self._bins = len(bounds)
+                self._bounds = [mi.Float(bounds[:, i].astype(np.float64)) for i in range(4)]
+            else:
+                self._half = float(region[2])
+            # light-tracing sampling on the front cap
+            s0 = p.surfaces[0]
+            c0 = float(s0.curvature)
+            self._c0 = c0
+            if c0 == 0:
+                self._cap_area = math.pi * s0.semi_diameter ** 2
+                self._one_minus_cos_alpha = 0.0
+            else:
+                sin_a = s0.semi_diameter * abs(c0)
+                self._one_minus_cos_alpha = sin_a * sin_a / (1.0 + math.sqrt(1.0 - sin_a * sin_a))
+                self._cap_area = 2 * math.pi / (c0 * c0) * self._one_minus_cos_alpha
+            self._semi0 = float(s0.semi_diameter)
+            self._diffraction = bool(model.diffraction)
+            if self._diffraction:
+                from ..optics.diffraction import fraunhofer_angle_quantiles  # noqa: PLC0415
+
+                table, _ = fraunhofer_angle_quantiles()
+                self._quantiles = mi.Float(table.astype(np.float32))
+                self._quantile_count = len(table) - 1
+                self._stop = p.stop_index
+                self._stop_diameter = float(p.stop_diameter)
+                self._wavelength_nm = float(model.wavelength) * 1e9
+
+        # ---------------------------------------------------------------- the surfaces
+        def _index(self, medium, lam_nm):
+            f = dr.clip(lam_nm - lam0, 0.0, table_size - 1.000001)
+            i = mi.UInt32(dr.floor(f))
+            t = f - mi.Float(i)
+            base_i = medium * table_size
+            return dr.lerp(dr.gather(mi.Float, self._index_table, base_i + i),
+                           dr.gather(mi.Float, self._index_table, base_i + i + 1), t)
+
+        def _eta(self, s, reverse, lam_nm):
+            """``n_from / n_to`` at a surface (a Python float, or per ray in spectral variants)."""
+            if not self._spectral_lens:
+                return (s["n_after"] / s["n_before"]) if reverse else (s["n_before"] / s["n_after"])
+            n_before = 1.0 if s["air_before"] else self._index(s["m_before"], lam_nm)
+            n_after = 1.0 if s["air_after"] else self._index(s["m_after"], lam_nm)
+            return (n_after / n_before) if reverse else (n_before / n_after)
+
+        def _surface(self, k, p, d, valid, weight, reverse, lam_nm, deflect=None):
+            """Intersect and refract at surface ``k`` (lens frame); returns the updated ray and masks."""
+            s = self._surfaces[k]
+            c = s["c"]
+            q = mi.Vector3f(p.x, p.y, p.z - s["z"])
+            if c == 0.0:
+                t = -q.z / d.z
+                valid &= dr.isfinite(t)
+            else:
+                b = c * dr.dot(q, d) - d.z
+                g = c * dr.squared_norm(q) - 2.0 * q.z
+                disc = b * b - c * g
+                valid &= disc >= 0
+                root = dr.safe_sqrt(disc)
+                denom = -b + dr.copysign(root, -b)
+                t = g / denom
+                valid &= dr.isfinite(t)
+            t = dr.select(valid, t, 0.0)
+            q = q + t * d
+            valid &= t > -1e-9
+            if c != 0.0:
+                valid &= c * q.z < 1.0
+            r2 = q.x * q.x + q.y * q.y
+            if s["stop"]:
+                if self._blades >= 3:
+                    sector = 2.0 * math.pi / self._blades
+                    psi = dr.atan2(q.x, q.y)
+                    psi = psi - sector * dr.floor(psi / sector) - 0.5 * sector
+                    valid &= dr.sqrt(r2) * dr.cos(psi) <= s["semi"] * math.cos(math.pi / self._blades)
+                else:
+                    valid &= r2 <= s["semi2"]
+                if deflect is not None:
+                    delta = deflect()
+                    az = dr.abs(d.z)
+                    d = dr.normalize(mi.Vector3f(d.x + delta.x * az, d.y + delta.y * az, d.z))
+            else:
+                valid &= r2 <= s["semi2"]
+                normal = mi.Vector3f(c * q.x, c * q.y, c * q.z - 1.0)
+                eta = self._eta(s, reverse, lam_nm)
+                cos_i = -dr.dot(normal, d)
+                normal = dr.select(cos_i < 0, -normal, normal)
+                cos_i = dr.abs(cos_i)
+                cos_t2 = 1.0 - eta * eta * (1.0 - cos_i * cos_i)
+                valid &= cos_t2 >= 0
+                cos_t = dr.safe_sqrt(cos_t2)
+                d = dr.normalize(eta * d + (eta * cos_i - cos_t) * normal)
+                if self._fresnel:
+                    rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t)
+                    rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t)
+                    weight = weight * (1.0 - 0.5 * (rs * rs + rp * rp))
+            p = mi.Point3f(q.x, q.y, q.z + s["z"])
+            return p, d, valid, weight
+
+        def _spectral_setup(self, wavelengths):
+            """Hero-wavelength weights and the hero wavelength (nm) in spectral variants."""
+            if mi.is_spectral and (self._spectral_lens or self._diffraction):
+                n = dr.size_v(mi.UnpolarizedSpectrum)
+                weights = mi.UnpolarizedSpectrum(0.0)
+                weights[0] = float(n)
+                return mi.Spectrum(weights), wavelengths[0]
+            return mi.Spectrum(1.0), None
+
+        def _deflector(self, seed_a, seed_b, wavelengths):
+            if not self._diffraction:
+                return None
+            return lambda: self._deflection(seed_a, seed_b, wavelengths)[0]
+
+        # ---------------------------------------------------------------- camera tracing
+        def sample_ray(self, time, sample1, sample2, sample3, active=True):
+            wavelengths, wav_weight = self.sample_wavelengths(dr.zeros(mi.SurfaceInteraction3f), sample1, active)
+            spectral, lam_nm = self._spectral_setup(wavelengths)
+            x_cam = self._film_point(sample2)
+            x = mi.Point3f(x_cam.x, x_cam.y, -x_cam.z)
+            valid = mi.Bool(active)
+            if self._region_kind == "radial":
+                r = dr.sqrt(x.x * x.x + x.y * x.y)
+                has_r = r > 0
+                inv_r = dr.select(has_r, dr.rcp(r), 0.0)
+                cos_phi = dr.select(has_r, x.x * inv_r, 1.0)
+                sin_phi = dr.select(has_r, x.y * inv_r, 0.0)
+                i = mi.UInt32(dr.minimum(dr.floor(r / self._r_max * self._bins), self._bins - 1))
+                x_lo, x_hi, y_lo, y_hi = (dr.gather(mi.Float, b, i) for b in self._bounds)
+                valid &= x_lo <= x_hi
+                a = dr.lerp(x_lo, x_hi, sample3.x)
+                b = dr.lerp(y_lo, y_hi, sample3.y)
+                y = mi.Point3f(a * cos_phi - b * sin_phi, a * sin_phi + b * cos_phi, self._rear_z)
+                area = (x_hi - x_lo) * (y_hi - y_lo)
+            else:
+                h = self._half
+                y = mi.Point3f((2.0 * sample3.x - 1.0) * h, (2.0 * sample3.y - 1.0) * h, self._rear_z)
+                area = mi.Float(4.0 * h * h)
+            seg = y - x
+            dist2 = dr.squared_norm(seg)
+            inv_dist = dr.rsqrt(dist2)
+            d = seg * inv_dist
+            cos_film = dr.abs(dr.dot(d, mi.Vector3f(self._normal_l)))
+            weight = area * cos_film * dr.abs(d.z) / dist2
+            valid &= seg.z < 0
+            p = mi.Point3f(y)
+            deflect = self._deflector(sample3, sample2.x, wavelengths)
+            for k in range(len(self._surfaces) - 1, -1, -1):
+                p, d, valid, weight = self._surface(k, p, d, valid, weight, True, lam_nm,
+                                                    deflect if (self._diffraction and k == self._stop) else None)
+            origin = mi.Point3f(p.x, p.y, -p.z)
+            direction = mi.Vector3f(d.x, d.y, -d.z)
+            world = self._world_from_camera
+            ray = mi.Ray3f(world @ origin, world @ direction, time, wavelengths)
+            weight = dr.select(valid, weight, 0.0)
+            return ray, wav_weight * spectral * mi.Spectrum(weight)
+
+        # ---------------------------------------------------------------- light tracing
+        def _cap_point(self, sample):
+            """A point uniform by area on the front cap, its unit normal (towards the scene) and the cap's area."""
+            c0 = self._c0
+            if c0 == 0.0:
+                r = self._semi0 * mi.warp.square_to_uniform_disk_concentric(sample)
+                return mi.Point3f(r.x, r.y, 0.0), mi.Vector3f(0.0, 0.0, -1.0)
+            radius = 1.0 / c0
+            one_minus_cos = sample.x * self._one_minus_cos_alpha
+            cos_g = 1.0 - one_minus_cos
+            sin_g = dr.safe_sqrt(one_minus_cos * (2.0 - one_minus_cos))
+            phi = 2.0 * math.pi * sample.y
+            q = mi.Point3f(abs(radius) * sin_g * dr.cos(phi), abs(radius) * sin_g * dr.sin(phi),
+                           radius * one_minus_cos)
+            normal = mi.Vector3f(c0 * q.x, c0 * q.y, c0 * q.z - 1.0)
+            del cos_g
+            return q, normal
+
+        def _trace_from_cap(self, p_l, y0, normal0, active, wavelengths, seed):
+            """Trace the ray ``p -> y0`` (lens frame) to the film: ``(uv, weight, pdf, valid, spectral)``."""
+            spectral, lam_nm = self._spectral_setup(wavelengths)
+            seg = y0 - p_l
+            dist2 = dr.squared_norm(seg)
+            dist = dr.sqrt(dist2)
+            d = seg / dist
+            cos0 = -dr.dot(d, normal0)
+            valid = mi.Bool(active) & (cos0 > 0) & (p_l.z < y0.z)
+            weight = cos0 / dist2 * (self._cap_area / self._film_area)
+            pdf = dist2 / (dr.maximum(cos0, 1e-30) * self._cap_area)
+            p = mi.Point3f(p_l)
+            deflect = self._deflector(seed, p_l.z, wavelengths)
+            for k in range(len(self._surfaces)):
+                p, d, valid, weight = self._surface(k, p, d, valid, weight, False, lam_nm,
+                                                    deflect if (self._diffraction and k == self._stop) else None)
+            nrm, c = mi.Vector3f(self._normal_l), mi.Point3f(self._centre_l)
+            denom = dr.dot(nrm, d)
+            t = dr.dot(nrm, c - p) / denom
+            valid &= (t > 0) & (denom != 0)
+            q = p + t * d - c
+            a = dr.dot(q, mi.Vector3f(self._e_a_l))
+            b = dr.dot(q, mi.Vector3f(self._e_b_l))
+            s = self._readout_sign
+            width, height = self._film_size
+            col = (s * a / width + 0.5) * self._pixels[0]
+            row = (0.5 - s * b / height) * self._pixels[1]
+            valid &= (col >= 0) & (col < self._pixels[0]) & (row >= 0) & (row < self._pixels[1])
+            return mi.Point2f(col, row), weight, pdf, valid, spectral
+
+        def sample_direction(self, it, sample, active=True):
+            world = self._world_from_camera
+            p_cam = self._camera_from_world() @ it.p
+            p_l = mi.Point3f(p_cam.x, p_cam.y, -p_cam.z)
+            y0, normal0 = self._cap_point(sample)
+            uv, weight, pdf, valid, spectral = self._trace_from_cap(p_l, y0, normal0, active, it.wavelengths, sample)
+            ds = dr.zeros(mi.DirectionSample3f)
+            ds.p = world @ mi.Point3f(y0.x, y0.y, -y0.z)
+            ds.n = dr.normalize(world @ mi.Vector3f(normal0.x, normal0.y, -normal0.z))
+            ds.uv = uv
+            ds.time = it.time
+            dvec = ds.p - it.p
+            ds.dist = dr.norm(dvec)
+            ds.d = dvec / ds.dist
+            ds.delta = mi.Bool(False)
+            ds.pdf = dr.select(valid, pdf, 0.0)
+            return ds, spectral * mi.Spectrum(dr.select(valid, weight, 0.0))
+
+        def pdf_direction(self, it, ds, active=True):
+            cos0 = dr.abs(dr.dot(ds.d, ds.n))
+            return dr.select(active & (cos0 > 0), ds.dist * ds.dist / (cos0 * self._cap_area), 0.0)
+
+        def eval_direction(self, it, ds, active=True):
+            camera_from_world = self._camera_from_world()
+            p_cam = camera_from_world @ it.p
+            y_cam = camera_from_world @ ds.p
+            n_cam = camera_from_world @ ds.n
+            p_l = mi.Point3f(p_cam.x, p_cam.y, -p_cam.z)
+            y0 = mi.Point3f(y_cam.x, y_cam.y, -y_cam.z)
+            normal0 = dr.normalize(mi.Vector3f(n_cam.x, n_cam.y, -n_cam.z))
+            _, weight, pdf, valid, spectral = self._trace_from_cap(p_l, y0, normal0, active, it.wavelengths,
+                                                                   mi.Point2f(0.5, 0.5))
+            return spectral * mi.Spectrum(dr.select(valid, weight / pdf, 0.0))
+
+        def sample_position(self, time, sample, active=True):
+            y0, normal0 = self._cap_point(sample)
+            world = self._world_from_camera
+            ps = dr.zeros(mi.PositionSample3f)
+            ps.p = world @ mi.Point3f(y0.x, y0.y, -y0.z)
+            ps.n = dr.normalize(world @ mi.Vector3f(normal0.x, normal0.y, -normal0.z))
+            ps.time = time
+            ps.delta = mi.Bool(False)
+            ps.pdf = 1.0 / self._cap_area
+            return ps, mi.Float(1.0)
+
+        def pdf_position(self, ps, active=True):
+            return mi.Float(1.0 / self._cap_area)
+
+    LensSensor.__name__ = "FilmSensor_lens"
+    return LensSensor

@@ -255,14 +255,17 @@ def make_lens_sensor_class(mi, base):
                 disc = b * b - c * g
                 valid &= disc >= 0
                 root = dr.safe_sqrt(disc)
-                denom = -b + dr.copysign(root, -b)
-                t = g / denom
-                valid &= dr.isfinite(t)
+                big_q = -b + dr.copysign(root, -b)
+                # roots g/Q and Q/c: the first ahead of the ray on the vertex hemisphere (c z < 1)
+                t_a = g / big_q
+                t_b = big_q * (1.0 / c)
+                good_a = dr.isfinite(t_a) & (t_a > -1e-9) & (c * (q.z + t_a * d.z) < 1.0)
+                good_b = dr.isfinite(t_b) & (t_b > -1e-9) & (c * (q.z + t_b * d.z) < 1.0)
+                t = dr.select(good_a & good_b, dr.minimum(t_a, t_b), dr.select(good_a, t_a, t_b))
+                valid &= good_a | good_b
             t = dr.select(valid, t, 0.0)
             q = q + t * d
             valid &= t > -1e-9
-            if c != 0.0:
-                valid &= c * q.z < 1.0
             r2 = q.x * q.x + q.y * q.y
             if s["stop"]:
                 if self._blades >= 3:

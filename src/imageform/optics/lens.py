@@ -47,9 +47,9 @@ Real rays
 ---------
 A ray meets a sphere of curvature ``c`` (vertex at ``z_v``) where
 ``c |q|^2 - 2 q_z = 0`` with ``q = p - (0, 0, z_v)``; along ``q + t d`` this is
-``c t^2 + 2 b t + g = 0``, ``b = c q.d - d_z``, ``g = c |q|^2 - 2 q_z``, and the root
-on the vertex's hemisphere, stable as ``c -> 0``, is ``t = g / (-b + sign(-b)
-sqrt(b^2 - c g))``. The unit normal is ``(c x, c y, c q_z - 1)`` and Snell's law
+``c t^2 + 2 b t + g = 0``, ``b = c q.d - d_z``, ``g = c |q|^2 - 2 q_z``, with the
+roots ``g / Q`` and ``Q / c``, ``Q = -b + sign(-b) sqrt(b^2 - c g)`` (stable as ``c -> 0``);
+the surface is the first crossing ahead of the ray on the vertex's hemisphere (``c z < 1``). The unit normal is ``(c x, c y, c q_z - 1)`` and Snell's law
 in vector form ``t = eta d + (eta cos_i - cos_t) N`` (``eta = n/n'``, ``N``
 against ``d``; ``cos_t^2 < 0`` is total internal reflection). A ray outside any
 clear aperture, off the vertex hemisphere, or totally reflected, is dead.
@@ -598,16 +598,29 @@ def _inside_stop(x, y, radius, blades):
     return np.hypot(x, y) * np.cos(psi) <= radius * math.cos(math.pi / blades)
 
 
+@np.errstate(invalid="ignore", over="ignore")
 def _intersect(q, d, c):
-    """Parameter ``t`` where ``q + t d`` (vertex-relative) meets the surface of curvature ``c``, and validity."""
+    """Parameter ``t`` where ``q + t d`` (vertex-relative) meets the surface of curvature ``c``, and validity.
+
+    The quadratic ``c t^2 + 2 b t + g = 0`` has the roots ``g / Q`` and ``Q / c`` with ``Q = -b + sign(-b)
+    sqrt(b^2 - c g)`` (no cancellation); the surface is the sphere's hemisphere on the vertex side (``c z < 1``),
+    and of its crossings the first ahead of the ray counts (a ray from far in front can meet the other
+    hemisphere first).
+    """
     b = c * np.einsum("...i,...i", q, d) - d[..., 2]
     g = c * np.einsum("...i,...i", q, q) - 2.0 * q[..., 2]
     disc = b * b - c * g
     ok = disc >= 0
     root = np.sqrt(np.maximum(disc, 0.0))
-    denom = -b + np.copysign(root, -b)
+    big_q = -b + np.copysign(root, -b)
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(denom != 0, g / denom, np.inf)
+        t_a = np.where(big_q != 0, g / big_q, np.inf)
+        t_b = big_q / c if c != 0 else np.full_like(t_a, np.inf)
+    candidates = []
+    for t in (t_a, t_b):
+        good = np.isfinite(t) & (t > -1e-12) & (c * (q[..., 2] + t * d[..., 2]) < 1.0)
+        candidates.append(np.where(good, t, np.inf))
+    t = np.minimum(candidates[0], candidates[1])
     return t, ok & np.isfinite(t)
 
 
@@ -624,7 +637,7 @@ def _refract(d, normal, eta):
     return out / np.linalg.norm(out, axis=-1, keepdims=True), ok
 
 
-def trace(p: Prescription, origins, directions, wavelength=D_LINE, *, reverse=False, record=False):
+def trace(p: Prescription, origins, directions, wavelength=D_LINE, *, reverse=False, record=False, clip=True):
     """Trace real rays through every surface (numpy, float64).
 
     Parameters
@@ -638,6 +651,8 @@ def trace(p: Prescription, origins, directions, wavelength=D_LINE, *, reverse=Fa
         Trace from the image side to the object side (surfaces last to first).
     record : bool
         Also return the points on every surface, ``(n_surfaces, ..., 3)``.
+    clip : bool
+        Apply the clear apertures and the stop (``False``: every surface extends as far as its sphere does).
 
     Returns
     -------
@@ -661,11 +676,12 @@ def trace(p: Prescription, origins, directions, wavelength=D_LINE, *, reverse=Fa
         q = pts - np.array([0.0, 0.0, z_v[k]])
         t, ok = _intersect(q, d, c)
         q = q + np.where(ok, t, 0.0)[..., None] * d
-        ok &= (t > -1e-12) & (c * q[..., 2] < 1.0)
         if s.stop:
-            ok &= _inside_stop(q[..., 0], q[..., 1], s.semi_diameter, p.stop_blades)
+            if clip:
+                ok &= _inside_stop(q[..., 0], q[..., 1], s.semi_diameter, p.stop_blades)
         else:
-            ok &= q[..., 0] ** 2 + q[..., 1] ** 2 <= s.semi_diameter ** 2
+            if clip:
+                ok &= q[..., 0] ** 2 + q[..., 1] ** 2 <= s.semi_diameter ** 2
             n_from, n_to = (after[k], before[k]) if reverse else (before[k], after[k])
             if len(lam_values) == 1:
                 eta = np.full(pts.shape[:-1], n_from.index(float(lam_values[0])) / n_to.index(float(lam_values[0])))
@@ -737,22 +753,32 @@ def aim_chief_ray(p: Prescription, field, wavelength=D_LINE):
         pts, dd = _trace_unclipped(p, o, d, wavelength, upto=k)
         return float(to_plane(pts, dd, z_stop)[0, 1])
 
-    span = max(fo.entrance_pupil_diameter, 1e-6)
-    lo, hi = -span, span
-    f_lo, f_hi = stop_height(lo), stop_height(hi)
-    grow = 0
-    while np.sign(f_lo) == np.sign(f_hi) and grow < 12:
-        lo, hi, grow = 2 * lo, 2 * hi, grow + 1
-        f_lo, f_hi = stop_height(lo), stop_height(hi)
-    if not (math.isfinite(f_lo) and math.isfinite(f_hi)) or np.sign(f_lo) == np.sign(f_hi):
-        raise ValueError(f"no real chief ray reaches the stop for field {field}")
-    y0 = brentq(stop_height, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=200)
+    # bracket the root from the paraxial guess (the chief ray crosses the entrance pupil's centre), growing a step
+    f0 = stop_height(0.0)
+    if f0 == 0.0:
+        lo = hi = 0.0
+    else:
+        step = max(fo.entrance_pupil_diameter, 1e-6) / 64
+        lo = hi = None
+        for _ in range(40):
+            for y in (step, -step):
+                value = stop_height(y)
+                if math.isfinite(value) and math.isfinite(f0) and np.sign(value) != np.sign(f0):
+                    lo, hi = sorted((0.0, y))
+                    break
+            if lo is not None:
+                break
+            step *= 1.5
+        if lo is None:
+            raise ValueError(f"no real chief ray reaches the stop for field {field}")
+    y0 = lo if lo == hi else brentq(stop_height, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=200)
     o, d = _object_rays(p, field, np.array([0.0, y0]), ep_z, start)
     return o, d
 
 
+@np.errstate(invalid="ignore")
 def _trace_unclipped(p, origins, directions, wavelength, upto):
-    """Trace through surfaces ``0..upto-1`` ignoring apertures (for ray aiming)."""
+    """Trace through surfaces ``0..upto-1`` ignoring apertures (for ray aiming; a miss gives NaN)."""
     pts, d = np.array(origins, float), np.array(directions, float)
     z_v = p.vertices
     before, _ = p.media()
@@ -770,17 +796,30 @@ def _trace_unclipped(p, origins, directions, wavelength, upto):
     return pts, d
 
 
-def pupil_rays(p: Prescription, field, wavelength=D_LINE, *, samples=201):
-    """Rays of one field filling the real entrance pupil, equally spaced on the paraxial entrance-pupil plane.
+def pupil_rays(p: Prescription, field, wavelength=D_LINE, *, samples=201, pupil="real"):
+    """Rays of one field filling the entrance pupil, equally spaced on the paraxial entrance-pupil plane.
 
-    A coarse grid first finds the region of the plane whose rays pass every aperture (the real, vignetted pupil);
-    a ``samples x samples`` grid then covers its bounding box. Returns ``(origins, directions, weights, pupil_xy)``
-    of the rays that pass: ``weights`` are the flux each ray carries (uniform for an object at infinity,
-    ``cos / r^2`` of the grid cell's solid angle for a near object).
+    ``pupil="real"``: a coarse grid first finds the region of the plane whose rays pass every aperture (the real,
+    vignetted pupil, what a camera records); a ``samples x samples`` grid then covers its bounding box.
+    ``pupil="paraxial"``: the grid covers the paraxial entrance pupil's disk (on the axis, diameter ``D_EP``) and
+    no aperture clips (the convention of lens-design programs with paraxial ray aiming, such as optiland's).
+    Returns ``(origins, directions, weights, pupil_xy)`` of the rays that pass: ``weights`` are the flux each ray
+    carries (uniform for an object at infinity, ``cos / r^2`` of the grid cell's solid angle for a near object).
     """
     fo = first_order(p, wavelength)
     ep_z = fo.entrance_pupil_position
     start = front_cap_z(p) - 1e-3
+    if pupil == "paraxial":
+        radius = fo.entrance_pupil_diameter / 2
+        xs = ((np.arange(samples) + 0.5) / samples * 2 - 1) * radius
+        gx, gy = np.meshgrid(xs, xs)
+        inside = gx ** 2 + gy ** 2 <= radius ** 2
+        xy = np.stack([gx[inside], gy[inside]], axis=-1)
+        o, d = _object_rays(p, field, xy, ep_z, start)
+        _, _, alive = trace(p, o, d, wavelength, clip=False)
+        return o[alive], d[alive], _ray_weights(field, xy, ep_z)[alive], xy[alive]
+    if pupil != "real":
+        raise ValueError(f"pupil = {pupil!r} is invalid: must be 'real' or 'paraxial'")
     o_c, d_c = aim_chief_ray(p, field, wavelength)
     centre = to_plane(o_c, d_c, ep_z)[..., :2].reshape(2)
     radius = 2.0 * fo.entrance_pupil_diameter + abs(centre[1])
@@ -802,27 +841,30 @@ def pupil_rays(p: Prescription, field, wavelength=D_LINE, *, samples=201):
     xy, hx, hy = grid(x0, x1, y0, y1, samples)
     o, d = _object_rays(p, field, xy, ep_z, start)
     _, _, alive = trace(p, o, d, wavelength)
+    return o[alive], d[alive], _ray_weights(field, xy, ep_z)[alive], xy[alive]
+
+
+def _ray_weights(field, xy, ep_z):
+    """Flux per grid cell of the entrance-pupil plane: 1 for a distant object, ``cos / r^2`` for a near one."""
     if field[0] == "angle":
-        weights = np.ones(alive.sum())
-    else:
-        rel = np.concatenate([xy, np.full((len(xy), 1), ep_z)], axis=-1) - np.asarray(field[1])
-        r2 = np.einsum("ij,ij->i", rel, rel)
-        weights = (rel[:, 2] / np.sqrt(r2) / r2)[alive]
-    return o[alive], d[alive], weights, xy[alive]
+        return np.ones(len(xy))
+    rel = np.concatenate([xy, np.full((len(xy), 1), ep_z)], axis=-1) - np.asarray(field[1])
+    r2 = np.einsum("ij,ij->i", rel, rel)
+    return rel[:, 2] / np.sqrt(r2) / r2
 
 
-def spot_diagram(p: Prescription, field, image_plane_z, wavelength=D_LINE, *, samples=201):
+def spot_diagram(p: Prescription, field, image_plane_z, wavelength=D_LINE, *, samples=201, pupil="real"):
     """Points ``(x, y)`` (m) where the rays of :func:`pupil_rays` meet the plane ``z = image_plane_z``, and their
     flux weights."""
-    o, d, w, _ = pupil_rays(p, field, wavelength, samples=samples)
-    pts, dd, alive = trace(p, o, d, wavelength)
+    o, d, w, _ = pupil_rays(p, field, wavelength, samples=samples, pupil=pupil)
+    pts, dd, alive = trace(p, o, d, wavelength, clip=(pupil == "real"))
     hit = to_plane(pts, dd, image_plane_z)
     return hit[:, :2], w
 
 
-def spot_rms_radius(p: Prescription, field, image_plane_z, wavelength=D_LINE, *, samples=201):
+def spot_rms_radius(p: Prescription, field, image_plane_z, wavelength=D_LINE, *, samples=201, pupil="real"):
     """RMS radius (m) of the spot about its flux-weighted centroid, and the centroid ``(x, y)`` (m)."""
-    xy, w = spot_diagram(p, field, image_plane_z, wavelength, samples=samples)
+    xy, w = spot_diagram(p, field, image_plane_z, wavelength, samples=samples, pupil=pupil)
     centroid = np.average(xy, axis=0, weights=w)
     r2 = np.sum((xy - centroid) ** 2, axis=1)
     return float(math.sqrt(np.average(r2, weights=w))), centroid

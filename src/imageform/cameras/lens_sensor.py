@@ -241,31 +241,41 @@ def make_lens_sensor_class(mi, base):
             n_after = 1.0 if s["air_after"] else self._index(s["m_after"], lam_nm)
             return (n_after / n_before) if reverse else (n_before / n_after)
 
-        def _surface(self, k, p, d, valid, weight, reverse, lam_nm, deflect=None):
-            """Intersect and refract at surface ``k`` (lens frame); returns the updated ray and masks."""
+        def _surface(self, k, p, d, valid, weight, reverse, lam_nm, deflect=None, on_surface=False):
+            """Intersect and refract at surface ``k`` (lens frame); returns the updated ray and masks.
+
+            The ray is first carried to the vertex's tangent plane (no cancellation), and the sphere is met from
+            there: solving from a distant start in single precision would cancel ``b^2 - c g`` catastrophically.
+            ``on_surface``: ``p`` already lies on the surface (the sampled front-cap point).
+            """
             s = self._surfaces[k]
             c = s["c"]
             q = mi.Vector3f(p.x, p.y, p.z - s["z"])
-            if c == 0.0:
-                t = -q.z / d.z
-                valid &= dr.isfinite(t)
-            else:
-                b = c * dr.dot(q, d) - d.z
-                g = c * dr.squared_norm(q) - 2.0 * q.z
-                disc = b * b - c * g
-                valid &= disc >= 0
-                root = dr.safe_sqrt(disc)
-                big_q = -b + dr.copysign(root, -b)
-                # roots g/Q and Q/c: the first ahead of the ray on the vertex hemisphere (c z < 1)
-                t_a = g / big_q
-                t_b = big_q * (1.0 / c)
-                good_a = dr.isfinite(t_a) & (t_a > -1e-9) & (c * (q.z + t_a * d.z) < 1.0)
-                good_b = dr.isfinite(t_b) & (t_b > -1e-9) & (c * (q.z + t_b * d.z) < 1.0)
-                t = dr.select(good_a & good_b, dr.minimum(t_a, t_b), dr.select(good_a, t_a, t_b))
-                valid &= good_a | good_b
-            t = dr.select(valid, t, 0.0)
-            q = q + t * d
-            valid &= t > -1e-9
+            if not on_surface:
+                t0 = -q.z / d.z
+                valid &= dr.isfinite(t0)
+                q = q + dr.select(valid, t0, 0.0) * d
+                q = mi.Vector3f(q.x, q.y, 0.0)
+                if c != 0.0:
+                    b = c * dr.dot(q, d) - d.z
+                    g = c * (q.x * q.x + q.y * q.y)
+                    disc = b * b - c * g
+                    valid &= disc >= 0
+                    root = dr.safe_sqrt(disc)
+                    big_q = -b + dr.copysign(root, -b)
+                    # roots g/Q and Q/c: the first crossing (either way along the line from the tangent plane)
+                    # on the vertex hemisphere (c z < 1); the ray may start on either side of the tangent plane
+                    t_a = g / big_q
+                    t_b = big_q * (1.0 / c)
+                    good_a = dr.isfinite(t_a) & (c * (t_a * d.z) < 1.0) & (t0 + t_a > -1e-9)
+                    good_b = dr.isfinite(t_b) & (c * (t_b * d.z) < 1.0) & (t0 + t_b > -1e-9)
+                    # the first crossing ahead of the ray's start
+                    t = dr.select(good_a & good_b, dr.minimum(t_a, t_b), dr.select(good_a, t_a, t_b))
+                    valid &= good_a | good_b
+                    t = dr.select(valid, t, 0.0)
+                    q = q + t * d
+                else:
+                    valid &= t0 > -1e-9
             r2 = q.x * q.x + q.y * q.y
             if s["stop"]:
                 if self._blades >= 3:
@@ -383,11 +393,12 @@ def make_lens_sensor_class(mi, base):
             valid = mi.Bool(active) & (cos0 > 0) & (p_l.z < y0.z)
             weight = cos0 / dist2 * (self._cap_area / self._film_area)
             pdf = dist2 / (dr.maximum(cos0, 1e-30) * self._cap_area)
-            p = mi.Point3f(p_l)
+            p = mi.Point3f(y0)
             deflect = self._deflector(seed, p_l.z, wavelengths)
             for k in range(len(self._surfaces)):
                 p, d, valid, weight = self._surface(k, p, d, valid, weight, False, lam_nm,
-                                                    deflect if (self._diffraction and k == self._stop) else None)
+                                                    deflect if (self._diffraction and k == self._stop) else None,
+                                                    on_surface=(k == 0))
             nrm, c = mi.Vector3f(self._normal_l), mi.Point3f(self._centre_l)
             denom = dr.dot(nrm, d)
             t = dr.dot(nrm, c - p) / denom

@@ -27,6 +27,8 @@ disk).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ._validation import as_float_array, check, finite, positive, result
@@ -100,6 +102,25 @@ def disk_view_factor(disk_radius, distance, offset=0.0):
     # for small apertures: root - sum_sq = (root^2 - sum_sq^2)/(root + sum_sq) = -4 r^2 a^2/(root + sum_sq)
     numerator = 2.0 * a**2 - 4.0 * r**2 * a**2 / (root + sum_sq)
     return result(0.5 * numerator / root)
+
+
+def coaxial_disks_etendue(radius_a, radius_b, distance):
+    """Etendue ``G = int int cos cos dA dA / r^2`` (m^2 sr) between two coaxial parallel disks.
+
+    ``G = pi A_a F_ab`` with the disk-to-disk view factor (Howell C-41), written without cancellation::
+
+        G = 2 pi^2 a^2 b^2 / (S + sqrt(S^2 - 4 a^2 b^2)),   S = h^2 + a^2 + b^2
+
+    A Lambertian disk of luminance ``L`` sends the flux ``L G`` (lm) through the other disk.
+
+    >>> round(coaxial_disks_etendue(1e-3, 1e-3, 1.0) / (math.pi * 1e-6 * math.pi * 1e-6), 9)
+    1.0
+    """
+    a = positive(radius_a, "radius_a")
+    b = positive(radius_b, "radius_b")
+    h = positive(distance, "distance")
+    total = h**2 + a**2 + b**2
+    return result(2 * math.pi**2 * a**2 * b**2 / (total + np.sqrt((h**2 + (a - b) ** 2) * (h**2 + (a + b) ** 2))))
 
 
 def film_illuminance_exact(luminance, aperture_diameter, image_distance, film_radius=0.0):

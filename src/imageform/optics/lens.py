@@ -77,6 +77,7 @@ from pathlib import Path
 import numpy as np
 
 from . import glass as _glass
+from . import illuminance as _illuminance
 from .glass import AIR, C_LINE, D_LINE, F_LINE, Medium
 
 __all__ = ["Surface", "Prescription", "FirstOrder", "load_prescription", "prescription_from_table",
@@ -598,28 +599,34 @@ def _inside_stop(x, y, radius, blades):
     return np.hypot(x, y) * np.cos(psi) <= radius * math.cos(math.pi / blades)
 
 
-@np.errstate(invalid="ignore", over="ignore")
+@np.errstate(invalid="ignore", over="ignore", divide="ignore")
 def _intersect(q, d, c):
     """Parameter ``t`` where ``q + t d`` (vertex-relative) meets the surface of curvature ``c``, and validity.
 
-    The quadratic ``c t^2 + 2 b t + g = 0`` has the roots ``g / Q`` and ``Q / c`` with ``Q = -b + sign(-b)
-    sqrt(b^2 - c g)`` (no cancellation); the surface is the sphere's hemisphere on the vertex side (``c z < 1``),
-    and of its crossings the first ahead of the ray counts (a ray from far in front can meet the other
-    hemisphere first).
+    The ray is first carried to the vertex's tangent plane, ``t_0 = -q_z / d_z`` (no cancellation: from a
+    distant start ``b^2 - c g`` would cancel), and the sphere met from there: with ``q_0`` on the plane the
+    quadratic ``c t^2 + 2 b t + g = 0`` (``b = c q_0.d - d_z``, ``g = c |q_0|^2``) has the roots ``g / Q`` and
+    ``Q / c``, ``Q = -b + sign(-b) sqrt(b^2 - c g)``; the surface is the sphere's hemisphere on the vertex side
+    (``c z < 1``), and of its crossings the first ahead of the ray's start counts.
     """
-    b = c * np.einsum("...i,...i", q, d) - d[..., 2]
-    g = c * np.einsum("...i,...i", q, q) - 2.0 * q[..., 2]
+    t0 = -q[..., 2] / d[..., 2]
+    q0 = q + t0[..., None] * d
+    q0[..., 2] = 0.0
+    if c == 0:
+        ok = np.isfinite(t0) & (t0 > -1e-12)
+        return np.where(ok, t0, np.inf), ok
+    b = c * np.einsum("...i,...i", q0, d) - d[..., 2]
+    g = c * (q0[..., 0] ** 2 + q0[..., 1] ** 2)
     disc = b * b - c * g
     ok = disc >= 0
     root = np.sqrt(np.maximum(disc, 0.0))
     big_q = -b + np.copysign(root, -b)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_a = np.where(big_q != 0, g / big_q, np.inf)
-        t_b = big_q / c if c != 0 else np.full_like(t_a, np.inf)
+    t_a = np.where(big_q != 0, g / big_q, np.inf)
+    t_b = big_q / c
     candidates = []
     for t in (t_a, t_b):
-        good = np.isfinite(t) & (t > -1e-12) & (c * (q[..., 2] + t * d[..., 2]) < 1.0)
-        candidates.append(np.where(good, t, np.inf))
+        good = np.isfinite(t) & (t0 + t > -1e-12) & (c * t * d[..., 2] < 1.0)
+        candidates.append(np.where(good, t0 + t, np.inf))
     t = np.minimum(candidates[0], candidates[1])
     return t, ok & np.isfinite(t)
 
@@ -753,24 +760,26 @@ def aim_chief_ray(p: Prescription, field, wavelength=D_LINE):
         pts, dd = _trace_unclipped(p, o, d, wavelength, upto=k)
         return float(to_plane(pts, dd, z_stop)[0, 1])
 
-    # bracket the root from the paraxial guess (the chief ray crosses the entrance pupil's centre), growing a step
-    f0 = stop_height(0.0)
-    if f0 == 0.0:
-        lo = hi = 0.0
+    # bracket the root: scan the entrance-pupil plane's meridian (the paraxial guess 0 is poor for wide angles,
+    # where pupil aberration is large and many rays miss a surface), then refine the sign change nearest to 0
+    if field[0] == "angle":
+        reach = abs(math.tan(field[1])) * (abs(ep_z - start) + 1e-3) + 2 * p.surfaces[0].semi_diameter
     else:
-        step = max(fo.entrance_pupil_diameter, 1e-6) / 64
-        lo = hi = None
-        for _ in range(40):
-            for y in (step, -step):
-                value = stop_height(y)
-                if math.isfinite(value) and math.isfinite(f0) and np.sign(value) != np.sign(f0):
-                    lo, hi = sorted((0.0, y))
-                    break
-            if lo is not None:
-                break
-            step *= 1.5
-        if lo is None:
-            raise ValueError(f"no real chief ray reaches the stop for field {field}")
+        obj = np.asarray(field[1], float)
+        reach = abs(obj[1]) * (1 + abs(ep_z - start) / max(abs(obj[2] - start), 1e-9)) + \
+            2 * p.surfaces[0].semi_diameter
+    ys = np.linspace(-reach, reach, 801)
+    values = np.array([stop_height(y) for y in ys])
+    finite = np.isfinite(values)
+    change = np.nonzero(finite[:-1] & finite[1:] & (np.sign(values[:-1]) != np.sign(values[1:])))[0]
+    exact = np.nonzero(finite & (values == 0))[0]
+    if len(exact):
+        lo = hi = float(ys[exact[np.argmin(np.abs(ys[exact]))]])
+    elif len(change):
+        i = change[np.argmin(np.abs(ys[change]))]
+        lo, hi = float(ys[i]), float(ys[i + 1])
+    else:
+        raise ValueError(f"no real chief ray reaches the stop for field {field}")
     y0 = lo if lo == hi else brentq(stop_height, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=200)
     o, d = _object_rays(p, field, np.array([0.0, y0]), ep_z, start)
     return o, d
@@ -851,6 +860,18 @@ def _ray_weights(field, xy, ep_z):
     rel = np.concatenate([xy, np.full((len(xy), 1), ep_z)], axis=-1) - np.asarray(field[1])
     r2 = np.einsum("ij,ij->i", rel, rel)
     return rel[:, 2] / np.sqrt(r2) / r2
+
+
+def entrance_pupil_solid_angle(p: Prescription, object_point, wavelength=D_LINE, *, samples=401):
+    """Solid angle (sr) that the real entrance pupil subtends at a near object point (lens frame, m): the
+    quadrature ``sum cos dA / r^2`` over the cells of the entrance-pupil plane whose rays pass the lens. A small
+    Lambertian source of intensity ``I`` sends ``I`` times this into the lens."""
+    field = ("point", tuple(float(x) for x in object_point))
+    _, _, w, xy = pupil_rays(p, field, wavelength, samples=samples)
+    xs = np.unique(xy[:, 0])
+    ys = np.unique(xy[:, 1])
+    cell = (xs[1] - xs[0]) * (ys[1] - ys[0]) if len(xs) > 1 and len(ys) > 1 else 0.0
+    return float(np.sum(w) * cell)
 
 
 def spot_diagram(p: Prescription, field, image_plane_z, wavelength=D_LINE, *, samples=201, pupil="real"):
@@ -970,7 +991,7 @@ def relative_illumination(p: Prescription, film_radii, image_plane_z, wavelength
     dist = image_plane_z - fo.exit_pupil_position
     for r in np.atleast_1d(np.asarray(film_radii, float)):
         ratio.append(film_irradiance(p, (0.0, -r, image_plane_z), 1.0, wavelength, grid=grid) / e0)
-        cos4.append(math.cos(math.atan2(r, dist)) ** 4)
+        cos4.append(float(_illuminance.relative_illuminance_cos4(math.atan2(r, dist))))
     return np.array(ratio), np.array(cos4)
 
 

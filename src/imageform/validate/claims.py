@@ -40,7 +40,8 @@ from .bounds import FAMILYWISE_RATE, k_factor
 
 __all__ = ["Claim", "Check", "Outcome", "claim", "judge", "judge_all", "EVIDENCE"]
 
-EVIDENCE = ("render", "derivation")
+EVIDENCE = ("render", "derivation", "outside")
+"""``outside``: an independent program (optiland) computed the "measured" value; no render is involved."""
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,8 @@ from .depth_of_field import dof_through_depth, lens_defocus, lens_edge_blur
 from .diffraction import airy_pattern, dof_f22, edge_mtf_f16, pinhole_optimum
 from .illuminance import lens_falloff, lens_illuminance
 from .imaging_3d import imaging_3d_map, lateral_shift, skew_rays
+from .real_lens import (lens_distortion, lens_first_order, lens_flux, lens_focus_height, lens_longitudinal_colour,
+                        lens_relative_illumination, lens_spot_rms, lens_thick_equivalent)
 from .pinhole import pinhole_blur_slow, pinhole_falloff, pinhole_illuminance, pinhole_spots
 from .sensor import sensor_example6
 from .thin_lens import lens_focal_plane, lens_magnification
@@ -35,7 +37,9 @@ __all__ = ["EXPERIMENTS", "run_all", "run_claims"]
 EXPERIMENTS = [pinhole_spots, pinhole_blur_slow, pinhole_illuminance, pinhole_falloff, lens_focal_plane,
                lens_magnification, lens_defocus, dof_through_depth, lens_edge_blur, lens_illuminance, lens_falloff,
                skew_rays, imaging_3d_map, scheimpflug, compound_lens, thick_lens, lateral_shift, sensor_example6,
-               airy_pattern, pinhole_optimum, dof_f22, edge_mtf_f16]
+               airy_pattern, pinhole_optimum, dof_f22, edge_mtf_f16, lens_first_order, lens_focus_height,
+               lens_spot_rms, lens_flux, lens_relative_illumination, lens_distortion, lens_longitudinal_colour,
+               lens_thick_equivalent]
 
 
 def run_claims(settings: Settings, only=None, progress=print):

@@ -7,6 +7,8 @@ Subcommands:
 - ``imageform example N``: worked example N of the notes (1-6), computed by
   the analytic model, beside the values the notes print;
 - ``imageform render SCENE.toml [-o OUT.exr] [--spp N] [--seed S] [--variant V] [--force] [--preview]``;
+- ``imageform lens PRESCRIPTION [-o DIR] [--f-number N | --stop-diameter MM] [--focus-distance MM]``: a real
+  lens's first-order table and analysis figures;
 - ``imageform show FILE.exr``: header, units and statistics of an EXR;
 - ``imageform emva1288 SCENE.toml [-o DIR] [--steps N]``: the EMVA 1288 photon transfer series;
 - ``imageform sweep FILE [-o DIR] [--scheduler ADDRESS] [--workers N]``: parameter grids on Dask;
@@ -35,6 +37,33 @@ def _cmd_example(args) -> int:
         if i:
             print()
         print(example(number).format())
+    return 0
+
+
+def _cmd_lens(args) -> int:
+    import os  # noqa: PLC0415
+    from pathlib import Path  # noqa: PLC0415
+
+    from .figures.lens import format_table, write_lens_report  # noqa: PLC0415
+
+    mm = 1e-3
+    for name in ("f_number", "stop_diameter", "focus_distance", "field"):
+        value = getattr(args, name)
+        if value is not None and not value > 0:
+            raise ValueError(f"--{name.replace('_', '-')} = {value!r} is out of range: must be > 0")
+    folder = Path(args.output or f"renders/lenses/{Path(args.prescription).stem}")
+    if folder.exists() and any(folder.iterdir()) and not (folder / "first_order.json").exists() and not args.force:
+        raise ValueError(f"--output = {str(folder)!r} is a non-empty folder that holds no lens report: give an "
+                         "empty or new folder (or --force)")
+    report = write_lens_report(
+        args.prescription, folder, f_number=args.f_number,
+        stop_diameter=None if args.stop_diameter is None else args.stop_diameter * mm,
+        focus_distance=None if args.focus_distance is None else args.focus_distance * mm,
+        field=None if args.field is None else __import__("math").radians(args.field))
+    print(format_table(report))
+    print()
+    for path in report["files"]:
+        print(f"wrote {os.path.relpath(path)}")
     return 0
 
 
@@ -268,6 +297,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (tcp://host:8786)")
     p.add_argument("--force", action="store_true", help="use a non-empty folder that is not a sweep's")
     p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("lens", help="a real lens's first-order table and analysis figures",
+                       description="Read a prescription (TOML, or a pbrt-v4 .dat lens file), optionally resize its "
+                                   "stop and focus it, print the first-order table (focal length, focal distances, "
+                                   "principal planes, pupils, f-numbers, image distance) and write DIR/"
+                                   "first_order.json and .txt and the figures layout (ray fans), spots, distortion "
+                                   "and relative_illumination (PNG and PDF).")
+    p.add_argument("prescription", help="prescription file (.toml or .dat)")
+    p.add_argument("-o", "--output", default=None, help="output folder (default renders/lenses/<name>)")
+    p.add_argument("--f-number", type=float, default=None, help="resize the stop to this f-number")
+    p.add_argument("--stop-diameter", type=float, default=None, help="stop diameter (mm)")
+    p.add_argument("--focus-distance", type=float, default=None,
+                   help="object distance in front of the front vertex (mm; default infinity)")
+    p.add_argument("--field", type=float, default=None,
+                   help="half field angle of the analysis (deg; default: a 36 x 24 mm film's corner)")
+    p.add_argument("--force", action="store_true", help="write into a non-empty folder that holds no lens report")
+    p.set_defaults(func=_cmd_lens)
 
     p = sub.add_parser("show", help="print the header, units and statistics of an EXR",
                        description="Print an EXR's size, channels, units, imageform header attributes (camera, "

@@ -1,0 +1,231 @@
+"""
+``imageform lens``: a prescription's first-order table and analysis figures
+===========================================================================
+
+:func:`lens_report` loads a prescription (TOML or pbrt-v4 ``.dat``), optionally
+resizes its stop and focuses it, and returns the first-order table (text) and
+the analysis data; :func:`write_lens_report` also writes, into a folder,
+
+- ``first_order.json``: the contract's first-order keys (mm) and the analysis;
+- ``layout``: the surfaces with traced ray fans (axis, mid and full field);
+- ``spots``: spot diagrams over the field at the focus;
+- ``distortion``: chief-ray distortion against field angle;
+- ``relative_illumination``: film illuminance against image height (a uniform
+  scene), by quadrature over the real exit pupil, with the ``cos^4`` law.
+
+Every number comes from :mod:`imageform.optics.lens`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .._atomic import write_text_atomic
+from ..optics import lens as real_lens
+from . import save_figure
+
+__all__ = ["lens_report", "write_lens_report", "default_field"]
+
+MM = 1e-3
+FULL_FRAME_SEMI_DIAGONAL = 21.633e-3
+"""Half the diagonal of a 36 x 24 mm film (m): the default field of the report."""
+
+
+def default_field(p: real_lens.Prescription, image_height: float = FULL_FRAME_SEMI_DIAGONAL) -> float:
+    """Field angle (rad) of ``image_height`` by the paraxial ``f tan(theta)``, reduced (1 deg steps) to the
+    largest angle whose real chief ray passes the stop."""
+    fo = real_lens.first_order(p)
+    theta = min(math.atan(image_height / abs(fo.focal_length)), math.radians(85.0))
+    while theta > math.radians(1.0):
+        try:
+            real_lens.aim_chief_ray(p, ("angle", theta))
+            return theta
+        except ValueError:
+            theta -= math.radians(1.0)
+    return theta
+
+
+def lens_report(path, *, f_number=None, stop_diameter=None, focus_distance=None, field=None) -> dict:
+    """First-order data and analysis of a prescription (SI arguments: m, rad; ``focus_distance`` from the front
+    vertex, default infinity)."""
+    p = real_lens.load_prescription(path)
+    if f_number is not None and stop_diameter is not None:
+        raise ValueError("--f-number and --stop-diameter are mutually exclusive: give one")
+    if f_number is not None:
+        p = p.with_stop(real_lens.stop_diameter_for_f_number(p, f_number))
+    elif stop_diameter is not None:
+        p = p.with_stop(stop_diameter)
+        real_lens.check_stop_fits(p, f"--stop-diameter = {stop_diameter / MM:g}")
+    distance = math.inf if focus_distance is None else float(focus_distance)
+    image = real_lens.focus_image_distance(p, distance)
+    fo = real_lens.first_order(p)
+    theta_max = default_field(p) if field is None else float(field)
+    if not 0 < theta_max < math.pi / 2:
+        raise ValueError(f"--field = {math.degrees(theta_max):g} deg is out of range: must be in (0, 90)")
+    z_img = p.last_vertex + image
+    fields = [0.0, 0.5 * theta_max, 0.7 * theta_max, theta_max]
+
+    def field_of(theta):
+        return real_lens._field(distance, theta)
+
+    spots = []
+    for theta in fields:
+        try:
+            xy, w = real_lens.spot_diagram(p, field_of(theta), z_img, samples=61)
+            rms, centroid = real_lens.spot_rms_radius(p, field_of(theta), z_img)
+            spots.append({"field_deg": math.degrees(theta), "rms_radius_um": rms / 1e-6,
+                          "centroid_mm": [float(c) / MM for c in centroid], "points": xy, "weights": w})
+        except ValueError as error:
+            spots.append({"field_deg": math.degrees(theta), "error": str(error)})
+    angles = np.linspace(theta_max / 20, theta_max, 20)
+    distortion = []
+    for a in angles:
+        try:
+            distortion.append(float(real_lens.distortion(p, [a], distance)[0]))
+        except ValueError:
+            distortion.append(math.nan)
+    heights = np.linspace(0.0, abs(fo.focal_length) * math.tan(theta_max) if theta_max < math.radians(80) else
+                          abs(fo.focal_length), 12)
+    relative, cos4 = real_lens.relative_illumination(p, heights[1:], z_img, grid=200)
+    colour = real_lens.longitudinal_colour(p, distance)
+    table = {"name": p.name, **fo.as_mm(), "image_distance": image / MM,
+             "working_f_number": real_lens.working_f_number(p, distance),
+             "magnification": real_lens.magnification(p, distance),
+             "longitudinal_colour_F_minus_C_mm": float(colour[0] - colour[2]) / MM,
+             "focus_distance": None if math.isinf(distance) else distance / MM}
+    return {"prescription": p, "first_order": table, "field_deg": math.degrees(theta_max), "spots": spots,
+            "distortion": {"field_deg": list(np.degrees(angles)), "relative": distortion},
+            "relative_illumination": {"image_height_mm": [0.0] + list(heights[1:] / MM),
+                                      "relative": [1.0] + list(relative), "cos4": [1.0] + list(cos4)},
+            "image_distance": image}
+
+
+def format_table(report: dict) -> str:
+    """The first-order table and the prescription, as text (mm)."""
+    t = report["first_order"]
+    p = report["prescription"]
+    focus = "infinity" if t["focus_distance"] is None else f"{t['focus_distance']:g} mm"
+    lines = [f"{t['name']}", "",
+             f"  focal length                {t['focal_length']:12.6f} mm",
+             f"  back focal distance         {t['back_focal_distance']:12.6f} mm  (last vertex -> rear focal point)",
+             f"  front focal distance        {t['front_focal_distance']:12.6f} mm  (front focal point -> front vertex)",
+             f"  front principal plane       {t['front_principal_plane']:12.6f} mm  (from the front vertex)",
+             f"  rear principal plane        {t['rear_principal_plane']:12.6f} mm  (from the front vertex)",
+             f"  entrance pupil              {t['entrance_pupil']['position']:12.6f} mm, diameter "
+             f"{t['entrance_pupil']['diameter']:.6f} mm",
+             f"  exit pupil                  {t['exit_pupil']['position']:12.6f} mm, diameter "
+             f"{t['exit_pupil']['diameter']:.6f} mm",
+             f"  f-number                    {t['f_number']:12.6f}     (focal length / entrance-pupil diameter)",
+             f"  working f-number            {t['working_f_number']:12.6f}",
+             f"  image distance              {t['image_distance']:12.6f} mm  (film behind the last vertex, focus "
+             f"{focus})",
+             f"  longitudinal colour F - C   {t['longitudinal_colour_F_minus_C_mm']:12.6f} mm", "",
+             "  surface   radius mm  thickness mm  medium            n_d        diameter mm"]
+    for row in p.table():
+        lines.append(f"  {row['surface']:7d} {row['radius_mm']:11.4f} {row['thickness_mm']:13.4f}  "
+                     f"{row['medium']:<16s} {row['n_d']:9.6f} {row['diameter_mm']:12.4f}")
+    lines.append("")
+    lines.append(f"  field (half angle {report['field_deg']:.2f} deg): spot RMS radius")
+    for s in report["spots"]:
+        if "error" in s:
+            lines.append(f"    {s['field_deg']:6.2f} deg: {s['error']}")
+        else:
+            lines.append(f"    {s['field_deg']:6.2f} deg: {s['rms_radius_um']:9.3f} um at "
+                         f"({s['centroid_mm'][0]:.4f}, {s['centroid_mm'][1]:.4f}) mm")
+    return "\n".join(lines)
+
+
+def _layout(report, ax):
+    p = report["prescription"]
+    z = p.vertices / MM
+    for k, s in enumerate(p.surfaces):
+        h = np.linspace(-s.semi_diameter, s.semi_diameter, 101)
+        zs = z[k] + s.sag(h) / MM
+        ax.plot(zs, h / MM, color="black" if not s.stop else "tab:red", lw=1.2 if not s.stop else 2.0)
+    image_z = p.last_vertex + report["image_distance"]
+    ax.axvline(image_z / MM, color="grey", lw=0.8, ls="--")
+    colours = ["tab:blue", "tab:green", "tab:orange"]
+    theta_max = math.radians(report["field_deg"])
+    fo = real_lens.first_order(p)
+    distance = report["first_order"]["focus_distance"]
+    distance = math.inf if distance is None else distance * MM
+    for colour, theta in zip(colours, (0.0, 0.7 * theta_max, theta_max)):
+        try:
+            o_c, d_c = real_lens.aim_chief_ray(p, real_lens._field(distance, theta))
+        except ValueError:
+            continue
+        centre = real_lens.to_plane(o_c, d_c, fo.entrance_pupil_position).reshape(3)[1]
+        ys = centre + np.linspace(-1, 1, 11) * fo.entrance_pupil_diameter * 0.75
+        xy = np.stack([np.zeros_like(ys), ys], axis=-1)
+        start = real_lens.front_cap_z(p) - 0.15 * max(p.last_vertex, 1e-3)
+        o, d = real_lens._object_rays(p, real_lens._field(distance, theta), xy, fo.entrance_pupil_position, start)
+        pts, dd, alive, path = real_lens.trace(p, o, d, record=True)
+        end = real_lens.to_plane(pts, dd, image_z)
+        for i in np.nonzero(alive)[0]:
+            zz = np.concatenate([[o[i, 2]], path[:, i, 2], [end[i, 2]]]) / MM
+            yy = np.concatenate([[o[i, 1]], path[:, i, 1], [end[i, 1]]]) / MM
+            ax.plot(zz, yy, color=colour, lw=0.5)
+    ax.set_aspect("equal")
+    ax.set_xlabel("z (mm, from the front vertex)")
+    ax.set_ylabel("y (mm)")
+    ax.set_title(f"{p.name}: layout and ray fans (0, 0.7, 1 x {report['field_deg']:.1f} deg)")
+
+
+def write_lens_report(path, folder, **kwargs) -> dict:
+    """:func:`lens_report`, and its table, JSON and figures into ``folder`` (created)."""
+    import matplotlib  # noqa: PLC0415
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    report = lens_report(path, **kwargs)
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    data = {"first_order": report["first_order"], "field_deg": report["field_deg"],
+            "spots": [{k: v for k, v in s.items() if k not in ("points", "weights")} for s in report["spots"]],
+            "distortion": report["distortion"], "relative_illumination": report["relative_illumination"]}
+    write_text_atomic(folder / "first_order.json", json.dumps(data, indent=1, default=float) + "\n")
+    write_text_atomic(folder / "first_order.txt", format_table(report) + "\n")
+    files = [str(folder / "first_order.json"), str(folder / "first_order.txt")]
+
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    _layout(report, ax)
+    files += save_figure(fig, folder, "layout")
+
+    spots = [s for s in report["spots"] if "points" in s]
+    fig, axes = plt.subplots(1, max(1, len(spots)), figsize=(3.2 * max(1, len(spots)), 3.4))
+    axes = np.atleast_1d(axes)
+    for ax, s in zip(axes, spots):
+        xy = s["points"] / 1e-6
+        c = np.asarray(s["centroid_mm"]) * 1e3
+        ax.scatter(xy[:, 0] - c[0], xy[:, 1] - c[1], s=0.3, color="tab:blue")
+        ax.set_aspect("equal")
+        ax.set_title(f"{s['field_deg']:.1f} deg: RMS {s['rms_radius_um']:.2f} um", fontsize=9)
+        ax.set_xlabel("x - centroid (um)")
+    axes[0].set_ylabel("y - centroid (um)")
+    files += save_figure(fig, folder, "spots")
+
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ax.plot(report["distortion"]["field_deg"], np.array(report["distortion"]["relative"]) * 100, "o-", ms=3)
+    ax.set_xlabel("field angle (deg)")
+    ax.set_ylabel("distortion (%)")
+    ax.set_title("chief-ray distortion at the focus")
+    ax.grid(alpha=0.3)
+    files += save_figure(fig, folder, "distortion")
+
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ri = report["relative_illumination"]
+    ax.plot(ri["image_height_mm"], ri["relative"], "o-", ms=3, label="quadrature over the real exit pupil")
+    ax.plot(ri["image_height_mm"], ri["cos4"], "--", label="cos^4 from the paraxial exit pupil")
+    ax.set_xlabel("image height (mm)")
+    ax.set_ylabel("relative illumination")
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    files += save_figure(fig, folder, "relative_illumination")
+    report["files"] = files
+    return report

@@ -15,9 +15,10 @@ Conventions
 - The d line is helium's 587.5618 nm, F and C are hydrogen's 486.1327 and
   656.2725 nm (Fraunhofer lines as used for ``V_d = (n_d - 1) / (n_F - n_C)``).
 - :data:`TABLE_WAVELENGTHS_NM` (360 to 830 nm, 1 nm) is the grid on which every
-  medium is tabulated for renders (spectral variants interpolate it linearly; a
-  glass's second derivative is below 2e-7 per nm^2 in the visible, so the error
-  of linear interpolation is below 3e-8 in index).
+  medium is tabulated. The analytic model interpolates it with a cubic spline
+  (below 1e-12); spectral renders interpolate it linearly (a glass's second
+  derivative is below 2e-7 per nm^2 in the visible, so the error of linear
+  interpolation is below 3e-8 in index).
 
 An ``n_d, V_d`` glass follows Cauchy's two-term formula ``n = A + B / lambda^2``
 with ``A, B`` chosen so that it passes through ``n_d`` and has
@@ -95,7 +96,7 @@ class Medium:
         if np.any(~np.isfinite(nm)) or np.any((nm < TABLE_WAVELENGTHS_NM[0]) | (nm > TABLE_WAVELENGTHS_NM[-1])):
             raise ValueError(f"wavelength = {nm!r} nm is out of range: must be in [{TABLE_WAVELENGTHS_NM[0]:g}, "
                              f"{TABLE_WAVELENGTHS_NM[-1]:g}] nm")
-        values = np.interp(nm, TABLE_WAVELENGTHS_NM, np.asarray(self.table))
+        values = _spline(self.table)(nm) if self.dispersive else np.full(nm.shape, self.n_d)
         values = np.where(lam == D_LINE, self.n_d, values)
         return values if values.ndim else float(values)
 
@@ -113,6 +114,14 @@ class Medium:
 
 
 AIR = Medium("air", 1.0, tuple([1.0] * len(TABLE_WAVELENGTHS_NM)))
+
+
+@functools.lru_cache(maxsize=256)
+def _spline(table: tuple):
+    """A cubic spline through a tabulated index (error ~ h^4 n^(4) / 384: below 1e-12 on the 1 nm grid)."""
+    from scipy.interpolate import CubicSpline  # noqa: PLC0415
+
+    return CubicSpline(TABLE_WAVELENGTHS_NM, np.asarray(table))
 
 
 def _check_glass_index(n_d, name):

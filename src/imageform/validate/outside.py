@@ -40,6 +40,12 @@ def optiland_lens(prescription: real_lens.Prescription, image_distance: float, *
         from optiland.materials import IdealMaterial  # noqa: PLC0415
 
     fo = real_lens.first_order(prescription)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return _build(optic, IdealMaterial, prescription, fo, image_distance, field_angles_deg, wavelength_um)
+
+
+def _build(optic, IdealMaterial, prescription, fo, image_distance, field_angles_deg, wavelength_um):  # noqa: N803
     op = optic.Optic()
     op.add_surface(index=0, thickness=math.inf)
     for i, s in enumerate(prescription.surfaces, 1):

@@ -1,0 +1,194 @@
+"""The ``lens`` camera: both transport directions, variants, pupil sampling, stop polygons, scene keys."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import imageform as imf
+from imageform.optics import lens
+from imageform.scene import SceneError
+from imageform.validate.bounds import k_factor
+
+LENSES = Path(__file__).resolve().parents[2] / "scenes" / "lenses"
+MM = 1e-3
+
+
+def wall_scene(prescription="dgauss.50mm.dat", integrator="path", variant="auto", film=None, **camera):
+    """A luminous wall 1 m in front of the lens, filling the field."""
+    cam = {"type": "lens", "prescription": str(LENSES / prescription), "focus_distance": 1000,
+           "film": film or {"width": 24, "height": 16, "pixels": [24, 16]}, **camera}
+    return {"render": {"integrator": integrator, "max_depth": 2, "variant": variant},
+            "camera": cam,
+            "objects": [{"type": "plane", "center": [0, 0, 1000], "size": [1500, 1000], "luminance": 100.0}]}
+
+
+def batches(scene, spp, n=8, channel="Y"):
+    return np.array([imf.render(scene, spp=spp, seed=s).channel(channel).astype(float) for s in range(n)])
+
+
+def blocks(films, by=4):
+    b, h, w = films.shape
+    return films.reshape(b, h // by, by, w // by, by).mean(axis=(2, 4))
+
+
+class TestBothDirections:
+    @pytest.mark.parametrize("variant", ["mono", "spectral"])
+    def test_camera_and_light_tracing_agree(self, variant):
+        """4 x 4-pixel blocks of a wall through the double Gauss (its rims vignette the corners), camera against
+        light tracing over 8 seeds each: within k SE (t with 7 dof, 24 blocks, family-wise 1 %). The lens has no
+        dispersion, so spectral light tracing is allowed."""
+        from imageform.variants import select_variant
+
+        v = select_variant(variant)
+        path = blocks(batches(wall_scene(variant=v), 64))
+        light = blocks(batches(wall_scene(integrator="ptracer", variant=v), 64))
+        se = np.sqrt(path.var(axis=0, ddof=1) / len(path) + light.var(axis=0, ddof=1) / len(light))
+        diff = np.abs(path.mean(axis=0) - light.mean(axis=0))
+        k = k_factor(8, path[0].size)
+        assert np.all(diff <= k * se), np.max(diff / se)
+        # the corners are darker than the centre: vignetting by the rims emerged
+        mean = path.mean(axis=0)
+        assert mean[0, 0] < 0.8 * mean[1, 2]
+
+    def test_dispersive_lens_refuses_spectral_light_tracing(self):
+        from imageform.variants import select_variant
+
+        with pytest.raises(ValueError, match="dispersive.*ptracer.*not supported"):
+            imf.render(wall_scene("achromat100.toml", integrator="ptracer", variant=select_variant("spectral")),
+                       spp=1)
+
+    def test_dispersive_lens_renders_every_variant(self):
+        """The achromat (catalogue glass) in mono, rgb and spectral, camera and light tracing (not spectral):
+        the film's mean illuminance agrees with mono camera tracing within k SE over 4 seeds (t with 3 dof, 4
+        comparisons, family-wise 1 %), plus 0.3 % for the spectral variants (white E through a lens whose index
+        varies by 1.3 % over the visible: the pupil's size changes with the index by less than this)."""
+        from imageform.variants import select_variant
+
+        film = {"width": 24, "height": 16, "pixels": [48, 32]}
+        means = {}
+        for kind in ("mono", "rgb", "spectral"):
+            for integrator in ("path", "ptracer"):
+                if kind == "spectral" and integrator == "ptracer":
+                    continue
+                scene = wall_scene("achromat100.toml", integrator, select_variant(kind), film=film)
+                means[kind, integrator] = np.array([float(imf.render(scene, spp=32, seed=s).channel("Y").mean())
+                                                    for s in range(4)])
+        reference = means["mono", "path"]
+        k = k_factor(4, len(means) - 1)
+        for key, values in means.items():
+            if key == ("mono", "path"):
+                continue
+            se = math.hypot(values.std(ddof=1), reference.std(ddof=1)) / 2
+            allowance = 0.003 * reference.mean() if key[0] == "spectral" else 0.0
+            assert abs(values.mean() - reference.mean()) <= k * se + allowance, key
+
+class TestRadiometry:
+    def test_film_illuminance_matches_the_exit_pupil_quadrature(self):
+        """Small windows on and 15 mm off axis: the render (exit-pupil bounded sampling) against the numpy
+        quadrature over the real exit pupil (its 200 -> 400 grid change is the model error)."""
+        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        s_i = lens.image_distance(p, 1.0)
+        k = k_factor(8, 2)
+        for r in (0.0, 15.0):
+            film = {"width": 0.2, "height": 0.2, "pixels": [2, 2], "shift": [r, 0.0]}
+            scene = wall_scene(film=film, image_distance=s_i / MM)
+            del scene["camera"]["focus_distance"]
+            films = batches(scene, 1024).mean(axis=(1, 2))
+            e = {g: lens.film_irradiance(p, (r * MM, 0.0, p.last_vertex + s_i), 100.0, grid=g) for g in (200, 400)}
+            bound = k * films.std(ddof=1) / math.sqrt(len(films)) + 2 * abs(e[400] - e[200])
+            assert abs(films.mean() - e[400]) <= bound
+
+    def test_hexagonal_stop_passes_the_hexagon_area(self):
+        """A six-blade stop inscribed in the same diameter passes 3 sqrt(3) / (2 pi) of the circular stop's light
+        on axis (the flux ratio of the two apertures)."""
+        film = {"width": 0.2, "height": 0.2, "pixels": [2, 2]}
+        circle = batches(wall_scene(film=film, stop_diameter=8.0), 1024).mean(axis=(1, 2))
+        hexagon = batches(wall_scene(film=film, stop_diameter=8.0, stop_blades=6), 1024).mean(axis=(1, 2))
+        ratio = hexagon.mean() / circle.mean()
+        se = ratio * math.hypot(hexagon.std(ddof=1) / hexagon.mean(), circle.std(ddof=1) / circle.mean()) / math.sqrt(8)
+        assert abs(ratio - 3 * math.sqrt(3) / (2 * math.pi)) <= k_factor(8) * se + 2e-3
+
+    def test_pupil_sampling_wastes_few_rays_at_f8(self):
+        from imageform.cameras.lens_sensor import sampling_efficiency
+
+        f2 = imf.load_scene(wall_scene())          # the prescribed stop: f/2.03
+        f8 = imf.load_scene(wall_scene(f_number=8))
+        e2, e8 = sampling_efficiency(f2.camera.model), sampling_efficiency(f8.camera.model)
+        assert e8 >= 0.6 and e8 >= 0.9 * e2
+
+
+class TestSceneKeys:
+    def test_inline_surfaces_and_sidecar(self, tmp_path):
+        surfaces = [{"stop": True, "diameter": 6, "thickness": 3},
+                    {"radius": 51.68, "thickness": 4, "material": "N-BK7", "diameter": 25},
+                    {"radius": -51.68, "diameter": 25}]
+        scene = wall_scene(film={"width": 2, "height": 2, "pixels": [4, 4]})
+        scene["camera"] = {**{k: v for k, v in scene["camera"].items() if k != "prescription"}, "surfaces": surfaces}
+        out = tmp_path / "lens.exr"
+        imf.render(scene, spp=4).save(out)
+        sidecar = json.loads(out.with_suffix(".json").read_text()) if out.with_suffix(".json").exists() else None
+        resolved = imf.load_scene(scene)
+        from imageform.scene.predict import predictions
+
+        camera = predictions(resolved)["camera"]
+        fo = lens.first_order(resolved.camera.model.prescription)
+        assert camera["focal_length"] == pytest.approx(fo.focal_length / MM)
+        for key in ("back_focal_distance", "front_focal_distance", "front_principal_plane", "rear_principal_plane",
+                    "entrance_pupil", "exit_pupil", "f_number", "image_distance"):
+            assert key in camera
+        if sidecar is not None:
+            assert sidecar["predictions"]["camera"]["focal_length"] == pytest.approx(fo.focal_length / MM)
+
+    def test_relative_prescription_path(self, tmp_path):
+        (tmp_path / "lenses").mkdir()
+        (tmp_path / "lenses" / "d.dat").write_text((LENSES / "dgauss.50mm.dat").read_text())
+        scene = tmp_path / "s.toml"
+        scene.write_text('[camera]\ntype = "lens"\nprescription = "lenses/d.dat"\nfocus_distance = 2000\n'
+                         '[camera.film]\nwidth = 36\nheight = 24\npixels = [36, 24]\n[[objects]]\ntype = "plane"\n'
+                         'center = [0, 0, 2000]\nsize = [100, 100]\nluminance = 1\n')
+        assert imf.load_scene(scene).camera.model.kind == "lens"
+
+    @pytest.mark.parametrize("change, message", [
+        ({"f_number": 1.0}, r"camera\.f_number.*clip the axial beam"),
+        ({"focus_distance": 10}, r"camera\.focus_distance = 10 mm is out of range"),
+        ({"stop_blades": 2}, r"camera\.stop_blades = 2 is out of range"),
+        ({"surfaces": []}, r"prescription and surfaces are mutually exclusive"),
+        ({"prescription": "nowhere.dat"}, r"camera\.prescription = 'nowhere.dat' is invalid"),
+        ({"aperture_diameter": 5}, r"aperture_diameter"),
+    ])
+    def test_bad_camera_keys(self, change, message):
+        scene = wall_scene()
+        scene["camera"].update(change)
+        with pytest.raises(SceneError, match=message):
+            imf.load_scene(scene)
+
+    def test_unknown_glass_in_a_scene(self):
+        scene = wall_scene()
+        scene["camera"].pop("prescription")
+        scene["camera"]["surfaces"] = [{"stop": True, "diameter": 5, "thickness": 1},
+                                       {"radius": 50, "thickness": 5, "material": "N-BK77", "diameter": 20},
+                                       {"radius": -50, "diameter": 20}]
+        with pytest.raises(SceneError, match=r"camera\.surfaces: surfaces\[1\]\.material = 'N-BK77' is unknown"):
+            imf.load_scene(scene)
+
+
+class TestLensCommand:
+    def test_table_and_figures(self, tmp_path, capsys):
+        from imageform.cli import main
+
+        assert main(["lens", str(LENSES / "dgauss.50mm.dat"), "-o", str(tmp_path / "out"), "--f-number", "4"]) == 0
+        text = capsys.readouterr().out
+        assert "focal length" in text and "50.358167" in text
+        data = json.loads((tmp_path / "out" / "first_order.json").read_text())
+        assert data["first_order"]["f_number"] == pytest.approx(4.0)
+        for name in ("layout", "spots", "distortion", "relative_illumination"):
+            assert (tmp_path / "out" / f"{name}.png").stat().st_size > 1000
+
+    def test_bad_f_number(self, tmp_path, capsys):
+        from imageform.cli import main
+
+        assert main(["lens", str(LENSES / "dgauss.50mm.dat"), "-o", str(tmp_path / "o"), "--f-number", "0"]) == 2
+        assert "--f-number = 0.0 is out of range" in capsys.readouterr().err

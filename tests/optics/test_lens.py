@@ -1,0 +1,328 @@
+"""Tests of imageform.optics.lens and imageform.optics.glass: prescriptions, first order, real rays."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from imageform.optics import compound, glass, lens
+
+LENSES = Path(__file__).resolve().parents[2] / "scenes" / "lenses"
+MM = 1e-3
+KOLB = ["dgauss.50mm.dat", "telephoto.250mm.dat", "fisheye.10mm.dat"]
+
+
+def singlet(n=1.5, radius=50.0, thickness=5.0, stop_first=False, diameter=20.0, **extra):
+    rows = [{"radius": radius, "thickness": thickness, "n": n, "diameter": diameter},
+            {"radius": -radius, "diameter": diameter, "thickness": 2.0}, {"stop": True, "diameter": diameter / 2}]
+    if stop_first:
+        rows = [{"stop": True, "diameter": diameter / 2, "thickness": 2.0}, rows[0],
+                {"radius": -radius, "diameter": diameter}]
+    return lens.prescription_from_table({"surfaces": rows, **extra})
+
+
+class TestGlass:
+    def test_schott_nbk7_d_line(self):
+        # Schott datasheet: n_d = 1.51680, V_d = 64.17
+        g = glass.catalogue_glass("N-BK7")
+        assert g.n_d == pytest.approx(1.5168, abs=2e-5)
+        assert g.abbe_number() == pytest.approx(64.17, abs=0.05)
+
+    def test_catalogue_prefix(self):
+        g = glass.catalogue_glass("OHARA:S-LAH66")
+        assert g.name == "OHARA:S-LAH66" and g.n_d == pytest.approx(1.7725, abs=1e-4)
+
+    def test_unknown_glass_names_closest(self):
+        with pytest.raises(ValueError, match=r"N-BK8.*unknown.*closest: .*N-BK7"):
+            glass.catalogue_glass("N-BK8")
+
+    def test_unknown_catalogue(self):
+        with pytest.raises(ValueError, match="catalogue 'ACME' is unknown"):
+            glass.catalogue_glass("ACME:N-BK7")
+
+    @given(st.floats(1.4, 2.0), st.floats(20, 90))
+    def test_abbe_glass_recovers_its_numbers(self, n_d, abbe):
+        g = glass.abbe_glass(n_d, abbe)
+        assert g.index(glass.D_LINE) == n_d
+        assert g.abbe_number() == pytest.approx(abbe, rel=1e-6)
+
+    @pytest.mark.parametrize("n", [1.0, 0.9, math.nan, 7.0])
+    def test_bad_index(self, n):
+        with pytest.raises(ValueError, match="n = "):
+            glass.fixed_index(n)
+
+    def test_wavelength_out_of_table(self):
+        with pytest.raises(ValueError, match="wavelength"):
+            glass.AIR.index(300e-9)
+
+    def test_table_interpolation_is_accurate(self):
+        # linear interpolation on the 1 nm grid against the catalogue formula between grid points
+        g = glass.catalogue_glass("SF5")
+        medium = glass._factory().create_glass("SF5", "Schott")
+        lam = np.array([400.5, 486.1327, 555.3, 656.2725, 700.7])
+        assert np.max(np.abs(g.index(lam * 1e-9) - medium.calc_rindex(lam))) < 3e-8
+
+
+class TestPrescriptionFiles:
+    @pytest.mark.parametrize("name", KOLB)
+    def test_kolb_files_load_as_they_are(self, name):
+        p = lens.load_prescription(LENSES / name)
+        assert sum(s.stop for s in p.surfaces) == 1
+        assert p.surfaces[-1].medium.is_air
+
+    def test_dgauss_golden(self):
+        # Kolb's double Gauss, scaled to 50 mm: f = 50.358 mm, f/2.03 with the prescribed 17.1 mm stop
+        fo = lens.first_order(lens.load_prescription(LENSES / "dgauss.50mm.dat"))
+        assert fo.focal_length / MM == pytest.approx(50.358167, abs=1e-6)
+        assert fo.back_focal_distance / MM == pytest.approx(36.105905, abs=1e-6)
+        assert fo.f_number == pytest.approx(2.030153, abs=1e-6)
+
+    def test_achromat_matches_the_catalogue_data_sheet(self):
+        # Thorlabs AC254-100-A: EFL 100.0 mm, BFL 97.1 mm
+        fo = lens.first_order(lens.load_prescription(LENSES / "achromat100.toml"))
+        assert fo.focal_length / MM == pytest.approx(100.0, abs=0.2)
+        assert fo.back_focal_distance / MM == pytest.approx(97.1, abs=0.1)
+
+    def test_achromat_is_achromatic(self):
+        p = lens.load_prescription(LENSES / "achromat100.toml")
+        f_minus_c = np.ptp(lens.longitudinal_colour(p)[[0, 2]])
+        # an N-BK7 singlet of the same focal length shifts by about f / V_d = 1.56 mm
+        single = singlet_bk7(radius=103.4)
+        assert lens.first_order(single).focal_length == pytest.approx(0.1, rel=0.01)
+        singlet_shift = abs(np.diff(lens.longitudinal_colour(single)[[0, 2]])[0])
+        assert singlet_shift == pytest.approx(0.1 / 64.17, rel=0.05)
+        assert f_minus_c < 0.1 * singlet_shift
+
+    def test_dat_bad_row(self, tmp_path):
+        f = tmp_path / "bad.dat"
+        f.write_text("29.475 3.76 1.67\n")
+        with pytest.raises(ValueError, match="line 1: .* 4 numbers"):
+            lens.load_prescription(f)
+
+    def test_unknown_extension(self, tmp_path):
+        f = tmp_path / "lens.txt"
+        f.write_text("x")
+        with pytest.raises(ValueError, match=r"\.toml .* \.dat"):
+            lens.load_prescription(f)
+
+
+def singlet_bk7(radius=51.68):
+    return lens.prescription_from_table({"surfaces": [
+        {"stop": True, "diameter": 5, "thickness": 2.0},
+        {"radius": radius, "thickness": 4.0, "material": "N-BK7", "diameter": 25.0},
+        {"radius": -radius, "diameter": 25.0}]})
+
+
+class TestBadPrescriptions:
+    def test_negative_thickness(self):
+        with pytest.raises(ValueError, match=r"surfaces\[0\]\.thickness = -1.0 mm is out of range"):
+            lens.prescription_from_table({"surfaces": [{"radius": 50, "thickness": -1, "n": 1.5, "diameter": 10},
+                                                       {"radius": -50, "diameter": 10}, {"stop": True,
+                                                                                         "diameter": 5}]})
+
+    def test_crossing_surfaces(self):
+        with pytest.raises(ValueError, match=r"surfaces\[1\] crosses surfaces\[0\] inside the clear aperture"):
+            lens.prescription_from_table({"surfaces": [{"radius": 20, "thickness": 1, "n": 1.5, "diameter": 30},
+                                                       {"radius": -20, "diameter": 30, "thickness": 2},
+                                                       {"stop": True, "diameter": 5}]})
+
+    def test_aperture_larger_than_sphere(self):
+        with pytest.raises(ValueError, match=r"surfaces\[0\]\.diameter = 30.0 mm .* larger than the sphere"):
+            lens.prescription_from_table({"surfaces": [{"radius": 10, "thickness": 5, "n": 1.5, "diameter": 30},
+                                                       {"stop": True, "diameter": 5}]})
+
+    def test_no_stop(self):
+        with pytest.raises(ValueError, match="no stop"):
+            lens.prescription_from_table({"surfaces": [{"radius": 50, "thickness": 5, "n": 1.5, "diameter": 10},
+                                                       {"radius": -50, "diameter": 10}]})
+
+    def test_two_stops(self):
+        with pytest.raises(ValueError, match=r"surfaces \[0, 2\] are all stops"):
+            lens.prescription_from_table({"surfaces": [{"stop": True, "diameter": 5, "thickness": 1},
+                                                       {"radius": 50, "thickness": 5, "n": 1.5, "diameter": 10},
+                                                       {"stop": True, "diameter": 5}]})
+
+    def test_unknown_glass(self):
+        with pytest.raises(ValueError, match=r"surfaces\[0\]\.material = 'N-BK77' is unknown.*closest"):
+            lens.prescription_from_table({"surfaces": [{"radius": 50, "thickness": 5, "material": "N-BK77",
+                                                        "diameter": 10}, {"radius": -50, "diameter": 10},
+                                                       {"stop": True, "diameter": 5}]})
+
+    def test_index_not_above_one(self):
+        with pytest.raises(ValueError, match=r"surfaces\[0\]\.n = 0.9 is out of range"):
+            lens.prescription_from_table({"surfaces": [{"radius": 50, "thickness": 5, "n": 0.9, "diameter": 10},
+                                                       {"radius": -50, "diameter": 10}, {"stop": True,
+                                                                                         "diameter": 5}]})
+
+    def test_stop_in_glass(self):
+        with pytest.raises(ValueError, match="the stop must lie in air"):
+            lens.prescription_from_table({"surfaces": [{"radius": 50, "thickness": 5, "n": 1.5, "diameter": 10},
+                                                       {"stop": True, "diameter": 5, "thickness": 1},
+                                                       {"radius": -50, "diameter": 10}]})
+
+    def test_glass_behind_the_last_surface(self):
+        with pytest.raises(ValueError, match="last surface must have air behind it"):
+            lens.prescription_from_table({"surfaces": [{"stop": True, "diameter": 5, "thickness": 1},
+                                                       {"radius": 50, "thickness": 5, "n": 1.5, "diameter": 10}]})
+
+    def test_unimageable_focus(self):
+        p = singlet()
+        fo = lens.first_order(p)
+        with pytest.raises(ValueError, match="focus_distance = .* forms no real image"):
+            lens.focus_image_distance(p, 0.5 * fo.front_focal_distance)
+
+    def test_f_number_beyond_the_rims(self):
+        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        with pytest.raises(ValueError, match=r"f_number = 1 is out of range: surface \d+'s clear aperture"):
+            lens.stop_diameter_for_f_number(p, 1.0)
+
+
+class TestFirstOrder:
+    def test_thick_lens_formula(self):
+        # Smith (2008) eq. 3.19: phi = (n-1)(c1 - c2) + (n-1)^2 t c1 c2 / n
+        n, r, t = 1.5, 0.05, 0.005
+        phi = (n - 1) * (2 / r) - (n - 1) ** 2 * t / (n * r * r)
+        fo = lens.first_order(singlet(n, r / MM, t / MM))
+        assert fo.focal_length == pytest.approx(1 / phi, rel=1e-12)
+
+    def test_thin_limit_is_the_thin_lens(self):
+        # thickness -> 0: the principal planes meet at the vertex and f is the lensmaker's
+        p = singlet(1.5, 50.0, 1e-6, diameter=0.01)
+        fo = lens.first_order(p)
+        assert fo.focal_length == pytest.approx(0.05, rel=1e-6)
+        assert fo.front_principal_plane == pytest.approx(0.0, abs=1e-8)
+
+    @pytest.mark.parametrize("name", KOLB + ["achromat100.toml"])
+    def test_against_optiland(self, name):
+        from imageform.validate.outside import optiland_first_order
+
+        p = lens.load_prescription(LENSES / name)
+        ours = lens.first_order(p)
+        theirs = optiland_first_order(p)
+        for key, value in theirs.items():
+            assert getattr(ours, key) == pytest.approx(value, rel=1e-9, abs=1e-12), key
+
+    def test_gaussian_imaging_from_the_principal_planes(self):
+        # image distance from the matrix == Gauss's formula between the principal planes
+        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        fo = lens.first_order(p)
+        for s in (0.5, 2.0, 10.0):
+            s_from_p = s + fo.front_principal_plane
+            s_i = 1 / (1 / fo.focal_length - 1 / s_from_p)
+            assert lens.image_distance(p, s) == pytest.approx(fo.rear_principal_plane + s_i - p.last_vertex,
+                                                              rel=1e-12)
+            assert lens.magnification(p, s) == pytest.approx(-s_i / s_from_p, rel=1e-12)
+
+    def test_two_thin_lenses_limit(self):
+        # two nearly thin singlets 50 mm apart: the compound model's focal length (eq. 35)
+        rows = []
+        for behind in (0.0, 0.05):
+            rows.append({"radius": 100.0, "thickness": 1e-6, "n": 1.5, "diameter": 0.02})
+            rows.append({"radius": -100.0, "thickness": (50.0 - 1e-6) if behind == 0 else 1.0, "diameter": 0.02})
+        rows.append({"stop": True, "diameter": 0.01})
+        fo = lens.first_order(lens.prescription_from_table({"surfaces": rows}))
+        expected = compound.ThinLensSystem([0.1, 0.1], [0.0, 0.05]).focal_length
+        assert fo.focal_length == pytest.approx(expected, rel=1e-6)
+
+    def test_f_number_resizes_the_stop(self):
+        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        q = p.with_stop(lens.stop_diameter_for_f_number(p, 4.0))
+        assert lens.first_order(q).f_number == pytest.approx(4.0, rel=1e-12)
+
+
+class TestRealRays:
+    @settings(max_examples=30, deadline=None)
+    @given(st.floats(0.0, 0.9), st.floats(1.3, 1.9))
+    def test_snell_at_a_flat_interface(self, sin_in, n):
+        p = lens.prescription_from_table({"surfaces": [{"stop": True, "diameter": 50, "thickness": 1},
+                                                       {"radius": 0, "thickness": 5, "n": n, "diameter": 50},
+                                                       {"radius": 0, "diameter": 50}]})
+        d = np.array([[0.0, sin_in, math.sqrt(1 - sin_in**2)]])
+        pts, dd, alive, path = lens.trace(p, np.array([[0.0, 0.0, -1e-3]]), d, record=True)
+        assert alive[0]
+        # inside the glass: n sin = sin_in; out again in air: the direction is restored
+        inside = (path[2, 0] - path[1, 0])
+        inside /= np.linalg.norm(inside)
+        assert n * inside[1] == pytest.approx(sin_in, abs=1e-12)
+        assert dd[0] == pytest.approx(d[0], abs=1e-12)
+
+    def test_total_internal_reflection_kills_the_ray(self):
+        # leaving glass (n = 1.5) at 45 deg: n sin = 1.06 > 1, and at 40 deg (0.96) it passes
+        normal = np.array([[0.0, 0.0, -1.0]] * 2)
+        d = np.array([[0.0, math.sin(math.radians(45)), math.cos(math.radians(45))],
+                      [0.0, math.sin(math.radians(40)), math.cos(math.radians(40))]])
+        out, ok = lens._refract(d, normal, np.array([1.5, 1.5]))
+        assert list(ok) == [False, True]
+        assert out[1, 1] == pytest.approx(1.5 * math.sin(math.radians(40)), abs=1e-12)
+
+    def test_paraxial_limit(self):
+        # a marginal ray 1 um high from infinity crosses the axis at the back focal distance
+        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        fo = lens.first_order(p)
+        pts, d, alive = lens.trace(p, np.array([[0.0, 1e-6, -1e-3]]), np.array([[0.0, 0.0, 1.0]]))
+        crossing = pts[0, 2] - pts[0, 1] / d[0, 1] * d[0, 2]
+        assert crossing - p.last_vertex == pytest.approx(fo.back_focal_distance, rel=1e-7)
+
+    def test_reverse_trace_retraces(self):
+        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        o = np.array([[0.0, 3e-3, -1e-3], [1e-3, -2e-3, -1e-3]])
+        d = np.array([[0.0, -0.05, 1.0], [0.01, 0.02, 1.0]])
+        pts, dd, alive = lens.trace(p, o, d)
+        back, db, alive_b = lens.trace(p, pts + 1e-3 * dd, -dd, reverse=True)
+        assert alive.all() and alive_b.all()
+        assert lens.to_plane(back, db, -1e-3) == pytest.approx(o, abs=1e-12)
+
+    def test_far_side_of_a_sphere_is_not_the_surface(self):
+        # a long air gap before a strongly curved surface: the ray must meet the vertex cap, not the far side
+        p = lens.load_prescription(LENSES / "telephoto.250mm.dat")
+        _, _, alive, path = lens.trace(p, np.array([[0.0, 1e-3, -1e-3]]), np.array([[0.0, 0.0, 1.0]]), clip=False,
+                                       record=True)
+        assert alive[0]
+        assert path[4, 0, 2] == pytest.approx(p.vertices[4], abs=1e-4)
+
+    def test_spot_converges_and_matches_optiland_convention(self):
+        from imageform.validate.outside import optiland_spot_rms
+
+        p = lens.load_prescription(LENSES / "achromat100.toml")
+        fo = lens.first_order(p)
+        ours = lens.spot_rms_radius(p, ("angle", 0.0), p.last_vertex + fo.back_focal_distance, samples=401,
+                                    pupil="paraxial")[0]
+        theirs = optiland_spot_rms(p, fo.back_focal_distance, 0.0, grid=401)
+        assert ours == pytest.approx(theirs, rel=2e-3)
+
+    def test_distortion_sign(self):
+        # the double Gauss has slight barrel distortion, the fisheye strong barrel distortion
+        d = lens.distortion(lens.load_prescription(LENSES / "dgauss.50mm.dat"), np.radians([10, 20]))
+        f = lens.distortion(lens.load_prescription(LENSES / "fisheye.10mm.dat"), np.radians([60]))
+        assert (d < 0).all() and d[1] < d[0] and f[0] < -0.3
+
+    def test_field_curves_vanish_on_axis(self):
+        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        t, s = lens.field_curves(p, [1e-4])
+        assert abs(t[0]) < 1e-9 and abs(s[0]) < 1e-9
+
+    def test_relative_illumination_cos4_for_a_small_stop_singlet(self):
+        # a thin singlet with its stop at the lens and a tiny aperture: the cos^4 law holds closely
+        p = lens.prescription_from_table({"surfaces": [{"stop": True, "diameter": 0.5, "thickness": 1e-3},
+                                                       {"radius": 1e4, "thickness": 0.1, "n": 1.5, "diameter": 40},
+                                                       {"radius": -1e4, "diameter": 40}]})
+        z = p.last_vertex + lens.image_distance(p, math.inf)
+        ratio, cos4 = lens.relative_illumination(p, [0.5 * lens.first_order(p).focal_length], z, grid=200)
+        assert ratio[0] == pytest.approx(cos4[0], rel=3e-3)
+
+    def test_exit_pupil_bounds_hold_every_passing_ray(self):
+        # every ray through the real pupil from a film point lies inside the rectangle of its bin
+        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        fo = lens.first_order(p)
+        z_film = p.last_vertex + fo.back_focal_distance
+        z_s, bounds = lens.exit_pupil_bounds(p, z_film, 0.022, bins=16, grid=64)
+        rng = np.random.default_rng(3)
+        for r in rng.uniform(0, 0.022, 12):
+            pts, _ = lens._sampling_square(p, np.array([r, 0.0, z_film]), 300)
+            _, _, alive = lens.trace(p, pts, pts - np.array([r, 0.0, z_film]), reverse=True)
+            b = bounds[min(int(r / 0.022 * 16), 15)]
+            inside = (pts[:, 0] >= b[0]) & (pts[:, 0] <= b[1]) & (pts[:, 1] >= b[2]) & (pts[:, 1] <= b[3])
+            assert alive.any() and np.all(inside[alive])

@@ -753,12 +753,17 @@ def aim_chief_ray(p: Prescription, field, wavelength=D_LINE):
     z_stop = p.vertices[k]
     sub = Prescription(p.surfaces[:k + 1], name=p.name) if k > 0 else None
 
-    def stop_height(y):
-        o, d = _object_rays(p, field, np.array([[0.0, y]]), ep_z, start)
+    def stop_heights(ys):
+        ys = np.atleast_1d(np.asarray(ys, float))
+        xy = np.stack([np.zeros_like(ys), ys], axis=-1)
+        o, d = _object_rays(p, field, xy, ep_z, start)
         if sub is None:
-            return float(to_plane(o, d, z_stop)[0, 1])
+            return to_plane(o, d, z_stop)[:, 1]
         pts, dd = _trace_unclipped(p, o, d, wavelength, upto=k)
-        return float(to_plane(pts, dd, z_stop)[0, 1])
+        return to_plane(pts, dd, z_stop)[:, 1]
+
+    def stop_height(y):
+        return float(stop_heights([y])[0])
 
     # bracket the root: scan the entrance-pupil plane's meridian (the paraxial guess 0 is poor for wide angles,
     # where pupil aberration is large and many rays miss a surface), then refine the sign change nearest to 0
@@ -769,7 +774,8 @@ def aim_chief_ray(p: Prescription, field, wavelength=D_LINE):
         reach = abs(obj[1]) * (1 + abs(ep_z - start) / max(abs(obj[2] - start), 1e-9)) + \
             2 * p.surfaces[0].semi_diameter
     ys = np.linspace(-reach, reach, 801)
-    values = np.array([stop_height(y) for y in ys])
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        values = stop_heights(ys)
     finite = np.isfinite(values)
     change = np.nonzero(finite[:-1] & finite[1:] & (np.sign(values[:-1]) != np.sign(values[1:])))[0]
     exact = np.nonzero(finite & (values == 0))[0]
@@ -780,7 +786,8 @@ def aim_chief_ray(p: Prescription, field, wavelength=D_LINE):
         lo, hi = float(ys[i]), float(ys[i + 1])
     else:
         raise ValueError(f"no real chief ray reaches the stop for field {field}")
-    y0 = lo if lo == hi else brentq(stop_height, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=200)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        y0 = lo if lo == hi else brentq(stop_height, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=200)
     o, d = _object_rays(p, field, np.array([0.0, y0]), ep_z, start)
     return o, d
 

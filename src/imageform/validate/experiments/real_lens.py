@@ -26,7 +26,8 @@ from ..harness import Settings, measure_spot, point_source, spot_films, wall_fil
 from .common import MM
 
 __all__ = ["LENS_FOLDER", "lens_path", "lens_first_order", "lens_focus_height", "lens_spot_rms", "lens_flux",
-           "lens_relative_illumination", "lens_distortion", "lens_longitudinal_colour", "lens_thick_equivalent"]
+           "lens_relative_illumination", "lens_distortion", "lens_longitudinal_colour", "lens_thick_equivalent",
+           "lens_calibration"]
 
 LENS_FOLDER = Path(__file__).resolve().parents[4] / "scenes" / "lenses"
 """The shipped prescriptions (the repository's ``scenes/lenses``)."""
@@ -438,4 +439,122 @@ def lens_thick_equivalent(s: Settings):
                       evidence_note=f"difference of the two cameras' centroids (thick lens: f = "
                                     f"{fo.focal_length / MM:.3f} mm, Delta = {z_p2 - z_p:.3f} mm, placed at H); "
                                     "model error: the real lens's distortion at 1 deg from the chief-ray trace"))
+    return Outcome(rows, {})
+
+
+# ------------------------------------------------------------------------------------------- camera calibration
+def _distortion_fit(p, distances, film_z, tan_max, area_weighted=True, points=40):
+    """``k1`` of OpenCV's radial model ``r_d = F t (1 + k1 t^2 + k2 t^4)`` (``t = tan`` of the field angle from the
+    entrance pupil) fitted to the real chief rays of objects at each distance, the film fixed at ``film_z``."""
+    fo = real_lens.first_order(p)
+    u = (np.arange(points) + 0.5) / points
+    t = tan_max * (np.sqrt(u) if area_weighted else u)
+    out = []
+    for distance in distances:
+        y = np.array([-real_lens.chief_ray_height(p, ("point", (0.0, tt * (distance + fo.entrance_pupil_position),
+                                                                -distance)), film_z) for tt in t])
+        design = np.stack([t, t**3, t**5], axis=-1)
+        coef = np.linalg.lstsq(design, y, rcond=None)[0]
+        out.append(coef[1] / coef[0])
+    return np.array(out)
+
+
+def _board_views(views, rng):
+    """Board poses: centre (mm, camera frame: x right, y up, z ahead) and tilts (deg) about x and y."""
+    out = []
+    for i in range(views):
+        z = 750.0 + 350.0 * rng.random()
+        # a 200 x 140 mm board stays inside the 36 x 24 mm film's view (half widths 0.34 z and 0.23 z)
+        out.append({"z": z, "x": (2 * rng.random() - 1) * 0.18 * z, "y": (2 * rng.random() - 1) * 0.11 * z,
+                    "tilt_x": (rng.random() - 0.5) * 40.0, "tilt_y": (rng.random() - 0.5) * 40.0})
+    return out
+
+
+def lens_calibration(s: Settings):
+    """OpenCV's calibrateCamera on rendered checkerboards through the double Gauss recovers the barrel distortion
+    (k1 < 0) the chief-ray trace predicts."""
+    import cv2  # noqa: PLC0415
+
+    import imageform as imf  # noqa: PLC0415
+    from ...scene.predict import opencv_intrinsics  # noqa: PLC0415
+    from ..harness import world  # noqa: PLC0415
+
+    key, focus, period = "dgauss50", 900.0, 20.0
+    width_px, height_px = 720, 480
+    camera = _camera(key, {"width": 36.0, "height": 24.0, "pixels": [width_px, height_px]}, f_number=8.0,
+                     focus_distance=focus)
+    rng = np.random.default_rng(s.seed + 7)
+    views = _board_views(s.batches, rng)
+    corners_board = np.array([[x * period, y * period, 0.0] for y in range(2, -4, -1) for x in range(-4, 5)],
+                             np.float32)
+    image_points, object_points = [], []
+    K = None
+    for i, view in enumerate(views):
+        ax, ay = math.radians(view["tilt_x"]), math.radians(view["tilt_y"])
+        # board frame in the camera frame: normal towards the camera, tilted about x then y
+        normal = np.array([math.sin(ay), -math.sin(ax) * math.cos(ay), -math.cos(ax) * math.cos(ay)])
+        up = np.array([0.0, math.cos(ax), -math.sin(ax)])
+        centre = np.array([view["x"], view["y"], view["z"]])
+        to_world = np.diag([-1.0, 1.0, 1.0])       # camera frame (x right) -> world (x left of the camera)
+        right_c = np.cross(-normal, up)
+        board = {"type": "plane", "center": list(to_world @ centre), "size": [10 * period, 8 * period],
+                 "normal": list(to_world @ normal), "up": list(to_world @ up),
+                 "pattern": {"type": "checker", "period": period, "low": 5.0, "high": 100.0}, "emissive": True}
+        # a white strip over the top row (3p..4p) leaves 10 x 7 full squares: 9 x 6 inner corners (asymmetric)
+        strip_centre = centre + up * 3.6 * period + normal * 1.0     # 1 mm in front of the board
+        strip = {"type": "plane", "center": list(to_world @ strip_centre), "size": [10.4 * period, 1.4 * period],
+                 "normal": list(to_world @ normal), "up": list(to_world @ up), "luminance": 100.0}
+        back = {"type": "plane", "center": world(0, 0, 3000), "size": [8000, 8000], "luminance": 100.0}
+        scene = {"render": {"integrator": "path", "max_depth": 1}, "camera": camera, "objects": [board, strip, back]}
+        resolved = imf.load_scene(scene)
+        K = np.array(opencv_intrinsics(resolved)["camera_matrix"])
+        image = imf.render(resolved, spp=32 * s.spp_scale, seed=s.seed + 97 * 700 + i, progress=False).channel("Y")
+        gray = np.clip(image / np.percentile(image, 99.5) * 230.0, 0, 255).astype(np.uint8)
+        found, corners = cv2.findChessboardCorners(gray, (9, 6))
+        if not found:
+            continue
+        corners = cv2.cornerSubPix(gray, corners, (5, 5), (-1, -1),
+                                   (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 100, 1e-4))
+        # match each detected corner to the nearest pinhole projection of the board's corners (distortion is 1 %
+        # of the field, far below a square)
+        world_corners = centre[None, :] + corners_board[:, :1] * right_c + corners_board[:, 1:2] * up
+        projected = (K @ (world_corners * np.array([1.0, -1.0, 1.0])).T).T
+        projected = projected[:, :2] / projected[:, 2:]
+        detected = corners.reshape(-1, 2)
+        order = [int(np.argmin(np.sum((detected - q) ** 2, axis=1))) for q in projected]
+        if len(set(order)) != len(order):
+            continue
+        image_points.append(detected[order].astype(np.float32).reshape(-1, 1, 2))
+        object_points.append(corners_board)
+    n = len(image_points)
+    if n < 8:
+        raise RuntimeError(f"only {n} of {len(views)} rendered checkerboards were detected")
+    flags = cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_ZERO_TANGENT_DIST | cv2.CALIB_FIX_K3
+
+    def calibrate(indices):
+        _, _, dist, _, _ = cv2.calibrateCamera([object_points[i] for i in indices],
+                                               [image_points[i] for i in indices], (width_px, height_px),
+                                               K.copy(), np.zeros(5), flags=flags)
+        return float(dist.ravel()[0])
+
+    k1_all = calibrate(range(n))
+    # jackknife over views: n leave-one-out fits
+    loo = np.array([calibrate([j for j in range(n) if j != i]) for i in range(n)])
+    se = math.sqrt((n - 1) / n * np.sum((loo - loo.mean()) ** 2))
+    p = real_lens.load_prescription(lens_path(key))
+    p = p.with_stop(real_lens.stop_diameter_for_f_number(p, 8.0))
+    film_z = p.last_vertex + real_lens.image_distance(p, focus * MM)
+    tan_max = math.hypot(18.0, 12.0) / (K[0, 0] * 36.0 / width_px)
+    depths = [v["z"] * MM for v in views]
+    span = _distortion_fit(p, [min(depths), float(np.median(depths)), max(depths)], film_z, tan_max)
+    uniform = _distortion_fit(p, [float(np.median(depths))], film_z, tan_max, area_weighted=False)
+    predicted = float(span[1])
+    error = float(np.ptp(span)) / 2 + abs(float(uniform[0]) - predicted)
+    rows = [claim("lens_calibration_k1_dgauss50", "OpenCV calibrateCamera on rendered checkerboards through the "
+                  "double Gauss (f/8) recovers its barrel distortion k1", measured=k1_all, stderr=se,
+                  predicted=predicted, unit="1", model_error=error,
+                  evidence_note=f"{n} views, 9 x 6 inner corners, k1 and k2 free (no tangential, no k3); SE by "
+                                "jackknife over views; prediction: OpenCV's radial model fitted to the real chief "
+                                "rays from the entrance pupil, the film at the 0.9 m focus; model error: half its "
+                                "spread over the boards' depths plus its change with the weighting of the field")]
     return Outcome(rows, {})

@@ -531,16 +531,25 @@ def lens_calibration(s: Settings):
         raise RuntimeError(f"only {n} of {len(views)} rendered checkerboards were detected")
     flags = cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_ZERO_TANGENT_DIST | cv2.CALIB_FIX_K3
 
-    def calibrate(indices):
-        _, _, dist, _, _ = cv2.calibrateCamera([object_points[i] for i in indices],
-                                               [image_points[i] for i in indices], (width_px, height_px),
-                                               K.copy(), np.zeros(5), flags=flags)
-        return float(dist.ravel()[0])
+    def calibrate(indices, full=False):
+        result = cv2.calibrateCamera([object_points[i] for i in indices], [image_points[i] for i in indices],
+                                     (width_px, height_px), K.copy(), np.zeros(5), flags=flags)
+        return result if full else float(result[2].ravel()[0])
 
-    k1_all = calibrate(range(n))
-    # jackknife over views: n leave-one-out fits
-    loo = np.array([calibrate([j for j in range(n) if j != i]) for i in range(n)])
-    se = math.sqrt((n - 1) / n * np.sum((loo - loo.mean()) ** 2))
+    # a view whose corners fit the calibrated camera more than 3x worse than the median view's is a bad detection
+    # (it would drag every fit): it is dropped, as in any calibration
+    _, k_fit, dist, rvecs, tvecs = calibrate(range(n), full=True)
+    per_view = []
+    for i in range(n):
+        projected_i, _ = cv2.projectPoints(object_points[i], rvecs[i], tvecs[i], k_fit, dist)
+        per_view.append(float(np.sqrt(np.mean(np.sum((projected_i - image_points[i]) ** 2, axis=-1)))))
+    kept = [i for i in range(n) if per_view[i] <= 3 * float(np.median(per_view))]
+    dropped = n - len(kept)
+    k1_all = calibrate(kept)
+    # jackknife over the kept views
+    m = len(kept)
+    loo = np.array([calibrate([j for j in kept if j != i]) for i in kept])
+    se = math.sqrt((m - 1) / m * np.sum((loo - loo.mean()) ** 2))
     p = real_lens.load_prescription(lens_path(key))
     p = p.with_stop(real_lens.stop_diameter_for_f_number(p, 8.0))
     film_z = p.last_vertex + real_lens.image_distance(p, focus * MM)
@@ -553,8 +562,9 @@ def lens_calibration(s: Settings):
     rows = [claim("lens_calibration_k1_dgauss50", "OpenCV calibrateCamera on rendered checkerboards through the "
                   "double Gauss (f/8) recovers its barrel distortion k1", measured=k1_all, stderr=se,
                   predicted=predicted, unit="1", model_error=error,
-                  evidence_note=f"{n} views, 9 x 6 inner corners, k1 and k2 free (no tangential, no k3); SE by "
-                                "jackknife over views; prediction: OpenCV's radial model fitted to the real chief "
+                  evidence_note=f"{m} views ({dropped} dropped: reprojection error over 3x the median view's), "
+                                "9 x 6 inner corners, k1 and k2 free (no tangential, no k3); SE by jackknife over "
+                                "views; prediction: OpenCV's radial model fitted to the real chief "
                                 "rays from the entrance pupil, the film at the 0.9 m focus; model error: half its "
                                 "spread over the boards' depths plus its change with the weighting of the field")]
     return Outcome(rows, {})

@@ -392,6 +392,38 @@ def diffraction_cost(repeats):
     return out
 
 
+def lens_cost(mi, dr, size, spp, repeats):
+    """The Kolb double Gauss (scenes/lenses/dgauss.50mm.dat) at its prescribed f/2.03 and at f/8, next to the
+    built-in `thinlens` with the same focal length, entrance-pupil diameter and focus, on the same scene (a wall
+    and a spot, camera tracing), each pair timed side by side. Also the share of camera rays that reach the
+    scene (pupil-bounded sampling)."""
+    from imageform.cameras import CameraModel, Film, film_dict, sensor_dict  # noqa: PLC0415
+    from imageform.cameras.lens_sensor import sampling_efficiency  # noqa: PLC0415
+    from imageform.optics import lens  # noqa: PLC0415
+
+    base = lens.load_prescription(HERE.parent / "scenes" / "lenses" / "dgauss.50mm.dat")
+    film = Film(width=0.036, height=0.024, pixels=(size, size * 2 // 3))
+    look = mi.ScalarTransform4f().look_at(origin=[0, 0, 0], target=[0, 0, 1], up=[0, 1, 0])
+    rows = []
+    samples = film.pixels[0] * film.pixels[1] * spp
+    for name, p in (("f/2.03 (prescribed)", base), ("f/8", base.with_stop(lens.stop_diameter_for_f_number(base, 8)))):
+        fo = lens.first_order(p)
+        model = CameraModel.lens(p, lens.image_distance(p, 1.0), film)
+        ours = sensor_dict(model, spp=spp)
+        s_i = 1.0 / (1.0 / fo.focal_length - 1.0 / (1.0 + fo.front_principal_plane))
+        builtin = {"type": "thinlens", "fov": math.degrees(2 * math.atan(0.018 / s_i)), "fov_axis": "x",
+                   "to_world": look, "film": film_dict(model), "aperture_radius": fo.entrance_pupil_diameter / 2,
+                   "focus_distance": 1.0, "sampler": {"type": "independent", "sample_count": spp}}
+        t_ours = _time_render(mi, dr, _scene(mi, ours), spp, repeats)
+        t_builtin = _time_render(mi, dr, _scene(mi, builtin), spp, repeats)
+        t_ours = min(t_ours, _time_render(mi, dr, _scene(mi, ours), spp, repeats))
+        t_builtin = min(t_builtin, _time_render(mi, dr, _scene(mi, builtin), spp, repeats))
+        rows.append({"lens": name, "msamples_per_s": samples / t_ours / 1e6,
+                     "builtin_msamples_per_s": samples / t_builtin / 1e6, "ratio": t_builtin / t_ours,
+                     "rays_reaching_scene": sampling_efficiency(model)})
+    return rows
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--variant", default=None, help="Mitsuba variant (default: imageform's auto choice)")
@@ -401,7 +433,7 @@ def main(argv=None):
     parser.add_argument("--out", default=str(HERE))
     parser.add_argument("--full", action="store_true", help="also time the full validation suite")
     parser.add_argument("--only", nargs="*", default=None,
-                        help="sections: overhead process sensor sweep diffraction accuracy samplers scaling "
+                        help="sections: overhead lens process sensor sweep diffraction accuracy samplers scaling "
                              "validation")
     args = parser.parse_args(argv)
 
@@ -422,7 +454,7 @@ def main(argv=None):
                                             capture_output=True, text=True).stdout.strip()
         except OSError:
             pass
-    sections = set(args.only or ["overhead", "process", "sensor", "sweep", "diffraction", "accuracy", "samplers",
+    sections = set(args.only or ["overhead", "lens", "process", "sensor", "sweep", "diffraction", "accuracy", "samplers",
                                  "scaling", "validation"])
     results = {"machine": machine, "settings": {"size": args.size, "spp": args.spp, "repeats": args.repeats}}
     previous = Path(args.out) / "results.json"
@@ -433,6 +465,8 @@ def main(argv=None):
     if "overhead" in sections:
         results["camera_overhead"] = camera_overhead(mi, dr, args.size, args.spp, args.repeats)
     overhead = results.get("camera_overhead", [])
+    if "lens" in sections:
+        results["lens_cost"] = lens_cost(mi, dr, args.size, args.spp, args.repeats)
     if "process" in sections:
         results["whole_process"] = whole_process(args.repeats)
         results["deterministic_cost"] = deterministic_cost(args.repeats)
@@ -464,6 +498,16 @@ def main(argv=None):
     for row in overhead:
         lines.append(f"| {row['camera']} | {row['msamples_per_s']:.1f} | {row['builtin']} | "
                      f"{row['builtin_msamples_per_s']:.1f} | {row['ratio']:.2f} |")
+    if "lens_cost" in results:
+        lines += ["", f"## Real lens: the double Gauss against the built-in `thinlens` ({args.size} px wide, "
+                      f"{args.spp} spp)", "",
+                  "Same scene, variant and spp, side by side; the built-in has the same focal length, entrance pupil "
+                  "and focus. Ratio = built-in time / our time (target >= 0.6 at f/2; f/8 no worse than f/2).", "",
+                  "| lens | M samples/s | built-in M samples/s | ratio | camera rays reaching the scene |",
+                  "|---|---|---|---|---|"]
+        for row in results["lens_cost"]:
+            lines.append(f"| {row['lens']} | {row['msamples_per_s']:.1f} | {row['builtin_msamples_per_s']:.1f} | "
+                         f"{row['ratio']:.2f} | {100 * row['rays_reaching_scene']:.0f} % |")
     if "whole_process" in results:
         w = results["whole_process"]
         lines += ["", "## Whole process: `imageform render` against a Mitsuba script with the built-in `thinlens`", "",

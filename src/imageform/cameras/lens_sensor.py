@@ -198,7 +198,7 @@ def make_lens_sensor_class(mi, base):
                 _, _, r_max, bounds = region
                 self._r_max = float(r_max)
                 self._bins = len(bounds)
-                self._bounds = [mi.Float(bounds[:, i].astype(np.float64)) for i in range(4)]
+                self._bounds = mi.Float(bounds.astype(np.float64).ravel())     # bins x (x_lo, x_hi, y_lo, y_hi)
             else:
                 self._half = float(region[2])
             # light-tracing sampling on the front cap
@@ -252,27 +252,18 @@ def make_lens_sensor_class(mi, base):
             c = s["c"]
             q = mi.Vector3f(p.x, p.y, p.z - s["z"])
             if not on_surface:
+                # NaN or inf from a ray parallel to the plane fails every comparison below: the ray dies
                 t0 = -q.z / d.z
-                valid &= dr.isfinite(t0)
-                q = q + dr.select(valid, t0, 0.0) * d
-                q = mi.Vector3f(q.x, q.y, 0.0)
+                q = mi.Vector3f(q.x + t0 * d.x, q.y + t0 * d.y, 0.0)
                 if c != 0.0:
-                    b = c * dr.dot(q, d) - d.z
+                    b = c * (q.x * d.x + q.y * d.y) - d.z
                     g = c * (q.x * q.x + q.y * q.y)
                     disc = b * b - c * g
-                    valid &= disc >= 0
                     root = dr.safe_sqrt(disc)
-                    big_q = -b + dr.copysign(root, -b)
-                    # roots g/Q and Q/c: the first crossing (either way along the line from the tangent plane)
-                    # on the vertex hemisphere (c z < 1); the ray may start on either side of the tangent plane
-                    t_a = g / big_q
-                    t_b = big_q * (1.0 / c)
-                    good_a = dr.isfinite(t_a) & (c * (t_a * d.z) < 1.0) & (t0 + t_a > -1e-9)
-                    good_b = dr.isfinite(t_b) & (c * (t_b * d.z) < 1.0) & (t0 + t_b > -1e-9)
-                    # the first crossing ahead of the ray's start
-                    t = dr.select(good_a & good_b, dr.minimum(t_a, t_b), dr.select(good_a, t_a, t_b))
-                    valid &= good_a | good_b
-                    t = dr.select(valid, t, 0.0)
+                    # the root continuous with the plane (small from the tangent plane): the vertex cap's
+                    # crossing; Q / c, the other one, lies on the far side of the sphere
+                    t = g / (-b + dr.copysign(root, -b))
+                    valid &= (disc >= 0) & (c * (t * d.z) < 1.0) & (t0 + t > -1e-9)
                     q = q + t * d
                 else:
                     valid &= t0 > -1e-9
@@ -291,15 +282,20 @@ def make_lens_sensor_class(mi, base):
                     d = dr.normalize(mi.Vector3f(d.x + delta.x * az, d.y + delta.y * az, d.z))
             else:
                 valid &= r2 <= s["semi2"]
-                normal = mi.Vector3f(c * q.x, c * q.y, c * q.z - 1.0)
+                # the unit normal against the ray: (c x, c y, c z - 1) faces the scene; rays run towards the film
+                # (+z) in light tracing and towards the scene in camera tracing. A ray meeting the surface from
+                # behind (cos_i <= 0) is not a ray of the system
+                if reverse:
+                    normal = mi.Vector3f(-c * q.x, -c * q.y, 1.0 - c * q.z)
+                else:
+                    normal = mi.Vector3f(c * q.x, c * q.y, c * q.z - 1.0)
                 eta = self._eta(s, reverse, lam_nm)
                 cos_i = -dr.dot(normal, d)
-                normal = dr.select(cos_i < 0, -normal, normal)
-                cos_i = dr.abs(cos_i)
+                valid &= cos_i > 0
                 cos_t2 = 1.0 - eta * eta * (1.0 - cos_i * cos_i)
                 valid &= cos_t2 >= 0
                 cos_t = dr.safe_sqrt(cos_t2)
-                d = dr.normalize(eta * d + (eta * cos_i - cos_t) * normal)
+                d = eta * d + (eta * cos_i - cos_t) * normal      # unit length by construction (Snell)
                 if self._fresnel:
                     rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t)
                     rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t)
@@ -335,7 +331,8 @@ def make_lens_sensor_class(mi, base):
                 cos_phi = dr.select(has_r, x.x * inv_r, 1.0)
                 sin_phi = dr.select(has_r, x.y * inv_r, 0.0)
                 i = mi.UInt32(dr.minimum(dr.floor(r / self._r_max * self._bins), self._bins - 1))
-                x_lo, x_hi, y_lo, y_hi = (dr.gather(mi.Float, b, i) for b in self._bounds)
+                box = dr.gather(mi.Vector4f, self._bounds, i)       # one gather of four consecutive floats
+                x_lo, x_hi, y_lo, y_hi = box.x, box.y, box.z, box.w
                 valid &= x_lo <= x_hi
                 a = dr.lerp(x_lo, x_hi, sample3.x)
                 b = dr.lerp(y_lo, y_hi, sample3.y)

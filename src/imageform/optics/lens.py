@@ -49,7 +49,8 @@ A ray meets a sphere of curvature ``c`` (vertex at ``z_v``) where
 ``c |q|^2 - 2 q_z = 0`` with ``q = p - (0, 0, z_v)``; along ``q + t d`` this is
 ``c t^2 + 2 b t + g = 0``, ``b = c q.d - d_z``, ``g = c |q|^2 - 2 q_z``, with the
 roots ``g / Q`` and ``Q / c``, ``Q = -b + sign(-b) sqrt(b^2 - c g)`` (stable as ``c -> 0``);
-the surface is the first crossing ahead of the ray on the vertex's hemisphere (``c z < 1``). The unit normal is ``(c x, c y, c q_z - 1)`` and Snell's law
+solved from the vertex's tangent plane (no cancellation), ``g / Q`` is the crossing of the
+vertex cap and ``Q / c`` the far side of the sphere. The unit normal is ``(c x, c y, c q_z - 1)`` and Snell's law
 in vector form ``t = eta d + (eta cos_i - cos_t) N`` (``eta = n/n'``, ``N``
 against ``d``; ``cos_t^2 < 0`` is total internal reflection). A ray outside any
 clear aperture, off the vertex hemisphere, or totally reflected, is dead.
@@ -606,8 +607,9 @@ def _intersect(q, d, c):
     The ray is first carried to the vertex's tangent plane, ``t_0 = -q_z / d_z`` (no cancellation: from a
     distant start ``b^2 - c g`` would cancel), and the sphere met from there: with ``q_0`` on the plane the
     quadratic ``c t^2 + 2 b t + g = 0`` (``b = c q_0.d - d_z``, ``g = c |q_0|^2``) has the roots ``g / Q`` and
-    ``Q / c``, ``Q = -b + sign(-b) sqrt(b^2 - c g)``; the surface is the sphere's hemisphere on the vertex side
-    (``c z < 1``), and of its crossings the first ahead of the ray's start counts.
+    ``Q / c``, ``Q = -b + sign(-b) sqrt(b^2 - c g)``: ``g / Q`` (small, continuous with the plane's ``t = 0``)
+    is the vertex cap's crossing and must lie on the vertex hemisphere (``c z < 1``) ahead of the start;
+    ``Q / c`` is the far side of the sphere.
     """
     t0 = -q[..., 2] / d[..., 2]
     q0 = q + t0[..., None] * d
@@ -621,14 +623,10 @@ def _intersect(q, d, c):
     ok = disc >= 0
     root = np.sqrt(np.maximum(disc, 0.0))
     big_q = -b + np.copysign(root, -b)
-    t_a = np.where(big_q != 0, g / big_q, np.inf)
-    t_b = big_q / c
-    candidates = []
-    for t in (t_a, t_b):
-        good = np.isfinite(t) & (t0 + t > -1e-12) & (c * t * d[..., 2] < 1.0)
-        candidates.append(np.where(good, t0 + t, np.inf))
-    t = np.minimum(candidates[0], candidates[1])
-    return t, ok & np.isfinite(t)
+    t = np.where(big_q != 0, g / big_q, np.inf)
+    good = np.isfinite(t) & (t0 + t > -1e-12) & (c * t * d[..., 2] < 1.0)
+    t = np.where(good, t0 + t, np.inf)
+    return t, ok & good
 
 
 def _refract(d, normal, eta):

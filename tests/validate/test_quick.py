@@ -77,7 +77,9 @@ def test_errata_carry_evidence(report):
     """A render erratum measures the printed form's prediction of the same quantity; a derivation says why
     there is nothing to render. No erratum rests on a missing number."""
     for c in checks(report).values():
-        assert c["evidence"] in ("render", "derivation"), c["id"]
+        assert c["evidence"] in ("render", "derivation", "outside"), c["id"]
+        if c["evidence"] == "outside":
+            assert c["id"].startswith("lens_") and c["status"] == "confirmed", c["id"]
         if c["status"] != "erratum":
             continue
         assert abs(c["measured"] - c["predicted"]) <= c["tolerance"], c["id"]
@@ -88,6 +90,23 @@ def test_errata_carry_evidence(report):
             assert c["printed_value"] is None and c["correct"] and c["evidence_note"], c["id"]
     derivations = {k for k, c in checks(report).items() if c["evidence"] == "derivation"}
     assert derivations == {"eq19a_near", "eq19a_far", "eq23c", "eq26a", "eq26b", "eq26c"}
+
+
+def test_real_lens_rows(report):
+    """The real-lens rows of the report: first order against optiland on four prescriptions, and the renders
+    against the lens models; the cos^4 law is an approximation for the double Gauss (its rims vignette: at 19 mm
+    the film gets less than 40 % of what cos^4 says)."""
+    ids = checks(report)
+    for key in ("dgauss50", "telephoto250", "fisheye10", "achromat100"):
+        row = ids[f"lens_first_order_{key}"]
+        assert row["evidence"] == "outside" and row["measured"] < 1e-9
+    for name in ("lens_best_focus_dgauss50", "lens_image_height_dgauss50", "lens_spot_rms_dgauss50_0deg",
+                 "lens_spot_rms_dgauss50_10deg_optiland", "lens_flux_dgauss50", "lens_distortion_fisheye10_70deg",
+                 "lens_longitudinal_colour_nbk7", "lens_thick_equivalent_dgauss50", "lens_calibration_k1_dgauss50"):
+        assert ids[name]["status"] == "confirmed", name
+    ri = ids["lens_relative_illumination_dgauss50_19mm"]
+    assert ri["status"] == "approximation" and ri["measured"] < 0.4 * ri["printed_value"]
+    assert ids["lens_calibration_k1_dgauss50"]["measured"] < 0        # barrel distortion
 
 
 def test_measurements_counted_apart(report):

@@ -53,6 +53,15 @@ class TestBothDirections:
         mean = path.mean(axis=0)
         assert mean[0, 0] < 0.8 * mean[1, 2]
 
+    def test_tilted_and_shifted_film(self):
+        """A tilted, shifted film (the camera samples the whole rear element then): camera and light tracing
+        agree block by block as above."""
+        film = {"width": 24, "height": 16, "pixels": [24, 16], "tilt": [6.0, -4.0], "shift": [3.0, 2.0]}
+        path = blocks(batches(wall_scene(film=film), 64))
+        light = blocks(batches(wall_scene(integrator="ptracer", film=film), 64))
+        se = np.sqrt(path.var(axis=0, ddof=1) / len(path) + light.var(axis=0, ddof=1) / len(light))
+        assert np.all(np.abs(path.mean(axis=0) - light.mean(axis=0)) <= k_factor(8, path[0].size) * se)
+
     def test_dispersive_lens_refuses_spectral_light_tracing(self):
         from imageform.variants import select_variant
 

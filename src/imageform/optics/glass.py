@@ -88,8 +88,9 @@ class Medium:
     def index(self, wavelength=D_LINE):
         """Refractive index at ``wavelength`` (m; array or scalar); the d line gives ``n_d`` exactly.
 
-        >>> round(float(abbe_glass(1.5168, 64.17).index(F_LINE)), 5)
-        1.52238
+        >>> g = abbe_glass(1.5168, 64.17)
+        >>> round(float(g.index(F_LINE) - g.index(C_LINE)), 7)     # (n_d - 1) / V_d
+        0.0080536
         """
         lam = np.asarray(wavelength, float)
         nm = lam * 1e9

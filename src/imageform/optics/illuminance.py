@@ -113,8 +113,8 @@ def coaxial_disks_etendue(radius_a, radius_b, distance):
 
     A Lambertian disk of luminance ``L`` sends the flux ``L G`` (lm) through the other disk.
 
-    >>> round(coaxial_disks_etendue(1e-3, 1e-3, 1.0) / (math.pi * 1e-6 * math.pi * 1e-6), 9)
-    1.0
+    >>> round(coaxial_disks_etendue(1e-3, 1e-3, 1.0) / (math.pi * 1e-6 * math.pi * 1e-6), 9)  # 1 - (a^2 + b^2)/h^2
+    0.999998
     """
     a = positive(radius_a, "radius_a")
     b = positive(radius_b, "radius_b")

@@ -449,7 +449,7 @@ def first_order(p: Prescription, wavelength: float = D_LINE) -> FirstOrder:
 
     >>> lens = prescription_from_table({"surfaces": [{"radius": 50, "thickness": 5, "n": 1.5, "diameter": 20},
     ...     {"radius": -50, "diameter": 20}, {"stop": True, "diameter": 10}]})
-    >>> round(first_order(lens).focal_length / MM, 6)   # thick-lens formula: 1/f = (n-1)(2/R - (n-1) t/(n R^2))
+    >>> round(float(first_order(lens).focal_length) / MM, 6)   # thick-lens formula: 1/f = (n-1)(2/R - (n-1) t/(n R^2))
     50.847458
     """
     a, b, c, d = _matrix(p, 0, len(p.surfaces) - 1, wavelength).ravel()

@@ -381,6 +381,8 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
         # file holds); the exact values are in imageform:camera
         metadata["aperture"] = float(np.float32(model.f_number()))
         focus = model.focus_distance()
+        if model.kind == "lens" and math.isfinite(focus):
+            focus -= model.first_order().front_principal_plane      # a real lens's focus is from its front vertex
         metadata["focus"] = float(np.float32(focus)) if math.isfinite(focus) else float("inf")
     info = {"seconds": float(seconds), "passes": len(passes), "samples": int(spp) * w * h}
     if keep_batches and len(halves) > 1:

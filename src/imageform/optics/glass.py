@@ -81,8 +81,9 @@ class Medium:
     def is_air(self) -> bool:
         return self.name == "air"
 
-    @property
+    @functools.cached_property
     def dispersive(self) -> bool:
+        """Whether the index varies with wavelength."""
         return len(set(self.table)) > 1
 
     def index(self, wavelength=D_LINE):

@@ -123,7 +123,7 @@ class Prescription:
     fresnel: bool = False
 
     def __post_init__(self):
-        _validate(self)
+        _validate(self.surfaces, self.stop_blades)
 
     # -------------------------------------------------------------------- geometry
     @property
@@ -193,9 +193,10 @@ def _where(i, label=None):
     return f"surfaces[{i}]" + (f" ({label})" if label else "")
 
 
-def _validate(p: Prescription, labels=None):
+def _validate(surfaces, stop_blades=0, labels=None):
+    """Refuse a prescription that is not physical, naming the surface (``labels``: extra names, such as the line
+    of a lens file)."""
     labels = labels or {}
-    surfaces = p.surfaces
     if not surfaces:
         raise ValueError("surfaces = [] is invalid: a lens needs at least one surface")
     stops = [i for i, s in enumerate(surfaces) if s.stop]
@@ -204,11 +205,10 @@ def _validate(p: Prescription, labels=None):
                          "pbrt row with radius 0 and index 0)")
     if len(stops) > 1:
         raise ValueError(f"surfaces {stops} are all stops: exactly one surface must be the aperture stop")
-    if isinstance(p.stop_blades, bool) or p.stop_blades not in (0, 1, 2) and not 3 <= p.stop_blades <= 64:
-        raise ValueError(f"stop_blades = {p.stop_blades!r} is out of range: must be 0 (circular) or 3..64")
-    if p.stop_blades in (1, 2):
-        raise ValueError(f"stop_blades = {p.stop_blades!r} is out of range: must be 0 (circular) or 3..64")
-    before, _ = p.media()
+    if isinstance(stop_blades, bool) or not isinstance(stop_blades, int) or \
+            not (stop_blades == 0 or 3 <= stop_blades <= 64):
+        raise ValueError(f"stop_blades = {stop_blades!r} is out of range: must be 0 (circular) or 3..64")
+    before = [AIR] + [s.medium for s in surfaces[:-1]]
     for i, s in enumerate(surfaces):
         w = _where(i, labels.get(i))
         for name, value in (("radius", s.radius), ("thickness", s.thickness), ("diameter", 2 * s.semi_diameter)):
@@ -353,13 +353,7 @@ def prescription_from_dat(text: str, *, name: str = "lens") -> Prescription:
         surfaces.append(Surface(radius * MM, thickness * MM, medium, aperture * MM / 2))
     if not surfaces:
         raise ValueError("the lens file has no surface rows")
-    # validate with line numbers in the messages
-    probe = object.__new__(Prescription)
-    object.__setattr__(probe, "surfaces", tuple(surfaces))
-    object.__setattr__(probe, "name", name)
-    object.__setattr__(probe, "stop_blades", 0)
-    object.__setattr__(probe, "fresnel", False)
-    _validate(probe, labels)
+    _validate(tuple(surfaces), 0, labels)        # first with the file's line numbers in the messages
     return Prescription(tuple(surfaces), name=name)
 
 

@@ -310,8 +310,10 @@ def _lens_camera(table, where, film, base_folder):
         prescription = prescription.with_stop(blades=blades)
         fo = real_lens.first_order(prescription)
     except ValueError as error:
-        raise SceneError(f"camera.{stop or which}: {error}" if not str(error).startswith("camera.") else
-                         str(error)) from None
+        text = str(error)
+        if not text.startswith("camera."):
+            text = f"camera.{text}" if text.startswith(("f_number", "stop_diameter")) else f"camera.{which}: {text}"
+        raise SceneError(text) from None
     focus = _exclusive(table, where, ("image_distance", "focus_distance"))
     if focus == "image_distance":
         s_i = _number(table, "image_distance", where, positive=True, unit="mm") * MM

@@ -242,11 +242,32 @@ def mtf_f16(data, folder):
     return _save(fig, folder, "mtf_f16")
 
 
+def lens_relative_illumination(data, folder):
+    """Relative illumination of the double Gauss at f/2: renders, the real-exit-pupil quadrature, cos^4."""
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    d = data.get("lens_relative_illumination")
+    if not d or not d.get("relative"):
+        return []
+    radii = d["radius_mm"][1:]
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    ax.plot([0.0] + radii, [1.0] + d["cos4"], "k--", label="cos^4 from the paraxial exit pupil (eq. 30)")
+    ax.plot([0.0] + radii, [1.0] + d["quadrature"], "k-", label="quadrature over the real exit pupil")
+    ax.errorbar(radii, d["relative"], yerr=d["stderr"], fmt="o", label="render")
+    ax.set_xlabel("image height (mm)")
+    ax.set_ylabel("film illuminance / axial")
+    ax.set_ylim(0, 1.05)
+    ax.set_title("Kolb double Gauss at f/2.03: rims vignette the oblique beams")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, folder, "lens_relative_illumination")
+
+
 PLOTS = {"falloff": lambda data, folder: falloff(data.get("falloff", {}), folder) if data.get("falloff") else [],
          "blur_vs_distance": blur_vs_distance, "depth_of_field": depth_of_field_band,
          "illuminance_f_number": illuminance_f_number, "scheimpflug": scheimpflug_map,
          "compound_focal_length": compound_focal_length, "optimal_pinhole": optimal_pinhole, "airy_psf": airy_psf,
-         "mtf_f16": mtf_f16}
+         "mtf_f16": mtf_f16, "lens_relative_illumination": lens_relative_illumination}
 
 
 def draw_all(data: dict, folder) -> dict[str, list[str]]:

@@ -33,7 +33,7 @@ FIGURE_FOR = {
     "eq1": "figure03", "eq2": "figure03", "offaxis": "figure07", "eq11": "figure10", "example1": "figure10",
     "eq14": "figure11", "eq15": "figure11", "eq31": "figure19", "eq32": "figure19", "eq33": "figure19",
     "eq34": "figure19", "airy": "airy_psf", "pinhole_diffraction": "optimal_pinhole", "pinhole_optimum": "optimal_pinhole",
-    "diffraction_mtf": "mtf_f16",
+    "diffraction_mtf": "mtf_f16", "lens_relative_illumination": "lens_relative_illumination",
 }
 
 
@@ -110,7 +110,9 @@ def write_report(checks, figure_data, seconds: float, folder, quick: bool) -> di
             "`erratum`: the model agrees and the printed form does not: `render` evidence measures the printed "
             "form's prediction of the same quantity, `derivation` where the printed form predicts nothing that "
             "can be rendered (see `docs/errata.md`); `approximation`: a stated approximation, its measured error "
-            "is in report.json (`approximation_error`).", "", markdown_table(checks, "figures"), ""]
+            "is in report.json (`approximation_error`). `outside` evidence: an independent program (optiland) "
+            "computed the measured value (the `lens_*` first-order and spot rows); the other `lens_*` rows check "
+            "imageform's own real-lens models against renders.", "", markdown_table(checks, "figures"), ""]
     write_text_atomic(folder / "report.md", "\n".join(text))
     return report
 

@@ -216,8 +216,13 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
 
 
 def _absolute_paths(raw: dict, folder: Path) -> dict:
-    """Image pattern paths made absolute against the base scene's folder (workers run elsewhere)."""
+    """Image pattern and lens prescription paths made absolute against the base scene's folder (workers run
+    elsewhere)."""
     out = copy.deepcopy(raw)
+    camera = out.get("camera")
+    if isinstance(camera, dict) and isinstance(camera.get("prescription"), str) and camera["prescription"]:
+        if not Path(camera["prescription"]).is_absolute():
+            camera["prescription"] = str((folder / camera["prescription"]).resolve())
     for obj in out.get("objects", []):
         pattern = obj.get("pattern") if isinstance(obj, dict) else None
         if isinstance(pattern, dict) and pattern.get("type") == "image" and isinstance(pattern.get("path"), str):

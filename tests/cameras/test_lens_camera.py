@@ -120,6 +120,23 @@ class TestRadiometry:
         se = ratio * math.hypot(hexagon.std(ddof=1) / hexagon.mean(), circle.std(ddof=1) / circle.mean()) / math.sqrt(8)
         assert abs(ratio - 3 * math.sqrt(3) / (2 * math.pi)) <= k_factor(8) * se + 2e-3
 
+    def test_fresnel_losses(self):
+        """fresnel = true: an uncoated n = 1.5 singlet at f/8 transmits ((1 - R)^2, R = (0.5/2.5)^2) = 0.9216 on
+        axis (the incidence angles inside an f/8 cone change R by under 1e-4)."""
+        surfaces = [{"stop": True, "diameter": 6, "thickness": 3},
+                    {"radius": 100.0, "thickness": 4, "n": 1.5, "diameter": 25},
+                    {"radius": -100.0, "diameter": 25}]
+        film = {"width": 0.2, "height": 0.2, "pixels": [2, 2]}
+        values = {}
+        for fresnel in (False, True):
+            scene = wall_scene(film=film)
+            scene["camera"] = {**{k: v for k, v in scene["camera"].items() if k != "prescription"},
+                               "surfaces": surfaces, "fresnel": fresnel}
+            values[fresnel] = batches(scene, 256).mean(axis=(1, 2))
+        ratio = values[True].mean() / values[False].mean()
+        se = ratio * math.hypot(*(v.std(ddof=1) / v.mean() for v in values.values())) / math.sqrt(8)
+        assert abs(ratio - 0.96**2) <= k_factor(8) * se + 1e-4
+
     def test_pupil_sampling_wastes_few_rays_at_f8(self):
         from imageform.cameras.lens_sensor import sampling_efficiency
 
@@ -167,6 +184,7 @@ class TestSceneKeys:
         ({"surfaces": []}, r"prescription and surfaces are mutually exclusive"),
         ({"prescription": "nowhere.dat"}, r"camera\.prescription = 'nowhere.dat' is invalid"),
         ({"aperture_diameter": 5}, r"aperture_diameter"),
+        ({"fresnel": True}, r"camera\.fresnel is only valid with inline camera\.surfaces"),
     ])
     def test_bad_camera_keys(self, change, message):
         scene = wall_scene()

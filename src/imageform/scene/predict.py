@@ -141,6 +141,9 @@ def predictions(scene: Scene) -> dict:
                 entry["in_focus"] = bool(math.isclose(depth, focus, rel_tol=1e-9))
         if kind == "lens" and spec.type == "point" and depth > 0 and not any(film.tilt):
             entry |= _lens_point_predictions(scene, spec)
+            # the source's own (paraxial) image adds in quadrature, as for the thin lens
+            entry["spot_rms_diameter_mm"] = math.hypot(entry["real_ray_spot_rms_diameter_mm"],
+                                                       entry["geometric_image_diameter_mm"])
         objects.append(entry)
     out["objects"] = objects
     return out

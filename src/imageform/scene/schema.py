@@ -275,6 +275,9 @@ def _lens_camera(table, where, film, base_folder):
     from ..optics import lens as real_lens  # noqa: PLC0415
 
     which = _exclusive(table, where, ("prescription", "surfaces"))
+    if "fresnel" in table and which == "prescription":
+        raise SceneError("camera.fresnel is only valid with inline camera.surfaces: a prescription file says "
+                         "fresnel = true itself")
     try:
         if which == "prescription":
             source = table["prescription"]
@@ -289,7 +292,10 @@ def _lens_camera(table, where, film, base_folder):
             prescription = real_lens.load_prescription(path)
             label = source
         else:
-            prescription = real_lens.prescription_from_table({"surfaces": table["surfaces"]}, name="inline")
+            inline = {"surfaces": table["surfaces"]}
+            if "fresnel" in table:
+                inline["fresnel"] = table["fresnel"]
+            prescription = real_lens.prescription_from_table(inline, name="inline")
             label = "inline"
     except SceneError:
         raise
@@ -343,8 +349,8 @@ def _camera(table, base_folder=None) -> CameraSpec:
         "thick_lens": common | {"aperture_diameter", "f_number", "focal_length", "image_distance", "focus_distance",
                                 "principal_plane_separation"},
         "compound": common | {"elements", "image_distance", "focus_distance"},
-        "lens": common | {"prescription", "surfaces", "f_number", "stop_diameter", "stop_blades", "focus_distance",
-                          "image_distance"},
+        "lens": common | {"prescription", "surfaces", "fresnel", "f_number", "stop_diameter", "stop_blades",
+                          "focus_distance", "image_distance"},
     }[kind]
     _check_keys(table, where, allowed, {"type", "film"})
     position = _vector(table, "position", where, 3, default=(0.0, 0.0, 0.0))

@@ -277,3 +277,12 @@ def test_example3_sweep_reproduces_the_depth_of_field(tmp_path):
     m_near, m_far = band_limits(f28["objects.0.center.2"].to_numpy(), f28["spot.diameter"].to_numpy(), target)
     # 2 mm steps: linear interpolation of the blur between them is good to 0.05 mm here
     assert abs(m_near - near) < 0.05 and abs(m_far - far) < 0.05, (m_near, m_far, near, far)
+
+
+def test_lens_sweep_resolves_the_prescription_against_the_base_scene(tmp_path, monkeypatch):
+    """A case runs on a worker anywhere: the base scene's relative prescription path becomes absolute."""
+    monkeypatch.chdir(tmp_path)
+    plan = sw.load_sweep(ROOT / "scenes" / "sweeps" / "lens_dgauss_stop.toml")
+    for _, raw in plan.resolved:
+        path = Path(sw._absolute_paths(raw, plan.folder)["camera"]["prescription"])
+        assert path.is_absolute() and path.name == "dgauss.50mm.dat" and path.is_file()

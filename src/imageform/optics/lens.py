@@ -743,13 +743,12 @@ def aim_chief_ray(p: Prescription, field, wavelength=D_LINE):
     start = front_cap_z(p) - 1e-3
     ep_z = fo.entrance_pupil_position
     z_stop = p.vertices[k]
-    sub = Prescription(p.surfaces[:k + 1], name=p.name) if k > 0 else None
 
     def stop_heights(ys):
         ys = np.atleast_1d(np.asarray(ys, float))
         xy = np.stack([np.zeros_like(ys), ys], axis=-1)
         o, d = _object_rays(p, field, xy, ep_z, start)
-        if sub is None:
+        if k == 0:
             return to_plane(o, d, z_stop)[:, 1]
         pts, dd = _trace_unclipped(p, o, d, wavelength, upto=k)
         return to_plane(pts, dd, z_stop)[:, 1]

@@ -322,7 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_show)
 
     p = sub.add_parser("validate", help="render every validation experiment and write the report")
-    p.add_argument("--quick", action="store_true", help="the fast tier (within 3 minutes on 2 cores)")
+    p.add_argument("--quick", action="store_true", help="the fast tier (about 3 minutes on 2 cores)")
     p.add_argument("--output", default="renders/validation", help="report folder (default renders/validation)")
     p.add_argument("--only", nargs="*", help="run only these experiments (function names)")
     p.set_defaults(func=_cmd_validate)

@@ -1,6 +1,6 @@
 """The quick validation (fast tier): every claim of the notes checked by a render.
 
-Runs `imageform validate --quick` once (about half a minute on 2 cores) and asserts its checks.
+Runs `imageform validate --quick` once (about 3 minutes on 2 cores) and asserts its checks.
 """
 
 import json

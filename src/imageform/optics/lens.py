@@ -993,36 +993,57 @@ def relative_illumination(p: Prescription, film_radii, image_plane_z, wavelength
     return np.array(ratio), np.array(cos4)
 
 
-def exit_pupil_bounds(p: Prescription, film_z: float, max_radius: float, *, bins: int = 48, grid: int = 96):
+def exit_pupil_bounds(p: Prescription, film_z: float, max_radius: float, *, bins: int = 48, grid: int = 48):
     """Per film radius, a rectangle on the rear sampling plane containing every ray that passes the lens.
 
-    The film point ``(r, 0, film_z)`` is traced through a ``grid x grid`` set of points on the rear plane at both
-    edges and the middle of each of ``bins`` radial bins (``0..max_radius``, m); the passing points' bounding box,
-    grown by 1.5 grid cells, is the bound (pbrt-v4's method; a polygonal stop is bounded by its circumscribed
-    circle). For a film point at azimuth ``phi`` the rectangle is rotated by ``phi`` (rotational symmetry).
+    The film point ``(r, 0, film_z)`` is traced at both edges and the middle of each of ``bins`` radial bins
+    (``0..max_radius``, m) through a coarse ``grid/2``-square grid over the whole rear element, then through a
+    ``grid x grid`` one over the bounding box of the rays that passed (so the bound is as tight at f/8 as at f/2);
+    the passing points' bounding box, grown by 1.5 fine cells, is the bound (pbrt-v4's method, refined; a
+    polygonal stop is bounded by its circumscribed circle). For a film point at azimuth ``phi`` the rectangle is
+    rotated by ``phi`` (rotational symmetry).
 
     Returns ``(z_plane, bounds)`` with ``bounds`` of shape ``(bins, 4)``: ``x_lo, x_hi, y_lo, y_hi`` (m; empty bins
     have ``x_lo > x_hi``).
     """
     circle = p.with_stop(blades=0) if p.stop_blades else p
     z_s = rear_plane_z(p)
-    edges = np.linspace(0.0, max_radius, bins + 1)
+    radii = np.linspace(0.0, max_radius, 2 * bins + 1)        # the bins' edges and middles
+    films = np.stack([radii, np.zeros_like(radii), np.full_like(radii, film_z)], axis=-1)
+
+    def passing_boxes(squares, n):
+        """Trace an n x n grid over each film point's square (x0, x1, y0, y1); boxes of the passing points."""
+        u = (np.arange(n) + 0.5) / n
+        gx, gy = np.meshgrid(u, u)
+        x = squares[:, :1] + gx.ravel()[None, :] * (squares[:, 1:2] - squares[:, :1])
+        y = squares[:, 2:3] + gy.ravel()[None, :] * (squares[:, 3:4] - squares[:, 2:3])
+        pts = np.stack([x, y, np.full_like(x, z_s)], axis=-1)
+        _, _, alive = trace(circle, pts.reshape(-1, 3), (pts - films[:, None, :]).reshape(-1, 3), reverse=True)
+        alive = alive.reshape(len(films), n * n)
+        boxes = np.full((len(films), 4), np.nan)
+        for j in range(len(films)):
+            if alive[j].any():
+                sel = pts[j, alive[j], :2]
+                boxes[j] = [sel[:, 0].min(), sel[:, 0].max(), sel[:, 1].min(), sel[:, 1].max()]
+        cell = np.stack([(squares[:, 1] - squares[:, 0]) / n, (squares[:, 3] - squares[:, 2]) / n], axis=-1)
+        return boxes, cell
+
+    coarse = []
+    for r in radii:
+        pts, area = _sampling_square(circle, np.array([r, 0.0, film_z]), 2)
+        half = float(np.max(np.abs(pts[:, 0]))) + math.sqrt(area) / 2
+        coarse.append([-half, half, -half, half])
+    boxes, cell = passing_boxes(np.array(coarse), max(grid // 2, 8))
+    grown = np.where(np.isnan(boxes), np.array(coarse), boxes + np.repeat(cell, 2, axis=1) * 1.5 *
+                     np.array([-1.0, 1.0, -1.0, 1.0]))
+    fine, cell = passing_boxes(grown, grid)
     out = np.zeros((bins, 4))
     for i in range(bins):
-        lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
-        cell = 0.0
-        for r in (edges[i], 0.5 * (edges[i] + edges[i + 1]), edges[i + 1]):
-            film_point = np.array([r, 0.0, film_z])
-            pts, area = _sampling_square(circle, film_point, grid)
-            cell = max(cell, math.sqrt(area))
-            seg = pts - film_point
-            _, _, alive = trace(circle, pts, seg, reverse=True)
-            if alive.any():
-                lo = np.minimum(lo, pts[alive, :2].min(axis=0))
-                hi = np.maximum(hi, pts[alive, :2].max(axis=0))
-        if np.all(np.isfinite(lo)):
-            margin = 1.5 * cell
-            out[i] = [lo[0] - margin, hi[0] + margin, lo[1] - margin, hi[1] + margin]
-        else:
+        rows = [j for j in (2 * i, 2 * i + 1, 2 * i + 2) if np.all(np.isfinite(fine[j]))]
+        if not rows:
             out[i] = [1.0, -1.0, 1.0, -1.0]
+            continue
+        margin = 1.5 * np.max(cell[rows])
+        out[i] = [min(fine[j, 0] for j in rows) - margin, max(fine[j, 1] for j in rows) + margin,
+                  min(fine[j, 2] for j in rows) - margin, max(fine[j, 3] for j in rows) + margin]
     return z_s, out

@@ -402,6 +402,7 @@ def lens_cost(mi, dr, size, spp, repeats):
     from imageform.optics import lens  # noqa: PLC0415
 
     base = lens.load_prescription(HERE.parent / "scenes" / "lenses" / "dgauss.50mm.dat")
+    spp, repeats = 4 * spp, max(repeats, 5)      # renders of about a second: steadier timings
     film = Film(width=0.036, height=0.024, pixels=(size, size * 2 // 3))
     look = mi.ScalarTransform4f().look_at(origin=[0, 0, 0], target=[0, 0, 1], up=[0, 1, 0])
     rows = []
@@ -418,7 +419,7 @@ def lens_cost(mi, dr, size, spp, repeats):
         t_builtin = _time_render(mi, dr, _scene(mi, builtin), spp, repeats)
         t_ours = min(t_ours, _time_render(mi, dr, _scene(mi, ours), spp, repeats))
         t_builtin = min(t_builtin, _time_render(mi, dr, _scene(mi, builtin), spp, repeats))
-        rows.append({"lens": name, "msamples_per_s": samples / t_ours / 1e6,
+        rows.append({"lens": name, "spp": spp, "msamples_per_s": samples / t_ours / 1e6,
                      "builtin_msamples_per_s": samples / t_builtin / 1e6, "ratio": t_builtin / t_ours,
                      "rays_reaching_scene": sampling_efficiency(model)})
     return rows
@@ -500,7 +501,7 @@ def main(argv=None):
                      f"{row['builtin_msamples_per_s']:.1f} | {row['ratio']:.2f} |")
     if "lens_cost" in results:
         lines += ["", f"## Real lens: the double Gauss against the built-in `thinlens` ({args.size} px wide, "
-                      f"{args.spp} spp)", "",
+                      f"{results['lens_cost'][0].get('spp', args.spp)} spp)", "",
                   "Same scene, variant and spp, side by side; the built-in has the same focal length, entrance pupil "
                   "and focus. Ratio = built-in time / our time (target >= 0.6 at f/2; f/8 no worse than f/2).", "",
                   "| lens | M samples/s | built-in M samples/s | ratio | camera rays reaching the scene |",

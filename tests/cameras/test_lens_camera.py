@@ -72,8 +72,9 @@ class TestBothDirections:
     def test_dispersive_lens_renders_every_variant(self):
         """The achromat (catalogue glass) in mono, rgb and spectral, camera and light tracing (not spectral):
         the film's mean illuminance agrees with mono camera tracing within k SE over 4 seeds (t with 3 dof, 4
-        comparisons, family-wise 1 %), plus 0.3 % for the spectral variants (white E through a lens whose index
-        varies by 1.3 % over the visible: the pupil's size changes with the index by less than this)."""
+        comparisons, family-wise 1 %); spectral variants average the illuminance over wavelength, which the
+        exit-pupil quadrature puts within 1.7e-4 of the d line's between the F and C lines (the stop is in front,
+        so only the image-side cone changes with the index): that is added to their bound."""
         from imageform.variants import select_variant
 
         film = {"width": 24, "height": 16, "pixels": [48, 32]}
@@ -87,11 +88,15 @@ class TestBothDirections:
                                                     for s in range(4)])
         reference = means["mono", "path"]
         k = k_factor(4, len(means) - 1)
+        p = lens.load_prescription(LENSES / "achromat100.toml")
+        z = p.last_vertex + lens.image_distance(p, 1.0)
+        e = {lam: lens.film_irradiance(p, (0.0, 0.0, z), 1.0, lam) for lam in (lens.F_LINE, lens.D_LINE, lens.C_LINE)}
+        spread = max(abs(v / e[lens.D_LINE] - 1) for v in e.values())
         for key, values in means.items():
             if key == ("mono", "path"):
                 continue
             se = math.hypot(values.std(ddof=1), reference.std(ddof=1)) / 2
-            allowance = 0.003 * reference.mean() if key[0] == "spectral" else 0.0
+            allowance = spread * reference.mean() if key[0] == "spectral" else 0.0
             assert abs(values.mean() - reference.mean()) <= k * se + allowance, key
 
 class TestRadiometry:
@@ -112,13 +117,13 @@ class TestRadiometry:
 
     def test_hexagonal_stop_passes_the_hexagon_area(self):
         """A six-blade stop inscribed in the same diameter passes 3 sqrt(3) / (2 pi) of the circular stop's light
-        on axis (the flux ratio of the two apertures)."""
+        on axis (the ratio of the two apertures' areas: no rim clips an 8 mm stop's axial beam)."""
         film = {"width": 0.2, "height": 0.2, "pixels": [2, 2]}
         circle = batches(wall_scene(film=film, stop_diameter=8.0), 1024).mean(axis=(1, 2))
         hexagon = batches(wall_scene(film=film, stop_diameter=8.0, stop_blades=6), 1024).mean(axis=(1, 2))
         ratio = hexagon.mean() / circle.mean()
         se = ratio * math.hypot(hexagon.std(ddof=1) / hexagon.mean(), circle.std(ddof=1) / circle.mean()) / math.sqrt(8)
-        assert abs(ratio - 3 * math.sqrt(3) / (2 * math.pi)) <= k_factor(8) * se + 2e-3
+        assert abs(ratio - 3 * math.sqrt(3) / (2 * math.pi)) <= k_factor(8) * se
 
     def test_fresnel_losses(self):
         """fresnel = true: an uncoated n = 1.5 singlet at f/8 transmits ((1 - R)^2, R = (0.5/2.5)^2) = 0.9216 on

@@ -283,15 +283,18 @@ class TestRealRays:
         assert alive[0]
         assert path[4, 0, 2] == pytest.approx(p.vertices[4], abs=1e-4)
 
-    def test_spot_converges_and_matches_optiland_convention(self):
+    def test_spot_matches_optiland_in_its_convention(self):
+        """The achromat on axis: our RMS radius over the paraxial pupil against optiland's, within twice the two
+        programs' changes from 201^2 to 401^2 rays."""
         from imageform.validate.outside import optiland_spot_rms
 
         p = lens.load_prescription(LENSES / "achromat100.toml")
         fo = lens.first_order(p)
-        ours = lens.spot_rms_radius(p, ("angle", 0.0), p.last_vertex + fo.back_focal_distance, samples=401,
-                                    pupil="paraxial")[0]
-        theirs = optiland_spot_rms(p, fo.back_focal_distance, 0.0, grid=401)
-        assert ours == pytest.approx(theirs, rel=2e-3)
+        z = p.last_vertex + fo.back_focal_distance
+        ours = {n: lens.spot_rms_radius(p, ("angle", 0.0), z, samples=n, pupil="paraxial")[0] for n in (201, 401)}
+        theirs = {n: optiland_spot_rms(p, fo.back_focal_distance, 0.0, grid=n) for n in (201, 401)}
+        bound = 2 * (abs(ours[401] - ours[201]) + abs(theirs[401] - theirs[201]))
+        assert abs(ours[401] - theirs[401]) <= bound
 
     def test_distortion_sign(self):
         # the double Gauss has slight barrel distortion, the fisheye strong barrel distortion
@@ -304,14 +307,31 @@ class TestRealRays:
         t, s = lens.field_curves(p, [1e-4])
         assert abs(t[0]) < 1e-9 and abs(s[0]) < 1e-9
 
-    def test_relative_illumination_cos4_for_a_small_stop_singlet(self):
-        # a thin singlet with its stop at the lens and a tiny aperture: the cos^4 law holds closely
+    def test_relative_illumination_of_a_thin_singlet_is_the_disk_view_factor(self):
+        """A thin singlet with its stop at the lens: the quadrature over the real exit pupil equals the exact view
+        factor of the exit pupil's disk (illuminance.film_illuminance_exact), within twice its grid change."""
+        from imageform.optics import illuminance
+
         p = lens.prescription_from_table({"surfaces": [{"stop": True, "diameter": 0.5, "thickness": 1e-3},
                                                        {"radius": 1e4, "thickness": 0.1, "n": 1.5, "diameter": 40},
                                                        {"radius": -1e4, "diameter": 40}]})
+        fo = lens.first_order(p)
         z = p.last_vertex + lens.image_distance(p, math.inf)
-        ratio, cos4 = lens.relative_illumination(p, [0.5 * lens.first_order(p).focal_length], z, grid=200)
-        assert ratio[0] == pytest.approx(cos4[0], rel=3e-3)
+        r = 0.5 * fo.focal_length
+        fine, _ = lens.relative_illumination(p, [r], z, grid=400)
+        coarse, _ = lens.relative_illumination(p, [r], z, grid=200)
+        d = z - fo.exit_pupil_position
+        exact = illuminance.film_illuminance_exact(1.0, fo.exit_pupil_diameter, d, r) / \
+            illuminance.film_illuminance_exact(1.0, fo.exit_pupil_diameter, d, 0.0)
+        assert abs(fine[0] - exact) <= 2 * abs(fine[0] - coarse[0])
+
+    def test_small_pupils_are_found(self):
+        """At f/22 the quadrature still converges (the pupil region is seeded by the paraxial exit pupil)."""
+        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        p = p.with_stop(lens.stop_diameter_for_f_number(p, 22.0))
+        z = p.last_vertex + lens.image_distance(p, math.inf)
+        e = [lens.film_irradiance(p, (0.01, 0.0, z), grid=g) for g in (100, 200, 400)]
+        assert e[0] > 0 and abs(e[2] - e[1]) < abs(e[1] - e[0]) + 1e-3 * e[2]
 
     def test_exit_pupil_bounds_hold_every_passing_ray(self):
         # every ray through the real pupil from a film point lies inside the rectangle of its bin

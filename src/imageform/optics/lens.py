@@ -965,13 +965,45 @@ def _sampling_square(p, film_point, grid):
     return pts, (2 * reach / grid) ** 2
 
 
+def _grid_on_plane(box, n, z):
+    """An ``n x n`` midpoint grid over ``box = (x0, x1, y0, y1)`` on the plane ``z``, and the cell area."""
+    u = (np.arange(n) + 0.5) / n
+    gx, gy = np.meshgrid(box[0] + u * (box[1] - box[0]), box[2] + u * (box[3] - box[2]))
+    return np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, z)], axis=-1), \
+        (box[1] - box[0]) * (box[3] - box[2]) / (n * n)
+
+
+def pupil_region(p: Prescription, film_point, wavelength=D_LINE, *, coarse=64):
+    """A box ``(x0, x1, y0, y1)`` on the rear plane (m) holding every ray from ``film_point`` that passes the lens:
+    the passing points of a coarse grid over the whole rear element, grown by 1.5 cells, joined with the paraxial
+    exit pupil's projection from the film point at twice its size (so a pupil smaller than a coarse cell is not
+    missed)."""
+    film_point = np.asarray(film_point, float)
+    z_s = rear_plane_z(p)
+    pts, area = _sampling_square(p, film_point, coarse)
+    half = float(np.max(np.abs(pts[:, 0]))) + math.sqrt(area) / 2
+    _, _, alive = trace(p, pts, pts - film_point, wavelength, reverse=True)
+    fo = first_order(p, wavelength)
+    scale = (z_s - film_point[2]) / (fo.exit_pupil_position - film_point[2])
+    centre = film_point[:2] * (1 - scale)
+    radius = abs(fo.exit_pupil_diameter / 2 * scale) * 2
+    box = [centre[0] - radius, centre[0] + radius, centre[1] - radius, centre[1] + radius]
+    if alive.any():
+        cell = 1.5 * math.sqrt(area)
+        sel = pts[alive, :2]
+        box = [min(box[0], sel[:, 0].min() - cell), max(box[1], sel[:, 0].max() + cell),
+               min(box[2], sel[:, 1].min() - cell), max(box[3], sel[:, 1].max() + cell)]
+    return np.clip(np.array(box), -half, half)
+
+
 def film_irradiance(p: Prescription, film_point, radiance=1.0, wavelength=D_LINE, *, grid=400):
     """Irradiance (W/m^2 per W m^-2 sr^-1, or lux per cd/m^2) at a film point behind the lens from a uniform
-    scene of radiance ``radiance``: the quadrature ``L sum cos(th_film) cos(th_plane) dA / r^2`` over the points of
-    the rear plane whose rays pass the lens (the real exit pupil seen from that point; untilted film).
+    scene of radiance ``radiance``: the quadrature ``L sum cos(th_film) cos(th_plane) dA / r^2`` over a
+    ``grid x grid`` midpoint grid covering :func:`pupil_region` on the rear plane, counting the points whose rays
+    pass the lens (the real exit pupil seen from that point; untilted film).
     """
     film_point = np.asarray(film_point, float)
-    pts, area = _sampling_square(p, film_point, grid)
+    pts, area = _grid_on_plane(pupil_region(p, film_point, wavelength), grid, rear_plane_z(p))
     seg = pts - film_point
     r2 = np.einsum("ij,ij->i", seg, seg)
     d = seg / np.sqrt(r2)[:, None]
@@ -997,8 +1029,8 @@ def exit_pupil_bounds(p: Prescription, film_z: float, max_radius: float, *, bins
     """Per film radius, a rectangle on the rear sampling plane containing every ray that passes the lens.
 
     The film point ``(r, 0, film_z)`` is traced at both edges and the middle of each of ``bins`` radial bins
-    (``0..max_radius``, m) through a coarse ``grid/2``-square grid over the whole rear element, then through a
-    ``grid x grid`` one over the bounding box of the rays that passed (so the bound is as tight at f/8 as at f/2);
+    (``0..max_radius``, m) through a ``grid x grid`` grid over its :func:`pupil_region` (a coarse pass over the
+    whole rear element and the paraxial exit pupil), so the bound is as tight at f/8 as at f/2;
     the passing points' bounding box, grown by 1.5 fine cells, is the bound (pbrt-v4's method, refined; a
     polygonal stop is bounded by its circumscribed circle). For a film point at azimuth ``phi`` the rectangle is
     rotated by ``phi`` (rotational symmetry).
@@ -1011,7 +1043,7 @@ def exit_pupil_bounds(p: Prescription, film_z: float, max_radius: float, *, bins
     radii = np.linspace(0.0, max_radius, 2 * bins + 1)        # the bins' edges and middles
     films = np.stack([radii, np.zeros_like(radii), np.full_like(radii, film_z)], axis=-1)
 
-    def passing_boxes(squares, n):
+    def passing_boxes(squares, n):  # noqa: ANN202
         """Trace an n x n grid over each film point's square (x0, x1, y0, y1); boxes of the passing points."""
         u = (np.arange(n) + 0.5) / n
         gx, gy = np.meshgrid(u, u)
@@ -1028,14 +1060,7 @@ def exit_pupil_bounds(p: Prescription, film_z: float, max_radius: float, *, bins
         cell = np.stack([(squares[:, 1] - squares[:, 0]) / n, (squares[:, 3] - squares[:, 2]) / n], axis=-1)
         return boxes, cell
 
-    coarse = []
-    for r in radii:
-        pts, area = _sampling_square(circle, np.array([r, 0.0, film_z]), 2)
-        half = float(np.max(np.abs(pts[:, 0]))) + math.sqrt(area) / 2
-        coarse.append([-half, half, -half, half])
-    boxes, cell = passing_boxes(np.array(coarse), max(grid // 2, 8))
-    grown = np.where(np.isnan(boxes), np.array(coarse), boxes + np.repeat(cell, 2, axis=1) * 1.5 *
-                     np.array([-1.0, 1.0, -1.0, 1.0]))
+    grown = np.array([pupil_region(circle, film, coarse=max(grid // 2, 16)) for film in films])
     fine, cell = passing_boxes(grown, grid)
     out = np.zeros((bins, 4))
     for i in range(bins):

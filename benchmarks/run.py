@@ -503,7 +503,7 @@ def main(argv=None):
         lines += ["", f"## Real lens: the double Gauss against the built-in `thinlens` ({args.size} px wide, "
                       f"{results['lens_cost'][0].get('spp', args.spp)} spp)", "",
                   "Same scene, variant and spp, side by side; the built-in has the same focal length, entrance pupil "
-                  "and focus. Ratio = built-in time / our time (target >= 0.6 at f/2; f/8 no worse than f/2).", "",
+                  "and focus. Ratio = built-in time / our time (target >= 0.6 at f/2; at f/8 our M samples/s no lower than at f/2).", "",
                   "| lens | M samples/s | built-in M samples/s | ratio | camera rays reaching the scene |",
                   "|---|---|---|---|---|"]
         for row in results["lens_cost"]:

@@ -154,23 +154,13 @@ def make_lens_sensor_class(mi, base):
         def update(self):
             model = self.model
             p = model.prescription
-            centre, e_a, e_b, normal = model.film_frame()
+            centre, e_a, e_b, normal = self._update_film()
+            # the same frame in the lens frame (the kernels' mirror z -> -z)
             mirror = np.array([1.0, 1.0, -1.0])
-            # film frame in camera coordinates (shared helpers) and in the lens frame (kernels)
-            self._centre = mi.ScalarPoint3f(*centre)
-            self._e_a = mi.ScalarVector3f(*e_a)
-            self._e_b = mi.ScalarVector3f(*e_b)
-            self._normal = mi.ScalarVector3f(*normal)
             self._centre_l = mi.ScalarPoint3f(*(centre * mirror))
             self._e_a_l = mi.ScalarVector3f(*(e_a * mirror))
             self._e_b_l = mi.ScalarVector3f(*(e_b * mirror))
             self._normal_l = mi.ScalarVector3f(*(normal * mirror))
-            self._readout_sign = model.film.readout_sign
-            self._film_size = (float(model.film.width), float(model.film.height))
-            self._pixels = model.film.pixels
-            self._film_area = model.film.area
-            self._ideal = False
-            self._world_from_camera = self.m_to_world
             self._blades = int(p.stop_blades)
             self._fresnel = bool(p.fresnel)
             before, after = p.media()
@@ -370,13 +360,11 @@ def make_lens_sensor_class(mi, base):
                 return mi.Point3f(r.x, r.y, 0.0), mi.Vector3f(0.0, 0.0, -1.0)
             radius = 1.0 / c0
             one_minus_cos = sample.x * self._one_minus_cos_alpha
-            cos_g = 1.0 - one_minus_cos
             sin_g = dr.safe_sqrt(one_minus_cos * (2.0 - one_minus_cos))
             phi = 2.0 * math.pi * sample.y
             q = mi.Point3f(abs(radius) * sin_g * dr.cos(phi), abs(radius) * sin_g * dr.sin(phi),
                            radius * one_minus_cos)
             normal = mi.Vector3f(c0 * q.x, c0 * q.y, c0 * q.z - 1.0)
-            del cos_g
             return q, normal
 
         def _trace_from_cap(self, p_l, y0, normal0, active, wavelengths, seed):

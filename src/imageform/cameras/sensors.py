@@ -216,22 +216,28 @@ def _make_sensor_class(mi, kind: str):
             mi.Sensor.parameters_changed(self, keys)
             self.update()
 
-        def update(self):
-            """Precompute everything the kernels need from the model (one place)."""
+        def _update_film(self):
+            """The film's frame, size and pixels and the pose, as the kernels use them (every camera)."""
             model = self.model
             centre, e_a, e_b, normal = model.film_frame()
             self._centre = mi.ScalarPoint3f(*centre)
             self._e_a = mi.ScalarVector3f(*e_a)
             self._e_b = mi.ScalarVector3f(*e_b)
             self._normal = mi.ScalarVector3f(*normal)
-            self._elements = [(float(e.z_front), float(e.z_back), float(e.power), float(e.radius))
-                              for e in model.elements]
             self._readout_sign = model.film.readout_sign
             self._film_size = (float(model.film.width), float(model.film.height))
             self._pixels = model.film.pixels
             self._film_area = model.film.area
             self._ideal = model.ideal
             self._world_from_camera = self.m_to_world
+            return centre, e_a, e_b, normal
+
+        def update(self):
+            """Precompute everything the kernels need from the model (one place)."""
+            model = self.model
+            self._update_film()
+            self._elements = [(float(e.z_front), float(e.z_back), float(e.power), float(e.radius))
+                              for e in model.elements]
             # diffraction: a deflection at the aperture stop drawn from its Fraunhofer pattern
             self._diffraction = bool(model.diffraction)
             if self._diffraction:

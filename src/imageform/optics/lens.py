@@ -1043,7 +1043,7 @@ def exit_pupil_bounds(p: Prescription, film_z: float, max_radius: float, *, bins
     radii = np.linspace(0.0, max_radius, 2 * bins + 1)        # the bins' edges and middles
     films = np.stack([radii, np.zeros_like(radii), np.full_like(radii, film_z)], axis=-1)
 
-    def passing_boxes(squares, n):  # noqa: ANN202
+    def passing_boxes(squares, n):
         """Trace an n x n grid over each film point's square (x0, x1, y0, y1); boxes of the passing points."""
         u = (np.arange(n) + 0.5) / n
         gx, gy = np.meshgrid(u, u)

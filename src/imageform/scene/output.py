@@ -9,7 +9,8 @@ import os
 from contextlib import contextmanager
 from pathlib import Path
 
-from .._atomic import atomic_pair, write_text_atomic
+from .._atomic import atomic_pair
+from ..jsonio import json_text, write_json_atomic
 from ..image import is_imageform_exr, write_exr_file
 from ..units import MM
 from .predict import opencv_intrinsics, predictions
@@ -23,26 +24,6 @@ __all__ = ["render_to_files", "sidecar_path", "write_json_atomic", "check_output
 def sidecar_path(exr_path) -> Path:
     exr_path = Path(exr_path)
     return exr_path.with_suffix(".json")
-
-
-def _clean(value):
-    """JSON-safe: infinities as the string "inf" (JSON has none)."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return "inf" if value > 0 else ("-inf" if value < 0 else "nan")
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    return value
-
-
-def json_text(data) -> str:
-    """The JSON text imageform writes (infinities as strings, 2-space indent, final newline)."""
-    return json.dumps(_clean(data), indent=2) + "\n"
-
-
-def write_json_atomic(path, data) -> Path:
-    return write_text_atomic(path, json_text(data))
 
 
 def resolved_scene(scene: Scene) -> dict:

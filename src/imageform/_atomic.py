@@ -7,6 +7,12 @@ fsynced after the rename. An interrupted or failed write leaves neither a
 partial target nor the temporary file. :func:`atomic_pair` commits several
 files (an EXR and its sidecar) so that a failure before the last rename
 restores the files that were there before.
+
+The umask can only be read by setting it (``os.umask``), which is process-wide:
+flipping it for every file would race with threads creating files meanwhile
+(they would get mode 0666). It is read once, when this module is imported
+(imports hold the import lock, so no other thread of imageform writes then), and
+:func:`default_file_mode` returns the mode it gives.
 """
 
 from __future__ import annotations
@@ -19,11 +25,19 @@ from pathlib import Path
 __all__ = ["atomic_path", "atomic_pair", "write_text_atomic", "write_bytes_atomic", "default_file_mode"]
 
 
-def default_file_mode() -> int:
-    """The mode ``open(path, "w")`` gives a new file under the current umask (0o666 & ~umask)."""
-    mask = os.umask(0)
+def _read_umask() -> int:
+    mask = os.umask(0o022)
     os.umask(mask)
-    return 0o666 & ~mask
+    return mask
+
+
+_UMASK = _read_umask()
+
+
+def default_file_mode() -> int:
+    """The mode ``open(path, "w")`` gives a new file under the process umask, read once at import
+    (0o666 & ~umask)."""
+    return 0o666 & ~_UMASK
 
 
 def _fsync_folder(folder: Path) -> None:
@@ -86,7 +100,7 @@ def atomic_pair(paths, suffixes=None):
         p.parent.mkdir(parents=True, exist_ok=True)
     tmps = []
     try:
-        for p, suffix in zip(paths, suffixes):
+        for p, suffix in zip(paths, suffixes, strict=True):
             tmps.append(_temporary(p, suffix))
         yield tmps
         for tmp in tmps:
@@ -104,7 +118,7 @@ def atomic_pair(paths, suffixes=None):
                 os.unlink(backup)
                 os.link(p, backup)
                 backups.append((p, backup))
-        for tmp, p in zip(tmps, paths):
+        for tmp, p in zip(tmps, paths, strict=True):
             os.replace(tmp, p)
             done.append(p)
     except BaseException:

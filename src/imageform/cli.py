@@ -89,7 +89,8 @@ def _cmd_render(args) -> int:
     if args.preview:
         _check_preview_path(output, args.force)
     if args.raw:
-        _check_raw(args.raw, scene, args.force, args.variant or scene.render.variant)
+        _check_raw(args.raw, scene, args.force, args.variant or scene.render.variant, output=output,
+                   scene_path=args.scene, preview=_preview_path(output) if args.preview else None)
     print(f"imageform: rendering {args.scene} -> {output}", file=sys.stderr, flush=True)
     exr, side, image, _ = render_to_files(scene, output, spp=args.spp, seed=args.seed, variant=args.variant,
                                           force=args.force, scene_path=args.scene)
@@ -104,7 +105,7 @@ def _cmd_render(args) -> int:
     if args.raw:
         import numpy as np  # noqa: PLC0415
 
-        from .rawfile import write_raw  # noqa: PLC0415
+        from .sensor.rawfile import write_raw  # noqa: PLC0415
 
         names = [c for c in image.channels if c.startswith("DN")]
         planes = image.channel(names[0]) if len(names) == 1 else np.stack([image.channel(n) for n in names], -1)
@@ -112,24 +113,24 @@ def _cmd_render(args) -> int:
     return 0
 
 
-def _check_raw(path, scene, force, variant):
+def _check_raw(path, scene, force, variant, output=None, scene_path=None, preview=None):
+    """Refuse a ``--raw`` path before the render: no [sensor], a suffix other than .png/.tif/.tiff, or a path
+    that :func:`imageform.outputs.check_outputs` refuses (the scene, the EXR, its sidecar or preview, a directory,
+    a special or foreign file). Any DN layout fits either container (grey, or 16-bit RGB)."""
     from pathlib import Path  # noqa: PLC0415
 
-    from .rawfile import RAW_SUFFIXES  # noqa: PLC0415
-    from .variants import channel_kind  # noqa: PLC0415
+    from .outputs import Output, check_outputs  # noqa: PLC0415
+    from .sensor.rawfile import RAW_SUFFIXES  # noqa: PLC0415
 
     path = Path(path)
     if scene.sensor is None:
         raise ValueError(f"--raw {str(path)!r} needs a [sensor] table in the scene (the raw file holds its DN)")
     if path.suffix.lower() not in RAW_SUFFIXES:
         raise ValueError(f"--raw {str(path)!r} is invalid: must end in {', '.join(RAW_SUFFIXES)}")
-    colour = variant != "auto" and channel_kind(variant) != "mono"      # auto renders mono without a mosaic
-    if scene.sensor.cfa == "none" and colour and path.suffix.lower() != ".png":
-        raise ValueError(f"--raw {str(path)!r} is invalid: three DN channels (colour without a mosaic) need a .png")
-    if path.is_dir() or (path.exists() and not path.is_file()):
-        raise ValueError(f"--raw {str(path)!r} is not a regular file: it is never replaced")
-    if path.exists() and not force:
-        raise ValueError(f"--raw {str(path)!r} exists: not replaced (use --force to replace it)")
+    others = [Output(Path(p), option, lambda _p: True) for p, option in
+              ((output, "output"), (output and Path(output).with_suffix(".json"), "sidecar"), (preview, "--preview"))
+              if p is not None]
+    check_outputs([*others, Output(path, "--raw")], [scene_path], force=force)
 
 
 def _cmd_sweep(args) -> int:
@@ -149,20 +150,20 @@ def _cmd_sweep(args) -> int:
 def _cmd_emva1288(args) -> int:
     from pathlib import Path  # noqa: PLC0415
 
-    from .photon_transfer import run  # noqa: PLC0415
     from .scene import load_scene  # noqa: PLC0415
+    from .sensor.emva1288 import QUANTITIES, run  # noqa: PLC0415
 
     scene = load_scene(args.scene)
     folder = Path(args.output or f"renders/emva1288/{scene.name}")
-    if folder.exists() and (not folder.is_dir() or (any(folder.iterdir()) and not args.force
-                                                    and not (folder / "EMVA1288descriptor.txt").is_file())):
-        raise ValueError(f"output = {str(folder)!r} exists and is not an imageform EMVA 1288 folder: not replaced "
-                         "(use --force, or an empty or new folder)")
-    report = run(scene, folder, steps=args.steps, spp=args.spp, seed=args.seed)
+    report = run(scene, folder, steps=args.steps, spp=args.spp, seed=args.seed, force=args.force,
+                 scene_path=args.scene)
     m, c = report["measured"], report["configured"]
     print(f"{folder}/EMVA1288descriptor.txt, report.json, report.md ({report['seconds']:.1f} s)")
-    for key in ("K", "QE", "sigma_d", "saturation_capacity"):
-        print(f"  {key}: {m[key]:.6g} (configured {c[key]:.6g})")
+    for key in ("K", "QE", "sigma_d", "saturation_capacity", "dark_current_mean", "dsnu", "prnu"):
+        row, q = m[key], QUANTITIES[key]
+        value = f"{row['value']:.6g}" if isinstance(row["value"], float) else str(row["value"])
+        note = "" if row["valid"] else f"  INVALID: {row['reason']}"
+        print(f"  {key} ({q.symbol}): {value} {q.unit} (configured {c[key]:.6g}){note}")
     return 0
 
 
@@ -271,15 +272,18 @@ def build_parser() -> argparse.ArgumentParser:
                                    "per step, 16 of each at half saturation) and write DIR/EMVA1288descriptor.txt "
                                    "(the EMVA 1288 reference implementation's format), the 16-bit TIFF images, "
                                    "DIR/report.json and report.md (K, QE, sigma_d, saturation capacity, SNR_max, "
-                                   "dynamic range, linearity error, DSNU, PRNU beside the configured values) and "
-                                   "the photon transfer, SNR and linearity figures.")
+                                   "dynamic range, linearity error, dark current, DSNU, PRNU beside the configured "
+                                   "values; results the measurement cannot stand behind are marked invalid with "
+                                   "the reason) and the photon transfer, SNR and linearity figures. The folder is "
+                                   "written as a unit: a failed run leaves the previous one whole.")
     p.add_argument("scene", help="scene file (TOML) with a [sensor] table")
     p.add_argument("-o", "--output", default=None, help="output folder (default renders/emva1288/<scene-name>)")
     p.add_argument("--steps", type=int, default=50, help="exposure steps, 50 to 1000 (default 50)")
     p.add_argument("--spp", type=int, default=None, help="samples per pixel of the one render (overrides the file)")
     p.add_argument("--seed", type=int, default=None, help="seed of the render and the sensor noise")
-    p.add_argument("--force", action="store_true", help="write into a non-empty folder that is not an earlier "
-                                                        "EMVA 1288 output")
+    p.add_argument("--force", action="store_true", help="replace files in the folder that imageform did not write "
+                                                        "(EMVA1288descriptor.txt, report.json, report.md, and "
+                                                        "everything in images/ and figures/)")
     p.set_defaults(func=_cmd_emva1288)
 
     p = sub.add_parser("sweep", help="render a grid of scene parameters on Dask into one Parquet table",

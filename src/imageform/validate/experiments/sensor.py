@@ -17,20 +17,20 @@ def sensor_example6(s: Settings):
     exposure against the EMVA 1288 model's mean DN at the exact film illuminance."""
     from pathlib import Path  # noqa: PLC0415
 
-    import imageform as imf  # noqa: PLC0415
-
-    from ...photon_transfer import dn_moments  # noqa: PLC0415
-    from ...sensor import expose, photons_per_pixel  # noqa: PLC0415
+    from ...image import Image  # noqa: PLC0415
+    from ...scene import load_scene  # noqa: PLC0415
+    from ...sensor.emva1288 import dn_moments  # noqa: PLC0415
+    from ...sensor.model import electrons_per_pixel, expose, photons_per_pixel  # noqa: PLC0415
 
     scene_file = Path(__file__).resolve().parents[4] / "scenes" / "sensor_example6.toml"
-    scene = imf.load_scene(scene_file)
+    scene = load_scene(scene_file)
     raw = {k: v for k, v in scene.raw.items() if k != "sensor"}
     films, u, v, resolved = render_batches(s, raw, 256, "path", salt=300)
     sensor = scene.sensor
     model = scene.camera.model
     means = []
     for b, film in enumerate(films):
-        image = imf.Image(film.astype("float32"), ("Y",), u, v, {"imageform:quantity": "illuminance"})
+        image = Image(film.astype("float32"), ("Y",), u, v, {"imageform:quantity": "illuminance"})
         means.append(float(expose(image, sensor, seed=s.seed + b, pixel_area=model.film.pixel_area)["DN"].mean()))
     m = measure.combine_batches(means)
     from ...optics import illuminance  # noqa: PLC0415
@@ -38,7 +38,8 @@ def sensor_example6(s: Settings):
     lum = float(illuminance.lambertian_reflector_luminance(0.5, 1000.0))
     film_lux = model.on_axis_illuminance(lum)
     photons = float(photons_per_pixel(film_lux, "illuminance", model.film.pixel_area, sensor))
-    predicted, variance = dn_moments(sensor.effective_quantum_efficiency * photons, sensor)
+    electrons = float(electrons_per_pixel(film_lux, "illuminance", model.film.pixel_area, sensor))
+    predicted, variance = dn_moments(electrons, sensor)
     # the 0.22 mm film reaches 0.13 deg off axis: its illuminance falls by 2 (r/S_I)^2 < 1e-5 at the corners
     model_error = 1e-5 * (predicted - sensor.black_level)
     return Outcome([claim("sensor_example6", "Example 6 on a 12-bit sensor (2 ms, eta 0.6, K 0.25): mean DN",
@@ -47,4 +48,4 @@ def sensor_example6(s: Settings):
                           evidence_note=f"{len(films)} seeds, each rendered and exposed once (64 x 64 pixels of "
                                         f"3.45 um); the EMVA 1288 model at the exact film illuminance "
                                         f"{film_lux:.4f} lux, {photons:.1f} photons per pixel, rounding and the "
-                                        "dark current included (photon_transfer.dn_moments)")])
+                                        "dark current included (sensor.emva1288.dn_moments)")])

@@ -1,5 +1,5 @@
 """
-The sensor: from film illuminance to digital numbers (EMVA 1288 linear camera model)
+The sensor model: from film illuminance to digital numbers (EMVA 1288 linear camera)
 =====================================================================================
 
 A rendered film holds illuminance (lux) or irradiance (W/m^2) averaged over
@@ -31,8 +31,9 @@ The model, per pixel and frame (EMVA 1288 release 4.0, section 2)::
     mu_p  = E A t n(S)                    photons: film value E, pixel area A, time t,
                                           n(S) photons per lux s m^2 (or per J) of the
                                           white S (imageform.optics.photometry)
-    q     = Poisson(eta mu_p (1 + prnu P)) + Poisson(dark_current t)   collected charge
-    s     = q + dsnu Q + Normal(0, sigma_d)                            dark signal and noise
+    mu_e  = eta mu_p                      mean photo-electrons (electrons_per_pixel)
+    q     = Poisson(mu_e (1 + prnu P)) + Poisson(dark_current t)   collected charge
+    s     = q + dsnu Q + Normal(0, sigma_d)                        dark signal and noise
     s     = min(s, full_well)             the well saturates (no lower clip: the black level
                                           holds negative noise, the ADC clips at 0)
     DN    = clip(round(K s + black_level), 0, 2^bits - 1)             ADC
@@ -41,12 +42,23 @@ As in the EMVA 1288 reference implementation's camera simulator, the dark noise
 is added before the full-well clip, so a saturated pixel has no temporal noise.
 
 ``P`` and ``Q`` are fixed patterns (standard normal per pixel) drawn once per
-seed; the temporal noise is drawn per frame. Both come from numpy ``Generator``
+seed; the temporal noise is drawn per frame. As in EMVA 1288 (sections 2.5 and
+4.1), the PRNU is a gain non-uniformity of the *photo-signal* only: it scales
+``mu_e`` and not the dark charge. A non-uniform dark current belongs to the dark
+signal non-uniformity, the DSNU (here a fixed ``dsnu`` in electrons). Both come from numpy ``Generator``
 streams of ``SeedSequence([seed, stream])``, so the same image, sensor, seed and
 frame give the same DN. Away from clipping the DN of a uniformly lit film have
-mean ``K eta mu_p + K dark_current t + black_level`` and variance
-``K^2 (sigma_d^2 + dsnu^2 [spatial] + eta mu_p + dark_current t) + 1/12``
-(:func:`dn_variance`; temporal variance without the ``dsnu`` term).
+mean ``K mu_e + K dark_current t + black_level`` (:func:`mean_dn`) and temporal
+variance ``K^2 (sigma_d^2 + mu_e + dark_current t) + 1/12``; over the pixels of
+one frame (temporal and spatial) ``K^2 (dsnu^2 + prnu^2 mu_e^2)`` more
+(:func:`dn_variance`).
+
+Poisson sampling has a limit: numpy draws a Poisson count as a 64-bit integer
+and refuses a mean above :data:`MAX_MEAN_ELECTRONS` (``2^63 - 1`` less 10 of its
+square roots, numpy's ``POISSON_LAM_MAX``). A dark charge ``dark_current t``
+beyond it is refused when the sensor is made, a film whose charge goes beyond
+it when it is exposed, before any noise is drawn; the message names the
+exposure time that would fit.
 
 Colour: in rgb and spectral variants each filter of the mosaic sees its film
 channel (R, G or B, linear Rec. 709, in the film's unit) in place of Y and
@@ -68,10 +80,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["CFA_PATTERNS", "Sensor", "expose", "photons_per_pixel", "mean_dn", "dn_variance", "cfa_channels",
-           "MC_NOISE_FRACTION", "monte_carlo_noise_ratio"]
+__all__ = ["CFA_PATTERNS", "Sensor", "expose", "photons_per_pixel", "electrons_per_pixel", "mean_dn", "dn_variance",
+           "cfa_channels", "MC_NOISE_FRACTION", "monte_carlo_noise_ratio", "MAX_MEAN_ELECTRONS", "digitise",
+           "check_mean_electrons"]
 
 CFA_PATTERNS = ("none", "RGGB", "BGGR", "GRBG", "GBRG")
+
+_INT64_MAX = float(np.iinfo(np.int64).max)
+MAX_MEAN_ELECTRONS = _INT64_MAX - 10 * math.sqrt(_INT64_MAX)
+"""The largest mean (electrons per pixel) numpy's Poisson sampler accepts: its ``POISSON_LAM_MAX``, the 64-bit
+integer range less 10 standard deviations (numpy ``random/_common.pyx``), about 9.2e18."""
 
 MC_NOISE_FRACTION = 0.1
 """The render's relative Monte Carlo SE must stay below this fraction of the photon noise 1/sqrt(eta mu_p)
@@ -151,6 +169,11 @@ class Sensor:
         set_(self, "dsnu", _number("dsnu", self.dsnu, low=0))
         if self.cfa not in CFA_PATTERNS:
             raise ValueError(f"sensor.cfa = {self.cfa!r} is invalid: must be one of {', '.join(CFA_PATTERNS)}")
+        if self.dark_current * self.exposure_time > MAX_MEAN_ELECTRONS:
+            raise ValueError(f"sensor.dark_current = {self.dark_current!r} is out of range: at exposure_time = "
+                             f"{self.exposure_time!r} s it gives {self.dark_current * self.exposure_time:.3g} dark "
+                             f"electrons per pixel; must be <= {MAX_MEAN_ELECTRONS / self.exposure_time:.6g} e-/s "
+                             f"(the Poisson sampler's limit of {MAX_MEAN_ELECTRONS:.4g} electrons)")
 
     @property
     def max_dn(self) -> int:
@@ -184,7 +207,7 @@ class Sensor:
 
     def electrons_per_unit(self, quantity: str) -> float:
         """Mean photo-electrons per (film unit x m^2 x s): per lux s m^2, or per J (W/m^2 s m^2)."""
-        from .optics import photometry  # noqa: PLC0415
+        from ..optics import photometry  # noqa: PLC0415
 
         if quantity == "illuminance":
             return photometry.electrons_per_lumen_second(self.white, self.quantum_efficiency)
@@ -192,7 +215,7 @@ class Sensor:
 
     def photons_per_unit(self, quantity: str) -> float:
         """Mean photons per (film unit x m^2 x s)."""
-        from .optics import photometry  # noqa: PLC0415
+        from ..optics import photometry  # noqa: PLC0415
 
         if quantity == "illuminance":
             return photometry.electrons_per_lumen_second(self.white, 1.0)
@@ -204,30 +227,97 @@ class Sensor:
         return self.electrons_per_unit("irradiance") / self.photons_per_unit("irradiance")
 
 
-def photons_per_pixel(values, quantity: str, pixel_area: float, sensor: Sensor) -> np.ndarray:
-    """Mean photons per pixel ``mu_p = E A t n(S)`` of film values (lux or W/m^2), pixel area in m^2."""
-    values = np.asarray(values, float)
+def _film_values(values) -> np.ndarray:
+    values = np.asarray(values, np.float64)
     if np.any(values < 0) or not np.all(np.isfinite(values)):
         raise ValueError("image values must be finite and >= 0 to be exposed")
-    return values * pixel_area * sensor.exposure_time * sensor.photons_per_unit(quantity)
+    return values
+
+
+def photons_per_pixel(values, quantity: str, pixel_area: float, sensor: Sensor) -> np.ndarray:
+    """Mean photons per pixel ``mu_p = E A t n(S)`` of film values.
+
+    Parameters
+    ----------
+    values : array_like
+        Film illuminance (lux) or irradiance (W/m^2), >= 0.
+    quantity : {"illuminance", "irradiance"}
+    pixel_area : float
+        m^2.
+    sensor : Sensor
+        Its exposure time and white spectrum.
+
+    Examples
+    --------
+    >>> s = Sensor(exposure_time=1e-3, quantum_efficiency=0.5, gain=1.0, dark_noise=0.0)
+    >>> mu_p = float(photons_per_pixel(1.0, "illuminance", 1e-12, s))
+    >>> round(mu_p / (1e-12 * 1e-3 * s.photons_per_unit("illuminance")), 12)
+    1.0
+    """
+    return _film_values(values) * (pixel_area * sensor.exposure_time * sensor.photons_per_unit(quantity))
+
+
+def electrons_per_pixel(values, quantity: str, pixel_area: float, sensor: Sensor) -> np.ndarray:
+    """Mean photo-electrons per pixel ``mu_e = eta mu_p`` of film values (the one place it is computed).
+
+    Parameters as :func:`photons_per_pixel`; ``eta`` is the quantum efficiency weighted by the white's
+    spectrum (a table is integrated over the photon spectrum, not applied to ``mu_p`` afterwards).
+
+    Examples
+    --------
+    >>> s = Sensor(exposure_time=2e-3, quantum_efficiency=0.25, gain=1.0, dark_noise=0.0)
+    >>> e = float(electrons_per_pixel(3.0, "irradiance", 4e-12, s))
+    >>> p = float(photons_per_pixel(3.0, "irradiance", 4e-12, s))
+    >>> round(e / p, 12)
+    0.25
+    """
+    return _film_values(values) * (pixel_area * sensor.exposure_time * sensor.electrons_per_unit(quantity))
 
 
 def mean_dn(mean_photons, sensor: Sensor) -> np.ndarray:
-    """Expected DN of the linear model away from clipping: ``K (eta mu_p + dark_current t) + black_level``."""
+    """Expected DN of the linear model away from clipping: ``K (eta mu_p + dark_current t) + black_level``.
+
+    ``mean_photons``: ``mu_p`` per pixel (:func:`photons_per_pixel`)."""
     electrons = sensor.effective_quantum_efficiency * np.asarray(mean_photons, float) \
         + sensor.dark_current * sensor.exposure_time
     return sensor.gain * electrons + sensor.black_level
 
 
 def dn_variance(mean_photons, sensor: Sensor, spatial: bool = False) -> np.ndarray:
-    """Temporal DN variance of the linear model away from clipping (EMVA 1288 eq. 8):
-    ``K^2 (sigma_d^2 + eta mu_p + dark_current t) + 1/12``; ``spatial`` adds the fixed patterns."""
-    electrons = sensor.effective_quantum_efficiency * np.asarray(mean_photons, float) \
-        + sensor.dark_current * sensor.exposure_time
-    variance = sensor.gain**2 * (sensor.dark_noise**2 + electrons) + 1 / 12
+    """DN variance of the linear model away from clipping (EMVA 1288 eqs. 8 and 41), DN^2.
+
+    Temporal: ``K^2 (sigma_d^2 + mu_e + dark_current t) + 1/12``, with ``mu_e = eta mu_p`` and the dark
+    charge's own shot noise. With ``spatial`` (the variance over the pixels of one frame) the fixed patterns
+    add ``K^2 (dsnu^2 + prnu^2 mu_e^2)``: the PRNU is a non-uniformity of the photo-signal's gain, so it
+    scales ``mu_e`` only, never the dark charge (EMVA 1288: a non-uniform dark current is DSNU).
+
+    Examples
+    --------
+    >>> s = Sensor(exposure_time=1.0, quantum_efficiency=1.0, gain=2.0, dark_noise=3.0, dark_current=100.0,
+    ...            full_well=1e6, bits=16, prnu=0.1, dsnu=4.0)
+    >>> float(dn_variance(400.0, s)) == 4 * (9 + 400 + 100) + 1 / 12
+    True
+    >>> float(dn_variance(400.0, s, spatial=True)) == 4 * (9 + 400 + 100 + 16 + 40.0**2) + 1 / 12
+    True
+    """
+    photo = sensor.effective_quantum_efficiency * np.asarray(mean_photons, float)
+    dark = sensor.dark_current * sensor.exposure_time
+    variance = sensor.gain**2 * (sensor.dark_noise**2 + photo + dark) + 1 / 12
     if spatial:
-        variance = variance + sensor.gain**2 * (sensor.dsnu**2 + (sensor.prnu * electrons) ** 2)
+        variance = variance + sensor.gain**2 * (sensor.dsnu**2 + (sensor.prnu * photo) ** 2)
     return variance
+
+
+def check_mean_electrons(peak_electrons: float, sensor: Sensor, what: str = "the film") -> None:
+    """Refuse a charge the Poisson sampler cannot draw, naming the exposure time that would fit.
+
+    ``peak_electrons``: the largest mean photo-electrons per pixel (at ``sensor.exposure_time``)."""
+    total = float(peak_electrons) + sensor.dark_current * sensor.exposure_time
+    if total > MAX_MEAN_ELECTRONS:
+        rate = total / sensor.exposure_time
+        raise ValueError(f"sensor.exposure_time = {sensor.exposure_time!r} s is out of range for {what}: it gives up "
+                         f"to {total:.3g} mean electrons per pixel; must be <= {MAX_MEAN_ELECTRONS / rate:.6g} s "
+                         f"(the Poisson sampler's limit of {MAX_MEAN_ELECTRONS:.4g} electrons)")
 
 
 def cfa_channels(pattern: str, shape) -> np.ndarray:
@@ -284,13 +374,15 @@ def _digitise_block(mean_electrons: np.ndarray, sensor: Sensor, seed: int, frame
     return np.clip(signal, 0, sensor.max_dn, out=signal)
 
 
-def _digitise(mean_electrons: np.ndarray, sensor: Sensor, seed: int, frame: int) -> np.ndarray:
-    """DN of one frame, in blocks of :data:`CHUNK_ROWS` rows drawn in parallel threads (numpy's generators
-    release the GIL); the streams of block ``b`` are ``SeedSequence([seed, stream, b])``."""
-    from concurrent.futures import ThreadPoolExecutor  # noqa: PLC0415
+def digitise(mean_electrons: np.ndarray, sensor: Sensor, seed: int, frame: int) -> np.ndarray:
+    """DN of one frame of mean photo-electrons ``mu_e`` per pixel (float32 holding integers), in blocks of
+    :data:`CHUNK_ROWS` rows drawn in parallel threads (numpy's generators release the GIL); the streams of block
+    ``b`` are ``SeedSequence([seed, stream, b])``. A charge beyond :data:`MAX_MEAN_ELECTRONS` is refused first."""
     import os  # noqa: PLC0415
+    from concurrent.futures import ThreadPoolExecutor  # noqa: PLC0415
 
     mean_electrons = np.atleast_2d(np.asarray(mean_electrons, np.float64))
+    check_mean_electrons(float(mean_electrons.max(initial=0.0)), sensor)
     h = mean_electrons.shape[0]
     starts = list(range(0, h, CHUNK_ROWS))
     out = np.empty(mean_electrons.shape, np.float32)
@@ -341,25 +433,21 @@ def expose(image, sensor: Sensor, seed: int = 0, frame: int = 0, pixel_area: flo
     if sensor.cfa != "none" and not colour:
         raise ValueError(f"sensor.cfa = {sensor.cfa!r} needs a colour image (an rgb or spectral variant); this "
                          "image has only Y (mono)")
-    per_unit = pixel_area * sensor.exposure_time * sensor.electrons_per_unit(quantity)
 
     def electrons(values):
-        values = np.asarray(values, np.float64)
-        if np.any(values < 0) or not np.all(np.isfinite(values)):
-            raise ValueError("image values must be finite and >= 0 to be exposed")
-        return values * per_unit
+        return electrons_per_pixel(values, quantity, pixel_area, sensor)
 
     if not colour:
-        return {"DN": _digitise(electrons(image.channel("Y")), sensor, seed, frame)}
+        return {"DN": digitise(electrons(image.channel("Y")), sensor, seed, frame)}
     rgb = np.stack([image.channel(c) for c in ("R", "G", "B")], axis=-1)
     if sensor.cfa == "none":
         out = {}
         for k, name in enumerate("RGB"):
-            out[f"DN.{name}"] = _digitise(electrons(rgb[..., k]), sensor, seed * 3 + k, frame)
+            out[f"DN.{name}"] = digitise(electrons(rgb[..., k]), sensor, seed * 3 + k, frame)
         return out
     index = cfa_channels(sensor.cfa, rgb.shape[:2])
     mosaic = np.take_along_axis(rgb, index[..., None], axis=-1)[..., 0]
-    return {"DN": _digitise(electrons(mosaic), sensor, seed, frame)}
+    return {"DN": digitise(electrons(mosaic), sensor, seed, frame)}
 
 
 def monte_carlo_noise_ratio(half_a, half_b, mean_electrons) -> float:

@@ -344,7 +344,7 @@ def check_mean_dark(sensor: Sensor, longest_exposure: float) -> None:
     dark = sensor.dark_current * longest_exposure
     capacity = min(sensor.full_well, _adc_electrons(sensor))
     if dark >= capacity:
-        raise ValueError(f"sensor.dark_current = {sensor.dark_current!r} e-/s is out of range for EMVA 1288: at the "
+        raise ValueError(f"sensor.dark_current = {sensor.dark_current:.6g} e-/s is out of range for EMVA 1288: at the "
                          f"series' longest exposure ({longest_exposure:.4g} s) the dark charge "
                          f"({dark:.4g} e-) fills the saturation capacity ({capacity:.4g} e-); must be < "
                          f"{capacity / longest_exposure:.4g} e-/s")

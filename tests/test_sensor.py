@@ -9,11 +9,13 @@ import pytest
 import imageform as imf
 from imageform import sensor as sm
 from imageform.image import Image
-from imageform.photon_transfer import dn_moments
-from imageform.rawfile import read_raw, write_raw
+from imageform.sensor import model as sensor_model
+from imageform.sensor.emva1288 import dn_moments
+from imageform.sensor.rawfile import read_raw, write_raw
 from imageform.validate.bounds import k_factor
 
 ROOT = Path(__file__).resolve().parents[1]
+SCENE = str(ROOT / "scenes" / "sensor_example6.toml")
 BASE = dict(exposure_time=1e-3, quantum_efficiency=0.6, gain=0.25, dark_noise=6.0, full_well=10000, bits=12,
             black_level=40)
 
@@ -83,7 +85,7 @@ class TestExpose:
         s = sm.Sensor(**BASE, prnu=0.01, dsnu=2.0)
         image = uniform_image(10.0, (600, 40))          # three blocks of rows
         many = sm.expose(image, s, seed=9)["DN"]
-        sm._PATTERNS.clear()
+        sensor_model._PATTERNS.clear()
         monkeypatch.setattr(os, "cpu_count", lambda: 1)
         assert np.array_equal(sm.expose(image, s, seed=9)["DN"], many)
 
@@ -131,7 +133,7 @@ class TestExpose:
         dn = sm.expose(image, s)["DN"]
         plain = sm.Sensor(**{**BASE, "dark_noise": 0.0})
         level = {c: float(sm.mean_dn(sm.photons_per_pixel(v, "illuminance", (0.005e-3) ** 2, plain), plain))
-                 for c, v in zip("RGB", (1, 2, 4))}
+                 for c, v in zip("RGB", (1, 2, 4), strict=True)}
         assert dn.shape == (4, 4)
         # the DN noise is K sqrt(electrons): 5 of it
         for (i, j), c in (((0, 0), "R"), ((0, 1), "G"), ((1, 0), "G"), ((1, 1), "B")):
@@ -157,21 +159,92 @@ class TestExpose:
 
 class TestRawFiles:
     @pytest.mark.parametrize("suffix", [".png", ".tiff"])
-    def test_round_trip_and_opencv(self, tmp_path, suffix):
+    @pytest.mark.parametrize("shape", [(6, 5), (6, 5, 3)])
+    def test_round_trip_exact_and_opencv(self, tmp_path, suffix, shape):
+        """Grey and 16-bit RGB, PNG and TIFF: read back exactly (the full 16-bit range, 4084 included, which the
+        Pillow reader returned as 15), and OpenCV reads the same numbers (colour in its B, G, R order)."""
         import cv2
 
-        dn = np.random.default_rng(0).integers(0, 4096, (6, 5)).astype(np.float32)
+        dn = np.random.default_rng(0).integers(0, 65536, shape).astype(np.float32)
+        dn.flat[0], dn.flat[1] = 4084, 65535
         path = write_raw(tmp_path / f"r{suffix}", dn)
-        assert np.array_equal(read_raw(path), dn)
-        back = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-        assert back.dtype == np.uint16 and np.array_equal(back, dn)
+        back = read_raw(path)
+        assert back.dtype == np.uint16 and back.shape == shape and np.array_equal(back, dn)
+        other = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+        assert other.dtype == np.uint16
+        assert np.array_equal(other[..., ::-1] if len(shape) == 3 else other, dn)
+
+    def test_rgb_tiff_is_a_baseline_rgb_tiff(self, tmp_path):
+        import tifffile
+
+        path = write_raw(tmp_path / "r.tif", np.zeros((4, 3, 3)))
+        with tifffile.TiffFile(path) as tif:
+            page = tif.pages[0]
+            assert page.photometric == tifffile.PHOTOMETRIC.RGB and page.bitspersample == 16
+            assert page.samplesperpixel == 3
 
     def test_refuses_what_it_cannot_store(self, tmp_path):
         with pytest.raises(ValueError, match="integers in"):
             write_raw(tmp_path / "r.png", np.full((2, 2), 70000.0))
-        with pytest.raises(ValueError, match="need a .png"):
-            write_raw(tmp_path / "r.tiff", np.zeros((2, 2, 3)))
+        with pytest.raises(ValueError, match=r"shape \(2, 2, 4\) cannot be stored"):
+            write_raw(tmp_path / "r.tiff", np.zeros((2, 2, 4)))
+        with pytest.raises(ValueError, match="must end in"):
+            write_raw(tmp_path / "r.jpg", np.zeros((2, 2)))
         assert list(tmp_path.iterdir()) == []
+
+
+class TestVarianceModel:
+    def test_dn_variance_against_many_pixels(self):
+        """The spatial DN variance of one frame of 256 x 256 uniformly lit pixels with PRNU, DSNU and a dark current
+        five times the photo-signal: ``dn_variance(spatial=True)`` against the sample variance, within k SE (the
+        variance of a sample variance of N near-normal values is 2 sigma^4 / (N - 1); k for 2 checks at a
+        family-wise rate of 1 %). Model error: the Poisson charge's excess kurtosis 1/mu adds mu^-1 sigma^4 / N to
+        that variance (below 0.1 % of it here), and the max(1 + prnu P, 0) clip is 25 sigma away: both neglected.
+        PRNU applied to the dark charge too (the old model) adds K^2 prnu^2 (2 mu_e mu_d + mu_d^2): 30 SE here."""
+        s = sm.Sensor(exposure_time=1.0, quantum_efficiency=1.0, gain=0.5, dark_noise=4.0, dark_current=5000.0,
+                      full_well=1e6, bits=16, black_level=100, prnu=0.04, dsnu=3.0)
+        mu_e = 1000.0
+        k = k_factor(10**6, 2)
+        dn = sensor_model.digitise(np.full((256, 256), mu_e), s, seed=4, frame=0).astype(float)
+        n = dn.size
+        expected = float(sm.dn_variance(mu_e, s, spatial=True))
+        assert abs(dn.var(ddof=1) - expected) <= k * expected * math.sqrt(2 / (n - 1)), (dn.var(ddof=1), expected)
+        # temporal: the difference of two frames (same fixed patterns) has twice the temporal variance
+        other = sensor_model.digitise(np.full((256, 256), mu_e), s, seed=4, frame=1).astype(float)
+        temporal = float(sm.dn_variance(mu_e, s))
+        assert abs(np.var(dn - other, ddof=1) / 2 - temporal) <= k * temporal * math.sqrt(2 / (n - 1))
+
+    def test_electrons_per_pixel_is_eta_times_photons(self):
+        s = sm.Sensor(**{**BASE, "quantum_efficiency": [[400, 0.2], [700, 0.8]]})
+        photons = sm.photons_per_pixel(12.0, "illuminance", 1e-11, s)
+        electrons = sm.electrons_per_pixel(12.0, "illuminance", 1e-11, s)
+        assert electrons == pytest.approx(s.effective_quantum_efficiency * photons, rel=1e-12)
+        dn = sm.expose(uniform_image(12.0, (64, 64), pitch_mm=math.sqrt(1e-11) * 1e3), s, seed=1)["DN"]
+        mean, variance = dn_moments(float(electrons), s)
+        assert abs(dn.mean() - mean) <= 5 * math.sqrt(variance / dn.size)
+
+
+class TestPoissonLimit:
+    def test_the_limit_is_numpy_s(self):
+        """MAX_MEAN_ELECTRONS is the largest mean numpy's Poisson sampler takes: it draws there and refuses 1 %
+        above."""
+        rng = np.random.default_rng(0)
+        assert rng.poisson(sm.MAX_MEAN_ELECTRONS) > 0
+        with pytest.raises(ValueError, match="lam value too large"):
+            rng.poisson(sm.MAX_MEAN_ELECTRONS * 1.01)
+
+    def test_dark_charge_refused_when_made(self):
+        with pytest.raises(ValueError, match=r"sensor.dark_current = 1e\+30 is out of range: .* must be <= 9.2"):
+            sm.Sensor(**BASE, dark_current=1e30)
+
+    def test_exposure_refused_before_any_noise(self, monkeypatch):
+        """Issue 18 #18: ``expose`` with 1e20 s names the exposure time and the longest that fits."""
+        drawn = []
+        monkeypatch.setattr(sensor_model, "_digitise_block", lambda *a: drawn.append(1))
+        s = sm.Sensor(**{**BASE, "exposure_time": 1e20})
+        with pytest.raises(ValueError, match=r"sensor.exposure_time = 1e\+20 s is out of range .* must be <= "):
+            sm.expose(uniform_image(10.0), s)
+        assert drawn == []
 
 
 class TestRenderWithSensor:
@@ -180,7 +253,7 @@ class TestRenderWithSensor:
         import sys
 
         out = tmp_path / "s.exr"
-        result = subprocess.run([sys.executable, "-m", "imageform", "render", str(ROOT / "scenes" / "sensor_example6.toml"),
+        result = subprocess.run([sys.executable, "-m", "imageform", "render", SCENE,
                                  "-o", str(out), "--spp", "64", "--raw", str(tmp_path / "s.tiff")],
                                 capture_output=True, text=True)
         assert result.returncode == 0, result.stderr
@@ -190,15 +263,30 @@ class TestRenderWithSensor:
         assert np.array_equal(read_raw(tmp_path / "s.tiff"), image.channel("DN"))
         assert "imageform:sensor" in image.metadata
 
-    def test_raw_tiff_for_three_channels_is_refused_before_rendering(self, tmp_path):
+    def test_raw_tiff_holds_three_channels(self, tmp_path):
+        """A colour render without a mosaic writes its DN.R, DN.G, DN.B as a 16-bit RGB TIFF (it was refused)."""
         import subprocess
         import sys
 
-        result = subprocess.run([sys.executable, "-m", "imageform", "render", str(ROOT / "scenes" / "sensor_example6.toml"),
-                                 "-o", str(tmp_path / "s.exr"), "--variant", "llvm_ad_rgb", "--raw",
+        out = tmp_path / "s.exr"
+        result = subprocess.run([sys.executable, "-m", "imageform", "render", SCENE,
+                                 "-o", str(out), "--variant", "llvm_ad_rgb", "--spp", "4", "--raw",
                                  str(tmp_path / "s.tiff")], capture_output=True, text=True)
-        assert result.returncode == 2 and "need a .png" in result.stderr
-        assert list(tmp_path.iterdir()) == []
+        assert result.returncode == 0, result.stderr
+        image = imf.read_exr(out)
+        planes = np.stack([image.channel(c) for c in ("DN.R", "DN.G", "DN.B")], axis=-1)
+        assert np.array_equal(read_raw(tmp_path / "s.tiff"), planes)
+
+    def test_raw_is_checked_before_rendering(self, tmp_path):
+        import subprocess
+        import sys
+
+        foreign = tmp_path / "s.tiff"
+        foreign.write_text("not mine\n")
+        result = subprocess.run([sys.executable, "-m", "imageform", "render", SCENE,
+                                 "-o", str(tmp_path / "s.exr"), "--raw", str(foreign)], capture_output=True, text=True)
+        assert result.returncode == 2 and "--raw" in result.stderr and "not written by imageform" in result.stderr
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["s.tiff"] and foreign.read_text() == "not mine\n"
 
     def test_enough_samples_no_warning(self, recwarn):
         image = imf.render(ROOT / "scenes" / "sensor_example6.toml", spp=1024)

@@ -95,9 +95,10 @@ its upper 0.1 % (z = 3.09) keeps all but 0.25 % of its variance; more clipping b
 results that use them are marked invalid."""
 
 SERIES_BYTES_PER_PIXEL = 150
-"""Peak memory of the series per film pixel (B): measured with ``tracemalloc`` on 512^2 to 2048^2 films at 96 to
-104 B/px (the spatial sums, one frame and its float64 electrons, the fixed patterns, the noise blocks of every
-thread, the TIFF encoding), with a margin. The render before it has its own guard."""
+"""Peak memory of the series per film pixel (B): measured with ``tracemalloc`` on 256^2 to 1024^2 films at 84 to
+88 B/px with every block of rows drawn at once (the spatial sums, one frame and its float64 electrons, the fixed
+patterns, the noise blocks, the TIFF encoding; the 460 B/px of the first version kept both 16-frame stacks), and
+a margin for the interpreter and allocator. The render before it has its own guard."""
 
 DESCRIPTOR = "EMVA1288descriptor.txt"
 GENERATOR = "imageform emva1288"
@@ -685,8 +686,8 @@ def run(scene, folder, steps: int = 50, seed: int | None = None, spp: int | None
     _check_resources(folder, shape, steps)
     start = time.perf_counter()
     image = render(dataclasses.replace(scene, sensor=None), spp, seed, progress=False)
-    film = image.channel("Y").astype(np.float64)
-    level = float(film.mean())
+    level = float(np.mean(image.channel("Y"), dtype=np.float64))
+    del image                                   # the series needs only the level: free the render's memory
     sensor = scene.sensor
     rate = float(np.asarray(_photons_per_second(level, scene.render.quantity, model.film.pixel_area, sensor)))
     if progress:
@@ -695,14 +696,14 @@ def run(scene, folder, steps: int = 50, seed: int | None = None, spp: int | None
     folder.parent.mkdir(parents=True, exist_ok=True)
     staged = Path(tempfile.mkdtemp(prefix=f".{folder.name}.partial-", dir=folder.parent))
     try:
-        data, files = write_series(staged, rate, film.shape, sensor, steps,
+        data, files = write_series(staged, rate, shape, sensor, steps,
                                    seed if seed is not None else scene.render.seed)
         results = analyse(data)
         figures = photon_transfer_figures(data, results, staged / "figures")
         figures = [str(Path(p).relative_to(staged)) for p in figures]
         report = {"generator": GENERATOR, "version": __version__, "seconds": round(time.perf_counter() - start, 2),
                   "scene": scene.name, "film_level": level, "units": scene.units,
-                  "photons_per_pixel_per_second": rate, "steps": steps, "pixels": list(film.shape[::-1]),
+                  "photons_per_pixel_per_second": rate, "steps": steps, "pixels": list(shape[::-1]),
                   "sensor": sensor.table(), "measured": results.table(), "configured": configured(sensor),
                   "fit_ranges": results.fit_ranges, "saturation_step": results.saturation_step,
                   "series": {"exposure_ns": (data.exposure_s * 1e9).tolist(), "photons": data.photons.tolist(),

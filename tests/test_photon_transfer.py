@@ -350,3 +350,17 @@ def test_reference_implementation_agrees(tmp_path, name):
     # same images, same procedure: agreement to the descriptor's printed precision (photons to 1e-6)
     for key in ("K", "QE", "sigma_d", "saturation_capacity", "SNR_max", "dynamic_range", "dsnu"):
         assert theirs[key] == pytest.approx(ours[key], rel=1e-6), (name, key, theirs[key], ours[key])
+
+
+def test_cli_refuses_a_foreign_descriptor_before_rendering(tmp_path):
+    folder = tmp_path / "o"
+    folder.mkdir()
+    (folder / "EMVA1288descriptor.txt").write_text("v 4.0\n")
+    scene = str(ROOT / "scenes" / "sensor_example6.toml")
+    result = subprocess.run([sys.executable, "-m", "imageform", "emva1288", scene, "-o", str(folder)],
+                            capture_output=True, text=True)
+    assert result.returncode == 2 and len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert "EMVA1288descriptor.txt' exists and was not written by imageform" in result.stderr
+    assert "--force" in result.stderr
+    assert sorted(p.name for p in folder.iterdir()) == ["EMVA1288descriptor.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]

@@ -364,3 +364,20 @@ def test_cli_refuses_a_foreign_descriptor_before_rendering(tmp_path):
     assert "--force" in result.stderr
     assert sorted(p.name for p in folder.iterdir()) == ["EMVA1288descriptor.txt"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]
+
+
+def test_force_replaces_a_foreign_entry_and_keeps_the_rest(tmp_path):
+    folder = tmp_path / "o"
+    (folder / "images").mkdir(parents=True)
+    (folder / "EMVA1288descriptor.txt").write_text("v 4.0\n")
+    (folder / "images" / "old.tif").write_text("x\n")
+    with pytest.raises(ValueError, match="EMVA1288descriptor.txt' exists and was not written by imageform"):
+        pt.run(tiny_scene(), folder, steps=50, progress=None, force=False)
+    (folder / "EMVA1288descriptor.txt").unlink()
+    with pytest.raises(ValueError, match="old.tif' exists and was not written by imageform"):
+        pt.run(tiny_scene(), folder, steps=50, progress=None)
+    (folder / "mine.txt").write_text("kept\n")
+    pt.run(tiny_scene(), folder, steps=50, progress=None, force=True)
+    assert (folder / "mine.txt").read_text() == "kept\n"
+    assert not (folder / "images" / "old.tif").exists()
+    assert json.loads((folder / "report.json").read_text())["generator"] == "imageform emva1288"

@@ -588,26 +588,28 @@ def _folder_is_ours(folder: Path) -> bool:
                                          or (report.get("descriptor") == DESCRIPTOR and "measured" in report))
 
 
-def _planned_outputs(folder: Path, shape, steps: int):
-    """Every file the run writes or replaces, as :class:`imageform.outputs.Output`: the descriptor, reports,
-    figures and images of this run, and the files now in ``images/`` and ``figures/`` (they are replaced)."""
-    from ..outputs import Output  # noqa: PLC0415
+def _check_planned_outputs(folder: Path, steps: int, scene_path, force: bool) -> None:
+    """Every file the run writes or replaces goes through :func:`imageform.outputs.check_outputs` before any
+    work: the descriptor, reports and figures, the first image (the images' names are unique by construction
+    and end in .tif, so the rest cannot meet each other or the scene), and each file now in ``images/`` and
+    ``figures/`` of a folder an earlier run did not write (they are replaced with the folder's entries)."""
+    from ..outputs import Output, check_outputs  # noqa: PLC0415
 
     ours = _folder_is_ours(folder)
 
     def test(_path):
         return ours
 
-    names = [DESCRIPTOR, "report.json", "report.md"]
+    names = [DESCRIPTOR, "report.json", "report.md", "images/step000_bright_00.tif"]
     names += [f"figures/{stem}.{ext}" for stem in ("photon_transfer", "snr", "linearity") for ext in ("png", "pdf")]
-    for k in range(steps):
-        names += [f"images/step{k:03d}_{kind}_{j:02d}.tif" for kind in ("bright", "dark") for j in range(2)]
-    names += [f"images/spatial_{kind}_{j:02d}.tif" for kind in ("bright", "dark") for j in range(SPATIAL_FRAMES)]
-    paths = {folder / n for n in names}
+    check_outputs([Output(folder / n, "output", test) for n in names], [scene_path], force=force)
+    if ours:
+        return
     for sub in ("images", "figures"):
         if (folder / sub).is_dir():
-            paths |= {p for p in (folder / sub).rglob("*") if not p.is_dir()}
-    return [Output(p, "output", test) for p in sorted(paths)]
+            for path in sorted((folder / sub).rglob("*")):
+                if not path.is_dir():
+                    check_outputs([Output(path, "output", test)], [scene_path], force=force)
 
 
 def _check_resources(folder: Path, shape, steps: int) -> None:
@@ -668,7 +670,6 @@ def run(scene, folder, steps: int = 50, seed: int | None = None, spp: int | None
     from .._version import __version__  # noqa: PLC0415
     from ..figures.sensor import photon_transfer_figures  # noqa: PLC0415
     from ..jsonio import write_json_atomic  # noqa: PLC0415
-    from ..outputs import check_outputs  # noqa: PLC0415
     from ..scene.render import render  # noqa: PLC0415
 
     if scene.sensor is None:
@@ -682,7 +683,7 @@ def run(scene, folder, steps: int = 50, seed: int | None = None, spp: int | None
     shape = (int(model.film.pixels[1]), int(model.film.pixels[0]))
     if folder.exists() and not folder.is_dir():
         raise ValueError(f"output = {str(folder)!r} is not a folder: the EMVA 1288 output is a folder")
-    check_outputs(_planned_outputs(folder, shape, steps), [scene_path], force=force)
+    _check_planned_outputs(folder, steps, scene_path, force)
     _check_resources(folder, shape, steps)
     start = time.perf_counter()
     image = render(dataclasses.replace(scene, sensor=None), spp, seed, progress=False)

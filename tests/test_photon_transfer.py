@@ -218,6 +218,8 @@ class TestCommand:
         assert on_disk == set(data["files"])                      # the manifest is the folder
         assert "## sensitivity" in (folder / "report.md").read_text()
         assert not [p for p in folder.parent.iterdir() if p.name.startswith(".")]   # no staging left
+        from imageform._atomic import default_folder_mode
+        assert folder.stat().st_mode & 0o777 == default_folder_mode()           # not mkdtemp's 0700
 
     def test_foreign_descriptor_and_image_are_not_replaced(self, tmp_path):
         """Issue 18 #5: a foreign EMVA1288descriptor.txt or a colliding image needs --force."""

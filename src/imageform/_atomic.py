@@ -22,7 +22,8 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["atomic_path", "atomic_pair", "write_text_atomic", "write_bytes_atomic", "default_file_mode"]
+__all__ = ["atomic_path", "atomic_pair", "write_text_atomic", "write_bytes_atomic", "default_file_mode",
+           "default_folder_mode"]
 
 
 def _read_umask() -> int:
@@ -38,6 +39,12 @@ def default_file_mode() -> int:
     """The mode ``open(path, "w")`` gives a new file under the process umask, read once at import
     (0o666 & ~umask)."""
     return 0o666 & ~_UMASK
+
+
+def default_folder_mode() -> int:
+    """The mode ``os.mkdir`` gives a new folder under the process umask (0o777 & ~umask), for folders made with
+    :func:`tempfile.mkdtemp` (0700) and renamed into place."""
+    return 0o777 & ~_UMASK
 
 
 def _fsync_folder(folder: Path) -> None:

@@ -667,6 +667,7 @@ def run(scene, folder, steps: int = 50, seed: int | None = None, spp: int | None
     before the render; ``force`` replaces files in ``folder`` that imageform did not write."""
     import time  # noqa: PLC0415
 
+    from .._atomic import default_folder_mode  # noqa: PLC0415
     from .._version import __version__  # noqa: PLC0415
     from ..figures.sensor import photon_transfer_figures  # noqa: PLC0415
     from ..jsonio import write_json_atomic  # noqa: PLC0415
@@ -697,6 +698,7 @@ def run(scene, folder, steps: int = 50, seed: int | None = None, spp: int | None
     folder.parent.mkdir(parents=True, exist_ok=True)
     staged = Path(tempfile.mkdtemp(prefix=f".{folder.name}.partial-", dir=folder.parent))
     try:
+        os.chmod(staged, default_folder_mode())          # the mode a folder made by mkdir gets, not mkdtemp's 0700
         data, files = write_series(staged, rate, shape, sensor, steps,
                                    seed if seed is not None else scene.render.seed)
         results = analyse(data)

@@ -1,14 +1,15 @@
-"""What ``make demo`` runs: render ``scenes/default.toml`` and print measured against predicted."""
+"""What ``make demo`` runs: render the shipped ``scenes/default.toml`` and print measured against predicted."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
-__all__ = ["main"]
+from .resources import scene_path
 
-SCENE = Path(__file__).resolve().parents[2] / "scenes" / "default.toml"
+__all__ = ["main", "SCENE_NAME"]
+
+SCENE_NAME = "default.toml"
+"""The shipped scene the demo renders (:func:`imageform.resources.scene_path`)."""
 
 
 def main(args=None) -> int:
@@ -18,7 +19,8 @@ def main(args=None) -> int:
     from .scene.output import render_to_files  # noqa: PLC0415
     from .scene.predict import object_depth  # noqa: PLC0415
 
-    scene = load_scene(SCENE if SCENE.is_file() else "scenes/default.toml")
+    scene_file = scene_path(SCENE_NAME)
+    scene = load_scene(scene_file)
     spp = getattr(args, "spp", None)
     exr, side, image, sidecar = render_to_files(scene, spp=spp)
     meta = image.metadata
@@ -26,7 +28,7 @@ def main(args=None) -> int:
     u, v = image.u, image.v
     model = scene.camera.model
     pred = sidecar["predictions"]
-    print(f"imageform demo: rendered {SCENE.name} -> {exr}")
+    print(f"imageform demo: rendered {scene_file.name} -> {exr}")
     print(f"  sidecar {side}")
     print(f"  {film.shape[1]}x{film.shape[0]} px, {meta['imageform:spp']} spp, variant {meta['imageform:variant']}, "
           f"integrator {meta['imageform:integrator']}, {image.info['seconds']:.1f} s\n")

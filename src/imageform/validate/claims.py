@@ -24,7 +24,10 @@ Status (contract):
   ``evidence_note`` says why: the render then confirms only the corrected form;
 - ``approximation``: the printed formula is a stated approximation; the model
   agrees, the printed value is off by ``approximation_error`` (relative);
-- ``failed``: the measurement disagrees with the model imageform implements.
+- ``failed``: the measurement disagrees with the model imageform implements;
+- ``skipped``: the experiment could not run here, because an optional outside reference
+  (:data:`OPTIONAL_MODULES`: optiland, OpenCV, prysm, the ``test`` extra) is not installed; the reason is in
+  ``evidence_note``. A skipped row is never a pass: the summary counts it apart, and it takes no part in ``k``.
 
 A claim whose printed form disagrees but which carries no finite
 ``printed_value`` and no derivation is refused (``ValueError``): a missing
@@ -38,10 +41,18 @@ from dataclasses import asdict, dataclass, field
 
 from .bounds import FAMILYWISE_RATE, k_factor
 
-__all__ = ["Claim", "Check", "Outcome", "claim", "judge", "judge_all", "EVIDENCE"]
+__all__ = ["Claim", "Check", "Outcome", "Skip", "claim", "judge", "judge_all", "skipped_check", "missing_optional",
+           "EVIDENCE", "STATUSES", "OPTIONAL_MODULES"]
 
 EVIDENCE = ("render", "derivation", "outside")
 """``outside``: an independent program (optiland) computed the "measured" value; no render is involved."""
+
+STATUSES = ("confirmed", "erratum", "approximation", "failed", "skipped")
+"""Every status a report row can have (the contract's list)."""
+
+OPTIONAL_MODULES = {"optiland": "optiland", "cv2": "opencv-python-headless", "prysm": "prysm"}
+"""Modules of the ``test`` extra that experiments use as outside references (module name: package to install).
+An experiment that needs one that is missing is reported as ``skipped``; any other missing module is an error."""
 
 
 @dataclass(frozen=True)
@@ -122,6 +133,45 @@ class Outcome:
     figures: dict = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class Skip:
+    """An experiment that could not run here: its name and why (an optional dependency missing)."""
+
+    id: str
+    title: str
+    reason: str
+
+
+def missing_optional(error: BaseException) -> str | None:
+    """The skip reason for ``error`` if it is a missing optional module (:data:`OPTIONAL_MODULES`), else None.
+
+    Examples
+    --------
+    >>> missing_optional(ModuleNotFoundError("No module named 'cv2'", name="cv2"))
+    "needs OpenCV's module cv2 (pip install opencv-python-headless, or imageform's test extra: pip install \
+'imageform[test]')"
+    >>> missing_optional(ModuleNotFoundError("No module named 'numpy'", name="numpy")) is None
+    True
+    """
+    if not isinstance(error, ModuleNotFoundError) or not error.name:
+        return None
+    top = error.name.split(".")[0]
+    if top not in OPTIONAL_MODULES:
+        return None
+    package = OPTIONAL_MODULES[top]
+    what = "OpenCV's module cv2" if top == "cv2" else top
+    return f"needs {what} (pip install {package}, or imageform's test extra: pip install 'imageform[test]')"
+
+
+def skipped_check(skip: Skip) -> Check:
+    """The report row of an experiment that could not run: status ``skipped``, no numbers, the reason in
+    ``evidence_note``."""
+    nan = float("nan")
+    return Check(id=skip.id, title=skip.title, status="skipped", predicted=nan, measured=nan, unit="",
+                 tolerance=nan, stderr=nan, evidence="outside", evidence_note=skip.reason,
+                 measurement="")
+
+
 def claim(id, title, *, measured, stderr, predicted, unit, **fields) -> Claim:
     """Build a :class:`Claim`: keyword fields as in the class; any other keyword goes into ``extra``."""
     known = set(Claim.__dataclass_fields__)
@@ -175,8 +225,12 @@ def measurement_names(claims) -> list[str]:
     return names
 
 
-def judge_all(claims, batches: int, family_rate: float = FAMILYWISE_RATE) -> list[Check]:
-    """Judge every claim of a run: ``k`` for ``batches`` and all the claims together (one loop)."""
+def judge_all(claims, batches: int, family_rate: float = FAMILYWISE_RATE, skipped=()) -> list[Check]:
+    """Judge every claim of a run: ``k`` for ``batches`` and all the claims together (one loop).
+
+    ``skipped``: :class:`Skip` rows of experiments that could not run; they follow the judged rows as
+    ``skipped`` checks and do not count in the family of ``k``.
+    """
     claims = list(claims)
     k = k_factor(batches, max(1, len(claims)), family_rate)
     checks = []
@@ -184,4 +238,4 @@ def judge_all(claims, batches: int, family_rate: float = FAMILYWISE_RATE) -> lis
         check = judge(c, k)
         check.measurement = name
         checks.append(check)
-    return checks
+    return checks + [skipped_check(s) for s in skipped]

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from .. import __version__
 from .._atomic import write_text_atomic
-from ..scene.output import write_json_atomic
+from ..jsonio import write_json_atomic
 from .bounds import FAMILYWISE_RATE
 from .experiments import run_all
 
@@ -62,7 +62,11 @@ def markdown_table(checks, figure_folder="figures") -> str:
     for c in checks:
         name = Path(c.figure).stem if c.figure else ""
         figure = f"[{name}]({figure_folder}/{name}.png)" if name else ""
-        lines.append(f"| `{c.id}` | {c.title.replace('|', chr(92) + '|')} | {_fmt(c.predicted)} | {_fmt(c.printed_value)} | "
+        title = c.title.replace("|", chr(92) + "|")
+        if c.status == "skipped":
+            lines.append(f"| `{c.id}` | {title} | - | - | - | | **skipped**: {c.evidence_note} | | |")
+            continue
+        lines.append(f"| `{c.id}` | {title} | {_fmt(c.predicted)} | {_fmt(c.printed_value)} | "
                      f"{_fmt(c.measured)} +- {_fmt(c.stderr)} | {c.unit} | **{c.status}** | {c.evidence} | {figure} |")
     return "\n".join(lines)
 
@@ -70,19 +74,23 @@ def markdown_table(checks, figure_folder="figures") -> str:
 def summary(checks) -> dict:
     """Counts of the report: claims, distinct measurements, statuses, errata by evidence."""
     statuses, errata = {}, {}
+    judged = [c for c in checks if c.status != "skipped"]
     for c in checks:
         statuses[c.status] = statuses.get(c.status, 0) + 1
         if c.status == "erratum":
             errata[c.evidence] = errata.get(c.evidence, 0) + 1
-    return {"claims": len(checks), "measurements": len({c.measurement for c in checks}), "statuses": statuses,
-            "errata_by_evidence": errata, "k": checks[0].k if checks else None, "family_rate": FAMILYWISE_RATE}
+    return {"claims": len(judged), "measurements": len({c.measurement for c in judged}), "statuses": statuses,
+            "skipped": len(checks) - len(judged), "errata_by_evidence": errata,
+            "k": judged[0].k if judged else None, "family_rate": FAMILYWISE_RATE}
 
 
 def summary_text(counts: dict) -> str:
-    statuses = ", ".join(f"{n} {s}" for s, n in sorted(counts["statuses"].items()))
+    statuses = ", ".join(f"{n} {s}" for s, n in sorted(counts["statuses"].items()) if s != "skipped")
     errata = ", ".join(f"{n} by {e}" for e, n in sorted(counts["errata_by_evidence"].items()))
+    skipped = counts.get("skipped", 0)
     return (f"{counts['claims']} claims on {counts['measurements']} measurements: {statuses}"
-            + (f" (errata: {errata})" if errata else ""))
+            + (f" (errata: {errata})" if errata else "")
+            + (f"; {skipped} experiments skipped (an optional dependency missing: see report.md)" if skipped else ""))
 
 
 def write_report(checks, figure_data, seconds: float, folder, quick: bool) -> dict:
@@ -112,7 +120,8 @@ def write_report(checks, figure_data, seconds: float, folder, quick: bool) -> di
             "can be rendered (see `docs/errata.md`); `approximation`: a stated approximation, its measured error "
             "is in report.json (`approximation_error`). `outside` evidence: an independent program (optiland) "
             "computed the measured value (the `lens_*` first-order and spot rows); the other `lens_*` rows check "
-            "imageform's own real-lens models against renders.", "", markdown_table(checks, "figures"), ""]
+            "imageform's own real-lens models against renders. `skipped`: an experiment that could not run here "
+            "(an optional outside reference missing; the row says which); it is never a pass.", "", markdown_table(checks, "figures"), ""]
     write_text_atomic(folder / "report.md", "\n".join(text))
     return report
 

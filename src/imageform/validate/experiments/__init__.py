@@ -18,7 +18,7 @@ prediction is ``sqrt(C^2 + a^2)``.
 
 from __future__ import annotations
 
-from ..claims import judge_all
+from ..claims import Skip, judge_all, missing_optional
 from ..harness import Settings
 from .compound import compound_lens, thick_lens
 from .depth_of_field import dof_through_depth, lens_defocus, lens_edge_blur
@@ -42,13 +42,28 @@ EXPERIMENTS = [pinhole_spots, pinhole_blur_slow, pinhole_illuminance, pinhole_fa
                lens_thick_equivalent, lens_calibration]
 
 
-def run_claims(settings: Settings, only=None, progress=print):
-    """Run the experiments; returns ``(claims, figure_data)``, nothing judged."""
+def run_claims(settings: Settings, only=None, progress=print, skipped=None):
+    """Run the experiments; returns ``(claims, figure_data)``, nothing judged.
+
+    An experiment that needs a missing optional module (:data:`~imageform.validate.claims.OPTIONAL_MODULES`)
+    is appended to ``skipped`` (a list, as a :class:`~imageform.validate.claims.Skip`) when one is given, and
+    re-raises otherwise; every other error propagates.
+    """
     claims, figures = [], {}
     for experiment in EXPERIMENTS:
         if only and experiment.__name__ not in only:
             continue
-        outcome = experiment(settings)
+        try:
+            outcome = experiment(settings)
+        except ModuleNotFoundError as error:
+            reason = missing_optional(error)
+            if reason is None or skipped is None:
+                raise
+            title = (experiment.__doc__ or experiment.__name__).strip().splitlines()[0]
+            skipped.append(Skip(experiment.__name__, title, reason))
+            if progress:
+                progress(f"  {experiment.__name__}: skipped ({reason})")
+            continue
         claims.extend(outcome.claims)
         for name, data in outcome.figures.items():
             if isinstance(data, dict) and isinstance(figures.get(name), dict):
@@ -63,5 +78,6 @@ def run_claims(settings: Settings, only=None, progress=print):
 def run_all(quick: bool = True, only=None, progress=print, seed: int | None = None):
     """Run every experiment and judge its claims; returns ``(checks, figure_data)``."""
     settings = Settings.make(quick) if seed is None else Settings.make(quick, seed=seed)
-    claims, figures = run_claims(settings, only, progress)
-    return judge_all(claims, settings.batches), figures
+    skipped = []
+    claims, figures = run_claims(settings, only, progress, skipped)
+    return judge_all(claims, settings.batches, skipped=skipped), figures

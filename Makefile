@@ -1,12 +1,13 @@
 # imageform: two commands do all set-up on a fresh machine:
 #   make demo   create .venv, install everything (libllvm19 too, as root), run the demo
-#   make test   the fast test tier (what CI runs)
+#   make test   ruff, then the fast test tier (what CI runs); prints the 15 slowest tests
+#   make lint   ruff alone
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.imageform-installed
 
-.PHONY: all env llvm demo test validate readme bench figures clean
+.PHONY: all env llvm demo lint test validate readme bench figures clean
 
 all: test
 
@@ -24,8 +25,12 @@ env: $(STAMP) llvm
 demo: env
 	$(PY) -m imageform demo
 
-test: env
-	$(PY) -m pytest -q -m "not slow"
+lint: env
+	$(VENV)/bin/ruff check src tests tools benchmarks
+
+# pytest exits 5 when it collected no test: that is a failure here, never a silent pass.
+test: lint
+	$(PY) -m pytest -q -m "not slow" --durations=15
 
 validate: env
 	$(PY) -m pytest -q -m slow

@@ -5,10 +5,25 @@ imageform.cameras: physical cameras for Mitsuba 3
 - :mod:`~imageform.cameras.model`: the camera geometry (pure numpy) and its
   predictions, asked of :mod:`imageform.optics`;
 - :mod:`~imageform.cameras.sensors`: the film-plane irradiance sensors
-  (``mi.register_sensor``), camera and light tracing.
+  (``mi.register_sensor``), camera and light tracing;
+- :mod:`~imageform.cameras.lens_sensor`: the ``lens`` camera, real refracting
+  surfaces traced in Dr.Jit (imported when a ``lens`` camera is registered);
+- :mod:`~imageform.cameras.render`: renders of a camera model in independent
+  batches, for measurements (imported on use).
 
-:func:`sensor_dict` turns a :class:`~imageform.cameras.model.CameraModel` and a
-pose into the ``sensor`` entry of a Mitsuba scene dict.
+This package index re-exports the camera model (:class:`CameraModel`,
+:class:`Element`, :class:`Film`, :data:`CAMERA_TYPES`, :data:`READOUTS`), the
+plugin registration (:data:`PLUGINS`, :func:`register`,
+:func:`world_from_camera_matrix`) and two helpers: :func:`film_dict` (the
+``hdrfilm`` entry) and :func:`sensor_dict`, which turns a
+:class:`~imageform.cameras.model.CameraModel` and a pose into the ``sensor``
+entry of a Mitsuba scene dict.
+
+Examples
+--------
+>>> from imageform import cameras
+>>> "lens" in cameras.CAMERA_TYPES and "sensor_dict" in cameras.__all__
+True
 """
 
 from __future__ import annotations

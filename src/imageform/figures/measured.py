@@ -230,9 +230,14 @@ def mtf_f16(data, folder):
     d = data.get("mtf_f16")
     if not d:
         return []
+    from ..optics import diffraction  # noqa: PLC0415
+
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    # the curve against frequency / cut-off is the same for every wavelength and N_w; these are the render's
+    wavelength, n_w = d.get("wavelength_nm", 550.0) * 1e-9, d.get("working_f_number", 16.0)
     s = np.linspace(0, 1, 200)
-    ax.plot(s, (2 / np.pi) * (np.arccos(s) - s * np.sqrt(1 - s * s)), "k-", label="diffraction-limited MTF")
+    curve = diffraction.diffraction_mtf(s * diffraction.cutoff_frequency(wavelength, n_w), wavelength, n_w)
+    ax.plot(s, curve, "k-", label="diffraction-limited MTF")
     ax.plot(d["fraction"], d["measured"], "o", label="slanted-edge render, f/16")
     ax.set_xlabel("frequency / cut-off 1/(lambda N_w)")
     ax.set_ylabel("MTF")

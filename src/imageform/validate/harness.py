@@ -18,6 +18,7 @@ right, Y up and Z in front of the camera is the world point ``(-X, Y, Z)``
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,8 +26,45 @@ import numpy as np
 from .. import measure
 from ..optics import pinhole
 
-__all__ = ["Settings", "through_focus_apex", "source_image_diameter", "world", "render_batches", "point_source", "SpotMeasurement", "measure_spot",
-           "spot_films", "wall_films"]
+__all__ = ["Settings", "through_focus_apex", "source_image_diameter", "world", "render_batches", "point_source",
+           "SpotMeasurement", "measure_spot", "spot_films", "wall_films", "mitsuba_variant"]
+
+
+@contextlib.contextmanager
+def mitsuba_variant(kind: str = "spectral", requested: str = "auto"):
+    """Run a block under a chosen Mitsuba variant, with imageform's camera plugins registered for it.
+
+    For experiments that build Mitsuba scenes themselves (a spectral render, say) instead of going
+    through :func:`render_batches`. The variant in force before the block is restored after it, also when
+    the block raises.
+
+    Parameters
+    ----------
+    kind : {"mono", "rgb", "spectral"}
+        Colour representation the block needs (:func:`imageform.variants.select_variant`).
+    requested : str
+        ``"auto"`` (the first working JIT variant of ``kind``) or a Mitsuba variant name.
+
+    Yields
+    ------
+    str
+        The variant set for the block.
+    """
+    import mitsuba as mi  # noqa: PLC0415
+
+    from ..cameras import register  # noqa: PLC0415
+    from ..variants import select_variant  # noqa: PLC0415
+
+    chosen = select_variant(kind, requested)
+    previous = mi.variant()
+    mi.set_variant(chosen)
+    register()
+    try:
+        yield chosen
+    finally:
+        if previous is not None and previous != chosen:
+            mi.set_variant(previous)
+            register()
 
 
 def source_image_diameter(radius, object_distance, image_distance):
@@ -61,12 +99,13 @@ def point_source(x_right, y_up, z_front, radius, luminance=1e7):
 
 def render_batches(settings: Settings, scene: dict, spp: int, integrator: str, salt: int = 0):
     """Render ``settings.batches`` seeds of a scene dict; returns ``(films B x H x W, u, v, scene)``."""
-    import imageform as imf  # noqa: PLC0415
+    from ..scene.render import render  # noqa: PLC0415
+    from ..scene.schema import load_scene  # noqa: PLC0415
 
-    resolved = imf.load_scene(scene)
+    resolved = load_scene(scene)
     films, u, v = [], None, None
     for b in range(settings.batches):
-        image = imf.render(resolved, spp=spp * settings.spp_scale, seed=settings.seed + 97 * salt + b,
+        image = render(resolved, spp=spp * settings.spp_scale, seed=settings.seed + 97 * salt + b,
                            integrator=integrator, progress=False)
         films.append(image.channel("Y").astype(np.float64))
         u, v = image.u, image.v
@@ -99,7 +138,6 @@ def wall_films(settings: Settings, camera: dict, luminance: float, distance: flo
 
 SpotMeasurement = measure.SpotMeasurement
 measure_spot = measure.measure_spot
-
 
 
 def through_focus_apex(settings: Settings, camera: dict, source: dict, image_distance: float, offsets, salt: int):

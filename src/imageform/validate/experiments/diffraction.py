@@ -306,5 +306,6 @@ def edge_mtf_f16(s: Settings):
                                         f"{float(predicted[k]):.4f}, the diffraction-limited MTF {theory:.4f} "
                                         f"(N_w = {n_w:.2f}); model error: the pixel quadrature of the exact edge"))
     return Outcome(rows, {"mtf_f16": {"fraction": list(fractions), "measured": values.mean(0).tolist(),
+                                      "wavelength_nm": LAMBDA_NM, "working_f_number": n_w,
                                       "theory": [float(diffraction.diffraction_mtf(x / MM, LAMBDA_NM * 1e-9, n_w))
                                                  for x in nus]}})

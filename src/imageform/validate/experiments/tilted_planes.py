@@ -47,7 +47,7 @@ def scheimpflug(s: Settings):
     figures: dict = {}
     from scipy import ndimage  # noqa: PLC0415
 
-    import imageform as imf  # noqa: PLC0415
+    from ...scene.schema import load_scene  # noqa: PLC0415
 
     from ... import measure  # noqa: PLC0415
 
@@ -73,7 +73,7 @@ def scheimpflug(s: Settings):
                               "luminance": 1e6} for x, y, z in sources]}
         # fine rows: the in-floor disks are seen at grazing incidence, so their images are flat
         films, u, v, _ = render_batches(s, scene, spp, "ptracer", salt=130 + k)
-        frame = imf.load_scene(scene).camera.model.film_frame()
+        frame = load_scene(scene).camera.model.film_frame()
         labels, count = ndimage.label(ndimage.binary_dilation(films.mean(0) > 0, iterations=2))
         if count != len(sources):
             raise RuntimeError(f"scheimpflug: {count} spots found on the film for {len(sources)} sources")

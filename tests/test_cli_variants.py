@@ -51,7 +51,8 @@ class TestVariants:
                                                ((True, True, True), "cuda_ad_mono"),
                                                ((False, False, True), "scalar_rgb")])
     def test_auto_picks_the_fastest_working(self, monkeypatch, works, chosen):
-        fake = dict(zip(("cuda_ad_mono", "llvm_ad_mono", "scalar_rgb"), ((ok, "probe") for ok in works)))
+        names = ("cuda_ad_mono", "llvm_ad_mono", "scalar_rgb")
+        fake = dict(zip(names, ((ok, "probe") for ok in works), strict=True))
         monkeypatch.setattr(variants, "probe_report", lambda kind, refresh=False: fake)
         monkeypatch.delenv(variants.ENV_VARIABLE, raising=False)
         assert variants.select_variant("mono") == chosen

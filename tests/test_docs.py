@@ -42,7 +42,8 @@ def test_sweep_example_loads(tmp_path):
 
     (text,) = [b for b in blocks("toml") if "[grid]" in b]
     path = tmp_path / "sweep.toml"
-    path.write_text(text.replace('scene = "example3_point.toml"', f'scene = "{ROOT / "scenes" / "example3_point.toml"}"'))
+    path.write_text(text.replace('scene = "example3_point.toml"',
+                                 f'scene = "{ROOT / "scenes" / "example3_point.toml"}"'))
     plan = load_sweep(path)
     assert len(plan.cases) == 2 * 11 and plan.measure == ("spot",)
 

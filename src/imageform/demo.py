@@ -56,7 +56,7 @@ def main(args=None) -> int:
     print(f"  {'depth':>7}  {'predicted (u, v)':>18}  {'measured (u, v)':>18}  {'blur pred':>9}  {'blur meas':>9}")
     pitch = abs(u[1] - u[0])
     forward_right = np.array([-1.0, 0.0, 0.0])  # camera right for the default pose (contract: forward x up)
-    for spec, entry in zip(scene.objects[1:], pred["objects"][1:]):
+    for spec, entry in zip(scene.objects[1:], pred["objects"][1:], strict=True):
         depth = object_depth(scene, spec.center)
         x_right = float(np.dot(np.asarray(spec.center), forward_right))
         y_up = spec.center[1]

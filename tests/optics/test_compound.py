@@ -11,8 +11,8 @@ lens_f = st.one_of(st.floats(0.01, 0.5), st.floats(-0.5, -0.01))
 
 
 class TestTwoLensFocalLength:
-    GOLDEN = [(0.1, 0.1, 0.0, 0.05), (0.1, 0.1, 0.05, 1 / 15), (0.1, 0.1, 0.3, -0.1), (0.1, -0.05, 0.05, np.inf), (0.1, -0.05, 0.1, 0.1),
-              (0.2, 0.1, 0.1, 0.1)]
+    GOLDEN = [(0.1, 0.1, 0.0, 0.05), (0.1, 0.1, 0.05, 1 / 15), (0.1, 0.1, 0.3, -0.1), (0.1, -0.05, 0.05, np.inf),
+              (0.1, -0.05, 0.1, 0.1), (0.2, 0.1, 0.1, 0.1)]
 
     @pytest.mark.parametrize("f1, f2, length, f", GOLDEN)
     def test_golden(self, f1, f2, length, f):

@@ -86,7 +86,8 @@ class TestPrintedConstruction:
 
     def test_printed_25e_returns_hinge(self):
         a, b, c = [0, 0, -1], [1, 0, -1], [0, 1, -2]
-        assert tilted_planes.axial_object_depth_as_printed(a, b, c) == pytest.approx(tilted_planes.hinge_height(a, b, c))
+        assert tilted_planes.axial_object_depth_as_printed(a, b, c) == pytest.approx(tilted_planes.hinge_height(a, b,
+                                                                                                                c))
         assert tilted_planes.axial_object_depth(a, b, c) == pytest.approx(-1.0)
 
     def test_printed_26_misses_image_plane(self):

@@ -10,9 +10,11 @@ import pytest
 
 from imageform.validate.report import validate
 
-EXPECTED_ERRATA = {"offaxis_blur_shape", "eq9", "eq14", "eq17", "eq17_edge", "eq18b", "eq19a_near", "eq19a_far", "eq21", "eq22b",
+EXPECTED_ERRATA = {"offaxis_blur_shape", "eq9", "eq14", "eq17", "eq17_edge", "eq18b", "eq19a_near", "eq19a_far", "eq21",
+                   "eq22b",
                    "eq23c", "eq25e", "eq26a", "eq26b", "eq26c", "eq29a", "eq30a"}
-EXPECTED_APPROXIMATIONS = {"eq7", "eq29b", "eq30b", "eq18a_near", "eq18a_far", "eq27_f2.8", "eq28_f2.8", "example3", "example6",
+EXPECTED_APPROXIMATIONS = {"eq7", "eq29b", "eq30b", "eq18a_near", "eq18a_far", "eq27_f2.8", "eq28_f2.8", "example3",
+                           "example6",
                            "falloff_wide_aperture"}
 
 
@@ -46,7 +48,8 @@ def test_prose_claims(report):
     for claim in ("offaxis_blur_shape", "pinhole_blur_slow", "lateral_shift_distortion_free",
                   "similar_parallel_planes", "lines_map_to_lines", "tilted_not_similar", "skew_rays_focused",
                   "compound_thick_equivalent", "scheimpflug", "compound_focal_length", "thick_lens_positive",
-                  "thick_lens_crossed", "thick_lens_crossed_sharp", "thick_lens_positive_sharp", "eq17_edge", "dof_band"):
+                  "thick_lens_crossed", "thick_lens_crossed_sharp", "thick_lens_positive_sharp", "eq17_edge",
+                  "dof_band"):
         assert claim in ids
 
 
@@ -127,7 +130,8 @@ def test_report_files(report):
     result, folder = report
     data = json.loads((folder / "report.json").read_text())
     assert data["checks"] and {"id", "title", "status", "predicted", "measured", "unit", "tolerance", "stderr",
-                               "as_printed", "correct", "printed_value", "evidence", "evidence_note"} <= set(data["checks"][0])
+                               "as_printed", "correct", "printed_value", "evidence",
+                               "evidence_note"} <= set(data["checks"][0])
     text = (folder / "report.md").read_text()
     assert "| `eq5` |" in text
     figures = {p.stem for p in (folder / "figures").glob("*.png")}

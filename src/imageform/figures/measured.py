@@ -96,7 +96,8 @@ def depth_of_field_band(data, folder):
     ax.axhline(c * 1e3, color="gray", lw=0.8)
     near, far = dof["exact_limits_mm"]
     a_near, a_far = dof["approximate_limits_mm"]
-    ax.axvspan(near, far, color="tab:green", alpha=0.15, label=f"exact band {near:.2f}-{far:.2f} mm (eq. 19, corrected)")
+    ax.axvspan(near, far, color="tab:green", alpha=0.15,
+               label=f"exact band {near:.2f}-{far:.2f} mm (eq. 19, corrected)")
     for x in (a_near, a_far):
         ax.axvline(x, color="tab:orange", ls="--", lw=1)
     ax.plot([], [], color="tab:orange", ls="--", label="first-order limits 550 -+ 6.16 mm (eq. 18)")
@@ -146,7 +147,7 @@ def scheimpflug_map(data, folder):
         return []
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     vmax = max(max(p["blur_mm"] for p in d["untilted"]), 1e-3) * 1e3
-    for ax, label in zip(axes, ("untilted", "tilted")):
+    for ax, label in zip(axes, ("untilted", "tilted"), strict=True):
         pts = d[label]
         sc = ax.scatter([p["u"] for p in pts], [p["v"] for p in pts], c=[p["blur_mm"] * 1e3 for p in pts],
                         s=80, cmap="viridis", vmin=0, vmax=vmax)

@@ -31,8 +31,8 @@ model implements the correct physics and keeps the printed form as an
 Examples
 --------
 >>> from imageform import optics
->>> sorted(optics.__all__) == sorted(optics.EAGER + optics.LAZY)
-True
+>>> optics.LAZY
+('examples', 'diffraction', 'glass', 'lens')
 >>> optics.lens.__name__
 'imageform.optics.lens'
 """
@@ -50,14 +50,14 @@ from . import (
     tilted_planes,
 )
 
-EAGER = ["compound", "depth_of_field", "illuminance", "imaging_3d", "photometry", "pinhole", "thin_lens",
-         "tilted_planes"]
-"""The modules imported with the package."""
+__all__ = ["compound", "depth_of_field", "illuminance", "imaging_3d", "photometry", "pinhole", "thin_lens",
+           "tilted_planes", "examples", "diffraction", "glass", "lens"]
 
-LAZY = ["examples", "diffraction", "glass", "lens"]
+LAZY = ("examples", "diffraction", "glass", "lens")
 """The modules imported on first use (attribute access or ``from imageform.optics import ...``)."""
 
-__all__ = EAGER + LAZY
+EAGER = tuple(name for name in __all__ if name not in LAZY)
+"""The modules imported with the package."""
 
 
 def __getattr__(name):

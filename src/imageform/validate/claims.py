@@ -234,7 +234,7 @@ def judge_all(claims, batches: int, family_rate: float = FAMILYWISE_RATE, skippe
     claims = list(claims)
     k = k_factor(batches, max(1, len(claims)), family_rate)
     checks = []
-    for c, name in zip(claims, measurement_names(claims)):
+    for c, name in zip(claims, measurement_names(claims), strict=True):
         check = judge(c, k)
         check.measurement = name
         checks.append(check)

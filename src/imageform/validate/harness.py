@@ -171,7 +171,7 @@ def through_focus_apex(settings: Settings, camera: dict, source: dict, image_dis
         diam_se.append(sp.diameter.stderr)
         diam_bound.append(bounds.spot_sampling_error(sp.pitch, sp.diameter.value))
     a_at = [source_image_diameter(radius, depth, image_distance + o) for o in offsets]
-    c = [math.sqrt(max(dm**2 - aa**2, 0.0)) for dm, aa in zip(diam, a_at)]
+    c = [math.sqrt(max(dm**2 - aa**2, 0.0)) for dm, aa in zip(diam, a_at, strict=True)]
     slope_left = (c[0] - c[1]) / (offsets[1] - offsets[0])
     apex_left = image_distance + offsets[1] + c[1] / slope_left
     slope_right = (c[3] - c[2]) / (offsets[3] - offsets[2])

@@ -32,7 +32,8 @@ FIGURE_FOR = {
     "eq35": "compound_focal_length", "compound": "compound_focal_length", "eq3": "figure03", "eq4": "figure04",
     "eq1": "figure03", "eq2": "figure03", "offaxis": "figure07", "eq11": "figure10", "example1": "figure10",
     "eq14": "figure11", "eq15": "figure11", "eq31": "figure19", "eq32": "figure19", "eq33": "figure19",
-    "eq34": "figure19", "airy": "airy_psf", "pinhole_diffraction": "optimal_pinhole", "pinhole_optimum": "optimal_pinhole",
+    "eq34": "figure19", "airy": "airy_psf", "pinhole_diffraction": "optimal_pinhole",
+              "pinhole_optimum": "optimal_pinhole",
     "diffraction_mtf": "mtf_f16", "lens_relative_illumination": "lens_relative_illumination",
 }
 
@@ -121,7 +122,8 @@ def write_report(checks, figure_data, seconds: float, folder, quick: bool) -> di
             "is in report.json (`approximation_error`). `outside` evidence: an independent program (optiland) "
             "computed the measured value (the `lens_*` first-order and spot rows); the other `lens_*` rows check "
             "imageform's own real-lens models against renders. `skipped`: an experiment that could not run here "
-            "(an optional outside reference missing; the row says which); it is never a pass.", "", markdown_table(checks, "figures"), ""]
+            "(an optional outside reference missing; the row says which); it is never a pass.", "",
+            markdown_table(checks, "figures"), ""]
     write_text_atomic(folder / "report.md", "\n".join(text))
     return report
 

@@ -25,9 +25,18 @@ from .depth_of_field import dof_through_depth, lens_defocus, lens_edge_blur
 from .diffraction import airy_pattern, dof_f22, edge_mtf_f16, pinhole_optimum
 from .illuminance import lens_falloff, lens_illuminance
 from .imaging_3d import imaging_3d_map, lateral_shift, skew_rays
-from .real_lens import (lens_calibration, lens_distortion, lens_first_order, lens_flux, lens_focus_height, lens_longitudinal_colour,
-                        lens_relative_illumination, lens_spot_rms, lens_thick_equivalent)
 from .pinhole import pinhole_blur_slow, pinhole_falloff, pinhole_illuminance, pinhole_spots
+from .real_lens import (
+    lens_calibration,
+    lens_distortion,
+    lens_first_order,
+    lens_flux,
+    lens_focus_height,
+    lens_longitudinal_colour,
+    lens_relative_illumination,
+    lens_spot_rms,
+    lens_thick_equivalent,
+)
 from .sensor import sensor_example6
 from .thin_lens import lens_focal_plane, lens_magnification
 from .tilted_planes import scheimpflug

@@ -47,7 +47,8 @@ def compound_lens(s: Settings):
         series["separation_mm"].append(length)
         series["measured_mm"].append(f_meas)
         series["stderr_mm"].append(f_se)
-        rows.append(claim(f"eq35_L{length:g}", f"two-lens focal length 1/f = 1/f1 + 1/f2 - L/(f1 f2), L = {length:g} mm",
+        rows.append(claim(f"eq35_L{length:g}",
+                          f"two-lens focal length 1/f = 1/f1 + 1/f2 - L/(f1 f2), L = {length:g} mm",
                           measured=f_meas, stderr=f_se, predicted=f, unit="mm",
                           model_error=0.01 * sp.pitch * s_o / x,
                           as_printed="1/f = 1/f1 + 1/f2 - L/(f1 f2)",
@@ -61,7 +62,8 @@ def compound_lens(s: Settings):
                                   stderr=f_se, predicted=float(compound.two_lens_focal_length_by_ray(
                                       f1 * MM, f2 * MM, length * MM)) / MM, unit="mm",
                                   model_error=0.01 * sp.pitch * s_o / x, as_printed=text,
-                                  evidence_note="the ray construction of eqs. (31)-(34) gives the measured focal length"))
+                                  evidence_note="the ray construction of eqs. (31)-(34) gives the measured focal "
+                                                "length"))
             rows.append(claim("compound_focal_length", "compound lens f = 66.7 mm (f1 = f2 = 100 mm, L = 50 mm)",
                               measured=f_meas, stderr=f_se, predicted=f, unit="mm",
                               model_error=0.01 * sp.pitch * s_o / x, as_printed="eq. (35)",
@@ -84,7 +86,8 @@ def compound_lens(s: Settings):
     delta = system.principal_plane_separation / MM
     rows.append(claim("compound_thick_equivalent", f"compound lens = thick lens with Delta = {delta:.2f} mm: "
                       "object 500 mm before H is sharp S_I behind H'", measured=sp.diameter.value,
-                      stderr=sp.diameter.stderr, predicted=a, unit="mm", model_error=bounds.spot_sampling_error(sp.pitch, sp.diameter.value),
+                      stderr=sp.diameter.stderr, predicted=a, unit="mm",
+                      model_error=bounds.spot_sampling_error(sp.pitch, sp.diameter.value),
                       as_printed="the compound lens can be considered a single thick lens obeying eqs. (14), (15)",
                       evidence_note=f"spot diameter with the film {image_distance:.3f} mm behind the last element "
                                "(principal planes from the ray-transfer model)"))

@@ -62,7 +62,8 @@ def lens_defocus(s: Settings):
                       model_error=bounds.spot_sampling_error(sp.pitch, sp.diameter.value),
                       as_printed="|S_I - S_I'| = S_I' C/D",
                       evidence_note="second-moment blur (source image removed in quadrature) against the rms "
-                                    "diameter of the cos^4-weighted blur circle (depth_of_field.blur_spot_rms_diameter)"))
+                                    "diameter of the cos^4-weighted blur circle "
+                                    "(depth_of_field.blur_spot_rms_diameter)"))
     # the printed sign assignment, S_I = S_I'(1 + C/D) for the object too close, puts the near point's sharp
     # image at S_I/(1 + C/D), in front of the film: put the film there and measure the blur
     c_geometric = float(depth_of_field.blur_circle_diameter(d * MM, s_i * MM, point_image * MM)) / MM
@@ -109,29 +110,32 @@ def lens_defocus(s: Settings):
         # the estimator's own error: the same scaling applied to the model's blur at the first-order limit
         # (C is linear in 1/S_O', not in S_O', so the scaled half-width is off by this much exactly)
         linearity = abs(delta_approx * expected_c / expected_a - exact_delta)
+        delta_error = exact_delta * bounds.spot_sampling_error(sp_a.pitch, sp_a.diameter.value) / c_allow + linearity
         rows.append(claim(f"eq18a_{label}", f"first-order depth of field S_O -+ Delta S_O ({label} side)",
                           measured=delta_meas, stderr=delta_se, predicted=exact_delta, unit="mm",
-                          model_error=exact_delta * bounds.spot_sampling_error(sp_a.pitch, sp_a.diameter.value) / c_allow + linearity,
+                          model_error=delta_error,
                           printed_value=delta_approx, approximation=True,
                           as_printed="S_O,min,max = S_O -+ Delta S_O with Delta S_O = Delta S_I / M^2 (corrected 18b)",
-                          evidence_note=f"blur {c_a * 1e3:.2f} um measured at the first-order limit {printed_pos:.3f} mm; "
-                                   f"linear scaling to 20 um (model error: {linearity * 1e3:.1f} um, the scaling applied to the "
-                                        "model's own blur there, plus pixel sampling)"))
+                          evidence_note=f"blur {c_a * 1e3:.2f} um measured at the first-order limit "
+                                        f"{printed_pos:.3f} mm; linear scaling to 20 um (model error: "
+                                        f"{linearity * 1e3:.1f} um, the scaling applied to the model's own blur "
+                                        "there, plus pixel sampling)"))
         if label == "near":
             rows.append(claim("eq19b", "M_0 = -S_I/S_O, the magnification at perfect focus, in eq. (19a)",
                               measured=c_meas, stderr=sp.diameter.stderr, predicted=expected_c, unit="mm",
-                              model_error=bounds.spot_sampling_error(sp.pitch, sp.diameter.value), as_printed="M_0 = -S_I / S_O",
-                              evidence_note="the corrected eq. (19a), built with this M_0, puts the 20 um blur where the "
-                                       "render has it"))
+                              model_error=bounds.spot_sampling_error(sp.pitch, sp.diameter.value),
+                              as_printed="M_0 = -S_I / S_O",
+                              evidence_note="the corrected eq. (19a), built with this M_0, puts the 20 um blur "
+                                            "where the render has it"))
             rows.append(claim("eq18b", "Delta S_O = -Delta S_I / M as printed (near side half-width)",
                               measured=delta_meas, stderr=delta_se, predicted=exact_delta, unit="mm",
-                              model_error=exact_delta * bounds.spot_sampling_error(sp_a.pitch, sp_a.diameter.value) / c_allow + linearity,
+                              model_error=delta_error,
                               printed_value=half_printed, as_printed="Delta S_O = -Delta S_I / M",
                               correct="Delta S_O = Delta S_I / M^2 = S_O C/(D |M|) (errata E6)",
                               evidence_note="the printed half-width is |M| = 0.1 times the measured one"))
             rows.append(claim("example3", "Example 3: depth of field 550 +- 6.2 mm (near half-width)",
                               measured=delta_meas, stderr=delta_se, predicted=exact_delta, unit="mm",
-                              model_error=exact_delta * bounds.spot_sampling_error(sp_a.pitch, sp_a.diameter.value) / c_allow + linearity,
+                              model_error=delta_error,
                               printed_value=6.2, approximation=True, as_printed="S_O' = 550 +- 6.2 mm",
                               evidence_note="exact limits 543.908 and 556.230 mm: the band is not symmetric"))
     return Outcome(rows, figures)

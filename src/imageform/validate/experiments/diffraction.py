@@ -97,8 +97,9 @@ def airy_pattern(s: Settings):
                                         f"window, which holds {window_share:.4f} of the power); predicted: the same "
                                         f"share of the pixel-averaged Airy pattern ({exact_inside:.4f}, i.e. "
                                         f"{exact_inside * window_share:.4f} of all the power; the continuous disk "
-                                        f"holds "
-                                        f"{float(diffraction.airy_encircled_energy(r1 * MM, LAMBDA_NM * 1e-9, n)):.4f}); "
+                                        "holds "
+                                        f"{float(diffraction.airy_encircled_energy(r1 * MM, LAMBDA_NM * 1e-9, n)):.4f}"
+                                        "); "
                                         "model error: pixel quadrature"))
         figures["airy"][f"f/{n:g}"] = {"radius_mm": [float(x) for x in np.linspace(0, 3 * r1, 60)],
                                        "ring_mm": ring.value, "r1_mm": r1}
@@ -244,7 +245,8 @@ def dof_f22(s: Settings):
                                         f"{printed * 1e3:.1f} um) but the Airy disk is {airy * 1e3:.1f} um wide; the "
                                         f"Fresnel wave model gives {wave * 1e3:.1f} um "
                                         f"({100 * (wave / printed - 1):+.0f} % over ray optics); the renders' "
-                                        f"deflection model gives {model * 1e3:.1f} um, {100 * (model / wave - 1):+.0f} % "
+                                        f"deflection model gives {model * 1e3:.1f} um, "
+                                        f"{100 * (model / wave - 1):+.0f} % "
                                         "over the wave model: near one Fresnel zone of defocus a deflection at the "
                                         "stop overestimates the blur (the regime in which it is approximate)",
                           wave_model=wave, airy_diameter=airy)], {})
@@ -287,7 +289,8 @@ def edge_mtf_f16(s: Settings):
         out = np.zeros_like(uu)
         for du in sub:
             for dv in sub:
-                x = (uu + du * pitch) * math.cos(math.radians(angle)) - (vv + dv * pitch) * math.sin(math.radians(angle))
+                x = ((uu + du * pitch) * math.cos(math.radians(angle))
+                     - (vv + dv * pitch) * math.sin(math.radians(angle)))
                 out += _edge_spread(x, n_w)
         return out / n_sub**2
 

@@ -42,12 +42,14 @@ def lens_illuminance(s: Settings):
         values[f_no] = (value, exact)
         rows.append(claim(f"eq27_f{f_no:g}", f"lens on-axis illuminance pi D^2 L / (4 S_I^2) at f/{f_no:g}",
                           measured=value.value, stderr=value.stderr, predicted=exact, unit="lux",
-                          printed_value=paraxial, approximation=True, model_error=bounds.float32_film_error(exact, 512 * s.spp_scale),
+                          printed_value=paraxial, approximation=True,
+                          model_error=bounds.float32_film_error(exact, 512 * s.spp_scale),
                           as_printed="E_I = pi D^2 L_O / (4 S_I^2)", correct="E_I = pi L sin^2(alpha)",
                           evidence_note="uniform wall in focus at 1 m; centre 0.2 x 0.2 mm of the film"))
         rows.append(claim(f"eq28_f{f_no:g}", f"lens illuminance pi N^2 L / (4 (1-M)^2) at f/{f_no:g} (N = D/f)",
                           measured=value.value, stderr=value.stderr, predicted=exact, unit="lux",
-                          printed_value=eq28, approximation=True, model_error=bounds.float32_film_error(exact, 512 * s.spp_scale),
+                          printed_value=eq28, approximation=True,
+                          model_error=bounds.float32_film_error(exact, 512 * s.spp_scale),
                           as_printed="E_I = pi N^2 L_O / (4 (1 - M)^2), N = D/f",
                           evidence_note="same render as eq27; equal to eq. (27) through S_I = f(1 - M)"))
     figures["illuminance_f_number"] = {
@@ -58,7 +60,8 @@ def lens_illuminance(s: Settings):
     ratio = v1.value / v8.value
     ratio_se = ratio * math.hypot(v1.stderr / v1.value, v8.stderr / v8.value)
     rows.append(claim("eq16", "F number N = D/f: illuminance scales as N^2 (f/1.4 over f/8)", measured=ratio,
-                      stderr=ratio_se, predicted=e1 / e8, unit="", model_error=2 * bounds.float32_film_error(e1 / e8, 512 * s.spp_scale),
+                      stderr=ratio_se, predicted=e1 / e8, unit="",
+                      model_error=2 * bounds.float32_film_error(e1 / e8, 512 * s.spp_scale),
                       printed_value=(thin_lens.notes_f_number(1.4) / thin_lens.notes_f_number(8.0)) ** 2,
                       approximation=True, as_printed="N = D/f (the inverse of the standard f-number f/D)",
                       evidence_note="ratio of on-axis illuminances; (N_1.4/N_8)^2 = (8/1.4)^2 holds to the paraxial "
@@ -85,7 +88,9 @@ def lens_illuminance(s: Settings):
     exact6 = exact_film_average(500 / math.pi, 50 / 2.8 * MM, 0.05, u, v)
     rows.append(claim("example6", "Example 6: 50 % reflector in 1000 lux at f/2.8, M = 0: 15.9 lux",
                       measured=e6.value, stderr=e6.stderr, predicted=exact6, unit="lux", printed_value=15.9,
-                      approximation=True, printed_rounding=0.05, model_error=bounds.float32_film_error(exact6, 512 * s.spp_scale), as_printed="E_sensor = pi L_O N^2 / 4 = 15.9 lux (with 'luminance' 500 lux)",
+                      approximation=True, printed_rounding=0.05,
+                      model_error=bounds.float32_film_error(exact6, 512 * s.spp_scale),
+                      as_printed="E_sensor = pi L_O N^2 / 4 = 15.9 lux (with 'luminance' 500 lux)",
                       correct="L_O = rho E / pi = 159.2 cd/m^2 (the 500 lm/m^2 is the exitance, errata E14); "
                               "exactly pi L sin^2(alpha) = 15.45 lux",
                       evidence_note="diffuse plane of reflectance 0.5 under a uniform 1000 lux surround"))
@@ -107,7 +112,7 @@ def lens_falloff(s: Settings):
         n_exact, quadrature, exact = exact_falloff_exponent(100.0, model.aperture_diameter,
                                                              model.image_distance / MM, u, v)
         s_i_mm = model.image_distance / MM
-        figures.setdefault("falloff", {})[f"thin lens f/{f_no:g}"] = falloff_series(films, u, v, model.image_distance / MM, exact)
+        figures.setdefault("falloff", {})[f"thin lens f/{f_no:g}"] = falloff_series(films, u, v, s_i_mm, exact)
         if f_no == 16.0:
             rows.append(claim("eq29b", "lens falloff of a Lambertian object: cos^4 (f/16)", measured=n.value,
                               stderr=n.stderr, predicted=n_exact, unit="exponent n", model_error=quadrature,
@@ -118,7 +123,8 @@ def lens_falloff(s: Settings):
                                 ("eq30a", "E_I = pi N^2 L(phi) cos^3(phi) / 4")):
                 rows.append(claim(eq, f"lens falloff for the luminance towards the lens: cos^3 as printed ({eq})",
                                   measured=n.value, stderr=n.stderr, predicted=n_exact, unit="exponent n",
-                                  model_error=quadrature, printed_value=law_exponent(3, s_i_mm, u, v), as_printed=printed,
+                                  model_error=quadrature, printed_value=law_exponent(3, s_i_mm, u, v),
+                                  as_printed=printed,
                                   correct=printed.replace("cos^3", "cos^4") + " (errata E3)",
                                   evidence_note="a Lambertian wall (constant luminance) falls off as cos^4"))
             rows.append(claim("eq30b", "E_I = N^2 E_O cos^4(phi) / 4 for a diffuse object (M ~ 0)",
@@ -130,5 +136,6 @@ def lens_falloff(s: Settings):
                               "factor", measured=n.value, stderr=n.stderr, predicted=n_exact, unit="exponent n",
                               model_error=quadrature, printed_value=law_exponent(4, s_i_mm, u, v), approximation=True,
                               as_printed="the cos^4 law of eq. (29b)",
-                              evidence_note="fitted exponent against the exact view-factor profile, fitted the same way"))
+                              evidence_note="fitted exponent against the exact view-factor profile, fitted the "
+                                            "same way"))
     return Outcome(rows, figures)

@@ -32,7 +32,8 @@ def skew_rays(s: Settings):
     films, u, v, _ = spot_films(s, camera, point_source(x, x * 0.5, s_o, radius), (m * x, m * x * 0.5), 0.03, 64, 64,
                                 salt=110)
     sp = measure_spot(films, u, v)
-    return Outcome([claim("skew_rays_focused", "skew rays are focused: off-axis point (15 deg, f/1.4) images to a point",
+    return Outcome([claim("skew_rays_focused",
+                          "skew rays are focused: off-axis point (15 deg, f/1.4) images to a point",
                   measured=sp.diameter.value, stderr=sp.diameter.stderr, predicted=a, unit="mm",
                   model_error=bounds.spot_sampling_error(sp.pitch, sp.diameter.value),
                   as_printed="all rays from the object, including skew rays, are focussed at the image point",
@@ -81,7 +82,8 @@ def imaging_3d_map(s: Settings):
     rows.append(claim("eq22a", "P_I = T P_O in homogeneous coordinates (with the corrected T)",
                       measured=sharp.value, stderr=sharp.stderr, predicted=a_c, unit="mm (spot diameter)",
                       model_error=sharp_bound, as_printed="P_I = T P_O, P_O = T^-1 P_I",
-                      evidence_note="the corrected T (imaging_3d.point_map_matrix) puts the film where the point is sharp"))
+                      evidence_note="the corrected T (imaging_3d.point_map_matrix) puts the film where the point is "
+                                    "sharp"))
     rows.append(claim("eq22b", "homogeneous T = [[I,0],[0,0,1/f,-1]] as printed, self-inverse",
                       measured=sharp.value, stderr=sharp.stderr, predicted=a_c, unit="mm (spot diameter)",
                       model_error=sharp_bound, printed_value=float(defocused.value),

@@ -171,7 +171,8 @@ def pinhole_illuminance(s: Settings):
                              ("eq6c", "Omega_P = pi d^2 / (4 S_O^2)")):
                 rows.append(claim(eq, f"pinhole flux bookkeeping {text.split(' =')[0]} (through eq. 7)",
                                   measured=value.value, stderr=value.stderr, predicted=paraxial, unit="lux",
-                                  model_error=abs(exact - paraxial) * 1.01 + bounds.float32_film_error(exact, 256 * s.spp_scale),
+                                  model_error=abs(exact - paraxial) * 1.01
+                                  + bounds.float32_film_error(exact, 256 * s.spp_scale),
                                   as_printed=text,
                                   evidence_note=f"E_I = L A_O Omega_P / A_I with d = {d:g} mm (paraxial error "
                                            f"{abs(exact / paraxial - 1):.1e}, in the bound)"))
@@ -196,8 +197,8 @@ def pinhole_falloff(s: Settings):
                   predicted=n_exact, unit="exponent n", model_error=quadrature,
                   printed_value=law_exponent(4, s_i_mm, u, v), approximation=True,
                   as_printed="E_I = pi d^2 L_O cos^4(phi) / (4 S_I^2)",
-                  evidence_note="exponent of cos^n fitted to every pixel of a film reaching 45 deg, against the same fit "
-                           "of the exact pixel-averaged profile; model error: its sub-pixel quadrature"),
+                  evidence_note="exponent of cos^n fitted to every pixel of a film reaching 45 deg, against the "
+                                "same fit of the exact pixel-averaged profile; model error: its sub-pixel quadrature"),
             claim("eq9", "pinhole falloff for the luminance towards the hole: cos^3 as printed", measured=n.value,
                   stderr=n.stderr, predicted=n_exact, unit="exponent n", model_error=quadrature,
                   printed_value=law_exponent(3, s_i_mm, u, v),

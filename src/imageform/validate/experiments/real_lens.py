@@ -138,6 +138,7 @@ def lens_focus_height(s: Settings):
     scene_probe = {"camera": {**camera, "film": {"width": 1, "height": 1, "pixels": [1, 1]}},
                    "objects": [point_source(0, h, z_obj, radius)]}
     import imageform as imf  # noqa: PLC0415
+
     from ...scene.predict import predictions  # noqa: PLC0415
 
     pred = predictions(imf.load_scene(scene_probe))["objects"][0]
@@ -170,6 +171,7 @@ def lens_spot_rms(s: Settings):
     s_i = real_lens.image_distance(p, z_obj * MM) / MM
     camera = _camera(key, {}, f_number=4.0, image_distance=s_i)
     import imageform as imf  # noqa: PLC0415
+
     from ...scene.predict import predictions  # noqa: PLC0415
 
     for k, degrees in enumerate((0.0, 10.0)):
@@ -299,6 +301,7 @@ def lens_relative_illumination(s: Settings):
 def lens_distortion(s: Settings):
     """Distortion of the double Gauss and the fisheye from rendered point images against the chief-ray trace."""
     import imageform as imf  # noqa: PLC0415
+
     from ...scene.predict import predictions  # noqa: PLC0415
 
     rows = []
@@ -476,6 +479,7 @@ def lens_calibration(s: Settings):
     import cv2  # noqa: PLC0415
 
     import imageform as imf  # noqa: PLC0415
+
     from ...scene.predict import opencv_intrinsics  # noqa: PLC0415
     from ..harness import world  # noqa: PLC0415
 

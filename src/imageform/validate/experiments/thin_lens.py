@@ -43,7 +43,8 @@ def lens_focal_plane(s: Settings):
                      ("eq13", "A_I = A_O, B_I = B_O - A_O / f")):
         rows.append(claim(eq, f"thin-lens ray bending {text}: the bundle converges to a point",
                           measured=spot.diameter.value, stderr=spot.diameter.stderr, predicted=math.hypot(blur, a),
-                          unit="mm", model_error=bounds.spot_sampling_error(spot.pitch, spot.diameter.value), as_printed=text,
+                          unit="mm", model_error=bounds.spot_sampling_error(spot.pitch, spot.diameter.value),
+                          as_printed=text,
                           evidence_note="second-moment diameter of the spot of a distant source 10 deg off axis "
                                    f"(defocus of 100 m against infinity: {blur * 1e3:.1f} um; the source's own "
                                    f"oblique image {a * 1e3:.1f} um)"))
@@ -80,6 +81,7 @@ def lens_magnification(s: Settings):
     rows.append(claim("eq15", "lens equation 1/f = 1/S_O + 1/S_I (through-focus apex)", measured=apex,
                       stderr=apex_se, predicted=s_i, unit="mm", model_error=apex_bound,
                       as_printed="1/f = 1/S_O + 1/S_I",
-                      evidence_note="blur diameters at S_I +- 0.3 and +- 0.6 mm; the two arms of C(s) meet at the image "
+                      evidence_note="blur diameters at S_I +- 0.3 and +- 0.6 mm; the two arms of C(s) meet at the "
+                                    "image "
                                "distance (model error: the spots' pixel-sampling bounds over the arms' slopes)"))
     return Outcome(rows, figures)

@@ -47,9 +47,8 @@ def scheimpflug(s: Settings):
     figures: dict = {}
     from scipy import ndimage  # noqa: PLC0415
 
-    from ...scene.schema import load_scene  # noqa: PLC0415
-
     from ... import measure  # noqa: PLC0415
+    from ...scene.schema import load_scene  # noqa: PLC0415
 
     f, f_no, radius = 50.0, 2.0, 3.0
     a_pt, b_pt, c_pt = np.array([0, -100, -500.0]), np.array([150, -100, -500.0]), np.array([0, -60, -900.0])
@@ -124,7 +123,8 @@ def scheimpflug(s: Settings):
                       measured=blur_t, stderr=blur_se, predicted=0.0, unit="mm^2", model_error=bound,
                       as_printed="tilting the object and image planes so that both intersect the principal plane in "
                                  "the same line assures perfect focus",
-                      evidence_note=f"{len(sources)} point sources on the floor of Example 4; film tilted by {tilt:.3f} deg "
+                      evidence_note=f"{len(sources)} point sources on the floor of Example 4; film tilted by "
+                                    f"{tilt:.3f} deg "
                                "(corrected construction, errata E9-E11); excess variance var_u - var_u(source image), "
                                "the chief-ray image of each source disk (disks lying in the floor); a blur circle C "
                                "adds C^2/16; bound 0.05 pitch^2 (pixel sampling of sharp edges)",
@@ -137,7 +137,8 @@ def scheimpflug(s: Settings):
                       measured=blur_t, stderr=blur_se, predicted=0.0, unit="mm^2 (worst excess variance)",
                       model_error=bound, evidence="derivation", as_printed="R_z(-theta_z)",
                       correct="R_z(pi/2 - theta_z): the normal goes into the y-z plane (errata E9)",
-                      evidence_note=f"the printed rotation gives the unit normal ({n_printed[0]:.4f}, {n_printed[1]:.1e}, "
+                      evidence_note=f"the printed rotation gives the unit normal ({n_printed[0]:.4f}, "
+                                    f"{n_printed[1]:.1e}, "
                                     f"{n_printed[2]:.4f}): y.N_O = 0, so the hinge height of eq. (25a) is a division "
                                     "by zero and the printed construction yields no film to render; the corrected "
                                     "rotation's film renders the floor sharp (measured)"))
@@ -192,7 +193,8 @@ def scheimpflug(s: Settings):
     rows.append(claim("example4", "Example 4: the sharp image plane of three points", measured=blur_t, stderr=blur_se,
                       predicted=0.0, unit="mm^2 (worst excess variance)", model_error=bound,
                       as_printed="sensor in the plane containing P_P and S_I",
-                      evidence_note=f"S_O = {sol.object_distance / MM:.1f} mm, S_I = {s_i:.3f} mm, tilt {tilt:.3f} deg"))
+                      evidence_note=f"S_O = {sol.object_distance / MM:.1f} mm, S_I = {s_i:.3f} mm, tilt {tilt:.3f} "
+                                    f"deg"))
     # lines map to lines: the receding line x = 0 and the three lines across
     centroid_error = 0.02 * pitch  # spots >= 3 pixels: sampling bias of the centroid, stated
     deviations = []
@@ -226,7 +228,8 @@ def scheimpflug(s: Settings):
                       "line", measured=ratio, stderr=ratio_err * err, predicted=predicted_ratio, unit="",
                       model_error=ratio_err * centroid_error,
                       as_printed="geometric similarity is assured only when object and image planes are parallel",
-                      evidence_note=f"nearest over farthest image spacing of 4 floor points 300-600 mm apart; the 3-D map "
+                      evidence_note=f"nearest over farthest image spacing of 4 floor points 300-600 mm apart; the 3-D "
+                                    f"map "
                                f"predicts {predicted_ratio:.4f}, a similarity would keep the object ratio "
                                f"{similar_ratio:.4f}", similar_ratio=similar_ratio))
     return Outcome(rows, figures)

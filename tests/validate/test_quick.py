@@ -1,6 +1,7 @@
-"""The quick validation (fast tier): every claim of the notes checked by a render.
+"""The quick validation: every claim of the notes checked by a render (slow tier: ``make validate``).
 
-Runs `imageform validate --quick` once (about 3 minutes on 2 cores) and asserts its checks.
+Runs `imageform validate --quick` once (about 3 minutes on 2 cores) and asserts its checks. The fast tier
+runs the report machinery on a few cheap experiments instead (``test_report.py``).
 """
 
 import json
@@ -9,6 +10,8 @@ import re
 import pytest
 
 from imageform.validate.report import validate
+
+pytestmark = pytest.mark.slow
 
 EXPECTED_ERRATA = {"offaxis_blur_shape", "eq9", "eq14", "eq17", "eq17_edge", "eq18b", "eq19a_near", "eq19a_far", "eq21",
                    "eq22b",
@@ -66,31 +69,61 @@ def test_approximations_measured(report):
         assert statuses[k]["approximation_error"] is not None
     # golden values, derived by hand: the paraxial illuminance pi L D^2 / (4 S_I^2) over the exact
     # pi L sin^2(alpha) is 1 + tan^2(alpha), tan(alpha) = D / (2 S_I). Eq. (7): d = 10 mm, S_I = 25 mm;
-    # eq. (27): a 50 mm lens focused at 1 m (S_I = 50000/950 mm) at f/2.8 and f/1.4
+    # eq. (27): a 50 mm lens focused at 1 m (S_I = 50000/950 mm) at f/2.8 and f/1.4. The printed value over
+    # the model's must be that ratio (both are formulas: to rounding), and the measured error of the printed
+    # form must be it within the measurement's relative bound
     s_i = 50.0 * 1000.0 / 950.0
     golden = {"eq7": (10.0 / 50.0) ** 2, "eq27_f2.8": (50.0 / 2.8 / (2 * s_i)) ** 2,
               "eq27_f1.4": (50.0 / 1.4 / (2 * s_i)) ** 2}
+    assert golden["eq27_f1.4"] == pytest.approx(0.115115, abs=1e-6)
     for k, expected in golden.items():
         c = statuses[k]
-        bound = c["tolerance"] / c["measured"] * (1 + expected)
-        assert abs(c["approximation_error"] - expected) <= bound, (k, c["approximation_error"], expected, bound)
+        assert c["printed_value"] / c["predicted"] - 1 == pytest.approx(expected, rel=1e-9), k
+        relative_bound = (c["k"] * c["stderr"] + c["model_error"]) / c["measured"] * (1 + expected) * 1.001
+        assert abs(c["approximation_error"] - expected) <= relative_bound, (k, c["approximation_error"], expected)
+
+
+# The printed forms' predictions, derived by hand from the printed formulas (value, allowed difference, why):
+# the measured printed value must be this number, and far (> 10 bounds) from what the render measures
+GOLDEN_PRINTED = {
+    "eq14": (1 / 3, 1e-12, "f/(S_O - f) with f = 25 mm, S_O = 100 mm: +1/3 (the image is inverted: -1/3)"),
+    "eq25e": (37.5, 1e-9, "S_O = -150 mm (the hinge height) in 1/S_I = 1/f - 1/S_O, f = 50 mm: 37.5 mm"),
+    "eq17": (0.0, 0.0, "the printed sign puts the film where the image is sharp: no blur"),
+    "eq17_edge": (0.0, 0.0, "as eq17, measured on an edge"),
+    "eq9": (3.0, 0.005, "the printed cos^3 law; pixel averaging of the film moves the fitted exponent < 0.005"),
+    "eq29a": (3.0, 0.005, "as eq9, through a lens"),
+    "eq30a": (3.0, 0.005, "as eq9, through a lens"),
+    "offaxis_blur_shape": (0.8660254, 0.001, "minor/major = cos(30 deg) of the printed ellipse"),
+    "eq21": (2.7778, 0.02, "the printed map's film at 44.444 mm: the geometric blur circle, 2.7778 mm"),
+    "eq22b": (2.7778, 0.02, "as eq21"),
+}
+GOLDEN_MEASURED = {
+    "eq14": (-1 / 3, "a source 3 mm right at 100 mm images 1 mm left of the axis (f = 25 mm)"),
+    "eq25e": (1500 / 29, "the axial point at 1500 mm: 1/S_I = 1/50 - 1/1500"),
+}
 
 
 def test_errata_carry_evidence(report):
-    """A render erratum measures the printed form's prediction of the same quantity; a derivation says why
+    """A render erratum measures the printed form's prediction of the same quantity, which must be the number
+    derived by hand from the printed formula, and decisively far from the measurement; a derivation says why
     there is nothing to render. No erratum rests on a missing number."""
-    for c in checks(report).values():
+    rows = checks(report)
+    for c in rows.values():
         assert c["evidence"] in ("render", "derivation", "outside"), c["id"]
         if c["evidence"] == "outside":
             assert c["id"].startswith("lens_") and c["status"] == "confirmed", c["id"]
-        if c["status"] != "erratum":
-            continue
-        assert abs(c["measured"] - c["predicted"]) <= c["tolerance"], c["id"]
-        if c["evidence"] == "render":
-            assert isinstance(c["printed_value"], float), c["id"]
-            assert abs(c["measured"] - c["printed_value"]) > c["tolerance"], c["id"]
-        else:
+        if c["status"] == "erratum" and c["evidence"] == "derivation":
             assert c["printed_value"] is None and c["correct"] and c["evidence_note"], c["id"]
+    for key, (printed, allowed, why) in GOLDEN_PRINTED.items():
+        c = rows[key]
+        assert c["status"] == "erratum" and c["evidence"] == "render", key
+        assert abs(c["printed_value"] - printed) <= allowed, (key, c["printed_value"], why)
+        assert abs(c["measured"] - c["printed_value"]) > 10 * c["tolerance"], (key, "not decisive")
+    for key, (value, why) in GOLDEN_MEASURED.items():
+        c = rows[key]
+        assert abs(c["measured"] - value) <= c["k"] * c["stderr"] + c["model_error"], (key, c["measured"], why)
+    # the printed half-width of eq. (18b) is |M| = 0.1 times the first-order one (eq. 18a's printed value)
+    assert rows["eq18b"]["printed_value"] == pytest.approx(0.1 * rows["eq18a_near"]["printed_value"], rel=1e-9)
     derivations = {k for k, c in checks(report).items() if c["evidence"] == "derivation"}
     assert derivations == {"eq19a_near", "eq19a_far", "eq23c", "eq26a", "eq26b", "eq26c"}
 
@@ -115,8 +148,9 @@ def test_real_lens_rows(report):
 def test_measurements_counted_apart(report):
     result, folder = report
     summary = result["summary"]
-    assert summary["claims"] == len(result["checks"])
-    assert summary["measurements"] == len({c["measurement"] for c in result["checks"]})
+    judged = [c for c in result["checks"] if c["status"] != "skipped"]
+    assert summary["claims"] == len(judged) and summary["skipped"] == len(result["checks"]) - len(judged)
+    assert summary["measurements"] == len({c["measurement"] for c in judged})
     # eq1-eq3 rest on one centroid; Example 4's construction steps on one worst excess variance
     ids = checks(report)
     assert ids["eq1"]["measurement"] == ids["eq2"]["measurement"] == ids["eq3"]["measurement"]

@@ -21,8 +21,14 @@ CHEAP = ["pinhole_illuminance", "pinhole_falloff", "lens_focal_plane", "lens_ill
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
+    """The report of the cheap experiments; the notes' ray diagrams (drawn from the model, no data) are left to
+    ``test_figures_command``, which draws every figure."""
+    from imageform.figures import raydiagrams
+
     folder = tmp_path_factory.mktemp("validation")
-    return validate(quick=True, folder=folder, only=CHEAP, progress=None), folder
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(raydiagrams, "draw_all", lambda figures: {})
+        return validate(quick=True, folder=folder, only=CHEAP, progress=None), folder
 
 
 def rows(report):
@@ -93,7 +99,7 @@ def test_report_files(report):
     strict_json(folder / "figure_data.json")
     text = (folder / "report.md").read_text()
     assert "| `eq7` |" in text and "24 claims on" in text and "**erratum**" in text
-    for name in ("falloff", "illuminance_f_number", "figure03", "figure10"):
+    for name in ("falloff", "illuminance_f_number"):
         assert (folder / "figures" / f"{name}.png").is_file() and (folder / "figures" / f"{name}.pdf").is_file()
     assert rows(report)["eq29b"]["figure"] == "figures/falloff.png"
 
@@ -105,7 +111,7 @@ def test_figures_command(report, tmp_path):
     out = tmp_path / "figures"
     assert main(["figures", "--output", str(out), "--data", str(folder / "figure_data.json")]) == 0
     names = {p.stem for p in out.glob("*.png")}
-    assert {"falloff", "illuminance_f_number", "figure19"} <= names
+    assert {"falloff", "illuminance_f_number", "figure03", "figure10", "figure19"} <= names
     assert len(list(out.glob("*.pdf"))) == len(names)
 
 

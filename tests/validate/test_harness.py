@@ -1,0 +1,23 @@
+"""The validation harness: a block under a chosen Mitsuba variant."""
+
+import pytest
+
+from imageform.validate.harness import mitsuba_variant
+
+mi = pytest.importorskip("mitsuba")
+
+
+def test_a_block_runs_under_the_variant_and_the_previous_one_returns():
+    mi.set_variant("scalar_rgb")
+    with mitsuba_variant("spectral") as chosen:
+        assert mi.variant() == chosen and chosen.endswith("spectral")
+    assert mi.variant() == "scalar_rgb"
+
+
+def test_the_previous_variant_returns_after_an_error():
+    mi.set_variant("scalar_spectral_polarized")
+    with pytest.raises(RuntimeError, match="inside"):
+        with mitsuba_variant("spectral"):
+            raise RuntimeError("inside")
+    assert mi.variant() == "scalar_spectral_polarized"
+

@@ -7,6 +7,15 @@ from imageform.validate.harness import mitsuba_variant
 mi = pytest.importorskip("mitsuba")
 
 
+@pytest.fixture(autouse=True)
+def keep_the_variant():
+    """These tests set variants: the one in force before them comes back after them."""
+    before = mi.variant()
+    yield
+    if before is not None:
+        mi.set_variant(before)
+
+
 def test_a_block_runs_under_the_variant_and_the_previous_one_returns():
     mi.set_variant("scalar_rgb")
     with mitsuba_variant("spectral") as chosen:

@@ -70,3 +70,29 @@ def test_keys_in_the_reference_are_the_loaders():
         assert f"| `{key}` |" in DOC, key
     with pytest.raises(imf.SceneError, match="allowed keys"):
         imf.load_scene({"render": {"undocumented": 1}, "camera": {}, "objects": []})
+
+
+def make_recipe(target: str) -> list[str]:
+    """The recipe lines of a Makefile target."""
+    lines = (ROOT / "Makefile").read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(f"{target}:"))
+    recipe = []
+    for line in lines[start + 1:]:
+        if not line.startswith("\t"):
+            break
+        recipe.append(line.strip())
+    return recipe
+
+
+def test_ci_runs_ruff_and_the_fast_tier():
+    """What the README says of `make test`: CI calls it; it runs ruff and the fast tier, prints the 15 slowest
+    tests, and no exit status is swallowed (pytest's 5, no test collected, fails the target)."""
+    assert "make test" in (ROOT / ".ci" / "run").read_text()
+    lint, test = make_recipe("lint"), make_recipe("test")
+    assert any("ruff check" in line for line in lint)
+    assert (ROOT / "Makefile").read_text().count("test: lint") == 1
+    assert any("pytest" in line and '-m "not slow"' in line and "--durations=15" in line for line in test)
+    for line in lint + test:
+        assert not line.startswith("-") and "|| true" not in line and "; true" not in line, line
+    extra = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]["test"]
+    assert any(r.startswith("ruff") for r in extra)

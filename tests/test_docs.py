@@ -49,18 +49,40 @@ def test_sweep_example_loads(tmp_path):
 
 
 def test_python_examples_run(tmp_path, monkeypatch):
-    monkeypatch.chdir(ROOT)
+    (tmp_path / "scenes").symlink_to(ROOT / "scenes")
+    monkeypatch.chdir(tmp_path)
     for code in blocks("python"):
         exec(compile(code, "docs/scene-format.md", "exec"), {})
 
 
-def test_command_examples_run():
-    for block in blocks("sh"):
-        for line in block.strip().splitlines():
-            assert line.startswith("imageform "), line
-            result = subprocess.run([sys.executable, "-m", "imageform", *line.split()[1:]], cwd=ROOT,
-                                    capture_output=True, text=True, timeout=300)
-            assert result.returncode == 0, (line, result.stderr)
+def test_command_examples_run(tmp_path, monkeypatch, capsys):
+    """Every command of the reference, in one process (``imageform.cli.main``, what the ``imageform`` script
+    calls), from a folder whose ``scenes`` is the checkout's: the outputs land in the test's folder."""
+    import signal
+    import warnings
+
+    from imageform.cli import main
+
+    (tmp_path / "scenes").symlink_to(ROOT / "scenes")
+    monkeypatch.chdir(tmp_path)
+    handler, showwarning = signal.getsignal(signal.SIGINT), warnings.showwarning
+    try:
+        for block in blocks("sh"):
+            for line in block.strip().splitlines():
+                assert line.startswith("imageform "), line
+                status = main(line.split()[1:])
+                assert status == 0, (line, capsys.readouterr().err)
+    finally:
+        signal.signal(signal.SIGINT, handler)
+        warnings.showwarning = showwarning
+    assert (tmp_path / "renders" / "docs").is_dir()
+
+
+def test_the_command_runs_as_a_program():
+    """``python -m imageform`` is the same program (one subprocess)."""
+    result = subprocess.run([sys.executable, "-m", "imageform", "example", "3"], cwd=ROOT, capture_output=True,
+                            text=True, timeout=300)
+    assert result.returncode == 0 and "Example 3" in result.stdout, result.stderr
 
 
 def test_keys_in_the_reference_are_the_loaders():

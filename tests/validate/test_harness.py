@@ -30,3 +30,11 @@ def test_the_previous_variant_returns_after_an_error():
             raise RuntimeError("inside")
     assert mi.variant() == "scalar_spectral_polarized"
 
+
+
+def test_render_once_shares_a_result(render_once):
+    calls = []
+    first = render_once(("test_harness", 1), lambda: calls.append(1) or [1.0])
+    again = render_once(("test_harness", 1), lambda: calls.append(2) or [2.0])
+    other = render_once(("test_harness", 2), lambda: calls.append(3) or [3.0])
+    assert first is again and other == [3.0] and calls == [1, 3]

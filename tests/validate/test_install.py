@@ -121,6 +121,18 @@ def test_the_blocker_bites():
     assert result.returncode == 1 and "blocked: a test extra" in result.stderr
 
 
+def test_demo_finds_its_scene_from_any_folder(tmp_path, monkeypatch, capsys):
+    """``imageform demo`` renders the shipped default scene from a folder that has no ``scenes/``."""
+    import types
+
+    from imageform import demo
+
+    monkeypatch.chdir(tmp_path)
+    assert demo.main(types.SimpleNamespace(spp=2)) == 0
+    assert "rendered default.toml" in capsys.readouterr().out
+    assert (tmp_path / "renders" / "default.exr").is_file() and not (tmp_path / "scenes").exists()
+
+
 # ------------------------------------------------------------------------------------- the slow tier
 def core_distributions() -> list[importlib.metadata.Distribution]:
     """The core dependencies of imageform and theirs (with the extras asked for), as installed here."""
@@ -200,6 +212,8 @@ def test_the_wheel_without_extras_validates(wheel, tmp_path):
     lens = run("-c", "from imageform.resources import lens_path; print(lens_path('dgauss.50mm.dat'))").strip()
     lens_out = run("-m", "imageform", "lens", lens, "-o", str(outside / "lens"))
     assert "focal" in lens_out.lower() and (outside / "lens" / "first_order.json").is_file()
+    demo = run("-m", "imageform", "demo")
+    assert "default.toml" in demo and (outside / "renders" / "default.exr").is_file()
     report_folder = outside / "validation"
     run("-m", "imageform", "validate", "--quick", "--output", str(report_folder), timeout=1800)
     report = json.loads((report_folder / "report.json").read_text())

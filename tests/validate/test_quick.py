@@ -38,6 +38,12 @@ def test_nothing_failed(report):
     assert not failed
 
 
+def test_nothing_skipped(report):
+    """The tests run with the test extra installed: every outside reference is there, so a skipped row here
+    is coverage lost, never a pass."""
+    assert not {k: c["evidence_note"] for k, c in checks(report).items() if c["status"] == "skipped"}
+
+
 def test_every_equation_and_example(report):
     ids = set(checks(report))
     for n in range(1, 36):

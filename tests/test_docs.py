@@ -42,24 +42,47 @@ def test_sweep_example_loads(tmp_path):
 
     (text,) = [b for b in blocks("toml") if "[grid]" in b]
     path = tmp_path / "sweep.toml"
-    path.write_text(text.replace('scene = "example3_point.toml"', f'scene = "{ROOT / "scenes" / "example3_point.toml"}"'))
+    path.write_text(text.replace('scene = "example3_point.toml"',
+                                 f'scene = "{ROOT / "scenes" / "example3_point.toml"}"'))
     plan = load_sweep(path)
     assert len(plan.cases) == 2 * 11 and plan.measure == ("spot",)
 
 
 def test_python_examples_run(tmp_path, monkeypatch):
-    monkeypatch.chdir(ROOT)
+    (tmp_path / "scenes").symlink_to(ROOT / "scenes")
+    monkeypatch.chdir(tmp_path)
     for code in blocks("python"):
         exec(compile(code, "docs/scene-format.md", "exec"), {})
 
 
-def test_command_examples_run():
-    for block in blocks("sh"):
-        for line in block.strip().splitlines():
-            assert line.startswith("imageform "), line
-            result = subprocess.run([sys.executable, "-m", "imageform", *line.split()[1:]], cwd=ROOT,
-                                    capture_output=True, text=True, timeout=300)
-            assert result.returncode == 0, (line, result.stderr)
+def test_command_examples_run(tmp_path, monkeypatch, capsys):
+    """Every command of the reference, in one process (``imageform.cli.main``, what the ``imageform`` script
+    calls), from a folder whose ``scenes`` is the checkout's: the outputs land in the test's folder."""
+    import signal
+    import warnings
+
+    from imageform.cli import main
+
+    (tmp_path / "scenes").symlink_to(ROOT / "scenes")
+    monkeypatch.chdir(tmp_path)
+    handler, showwarning = signal.getsignal(signal.SIGINT), warnings.showwarning
+    try:
+        for block in blocks("sh"):
+            for line in block.strip().splitlines():
+                assert line.startswith("imageform "), line
+                status = main(line.split()[1:])
+                assert status == 0, (line, capsys.readouterr().err)
+    finally:
+        signal.signal(signal.SIGINT, handler)
+        warnings.showwarning = showwarning
+    assert (tmp_path / "renders" / "docs").is_dir()
+
+
+def test_the_command_runs_as_a_program():
+    """``python -m imageform`` is the same program (one subprocess)."""
+    result = subprocess.run([sys.executable, "-m", "imageform", "example", "3"], cwd=ROOT, capture_output=True,
+                            text=True, timeout=300)
+    assert result.returncode == 0 and "Example 3" in result.stdout, result.stderr
 
 
 def test_keys_in_the_reference_are_the_loaders():
@@ -69,3 +92,29 @@ def test_keys_in_the_reference_are_the_loaders():
         assert f"| `{key}` |" in DOC, key
     with pytest.raises(imf.SceneError, match="allowed keys"):
         imf.load_scene({"render": {"undocumented": 1}, "camera": {}, "objects": []})
+
+
+def make_recipe(target: str) -> list[str]:
+    """The recipe lines of a Makefile target."""
+    lines = (ROOT / "Makefile").read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(f"{target}:"))
+    recipe = []
+    for line in lines[start + 1:]:
+        if not line.startswith("\t"):
+            break
+        recipe.append(line.strip())
+    return recipe
+
+
+def test_ci_runs_ruff_and_the_fast_tier():
+    """What the README says of `make test`: CI calls it; it runs ruff and the fast tier, prints the 15 slowest
+    tests, and no exit status is swallowed (pytest's 5, no test collected, fails the target)."""
+    assert "make test" in (ROOT / ".ci" / "run").read_text()
+    lint, test = make_recipe("lint"), make_recipe("test")
+    assert any("ruff check" in line for line in lint)
+    assert (ROOT / "Makefile").read_text().count("test: lint") == 1
+    assert any("pytest" in line and '-m "not slow"' in line and "--durations=15" in line for line in test)
+    for line in lint + test:
+        assert not line.startswith("-") and "|| true" not in line and "; true" not in line, line
+    extra = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]["test"]
+    assert any(r.startswith("ruff") for r in extra)

@@ -96,7 +96,8 @@ def depth_of_field_band(data, folder):
     ax.axhline(c * 1e3, color="gray", lw=0.8)
     near, far = dof["exact_limits_mm"]
     a_near, a_far = dof["approximate_limits_mm"]
-    ax.axvspan(near, far, color="tab:green", alpha=0.15, label=f"exact band {near:.2f}-{far:.2f} mm (eq. 19, corrected)")
+    ax.axvspan(near, far, color="tab:green", alpha=0.15,
+               label=f"exact band {near:.2f}-{far:.2f} mm (eq. 19, corrected)")
     for x in (a_near, a_far):
         ax.axvline(x, color="tab:orange", ls="--", lw=1)
     ax.plot([], [], color="tab:orange", ls="--", label="first-order limits 550 -+ 6.16 mm (eq. 18)")
@@ -146,7 +147,7 @@ def scheimpflug_map(data, folder):
         return []
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
     vmax = max(max(p["blur_mm"] for p in d["untilted"]), 1e-3) * 1e3
-    for ax, label in zip(axes, ("untilted", "tilted")):
+    for ax, label in zip(axes, ("untilted", "tilted"), strict=True):
         pts = d[label]
         sc = ax.scatter([p["u"] for p in pts], [p["v"] for p in pts], c=[p["blur_mm"] * 1e3 for p in pts],
                         s=80, cmap="viridis", vmin=0, vmax=vmax)
@@ -230,9 +231,14 @@ def mtf_f16(data, folder):
     d = data.get("mtf_f16")
     if not d:
         return []
+    from ..optics import diffraction  # noqa: PLC0415
+
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    # the curve against frequency / cut-off is the same for every wavelength and N_w; these are the render's
+    wavelength, n_w = d.get("wavelength_nm", 550.0) * 1e-9, d.get("working_f_number", 16.0)
     s = np.linspace(0, 1, 200)
-    ax.plot(s, (2 / np.pi) * (np.arccos(s) - s * np.sqrt(1 - s * s)), "k-", label="diffraction-limited MTF")
+    curve = diffraction.diffraction_mtf(s * diffraction.cutoff_frequency(wavelength, n_w), wavelength, n_w)
+    ax.plot(s, curve, "k-", label="diffraction-limited MTF")
     ax.plot(d["fraction"], d["measured"], "o", label="slanted-edge render, f/16")
     ax.set_xlabel("frequency / cut-off 1/(lambda N_w)")
     ax.set_ylabel("MTF")

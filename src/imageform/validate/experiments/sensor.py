@@ -5,7 +5,7 @@ The sensor: Example 6's film illuminance recorded as digital numbers
 
 from __future__ import annotations
 
-from ... import measure
+from ... import measure, resources
 from ..claims import Outcome, claim
 from ..harness import Settings, render_batches
 
@@ -15,14 +15,12 @@ __all__ = ["sensor_example6"]
 def sensor_example6(s: Settings):
     """Example 6's scene on the 12-bit sensor of ``scenes/sensor_example6.toml``: the mean DN of each seed's
     exposure against the EMVA 1288 model's mean DN at the exact film illuminance."""
-    from pathlib import Path  # noqa: PLC0415
-
     from ...image import Image  # noqa: PLC0415
     from ...scene import load_scene  # noqa: PLC0415
     from ...sensor.emva1288 import dn_moments  # noqa: PLC0415
     from ...sensor.model import electrons_per_pixel, expose, photons_per_pixel  # noqa: PLC0415
 
-    scene_file = Path(__file__).resolve().parents[4] / "scenes" / "sensor_example6.toml"
+    scene_file = resources.scene_path("sensor_example6.toml")
     scene = load_scene(scene_file)
     raw = {k: v for k, v in scene.raw.items() if k != "sensor"}
     films, u, v, resolved = render_batches(s, raw, 256, "path", salt=300)

@@ -81,13 +81,13 @@ def _cmd_variants(args) -> int:
 
 def _cmd_render(args) -> int:
     from .scene import load_scene  # noqa: PLC0415
-    from .scene.output import check_output, render_to_files  # noqa: PLC0415
+    from .scene.output import render_to_files  # noqa: PLC0415
 
     scene = load_scene(args.scene)
     output = args.output or f"renders/{scene.name}.exr"
-    check_output(output, args.scene, args.force)
-    if args.preview:
-        _check_preview_path(output, args.force)
+    # every output (EXR, sidecar, preview, raw) against each other and the scene's inputs, before any work
+    _check_render_outputs(output, args.force, scene_path=args.scene, raw=args.raw, inputs=scene.input_files,
+                          preview=args.preview)
     if args.raw:
         _check_raw(args.raw, scene, args.force, args.variant or scene.render.variant)
     print(f"imageform: rendering {args.scene} -> {output}", file=sys.stderr, flush=True)
@@ -172,14 +172,17 @@ def _preview_path(exr):
     return Path(exr).with_suffix(".png")
 
 
-def _check_preview_path(output, force):
-    from .preview import check_preview_path  # noqa: PLC0415
+def _check_render_outputs(output, force, *, scene_path=None, raw=None, inputs=(), preview=True):
+    """The render command's outputs (EXR, sidecar, the preview PNG when asked, --raw) through the one output
+    check (:func:`imageform.scene.output.check_output`)."""
+    from .scene.output import check_output  # noqa: PLC0415
 
-    check_preview_path(_preview_path(output), force)
+    check_output(output, scene_path, force, preview=_preview_path(output) if preview else None, raw=raw,
+                 inputs=inputs)
 
 
 def _cmd_show(args) -> int:
-    from .preview import describe  # noqa: PLC0415
+    from .image import describe  # noqa: PLC0415
 
     print(describe(args.file))
     return 0

@@ -14,7 +14,16 @@ interrupted or failed write leaves no partial file.
 Header attributes (contract): ``imageform:quantity``, ``imageform:units``,
 ``imageform:camera`` (JSON), ``imageform:scene``, ``imageform:version``,
 ``imageform:variant``, ``imageform:spp`` (int), ``imageform:seed`` (int),
-and for lenses ``aperture`` (f-number, float) and ``focus`` (m, float).
+and for lenses ``aperture`` (f-number, float) and ``focus`` (m, float; left out when no real object is in
+focus).
+
+:func:`png_bytes` is the project's one PNG encoder (8- or 16-bit, grey or RGB, with text chunks), and
+:func:`describe` the text summary of any EXR that ``imageform show`` prints.
+
+References
+----------
+OpenEXR file layout: https://openexr.com/en/latest/OpenEXRFileLayout.html (header, offset table, chunks).
+PNG: ISO/IEC 15948:2004 (W3C PNG 2nd ed.), chunks IHDR, tEXt, IDAT, IEND.
 """
 
 from __future__ import annotations
@@ -26,7 +35,8 @@ import numpy as np
 
 from ._atomic import atomic_path
 
-__all__ = ["Image", "read_exr", "write_exr", "write_exr_file", "is_imageform_exr"]
+__all__ = ["Image", "read_exr", "write_exr", "write_exr_file", "is_imageform_exr", "png_bytes", "describe",
+           "exr_damage"]
 
 _STANDARD = {"channels", "compression", "dataWindow", "displayWindow", "lineOrder", "pixelAspectRatio",
              "screenWindowCenter", "screenWindowWidth", "type"}
@@ -73,7 +83,14 @@ class Image:
         return self.data if self.data.ndim == 2 else self.data[..., self.channels.index(name)]
 
     def save(self, path) -> Path:
-        """Write an EXR atomically (see :func:`write_exr`)."""
+        """Write an EXR atomically (see :func:`write_exr`); ``path`` must end in ``.exr``.
+
+        >>> Image(np.zeros((1, 1)), ("Y",), np.zeros(1), np.zeros(1)).save("x.png")
+        Traceback (most recent call last):
+        ...
+        ValueError: path = 'x.png' is invalid: Image.save writes OpenEXR, so it must end in .exr (a tone-mapped \
+PNG view: imageform.preview.write_preview)
+        """
         return write_exr(path, self.data, self.channels, self.metadata)
 
 
@@ -135,6 +152,9 @@ def write_exr(path, data, channels, metadata=None) -> Path:
         else is refused (``ValueError``) before a file is touched.
     """
     path = Path(path)
+    if path.suffix.lower() != ".exr":
+        raise ValueError(f"path = {str(path)!r} is invalid: Image.save writes OpenEXR, so it must end in .exr "
+                         "(a tone-mapped PNG view: imageform.preview.write_preview)")
     _header(metadata)
     with atomic_path(path, suffix=".partial.exr") as tmp:
         write_exr_file(tmp, data, channels, metadata)
@@ -166,14 +186,21 @@ def read_exr(path) -> Image:
     with open(path, "rb") as handle:
         if handle.read(4) != b"\x76\x2f\x31\x01":
             raise ValueError(f"path = {str(path)!r} is not an OpenEXR file (no EXR magic number)")
+    noise: list[str] = []
     try:
-        exr = OpenEXR.File(str(path), separate_channels=True)
-        stored_check = exr.channels()
-        for channel in stored_check.values():
-            np.asarray(channel.pixels)
+        with _decoder_output(noise):        # the decoder prints its complaints on stdout and stderr
+            exr = OpenEXR.File(str(path), separate_channels=True)
+            stored_check = exr.channels()
+            for channel in stored_check.values():
+                np.asarray(channel.pixels)
     except Exception as error:  # noqa: BLE001 - the decoder's message names the damage
-        raise ValueError(f"path = {str(path)!r} is not a readable EXR file (truncated or damaged: "
-                         f"{str(error).splitlines()[0] if str(error) else type(error).__name__})") from None
+        said = next((line.strip() for line in noise if "EXR_ERR" in line or "rror" in line), "") or \
+            (str(error).splitlines()[0] if str(error) else type(error).__name__)
+        raise ValueError(f"path = {str(path)!r} is not a readable EXR file (truncated or damaged: {said})") from None
+    damage = exr_damage(path)
+    if damage or any(line.strip() for line in noise):
+        said = damage[0] if damage else next(line.strip() for line in noise if line.strip())
+        raise ValueError(f"path = {str(path)!r} is a damaged EXR file ({said}): its pixels cannot be trusted")
     header = exr.header()
     stored = exr.channels()
     order = [c for c in ("R", "G", "B", "Y") if c in stored] + sorted(c for c in stored
@@ -193,3 +220,147 @@ def read_exr(path) -> Image:
     if u is None:
         u, v = np.arange(w) + 0.5, -(np.arange(h) + 0.5)
     return Image(data=data, channels=tuple(order), u=u, v=v, metadata=metadata)
+
+
+_LINES_PER_CHUNK = {0: 1, 1: 1, 2: 1, 3: 16, 4: 32, 5: 16, 6: 32, 7: 32, 8: 32, 9: 256}
+"""Scan lines per chunk of each OpenEXR compression (none, RLE, ZIPS, ZIP, PIZ, PXR24, B44, B44A, DWAA, DWAB)."""
+
+
+def exr_damage(path) -> list[str]:
+    """What is wrong with the chunk offset table of a single-part scan-line EXR (empty when nothing is).
+
+    Each entry of the offset table must point at a chunk whose leader holds the chunk's first scan line
+    and a size that ends inside the file (OpenEXR file layout). The decoder silently rebuilds a broken
+    table by scanning, so a damaged file would otherwise be summarised as if whole. Tiled, multi-part
+    and deep files are not checked (empty list).
+    """
+    import struct  # noqa: PLC0415
+
+    data = Path(path).read_bytes()
+    if len(data) < 8 or data[:4] != b"\x76\x2f\x31\x01" or data[5] & 0x1E:    # tiled, long names, deep, multi
+        return []
+    pos, attributes = 8, {}
+    try:
+        while data[pos] != 0:
+            name_end = data.index(b"\0", pos)
+            type_end = data.index(b"\0", name_end + 1)
+            size = struct.unpack_from("<i", data, type_end + 1)[0]
+            attributes[data[pos:name_end].decode("latin-1")] = data[type_end + 5:type_end + 5 + size]
+            pos = type_end + 5 + size
+        pos += 1
+        compression = attributes["compression"][0]
+        _, y_min, _, y_max = struct.unpack("<4i", attributes["dataWindow"])
+    except (ValueError, IndexError, KeyError, struct.error):
+        return ["the header cannot be parsed"]
+    lines = _LINES_PER_CHUNK.get(compression)
+    if lines is None:
+        return []
+    chunks = -(-(y_max - y_min + 1) // lines)
+    if pos + 8 * chunks > len(data):
+        return ["the chunk offset table is cut off"]
+    out = []
+    for k, offset in enumerate(struct.unpack_from(f"<{chunks}Q", data, pos)):
+        if not pos + 8 * chunks <= offset <= len(data) - 8:
+            out.append(f"chunk {k} (scan line {y_min + k * lines}) has offset {offset}, outside the file")
+            continue
+        y, size = struct.unpack_from("<2i", data, offset)
+        if y != y_min + k * lines or not 0 <= size <= len(data) - offset - 8:
+            out.append(f"chunk {k} (scan line {y_min + k * lines}) is damaged: its leader says scan line {y}, "
+                       f"{size} bytes")
+    return out
+
+
+class _decoder_output:
+    """Capture what native code writes to file descriptors 1 and 2 (lines appended to ``lines``)."""
+
+    def __init__(self, lines: list):
+        self.lines = lines
+
+    def __enter__(self):
+        import os  # noqa: PLC0415
+        import sys  # noqa: PLC0415
+        import tempfile  # noqa: PLC0415
+
+        sys.stdout.flush()
+        sys.stderr.flush()
+        self.capture = tempfile.TemporaryFile()
+        self.saved = [os.dup(1), os.dup(2)]
+        os.dup2(self.capture.fileno(), 1)
+        os.dup2(self.capture.fileno(), 2)
+        return self
+
+    def __exit__(self, *exc):
+        import os  # noqa: PLC0415
+
+        for fd, saved in zip((1, 2), self.saved, strict=True):
+            os.dup2(saved, fd)
+            os.close(saved)
+        self.capture.seek(0)
+        self.lines.extend(self.capture.read().decode("utf-8", "replace").splitlines())
+        self.capture.close()
+        return False
+
+
+def png_bytes(pixels: np.ndarray, text: dict | None = None) -> bytes:
+    """A PNG file of ``H x W`` (grey) or ``H x W x 3`` (RGB) ``uint8`` or ``uint16`` pixels, with tEXt chunks.
+
+    >>> png_bytes(np.zeros((1, 2), np.uint8))[:8] == b"\\x89PNG\\r\\n\\x1a\\n"
+    True
+    """
+    import struct  # noqa: PLC0415
+    import zlib  # noqa: PLC0415
+
+    pixels = np.asarray(pixels)
+    if pixels.dtype not in (np.uint8, np.uint16) or pixels.ndim not in (2, 3) or \
+            (pixels.ndim == 3 and pixels.shape[2] != 3):
+        raise ValueError(f"pixels (dtype {pixels.dtype}, shape {pixels.shape}) is invalid: must be uint8 or uint16, "
+                         "H x W or H x W x 3")
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    h, w = pixels.shape[:2]
+    depth = 8 * pixels.dtype.itemsize
+    colour = 2 if pixels.ndim == 3 else 0
+    rows = pixels.astype(pixels.dtype.newbyteorder(">")).reshape(h, -1)      # PNG samples are big-endian
+    raw = b"".join(b"\x00" + rows[i].tobytes() for i in range(h))
+    out = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, depth, colour, 0, 0, 0))
+    for key, value in (text or {}).items():
+        out += chunk(b"tEXt", key.encode("latin-1") + b"\x00" + str(value).encode("latin-1", "replace"))
+    return out + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
+
+
+def describe(path) -> str:
+    """Header, units and per-channel statistics of an EXR file, as text.
+
+    The statistics are over the finite pixels; NaN and +-inf pixels are counted beside them. A damaged
+    file is refused (:func:`read_exr`), never summarised.
+    """
+    import json  # noqa: PLC0415
+
+    image = read_exr(path)
+    h, w = image.data.shape[:2]
+    meta = image.metadata
+    units = meta.get("imageform:units", "(not an imageform file: units unknown)")
+    lines = [f"{path}: {w} x {h} pixels, channels {', '.join(image.channels)}, units {units}"]
+    for key in ("imageform:quantity", "imageform:version", "imageform:variant", "imageform:integrator",
+                "imageform:spp", "imageform:seed", "aperture", "focus"):
+        if key in meta:
+            lines.append(f"  {key} = {meta[key]}")
+    if "imageform:camera" in meta:
+        camera = json.loads(meta["imageform:camera"])
+        film = camera.get("film", {})
+        lines.append(f"  camera: {camera.get('type')}, film {film.get('width')} x {film.get('height')} mm")
+    for name in image.channels:
+        data = image.channel(name).astype(np.float64)
+        finite = data[np.isfinite(data)]
+        counts = [(int(np.isnan(data).sum()), "NaN"), (int((data == np.inf).sum()), "+inf"),
+                  (int((data == -np.inf).sum()), "-inf")]
+        others = "".join(f", {n} {label}" for n, label in counts if n)
+        if finite.size:
+            share = f" (of {finite.size} finite pixels)" if others else ""
+            lines.append(f"  {name}: min {finite.min():.6g}, mean {finite.mean():.6g}, max {finite.max():.6g}"
+                         f"{share}{others}")
+        else:
+            lines.append(f"  {name}: no finite values{others}")
+    return "\n".join(lines)

@@ -7,8 +7,9 @@ for a person to look at (never for measurement): the film quantity is scaled so
 that its 99.5th percentile maps to white, then encoded with the sRGB transfer
 function. The exposure (the scale, in PNG units per lux or per W/m^2) and the
 percentile are written into the PNG's ``tEXt`` chunks, so a reader knows what a
-grey level means. :func:`describe` summarises any EXR: size, channels, units,
-imageform header and per-channel statistics.
+grey level means. The preview shows the film quantity (``Y``, or ``R``, ``G``, ``B`` of
+a colour film); a sensor's ``DN`` channels are not shown. (The text summary of an EXR,
+``imageform show``, is :func:`imageform.image.describe`.)
 
 References
 ----------
@@ -17,20 +18,20 @@ IEC 61966-2-1:1999, the sRGB transfer function.
 
 from __future__ import annotations
 
-import json
-import struct
-import zlib
 from pathlib import Path
 
 import numpy as np
 
 from ._atomic import write_bytes_atomic
-from .image import Image, read_exr
+from .image import Image, png_bytes
 
-__all__ = ["PERCENTILE", "tone_map", "write_preview", "check_preview_path", "describe"]
+__all__ = ["PERCENTILE", "tone_map", "write_preview", "is_imageform_preview", "film_channels"]
 
 PERCENTILE = 99.5
 """Film values at this percentile map to white in the preview."""
+
+PREVIEW_MARK = "imageform:preview"
+"""The tEXt keyword every preview carries (how an existing preview is recognised as imageform's)."""
 
 
 def _srgb_encode(linear: np.ndarray) -> np.ndarray:
@@ -39,82 +40,57 @@ def _srgb_encode(linear: np.ndarray) -> np.ndarray:
     return np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * np.power(linear, 1 / 2.4) - 0.055)
 
 
+def film_channels(channels) -> tuple[str, ...]:
+    """The film-quantity channels a preview shows: ``R, G, B`` when present, else ``Y``.
+
+    >>> film_channels(("Y", "DN")), film_channels(("R", "G", "B", "Y", "DN.R", "DN.G", "DN.B"))
+    (('Y',), ('R', 'G', 'B'))
+    """
+    channels = tuple(channels)
+    if all(c in channels for c in ("R", "G", "B")):
+        return ("R", "G", "B")
+    if "Y" in channels:
+        return ("Y",)
+    raise ValueError(f"channels = {list(channels)!r} is invalid for a preview: needs Y or R, G, B (the film "
+                     "quantity)")
+
+
 def tone_map(image: Image) -> tuple[np.ndarray, float]:
-    """8-bit preview pixels (H x W grey, or H x W x 3 for colour) and the scale (per unit of the film)."""
-    if image.channels == ("Y",):
+    """8-bit preview pixels (H x W grey, or H x W x 3 for colour) and the scale (per unit of the film).
+
+    The film quantity (:func:`film_channels`) times ``scale = 1 / (its 99.5th percentile over finite
+    pixels)``, sRGB-encoded, times 255, rounded; NaN shows black, +inf white.
+    """
+    names = film_channels(image.channels)
+    if names == ("Y",):
         values = image.channel("Y").astype(np.float64)
     else:
-        values = np.stack([image.channel(c) for c in ("R", "G", "B")], axis=-1).astype(np.float64)
+        values = np.stack([image.channel(c) for c in names], axis=-1).astype(np.float64)
     finite = values[np.isfinite(values)]
     top = float(np.percentile(finite, PERCENTILE)) if finite.size else 0.0
     scale = 1.0 / top if top > 0 else 0.0
-    pixels = np.round(255 * _srgb_encode(np.nan_to_num(values * scale, nan=0.0))).astype(np.uint8)
+    with np.errstate(invalid="ignore"):
+        scaled = values * scale
+    pixels = np.round(255 * _srgb_encode(np.nan_to_num(scaled, nan=0.0))).astype(np.uint8)
     return pixels, scale
 
 
-def _png(pixels: np.ndarray, text: dict) -> bytes:
-    """A PNG file (8-bit grey or RGB) with tEXt chunks."""
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
-
-    h, w = pixels.shape[:2]
-    colour = 2 if pixels.ndim == 3 else 0
-    rows = pixels.reshape(h, -1)
-    raw = b"".join(b"\x00" + rows[i].tobytes() for i in range(h))
-    out = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, colour, 0, 0, 0))
-    for key, value in text.items():
-        out += chunk(b"tEXt", key.encode("latin-1") + b"\x00" + str(value).encode("latin-1", "replace"))
-    return out + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
-
-
-def check_preview_path(path, force: bool = False) -> None:
-    """Refuse a preview path that is a directory or special file, or a PNG imageform did not write."""
-    path = Path(path)
-    if path.is_dir() or (path.exists() and not path.is_file()):
-        raise ValueError(f"preview = {str(path)!r} is not a regular file: it is never replaced")
-    if path.is_file() and not force:
-        try:
-            ours = b"imageform:preview" in path.read_bytes()[:4096]
-        except OSError:
-            ours = False
-        if not ours:
-            raise ValueError(f"preview = {str(path)!r} exists and was not written by imageform: not replaced "
-                             "(use --force to replace it)")
+def is_imageform_preview(path) -> bool:
+    """Whether ``path`` is a PNG preview imageform wrote (its text chunk names it)."""
+    try:
+        with open(path, "rb") as handle:
+            head = handle.read(4096)
+    except OSError:
+        return False
+    return head.startswith(b"\x89PNG\r\n\x1a\n") and PREVIEW_MARK.encode() in head
 
 
 def write_preview(image: Image, path) -> Path:
     """Write the tone-mapped PNG preview atomically; returns its path."""
     pixels, scale = tone_map(image)
     units = image.metadata.get("imageform:units", "film units")
-    text = {"imageform:preview": "tone-mapped view, not for measurement",
+    text = {PREVIEW_MARK: "tone-mapped view, not for measurement",
             "imageform:exposure": f"{scale:.9g} per {units} (linear value x exposure, then sRGB encoded)",
             "imageform:white": f"{PERCENTILE} percentile of the film = {1 / scale if scale else 0:.9g} {units}",
             "Software": f"imageform {image.metadata.get('imageform:version', '')}"}
-    return write_bytes_atomic(path, _png(pixels, text))
-
-
-def describe(path) -> str:
-    """Header, units and per-channel statistics of an EXR file, as text."""
-    image = read_exr(path)
-    h, w = image.data.shape[:2]
-    meta = image.metadata
-    units = meta.get("imageform:units", "(not an imageform file: units unknown)")
-    lines = [f"{path}: {w} x {h} pixels, channels {', '.join(image.channels)}, units {units}"]
-    for key in ("imageform:quantity", "imageform:version", "imageform:variant", "imageform:integrator",
-                "imageform:spp", "imageform:seed", "aperture", "focus"):
-        if key in meta:
-            lines.append(f"  {key} = {meta[key]}")
-    if "imageform:camera" in meta:
-        camera = json.loads(meta["imageform:camera"])
-        film = camera.get("film", {})
-        lines.append(f"  camera: {camera.get('type')}, film {film.get('width')} x {film.get('height')} mm")
-    for name in image.channels:
-        data = image.channel(name).astype(np.float64)
-        finite = data[np.isfinite(data)]
-        nan = int(np.isnan(data).sum())
-        if finite.size:
-            lines.append(f"  {name}: min {finite.min():.6g}, mean {finite.mean():.6g}, max {finite.max():.6g}"
-                         f"{f', {nan} NaN' if nan else ''}")
-        else:
-            lines.append(f"  {name}: no finite values ({nan} NaN)")
-    return "\n".join(lines)
+    return write_bytes_atomic(path, png_bytes(pixels, text))

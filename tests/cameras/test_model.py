@@ -66,17 +66,17 @@ class TestCameraModel:
         model = CameraModel.thin_lens(0.05, 0.05 / 2.8, 0.055, FILM)
         assert model.focal_length == pytest.approx(0.05)
         assert model.f_number() == pytest.approx(2.8)
-        assert model.focus_distance() == pytest.approx(0.55)
+        assert model.focus_distance_from_front_principal_plane() == pytest.approx(0.55)
         assert model.film_z == pytest.approx(-0.055)
 
     def test_focus_at_infinity(self):
-        assert CameraModel.thin_lens(0.05, 0.01, 0.05, FILM).focus_distance() == math.inf
+        assert CameraModel.thin_lens(0.05, 0.01, 0.05, FILM).focus_distance_from_front_principal_plane() == math.inf
 
     def test_thick_lens_planes(self):
         model = CameraModel.thick_lens(0.05, 0.02, 0.055, 0.01, FILM)
         assert model.principal_planes() == pytest.approx((0.0, -0.01))
         assert model.film_z == pytest.approx(-0.065)
-        assert model.focus_distance() == pytest.approx(0.55)
+        assert model.focus_distance_from_front_principal_plane() == pytest.approx(0.55)
 
     def test_compound_reports_optics(self):
         model = CameraModel.compound([(0.1, 0.0, 0.025), (-0.05, 0.06, 0.02)], 0.08, FILM)
@@ -85,7 +85,7 @@ class TestCameraModel:
         front, rear = model.principal_planes()
         assert front == pytest.approx(-system.front_principal_plane)
         assert rear == pytest.approx(-system.rear_principal_plane)
-        assert model.focus_distance() == pytest.approx(
+        assert model.focus_distance_from_front_principal_plane() == pytest.approx(
             thin_lens.object_distance(system.focal_length, model.rear_image_distance()))
 
     @pytest.mark.parametrize("build, match", [

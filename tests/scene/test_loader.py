@@ -72,7 +72,9 @@ class TestValidScenes:
     def test_compound_focus(self):
         scene = imf.load_scene(ROOT / "scenes" / "compound.toml")
         assert scene.camera.model.focal_length == pytest.approx(0.2 / 3)
-        assert scene.camera.model.focus_distance() + scene.camera.model.principal_planes()[0] == pytest.approx(1.0)
+        assert scene.camera.model.focus_distance_from_origin() == pytest.approx(1.0)
+        # the key keeps its datum (the front element) in the resolved table
+        assert scene.camera.table["focus_distance"] == pytest.approx(1000.0)
 
     def test_missing_file(self):
         with pytest.raises(SceneError, match="does not exist"):

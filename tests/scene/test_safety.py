@@ -55,11 +55,11 @@ class TestOutputRefused:
         scene = tmp_path / "s.exr"   # a scene file named like the output: refused as the scene file
         scene.write_text(SCENE.read_text())
         before = scene.read_bytes()
-        one_line_error(cli("render", scene, "-o", scene), "is the scene file")
+        one_line_error(cli("render", scene, "-o", scene), "is an input of this command")
         assert scene.read_bytes() == before
         scene_json = tmp_path / "t.json"
         scene_json.write_text(SCENE.read_text())
-        one_line_error(cli("render", scene_json, "-o", tmp_path / "t.exr"), "is the scene file")
+        one_line_error(cli("render", scene_json, "-o", tmp_path / "t.exr"), "is an input of this command")
         assert scene_json.read_text() == SCENE.read_text()
 
     def test_directory_and_fifo(self, tmp_path, scene_copy):
@@ -85,12 +85,12 @@ class TestOutputRefused:
         assert cli("render", scene_copy, "-o", exr, "--spp", "2").returncode == 0
         assert imf.read_exr(exr).metadata["imageform:spp"] == 2
 
-    def test_unwritable_folder_is_found_before_rendering(self, tmp_path, monkeypatch):
-        monkeypatch.setattr(os, "access", lambda *a, **k: False)
+    def test_unwritable_folder_is_found_before_rendering(self, monkeypatch):
+        # /proc refuses new files even to root, whom os.access answers "yes": the check must try
         called = []
         monkeypatch.setattr(output_module, "render", lambda *a, **k: called.append(1))
         with pytest.raises(OutputError, match="not writable"):
-            render_to_files(imf.load_scene(SMALL), tmp_path / "o.exr")
+            render_to_files(imf.load_scene(SMALL), Path("/proc/o.exr"))
         assert not called
 
     def test_folder_below_a_file(self, tmp_path):

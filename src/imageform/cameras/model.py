@@ -346,18 +346,43 @@ class CameraModel:
         _, rear = self.principal_planes()
         return rear - self.film_z
 
-    def focus_distance(self) -> float:
-        """Object distance from the front principal plane imaged sharply on the film (m).
+    def focus_distance_from_front_principal_plane(self) -> float:
+        """Object distance ``S_O`` from the front principal plane whose paraxial image lies on the film (m).
 
-        ``inf`` when the film is in the rear focal plane (and for the pinhole).
+        The lens equation (Notes eq. 15) solved for ``S_O`` with the film distance from the rear principal
+        plane. ``inf`` when the film is in the rear focal plane (and for the pinhole). Negative when no real
+        object is in focus: the film nearer than the rear focal plane of a converging lens, or any film behind
+        a diverging one (only a virtual object would be sharp; every real object is imaged defocused).
         """
         if self.kind == "pinhole":
             return math.inf
-        if self.kind == "lens":
-            # the object distance (from the front principal plane) whose paraxial image is the film
-            fo = self.first_order()
-            return float(thin_lens.object_distance(fo.focal_length, self.rear_image_distance()))
         return float(thin_lens.object_distance(self.focal_length, self.rear_image_distance()))
+
+    def focus_distance_from_origin(self) -> float:
+        """The same in-focus object distance measured from the camera origin (m): the scene key's datum.
+
+        The origin is the contract's: the principal plane (thin lens), the front principal plane (thick
+        lens), the front element (compound lens), the front vertex (real lens). ``inf`` for the pinhole and
+        for a film in the rear focal plane; not positive when no real object is in focus.
+
+        Examples
+        --------
+        >>> film = Film(0.01, 0.01, (4, 4))
+        >>> lens = CameraModel.compound([(0.1, 0.0, 0.02), (0.1, 0.05, 0.02)], 0.07, film)
+        >>> round(lens.focus_distance_from_origin() - lens.focus_distance_from_front_principal_plane(), 12)
+        -0.033333333333
+        """
+        focus = self.focus_distance_from_front_principal_plane()
+        if math.isinf(focus):
+            return focus
+        return focus + self.principal_planes()[0]
+
+    def object_distance_from_front_principal_plane(self, depth: float) -> float:
+        """Object distance from the front principal plane (m) of a point ``depth`` in front of the camera origin
+        along the axis (the pinhole: its aperture)."""
+        if self.kind == "pinhole":
+            return float(depth)
+        return float(depth) - self.principal_planes()[0]
 
     def aperture_stop(self) -> int:
         """Index of the element that is the aperture stop (paraxial marginal ray from infinity)."""

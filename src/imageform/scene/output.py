@@ -10,8 +10,9 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from .._atomic import atomic_pair
-from ..jsonio import json_text, write_json_atomic
 from ..image import is_imageform_exr, write_exr_file
+from ..jsonio import json_text, write_json_atomic
+from ..outputs import Output, OutputError, check_outputs
 from ..units import MM
 from .predict import opencv_intrinsics, predictions
 from .render import render
@@ -67,10 +68,6 @@ def resolved_scene(scene: Scene) -> dict:
 
 
 
-class OutputError(ValueError):
-    """An output path that imageform refuses to write (one line: the path and why)."""
-
-
 def _is_imageform_sidecar(path: Path) -> bool:
     try:
         data = json.loads(path.read_text())
@@ -79,40 +76,29 @@ def _is_imageform_sidecar(path: Path) -> bool:
     return isinstance(data, dict) and "resolved_scene" in data and "version" in data
 
 
-def check_output(exr, scene_path=None, force: bool = False) -> tuple[Path, Path]:
-    """Refuse an output before any work starts; returns ``(exr, sidecar)``.
+def check_output(exr, scene_path=None, force: bool = False, *, preview=None, raw=None,
+                 inputs=()) -> tuple[Path, Path]:
+    """Refuse the render command's outputs before any work starts; returns ``(exr, sidecar)``.
 
-    Refused: a name not ending in ``.exr``; the scene file itself (as EXR or as sidecar); a directory or a
-    special file (FIFO, device, socket) at either path; an existing file that imageform did not write
-    (not an imageform EXR, not an imageform sidecar) unless ``force``; a folder that cannot be created
-    or written.
+    The EXR must be named ``*.exr``; it, its sidecar and the optional ``preview`` PNG and ``raw`` file go
+    through :func:`imageform.outputs.check_outputs` against each other and against ``scene_path`` and
+    ``inputs`` (the files the scene reads): an input reused as an output, two outputs on one file, a
+    directory or special file, a file imageform did not write (without ``force``; an existing raw file always
+    needs ``force``) and a folder that refuses a file (tried) are refused.
     """
+    from ..preview import is_imageform_preview  # noqa: PLC0415
+
     exr = Path(exr)
     if exr.suffix.lower() != ".exr":
         raise OutputError(f"output = {str(exr)!r} is invalid: must be a file name ending in .exr (the sidecar "
                           "goes beside it as .json)")
     side = sidecar_path(exr)
-    scene_resolved = Path(scene_path).resolve() if scene_path else None
-    for path, what, ours in ((exr, "output", is_imageform_exr), (side, "sidecar", _is_imageform_sidecar)):
-        if scene_resolved is not None and path.resolve() == scene_resolved:
-            raise OutputError(f"{what} = {str(path)!r} is the scene file: choose another output")
-        if path.is_dir():
-            raise OutputError(f"{what} = {str(path)!r} is a directory: give a file name ending in .exr")
-        if path.exists() or path.is_symlink():
-            if not path.is_file():
-                raise OutputError(f"{what} = {str(path)!r} is not a regular file (a FIFO, device or socket): "
-                                  "it is never replaced")
-            if not force and not ours(path):
-                raise OutputError(f"{what} = {str(path)!r} exists and was not written by imageform: "
-                                  "not replaced (use --force to replace it)")
-    folder = exr.parent if str(exr.parent) else Path(".")
-    existing = folder
-    while not existing.exists():
-        existing = existing.parent
-    if not existing.is_dir():
-        raise OutputError(f"output folder {str(folder)!r} cannot be created: {str(existing)!r} is not a directory")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise OutputError(f"output folder {str(existing)!r} is not writable")
+    planned = [Output(exr, "output", is_imageform_exr), Output(side, "sidecar", _is_imageform_sidecar)]
+    if preview is not None:
+        planned.append(Output(Path(preview), "--preview", is_imageform_preview))
+    if raw is not None:
+        planned.append(Output(Path(raw), "--raw", None))
+    check_outputs(planned, [scene_path, *inputs], force=force)
     return exr, side
 
 
@@ -145,10 +131,12 @@ def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=N
     """Render ``scene`` to ``output`` (default ``renders/<name>.exr``) and its sidecar.
 
     Returns ``(exr_path, sidecar_path, image, sidecar_dict)``. The output is checked before rendering
-    (:func:`check_output`); nothing is written unless the render completes, and the EXR and sidecar are
+    (:func:`check_output`) and the predictions are made before rendering; nothing is written unless the render completes, and the EXR and sidecar are
     committed together under a lock on their folder.
     """
-    exr, side = check_output(Path(output) if output else Path("renders") / f"{scene.name}.exr", scene_path, force)
+    exr, side = check_output(Path(output) if output else Path("renders") / f"{scene.name}.exr", scene_path, force,
+                             inputs=scene.input_files)
+    predicted, intrinsics = predictions(scene), opencv_intrinsics(scene)   # before the render: errors come first
     image = render(scene, spp, seed, variant=variant, progress=progress, keep_batches=keep_batches)
     meta = image.metadata
     sidecar = {
@@ -159,8 +147,8 @@ def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=N
                    "quantity": meta["imageform:quantity"], "units": meta["imageform:units"],
                    "samples": int(meta["imageform:spp"]) * image.data.shape[0] * image.data.shape[1]},
         "timing": {"seconds": image.info["seconds"]},
-        "predictions": predictions(scene),
-        "opencv": opencv_intrinsics(scene),
+        "predictions": predicted,
+        "opencv": intrinsics,
         "photometry": photometry_note(scene),
         "version": meta["imageform:version"],
     }

@@ -87,79 +87,150 @@ def opencv_intrinsics(scene: Scene) -> dict:
     return out
 
 
+class _Missing:
+    """Collects the predictions that cannot be made for a scene, each with its reason."""
+
+    def __init__(self):
+        self.entries: list[dict] = []
+
+    def note(self, key: str, reason: str) -> None:
+        self.entries.append({"key": key, "reason": reason})
+
+    def attempt(self, entry: dict, key: str, where: str, compute) -> None:
+        """``entry[key] = compute()``, or a missing entry ``where`` naming the ValueError's message."""
+        try:
+            entry[key] = compute()
+        except ValueError as error:
+            self.note(where, str(error))
+
+
 def predictions(scene: Scene) -> dict:
-    """The analytic predictions of the sidecar (lengths in mm, angles in degrees)."""
+    """The analytic predictions of the sidecar (lengths in mm, angles in degrees), for the scene as set up.
+
+    Computed before a render (so that a scene's errors surface before any work): a prediction that
+    cannot be made for this set-up (a film in front of or behind focus has no in-focus object distance;
+    a lens analysis that finds no real ray) is left out and listed under ``"missing"`` as ``{"key", "reason"}``:
+    it never stops a render. A defocused film is a legitimate set-up: the blur and the (chief-ray)
+    magnification of each object's defocused image are predicted as for a focused one.
+
+    ``focus_distance_mm`` is measured from the camera origin, as the scene key ``camera.focus_distance``;
+    ``focus_distance_from_front_principal_plane_mm`` and each object's ``depth_mm`` from the front principal
+    plane (the S_O of the lens equation).
+
+    Examples
+    --------
+    >>> import imageform as imf
+    >>> scene = imf.load_scene({"camera": {"type": "thin_lens", "focal_length": 50, "f_number": 4,
+    ...     "image_distance": 45, "film": {"width": 4, "height": 4, "pixels": [4, 4]}},
+    ...     "objects": [{"type": "point", "center": [0, 0, 1000], "radius": 0.1, "luminance": 1}]})
+    >>> out = predictions(scene)
+    >>> out["focus_distance_mm"], out["missing"][0]["key"]
+    (None, 'focus_distance_mm')
+    >>> round(out["objects"][0]["blur_circle_diameter_mm"], 6)    # D |1 - S_I/S_I'| = 12.5 (1 - 45/(1000/19))
+    1.8125
+    """
     model = scene.camera.model
     film = model.film
     kind = model.kind
+    missing = _Missing()
     s_i = model.rear_image_distance()
-    out = {"camera": _lens_camera_predictions(model) if kind == "lens" else kind,
+    out = {"camera": kind,
            "image_distance_mm": model.image_distance / MM,
            "field_of_view_deg": [math.degrees(2 * math.atan(film.width / 2 / s_i)),
                                  math.degrees(2 * math.atan(film.height / 2 / s_i))]}
+    if kind == "lens":
+        out["camera"] = _lens_camera_predictions(model, missing)
+    focus_pp = model.focus_distance_from_front_principal_plane()
     if kind != "pinhole":
-        focus = model.focus_distance()
+        focus = model.focus_distance_from_origin()
+        real_focus = focus_pp > 0
         out |= {"focal_length_mm": model.focal_length / MM, "f_number": model.f_number(),
-                "focus_distance_mm": None if math.isinf(focus) else focus / MM,
-                "magnification_at_focus": 0.0 if math.isinf(focus) else float(pinhole.magnification(focus, s_i)),
+                "focus_distance_mm": focus / MM if real_focus and math.isfinite(focus) else None,
+                "focus_distance_from_front_principal_plane_mm": focus_pp / MM if real_focus and
+                math.isfinite(focus_pp) else None,
                 "image_distance_from_rear_principal_plane_mm": s_i / MM}
+        if real_focus:
+            out["magnification_at_focus"] = 0.0 if math.isinf(focus_pp) else \
+                float(pinhole.magnification(focus_pp, s_i))
+        else:
+            reason = (f"no real object is in focus: the film is {s_i / MM:.6g} mm behind the rear principal plane "
+                      f"and the focal length is {model.focal_length / MM:.6g} mm, so only a virtual object "
+                      f"({focus_pp / MM:.6g} mm) would be sharp; every object is imaged defocused")
+            missing.note("focus_distance_mm", reason)
+            missing.note("magnification_at_focus", reason)
         planes = model.principal_planes()
         out["principal_planes_mm"] = [planes[0] / MM, planes[1] / MM]
         (ep_z, ep_d), (xp_z, xp_d) = model.entrance_pupil(), model.exit_pupil()
         out["aperture_stop"] = model.aperture_stop()
         out["entrance_pupil"] = {"depth_mm": ep_z / MM, "diameter_mm": ep_d / MM}
         out["exit_pupil"] = {"depth_mm": xp_z / MM, "diameter_mm": xp_d / MM}
-    front_plane = model.principal_planes()[0] if kind != "pinhole" else 0.0
     objects = []
     for i, spec in enumerate(scene.objects):
-        # object distance from the front principal plane (the camera origin except for compound lenses)
-        depth = object_depth(scene, spec.center) - front_plane
+        where = f"objects.{i}"
+        depth = model.object_distance_from_front_principal_plane(object_depth(scene, spec.center))
         entry = {"index": i, "type": spec.type, "depth_mm": depth / MM}
-        if depth > 0:
-            entry["magnification"] = float(pinhole.magnification(depth, s_i))  # eq. (4): the chief ray
+        objects.append(entry)
+        if not depth > 0:
+            missing.note(f"{where}", f"the object lies {-depth / MM:.6g} mm behind the camera's front "
+                         "principal plane: nothing is predicted for it")
+            continue
+        entry["magnification"] = float(pinhole.magnification(depth, s_i))  # eq. (4): the chief ray
         lum = object_luminance(scene, spec)
-        if lum is not None and depth > 0 and not model.ideal and spec.type != "point":
+        if lum is not None and not model.ideal and spec.type != "point":
             # film illuminance where the object fills the view through the stop (seen as the exit pupil)
             entry["luminance"] = lum
-            entry["on_axis_illuminance_exact"] = model.on_axis_illuminance(lum)
+            missing.attempt(entry, "on_axis_illuminance_exact", f"{where}.on_axis_illuminance_exact",
+                            lambda lum=lum: model.on_axis_illuminance(lum))
             # eq. (27); = eq. (7) for the pinhole, (28) at focus
             entry["on_axis_illuminance_paraxial"] = model.on_axis_illuminance_paraxial(lum)
-        if spec.type == "point" and depth > 0:
-            entry["geometric_image_diameter_mm"] = 2 * abs(float(pinhole.image_radius(spec.radius, depth, s_i))) / MM
-            if kind == "pinhole" and not model.ideal:
-                entry["blur_circle_diameter_mm"] = float(pinhole.blur_circle_diameter(
-                    model.aperture_diameter, depth, s_i)) / MM
-            elif kind in ("thin_lens", "thick_lens"):
-                focus = model.focus_distance()
-                point_image = float(thin_lens.image_distance(model.focal_length, depth))
-                entry["blur_circle_diameter_mm"] = float(depth_of_field.blur_circle_diameter(
-                    model.aperture_diameter, s_i, point_image)) / MM
-                # the image's second-moment (uniform-disk-equivalent) diameter: the cos^4-weighted blur circle
-                # and the source's own image add in quadrature (second moments of a convolution add)
-                rms = float(depth_of_field.blur_spot_rms_diameter(model.aperture_diameter, s_i, point_image)) / MM
-                entry["spot_rms_diameter_mm"] = math.hypot(rms, entry["geometric_image_diameter_mm"])
-                entry["in_focus"] = bool(math.isclose(depth, focus, rel_tol=1e-9))
-        if kind == "lens" and spec.type == "point" and depth > 0 and not any(film.tilt):
-            entry |= _lens_point_predictions(scene, spec)
+        if spec.type != "point":
+            continue
+        entry["geometric_image_diameter_mm"] = 2 * abs(float(pinhole.image_radius(spec.radius, depth, s_i))) / MM
+        if kind == "pinhole" and not model.ideal:
+            entry["blur_circle_diameter_mm"] = float(pinhole.blur_circle_diameter(
+                model.aperture_diameter, depth, s_i)) / MM
+        elif kind in ("thin_lens", "thick_lens"):
+            point_image = float(thin_lens.image_distance(model.focal_length, depth))
+            entry["blur_circle_diameter_mm"] = float(depth_of_field.blur_circle_diameter(
+                model.aperture_diameter, s_i, point_image)) / MM
+            # the image's second-moment (uniform-disk-equivalent) diameter: the cos^4-weighted blur circle
+            # and the source's own image add in quadrature (second moments of a convolution add)
+            rms = float(depth_of_field.blur_spot_rms_diameter(model.aperture_diameter, s_i, point_image)) / MM
+            entry["spot_rms_diameter_mm"] = math.hypot(rms, entry["geometric_image_diameter_mm"])
+            entry["in_focus"] = bool(math.isclose(depth, focus_pp, rel_tol=1e-9))
+        elif kind == "lens":
+            if any(film.tilt):
+                missing.note(f"{where}.real_ray_spot_rms_diameter_mm", "the real-ray spot is predicted for an "
+                             "untilted film only")
+                continue
+            try:
+                entry |= _lens_point_predictions(scene, spec)
+            except ValueError as error:      # the lens analysis finds no real ray for this point
+                missing.note(f"{where}.real_ray_spot_rms_diameter_mm", str(error))
+                continue
             # the source's own (paraxial) image adds in quadrature, as for the thin lens
             entry["spot_rms_diameter_mm"] = math.hypot(entry["real_ray_spot_rms_diameter_mm"],
                                                        entry["geometric_image_diameter_mm"])
-        objects.append(entry)
     out["objects"] = objects
+    out["missing"] = missing.entries
     return out
 
 
-def _lens_camera_predictions(model) -> dict:
+def _lens_camera_predictions(model, missing: _Missing) -> dict:
     """A real lens's first-order data (contract keys, mm) and the sampling efficiency of its camera rays."""
     from ..cameras.lens_sensor import sampling_efficiency  # noqa: PLC0415
 
     fo = model.first_order()
     data = {"type": "lens", "name": model.prescription.name, **fo.as_mm(),
-            "image_distance": model.image_distance / MM,
-            "working_f_number": float(real_lens.working_f_number(model.prescription, model.focus_distance() -
-                                                                 fo.front_principal_plane))
-            if math.isfinite(model.focus_distance()) else float(real_lens.working_f_number(model.prescription)),
-            "camera_ray_efficiency": sampling_efficiency(model)}
+            "image_distance": model.image_distance / MM}
+    focus = model.focus_distance_from_origin()          # from the front vertex, as lens.working_f_number takes it
+    if model.focus_distance_from_front_principal_plane() > 0:
+        missing.attempt(data, "working_f_number", "camera.working_f_number",
+                        lambda: float(real_lens.working_f_number(model.prescription, focus)))
+    else:
+        missing.note("camera.working_f_number", "no real object is in focus on this film (see focus_distance_mm)")
+    missing.attempt(data, "camera_ray_efficiency", "camera.camera_ray_efficiency",
+                    lambda: sampling_efficiency(model))
     return data
 
 

@@ -47,7 +47,7 @@ import time
 
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..image import Image
 from ..variants import channel_kind, select_variant
 from .builders import scene_entries
@@ -380,10 +380,9 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
         # the EXR standard's aperture and focus are 32-bit floats: stored rounded to float32 (exactly what the
         # file holds); the exact values are in imageform:camera
         metadata["aperture"] = float(np.float32(model.f_number()))
-        focus = model.focus_distance()
-        if model.kind == "lens" and math.isfinite(focus):
-            focus -= model.first_order().front_principal_plane      # a real lens's focus is from its front vertex
-        metadata["focus"] = float(np.float32(focus)) if math.isfinite(focus) else float("inf")
+        focus = model.focus_distance_from_origin()          # the contract's datum, as the scene key
+        if focus > 0:                                       # else no real object is in focus: no attribute
+            metadata["focus"] = float(np.float32(focus)) if math.isfinite(focus) else float("inf")
     info = {"seconds": float(seconds), "passes": len(passes), "samples": int(spp) * w * h}
     if keep_batches and len(halves) > 1:
         info["batches"] = [_film_channels(a / n, pixel_format)[0].astype(np.float32)

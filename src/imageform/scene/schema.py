@@ -196,6 +196,8 @@ class Scene:
     source: str = ""
     raw: dict = field(default_factory=dict, repr=False)
     sensor: object = None
+    input_files: tuple = ()
+    """Every file the scene reads (the scene file, a prescription, pattern pictures): never an output."""
 
     @property
     def units(self) -> str:
@@ -443,11 +445,9 @@ def _camera(table, base_folder=None) -> CameraSpec:
         except ValueError as error:
             raise SceneError(f"camera.diffraction = true is invalid here: {error}") from None
         resolved |= {"diffraction": True, "wavelength": wavelength}
-    focus = model.focus_distance()
-    if kind == "lens" and not math.isinf(focus):
-        focus -= model.first_order().front_principal_plane    # the contract measures it from the front vertex
+    focus = model.focus_distance_from_origin()      # the contract's datum: the camera origin
     resolved |= {"position": list(position), "look_at": list(look_at), "up": list(up),
-                 "focus_distance": None if math.isinf(focus) else focus / MM,
+                 "focus_distance": focus / MM if math.isfinite(focus) and focus > 0 else None,
                  "film": {"width": film.width / MM, "height": film.height / MM, "pixels": list(film.pixels),
                           "shift": [s / MM for s in film.shift], "tilt": [math.degrees(t) for t in film.tilt],
                           "readout": film.readout}}
@@ -684,5 +684,10 @@ def load_scene(source, *, name: str | None = None) -> Scene:
     light_specs = tuple(_light(x, i) for i, x in enumerate(lights))
     if not object_specs:
         raise SceneError("objects is empty: a scene needs at least one [[objects]] entry")
+    inputs = [] if isinstance(source, dict) else [Path(source)]
+    label = camera.table.get("prescription")
+    if camera.table["type"] == "lens" and label != "inline":
+        inputs.append(Path(label) if Path(label).is_absolute() or base_folder is None else base_folder / label)
+    inputs += [Path(o.pattern["path"]) for o in object_specs if o.pattern is not None and o.pattern["type"] == "image"]
     return Scene(render=settings, camera=camera, objects=object_specs, lights=light_specs, name=scene_name,
-                 source=text, raw=data, sensor=sensor)
+                 source=text, raw=data, sensor=sensor, input_files=tuple(inputs))

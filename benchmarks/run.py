@@ -64,11 +64,12 @@ def _time_render(mi, dr, scene, spp, repeats):
 
 def camera_overhead(mi, dr, size, spp, repeats):
     from imageform.cameras import CameraModel, Film, film_dict, sensor_dict  # noqa: PLC0415
+    from imageform.optics import thin_lens  # noqa: PLC0415
 
     film = Film(width=0.024, height=0.024, pixels=(size, size))
     s_i, f, d = 0.05, 0.05, 0.05 / 2.8
     fov = math.degrees(2 * math.atan(0.012 / s_i))
-    s_i_lens = 1.0 / (1.0 / f - 1.0 / 1.0)
+    s_i_lens = float(thin_lens.image_distance(f, 1.0))        # focused at 1 m
     fov_lens = math.degrees(2 * math.atan(0.012 / s_i_lens))
     model_pinhole = CameraModel.pinhole(0.0, s_i, film)
     builtin_film = film_dict(model_pinhole)
@@ -399,7 +400,7 @@ def lens_cost(mi, dr, size, spp, repeats):
     scene (pupil-bounded sampling)."""
     from imageform.cameras import CameraModel, Film, film_dict, sensor_dict  # noqa: PLC0415
     from imageform.cameras.lens_sensor import sampling_efficiency  # noqa: PLC0415
-    from imageform.optics import lens  # noqa: PLC0415
+    from imageform.optics import lens, thin_lens  # noqa: PLC0415
 
     base = lens.load_prescription(HERE.parent / "scenes" / "lenses" / "dgauss.50mm.dat")
     spp, repeats = 4 * spp, max(repeats, 5)      # renders of about a second: steadier timings
@@ -411,7 +412,7 @@ def lens_cost(mi, dr, size, spp, repeats):
         fo = lens.first_order(p)
         model = CameraModel.lens(p, lens.image_distance(p, 1.0), film)
         ours = sensor_dict(model, spp=spp)
-        s_i = 1.0 / (1.0 / fo.focal_length - 1.0 / (1.0 + fo.front_principal_plane))
+        s_i = float(thin_lens.image_distance(fo.focal_length, 1.0 + fo.front_principal_plane))
         builtin = {"type": "thinlens", "fov": math.degrees(2 * math.atan(0.018 / s_i)), "fov_axis": "x",
                    "to_world": look, "film": film_dict(model), "aperture_radius": fo.entrance_pupil_diameter / 2,
                    "focus_distance": 1.0, "sampler": {"type": "independent", "sample_count": spp}}

@@ -173,7 +173,7 @@ class TestCompound:
         o, d, w = trace(mono, load(mono, model), [(0.3, 0.2), (0.6, 0.9)], SAMPLES_AP)
         system = compound.ThinLensSystem([e[0] for e in self.ELEMENTS], [e[1] for e in self.ELEMENTS])
         film_points = [film_point_camera(model, s) for s in [(0.3, 0.2), (0.6, 0.9)] for _ in SAMPLES_AP]
-        for origin, direction, weight, xfilm in zip(o, d, w, film_points):
+        for origin, direction, weight, xfilm in zip(o, d, w, film_points, strict=True):
             if weight == 0:
                 continue
             origin_cam = camera_to_world_default(origin)

@@ -118,7 +118,7 @@ class Film:
         _finite("film.height", self.height, positive=True)
         if len(self.pixels) != 2:
             raise ValueError(f"film.pixels = {self.pixels!r} is invalid: must be [W, H]")
-        for name, n in zip(("film.pixels[0]", "film.pixels[1]"), self.pixels):
+        for name, n in zip(("film.pixels[0]", "film.pixels[1]"), self.pixels, strict=True):
             if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
                 raise ValueError(f"{name} = {n!r} is out of range: must be an integer >= 1")
         if len(self.shift) != 2:
@@ -284,8 +284,27 @@ class CameraModel:
             raise ValueError(f"prescription = {prescription!r} is invalid: must be an imageform.optics.lens."
                              "Prescription")
         s_i = _finite("image_distance", image_distance, positive=True)
+        reach, surface = cls._rearmost_glass(prescription)
+        if not s_i > reach:
+            raise ValueError(f"image_distance = {s_i / 1e-3:g} mm is out of range: the film would cut the glass "
+                             f"(surface {surface}'s clear aperture reaches {reach / 1e-3:.6g} mm behind the last "
+                             f"vertex); must be > {reach / 1e-3:.6g} mm")
         fo = real_lens.first_order(prescription)
         return cls("lens", (), s_i, film, focal_lengths=(fo.focal_length,), prescription=prescription)
+
+    @staticmethod
+    def _rearmost_glass(prescription) -> tuple[float, int]:
+        """How far behind the last vertex any surface reaches within its clear aperture (m; 0 for a flat or
+        concave rear), and which surface: its sag sampled from the axis to the rim."""
+        vertices = np.asarray(prescription.vertices, float)
+        last = float(vertices[-1])
+        reach, which = 0.0, len(prescription.surfaces) - 1
+        for k, surface in enumerate(prescription.surfaces):
+            heights = np.linspace(0.0, float(surface.semi_diameter), 65)
+            z = float(vertices[k] + np.max(np.asarray(surface.sag(heights), float))) - last
+            if z > reach:
+                reach, which = z, k
+        return reach, which
 
     # ------------------------------------------------------------------ geometry
     @property

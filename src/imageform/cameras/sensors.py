@@ -217,7 +217,19 @@ def _make_sensor_class(mi, kind: str):
             self.update()
 
         def _update_film(self):
-            """The film's frame, size and pixels and the pose, as the kernels use them (every camera)."""
+            """The film's frame, size and pixels and the pose, as the kernels use them (every camera).
+
+            A ``to_world`` with a scale (``M M^T != I`` beyond 1e-3, Mitsuba's ``Transform::has_scale``) is
+            refused, as Mitsuba's ``thinlens`` refuses it: the film area, pixel area and aperture area that
+            normalise the estimate are those of the model, in metres, and a scaled pose would stretch rays
+            away from them (silently wrong irradiance).
+            """
+            if dr.any(self.m_to_world.has_scale()):
+                linear = np.array(self.m_to_world.matrix, dtype=np.float64).reshape(4, 4)[:3, :3]
+                scales = ", ".join(f"{x:.6g}" for x in np.linalg.norm(linear, axis=0))
+                raise ValueError(f"to_world has scale factors (column lengths {scales}): it must be a rigid "
+                                 "transform (rotation, translation, reflection); a scaled pose breaks the film-"
+                                 "area normalisation of the physical cameras")
             model = self.model
             centre, e_a, e_b, normal = model.film_frame()
             self._centre = mi.ScalarPoint3f(*centre)

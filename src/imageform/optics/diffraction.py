@@ -10,8 +10,11 @@ encircled energy and optical transfer function, and the incoherent point
 spread function of a circular aperture at any Fresnel number: a lens focused
 anywhere, or a pinhole, in the Fresnel approximation.
 
-Conventions: SI units; ``wavelength`` in metres; the **working f-number**
-``N_w = S_I / D`` (film distance over aperture diameter); radii on the film.
+Conventions: SI units; ``wavelength`` in metres; radii on the film. The **working
+f-number** is ``N_w = 1 / (2 n' |u'|)`` with ``u'`` the image-space slope of the axial
+marginal ray and ``n'`` the image-space index (:func:`working_f_number`); for a thin
+lens or a pinhole with the stop at the lens it is ``S_I / D``
+(:func:`thin_lens_working_f_number`).
 The PSF is normalised to unit power, ``int PSF 2 pi r dr = 1`` (1/m^2).
 
 The PSF of a circular aperture of radius ``a`` on a film at distance ``z``
@@ -34,6 +37,8 @@ three-dimensional light distribution near focus), 9.5 (transfer function).
 OTF of a circular pupil).
 :cite:`Rayleigh1891` Lord Rayleigh, "On pin-hole photography", Phil. Mag. 31 (1891) 87-99.
 :cite:`Petzval1859` J. Petzval (1859), as quoted by M. Young, "Pinhole optics", Appl. Opt. 10 (1971) 2763.
+:cite:`Smith` W. J. Smith, *Modern Optical Engineering*, 4th ed. (2008): the working f-number
+``1 / (2 n' sin U')`` of the image-space marginal ray, ``1 / (2 n' u')`` paraxially.
 """
 
 from __future__ import annotations
@@ -42,11 +47,12 @@ import math
 
 import numpy as np
 
-from ._validation import check, finite, nonnegative, positive, result
+from ._validation import as_float_array, check, finite, nonnegative, positive, result
 
 __all__ = [
     "AIRY_FIRST_ZERO",
     "working_f_number",
+    "thin_lens_working_f_number",
     "airy_intensity",
     "airy_first_zero_radius",
     "airy_encircled_energy",
@@ -69,13 +75,61 @@ AIRY_FIRST_ZERO = 3.831705970207512
 (``r = j_1,1 / pi * lambda N_w = 1.21967 lambda N_w``)."""
 
 
-def working_f_number(image_distance, aperture_diameter):
-    """``N_w = S_I / D``: the film distance over the aperture diameter.
+def working_f_number(marginal_slope, image_index=1.0):
+    """Working f-number ``N_w = 1 / (2 n' |u'|)`` (Smith): the paraxial image-space cone of the axial image.
 
-    >>> working_f_number(0.055, 0.005)
+    Parameters
+    ----------
+    marginal_slope : array_like
+        ``u'``, the paraxial slope (rad, != 0) of the axial marginal ray in image space (the ray from the
+        axial object point through the rim of the aperture stop, after the last surface).
+    image_index : array_like
+        ``n'`` >= 1, the refractive index of image space (1 in air).
+
+    Returns
+    -------
+    float or ndarray
+        ``N_w`` (dimensionless). It sets the diffraction scale on the film: the Airy pattern's first dark
+        ring at ``1.22 lambda N_w`` (with ``lambda`` the vacuum wavelength), the cut-off ``1 / (lambda N_w)``.
+
+    Examples
+    --------
+    A cone of half-angle slope 1/16 in air is f/8; in a medium of index 1.5 it is f/5.333:
+
+    >>> working_f_number(1 / 16)
+    8.0
+    >>> round(working_f_number(-1 / 16, 1.5), 6)
+    5.333333
+    """
+    u = as_float_array(marginal_slope, "marginal_slope")
+    check(u, np.isfinite(u) & (u != 0), "marginal_slope", "finite and != 0 (a converging or diverging cone)")
+    n = as_float_array(image_index, "image_index")
+    check(n, np.isfinite(n) & (n >= 1), "image_index", ">= 1 and finite")
+    return result(1.0 / (2.0 * n * np.abs(u)))
+
+
+def thin_lens_working_f_number(image_distance, aperture_diameter):
+    """``N_w = S_I / D``: :func:`working_f_number` for a thin lens (or pinhole) with the stop at the lens.
+
+    The axial marginal ray leaves the rim of the aperture, at height ``D/2``, for the axial image point on
+    the film ``S_I`` behind it, so its paraxial slope is ``|u'| = D / (2 S_I)``; in air (``n' = 1``)
+    ``N_w = 1 / (2 |u'|) = S_I / D``. (For a lens focused at infinity ``S_I = f``: ``N_w`` is the f-number.)
+
+    Parameters
+    ----------
+    image_distance : array_like
+        ``S_I`` > 0 (m), the aperture (lens) to the film.
+    aperture_diameter : array_like
+        ``D`` > 0 (m).
+
+    Examples
+    --------
+    >>> round(thin_lens_working_f_number(0.055, 0.005), 12)
     11.0
     """
-    return result(positive(image_distance, "image_distance") / positive(aperture_diameter, "aperture_diameter"))
+    s_i = positive(image_distance, "image_distance")
+    d = positive(aperture_diameter, "aperture_diameter")
+    return working_f_number(d / (2.0 * s_i))
 
 
 def _v(radius, wavelength, working_f):

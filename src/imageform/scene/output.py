@@ -131,8 +131,8 @@ def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=N
     """Render ``scene`` to ``output`` (default ``renders/<name>.exr``) and its sidecar.
 
     Returns ``(exr_path, sidecar_path, image, sidecar_dict)``. The output is checked before rendering
-    (:func:`check_output`) and the predictions are made before rendering; nothing is written unless the render completes, and the EXR and sidecar are
-    committed together under a lock on their folder.
+    (:func:`check_output`) and the predictions are made before rendering; nothing is written unless the render
+    completes, and the EXR and sidecar are committed together under a lock on their folder.
     """
     exr, side = check_output(Path(output) if output else Path("renders") / f"{scene.name}.exr", scene_path, force,
                              inputs=scene.input_files)

@@ -53,7 +53,8 @@ from ..variants import channel_kind, select_variant
 from .builders import scene_entries
 from .schema import Scene
 
-__all__ = ["render", "resolve_integrator", "MAX_SAMPLES_PER_PASS", "pass_plan", "luminance_from_rgb", "memory_estimate",
+__all__ = ["render", "resolve_integrator", "monte_carlo_advice", "MAX_SAMPLES_PER_PASS", "pass_plan",
+           "luminance_from_rgb", "memory_estimate",
            "available_memory", "spectral_luminance_scale", "rgb_from_xyz", "KNOWN_INTEGRATORS", "SceneWarning"]
 
 class SceneWarning(UserWarning):
@@ -136,7 +137,8 @@ def _multijitter_exact(n: int) -> bool:
     return n % k == 0
 
 
-def pass_plan(pixels: int, spp: int, max_samples: int = MAX_SAMPLES_PER_PASS, sampler: str = "independent") -> list[int]:
+def pass_plan(pixels: int, spp: int, max_samples: int = MAX_SAMPLES_PER_PASS,
+              sampler: str = "independent") -> list[int]:
     """Samples per pixel of each pass: at most ``max_samples`` samples in a pass.
 
     For ``multijitter`` every pass count is one the sampler takes exactly (``n`` divisible by
@@ -227,6 +229,31 @@ def _film_channels(film, pixel_format):
     return np.concatenate([rgb, luminance_from_rgb(rgb)[..., None]], axis=-1), ("R", "G", "B", "Y")
 
 
+def monte_carlo_advice(ratio: float, spp: int, electrons: float) -> str:
+    """The warning for a sensor render whose Monte Carlo noise is ``ratio`` times the photon noise.
+
+    The Monte Carlo standard error falls as ``1/sqrt(spp)``, so the limit ``MC_NOISE_FRACTION`` needs
+    ``spp (ratio / limit)^2`` samples. Beyond :data:`~imageform.scene.schema.MAX_SPP` (2^24) no render
+    gets there: the advice says so and what helps instead.
+
+    >>> "2^24" in monte_carlo_advice(1e4, 64, 1e9)
+    True
+    """
+    from .. import sensor as sensor_model  # noqa: PLC0415
+    from .schema import MAX_SPP  # noqa: PLC0415
+
+    limit = sensor_model.MC_NOISE_FRACTION
+    needed = math.ceil(spp * (ratio / limit) ** 2)
+    head = (f"the render's Monte Carlo noise is {ratio:.3g} of the photon noise (limit {limit}): the DN noise is "
+            "not the sensor's; ")
+    if needed <= MAX_SPP:
+        return head + f"render with at least {needed} spp"
+    return head + (f"it would take {needed:.3g} spp, beyond the limit of 2^24 = {MAX_SPP} spp: with "
+                   f"{electrons:.3g} electrons per pixel the photon noise is too small for a Monte Carlo render to "
+                   "resolve; shorten sensor.exposure_time or dim the scene (fewer electrons, more photon noise), "
+                   "or read the DN noise of this render as an upper bound")
+
+
 class _Progress:
     def __init__(self, total: int, enabled: bool):
         self.total, self.enabled, self.done = total, enabled, 0
@@ -277,8 +304,8 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     have = available_memory()
     if need > MEMORY_FRACTION * have:
         raise ValueError(f"camera.film.pixels = [{w}, {h}] is out of range: the render needs about "
-                         f"{need / 1e9:.3g} GB ({MEMORY_BASE / 1e6:.0f} MB + {MEMORY_PER_PIXEL[kind]} bytes per pixel in "
-                         f"a {kind} variant), {MEMORY_FRACTION * have / 1e9:.3g} GB can be used here "
+                         f"{need / 1e9:.3g} GB ({MEMORY_BASE / 1e6:.0f} MB + {MEMORY_PER_PIXEL[kind]} bytes per "
+                         f"pixel in a {kind} variant), {MEMORY_FRACTION * have / 1e9:.3g} GB can be used here "
                          f"({MEMORY_FRACTION:.0%} of the memory available)")
     if w * h >= 2**31:
         raise ValueError(f"camera.film.pixels = [{w}, {h}] is out of range: at most 2^31 pixels (Dr.Jit's index range)")
@@ -307,8 +334,8 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
         mi.load_dict(integrator_entry)
     except Exception as error:  # noqa: BLE001 - Mitsuba's plugin loader says why
         first = next((line for line in str(error).splitlines() if line.strip()), type(error).__name__)
-        raise ValueError(f"render.integrator = {integrator_name!r} is invalid: Mitsuba cannot make it ({first.strip()}); "
-                         f"imageform's cameras work with {', '.join(KNOWN_INTEGRATORS)}") from None
+        raise ValueError(f"render.integrator = {integrator_name!r} is invalid: Mitsuba cannot make it "
+                         f"({first.strip()}); imageform's cameras work with {', '.join(KNOWN_INTEGRATORS)}") from None
     pixel_format = {"mono": "luminance", "rgb": "rgb", "spectral": "xyz"}[channel_kind(chosen)]
     sampler = scene.render.sampler
     if sampler in ("stratified", "orthogonal", "ldsampler"):
@@ -386,7 +413,7 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     info = {"seconds": float(seconds), "passes": len(passes), "samples": int(spp) * w * h}
     if keep_batches and len(halves) > 1:
         info["batches"] = [_film_channels(a / n, pixel_format)[0].astype(np.float32)
-                           for a, n in zip(accumulated, halves)]
+                           for a, n in zip(accumulated, halves, strict=True)]
     image = Image(data=data.astype(np.float32), channels=channels, u=u / 1e-3, v=v / 1e-3, metadata=metadata,
                   info=info)
     if sensor is None:
@@ -396,17 +423,14 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     metadata["imageform:sensor"] = json.dumps(sensor.table())
     digital = sensor_model.expose(image, sensor, seed, pixel_area=model.film.pixel_area)
     if len(halves) >= 2:
-        y_halves = [_film_channels(a / n, pixel_format)[0] for a, n in zip(accumulated[:2], halves[:2])]
+        y_halves = [_film_channels(a / n, pixel_format)[0] for a, n in zip(accumulated[:2], halves[:2], strict=True)]
         y_halves = [y if y.ndim == 2 else y[..., -1] for y in y_halves]
         electrons = float(np.mean(image.channel("Y"))) * model.film.pixel_area * sensor.exposure_time \
             * sensor.electrons_per_unit(scene.render.quantity)
         ratio = sensor_model.monte_carlo_noise_ratio(*y_halves, electrons)
         info["monte_carlo_over_photon_noise"] = ratio
         if ratio > sensor_model.MC_NOISE_FRACTION:
-            needed = math.ceil(spp * (ratio / sensor_model.MC_NOISE_FRACTION) ** 2)
-            warnings.warn(f"the render's Monte Carlo noise is {ratio:.2f} of the photon noise (limit "
-                          f"{sensor_model.MC_NOISE_FRACTION}): the DN noise is not the sensor's; render with at "
-                          f"least {needed} spp", SceneWarning, stacklevel=2)
+            warnings.warn(monte_carlo_advice(ratio, spp, electrons), SceneWarning, stacklevel=2)
     names = tuple(digital)
     planes = [image.data] if image.data.ndim == 3 else [image.data[..., None]]
     planes += [digital[name][..., None] for name in names]

@@ -358,12 +358,12 @@ def _camera(table, base_folder=None) -> CameraSpec:
     position = _vector(table, "position", where, 3, default=(0.0, 0.0, 0.0))
     look_at = _vector(table, "look_at", where, 3, default=(0.0, 0.0, 1000.0))
     up = _vector(table, "up", where, 3, default=(0.0, 1.0, 0.0))
-    forward = tuple(b - a for a, b in zip(position, look_at))
+    forward = tuple(b - a for a, b in zip(position, look_at, strict=True))
     if math.sqrt(sum(x * x for x in forward)) == 0:
         raise SceneError(f"camera.look_at = {list(look_at)!r} is invalid: must differ from camera.position")
     f_u = _unit(forward, "camera.look_at - camera.position")
     up_u = _unit(up, "camera.up")
-    if abs(sum(a * b for a, b in zip(f_u, up_u))) > 1 - 1e-9:
+    if abs(sum(a * b for a, b in zip(f_u, up_u, strict=True))) > 1 - 1e-9:
         raise SceneError(f"camera.up = {list(up)!r} is invalid: must not be parallel to the viewing direction")
     film = _film(table["film"])
     resolved = {"type": kind}
@@ -525,7 +525,7 @@ def _object(table, index) -> ObjectSpec:
         spec["normal"] = normal
         if "up" in geometry:
             up = _unit(_vector(table, "up", where, 3, default=(0.0, 1.0, 0.0), unit="direction"), f"{where}.up")
-            if abs(sum(a * b for a, b in zip(normal, up))) > 1 - 1e-9:
+            if abs(sum(a * b for a, b in zip(normal, up, strict=True))) > 1 - 1e-9:
                 raise SceneError(f"{where}.up = {list(table.get('up', [0, 1, 0]))!r} is invalid: must not be "
                                  f"parallel to {where}.normal")
             spec["up"] = up

@@ -150,8 +150,9 @@ def pinhole_optimum(s: Settings):
                  "objects": [{"type": "point", "center": [0, 0, s_o], "radius": 1.0, "luminance": 1e14}]}
         films, u, v, _ = render_batches(s, scene, 64, "ptracer", salt=450 + k)
         m = measure.combine_batches([measure.encircled_energy_diameter(f, u, v, 0.5) for f in films])
-        model = measure.encircled_energy_diameter(_disk_convolved_film(u, v, ray, s_i / d), u, v, 0.5)
-        coarse = measure.encircled_energy_diameter(_disk_convolved_film(u, v, ray, s_i / d, sub=2), u, v, 0.5)
+        n_w = float(diffraction.thin_lens_working_f_number(s_i * MM, d * MM))
+        model = measure.encircled_energy_diameter(_disk_convolved_film(u, v, ray, n_w), u, v, 0.5)
+        coarse = measure.encircled_energy_diameter(_disk_convolved_film(u, v, ray, n_w, sub=2), u, v, 0.5)
         curve.setdefault("deflection_model_coarse_mm", []).append(coarse)
         wave_film = measure.encircled_energy_diameter(_wave_film(u, v, d, s_i, s_o), u, v, 0.5)
         curve["d_mm"].append(d)
@@ -218,7 +219,7 @@ def dof_f22(s: Settings):
     near, _ = (x / MM for x in depth_of_field.depth_of_field_limits_exact(f * MM, d * MM, s_o * MM, c_allow * MM))
     point_image = float(thin_lens.image_distance(f * MM, near * MM)) / MM
     c_geometric = float(depth_of_field.blur_circle_diameter(d * MM, s_i * MM, point_image * MM)) / MM
-    n_w = s_i / d
+    n_w = float(diffraction.thin_lens_working_f_number(s_i * MM, d * MM))
     airy = 2 * float(diffraction.airy_first_zero_radius(LAMBDA_NM * 1e-9, n_w)) / MM
     window = 4 * max(airy, c_geometric)
     camera = {"type": "thin_lens", "focal_length": f, "f_number": f_no, "focus_distance": s_o, "diffraction": True,
@@ -263,9 +264,11 @@ def _edge_spread(x_mm, n_w, samples=4000):
 def edge_mtf_f16(s: Settings):
     """An in-focus slanted edge through a 50 mm lens at f/16 with ``camera.diffraction``: the MTF from the edge
     against the diffraction-limited MTF of a circular pupil (Goodman 6.3)."""
+    from ...optics import thin_lens  # noqa: PLC0415
+
     f, n, focus, angle = 50.0, 16.0, 1000.0, 5.0
-    s_i = f * focus / (focus - f)
-    n_w = s_i / (f / n)
+    s_i = float(thin_lens.image_distance(f * MM, focus * MM)) / MM
+    n_w = float(diffraction.thin_lens_working_f_number(s_i * MM, f / n * MM))
     nu_c = float(diffraction.cutoff_frequency(LAMBDA_NM * 1e-9, n_w)) * MM
     fractions = (0.2, 0.4, 0.6)
     pixels, width = 100, 0.2

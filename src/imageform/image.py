@@ -132,7 +132,8 @@ def write_exr_file(tmp, data, channels, metadata=None) -> None:
     planes = [data] if data.ndim == 2 else [data[..., i] for i in range(data.shape[2])]
     if len(planes) != len(channels):
         raise ValueError(f"channels = {list(channels)!r} do not match data of shape {data.shape}")
-    exr = OpenEXR.File(_header(metadata), {name: np.ascontiguousarray(p) for name, p in zip(channels, planes, strict=True)})
+    exr = OpenEXR.File(_header(metadata),
+                       {name: np.ascontiguousarray(p) for name, p in zip(channels, planes, strict=True)})
     exr.write(str(tmp))
 
 

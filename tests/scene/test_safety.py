@@ -302,7 +302,8 @@ class TestCli:
         """At any moment (while Mitsuba initialises too: a Ctrl-C there once crashed the process)."""
         out = tmp_path / "big.exr"
         proc = subprocess.Popen([sys.executable, "-m", "imageform", "render",
-                                 str(ROOT / "scenes" / "bench_thin_lens.toml"), "--spp", "100000", "-o", str(out)], stderr=subprocess.PIPE, text=True)
+                                 str(ROOT / "scenes" / "bench_thin_lens.toml"), "--spp", "100000", "-o", str(out)],
+                                stderr=subprocess.PIPE, text=True)
         first = proc.stderr.readline()          # progress: the render has started
         assert first.startswith("imageform: rendering"), first
         time.sleep(delay)

@@ -129,3 +129,24 @@ class TestPluginValidation:
             mi.load_dict({"type": "imageform_thin_lens", "aperture_diameter": 0.01, "image_distance": 0.05,
                           "film_width": 0.01, "film_height": 0.01,
                           "film": {"type": "hdrfilm", "width": 4, "height": 4, "pixel_format": "luminance"}})
+
+
+class TestFilmInsideTheGlass:
+    """Issue 18 #15: a film inside the rear surface's sag rendered all zeros without a word."""
+
+    def prescription(self):
+        from imageform.optics import lens as real_lens
+
+        return real_lens.prescription_from_table({"surfaces": [
+            {"stop": True, "diameter": 16, "thickness": 1},
+            {"radius": -50, "thickness": 5, "n": 1.5, "diameter": 16},
+            {"radius": 25, "thickness": 0, "diameter": 16}]})
+
+    def test_refused_with_the_reach_of_the_glass(self):
+        """The rear surface (R = 25 mm, 16 mm clear aperture) reaches 25 - sqrt(25^2 - 8^2) = 1.31456 mm behind
+        its vertex: a film 0.5 mm behind the vertex would cut it."""
+        film = Film(0.004, 0.004, (4, 4))
+        with pytest.raises(ValueError, match=r"image_distance = 0\.5 mm is out of range: the film would cut the "
+                                             r"glass .*must be > 1\.31456 mm"):
+            CameraModel.lens(self.prescription(), 0.5e-3, film)
+        assert CameraModel.lens(self.prescription(), 1.4e-3, film).image_distance == 1.4e-3

@@ -136,3 +136,23 @@ class TestOutsideLibrary:
             core = ro < 40
             assert np.max(np.abs(psf[core] - ours[core])) < 0.01 * ours.max(), defocus_waves
         assert prysm.__version__
+
+
+class TestWorkingFNumber:
+    def test_one_to_one_doubles_the_f_number(self):
+        """The bellows factor: at magnification M a thin lens of f-number N works at N (1 + |M|); f/4 at 1:1
+        (object and film 100 mm from a 50 mm lens) works at f/8."""
+        from imageform.optics import thin_lens
+
+        s_i = float(thin_lens.image_distance(0.05, 0.1))
+        assert d.thin_lens_working_f_number(s_i, 0.05 / 4) == pytest.approx(8.0, rel=1e-12)
+
+    def test_immersion_is_the_numerical_aperture(self):
+        """N_w = 1 / (2 NA) with NA = n' u' (paraxial): a cone of NA 0.25 in oil (n' = 1.5) works at f/2."""
+        assert d.working_f_number(0.25 / 1.5, 1.5) == pytest.approx(2.0, rel=1e-12)
+
+    @pytest.mark.parametrize(("args", "name"), [((0.0,), "marginal_slope"), ((np.inf,), "marginal_slope"),
+                                                ((0.1, 0.9), "image_index")])
+    def test_refused(self, args, name):
+        with pytest.raises(ValueError, match=rf"^{name} = .* is out of range"):
+            d.working_f_number(*args)

@@ -203,3 +203,20 @@ class TestIrradianceScenes:
         assert lux.metadata["imageform:units"] == "lux" and watts.metadata["imageform:units"] == "W/m^2"
         assert watts.metadata["imageform:quantity"] == "irradiance"
         assert np.array_equal(lux.data, watts.data)
+
+
+class TestMonteCarloAdvice:
+    """Issue 18 #22: the advice once asked for 4e15 spp, beyond the 2^24 a render takes."""
+
+    def test_reachable(self):
+        from imageform.scene.render import monte_carlo_advice
+
+        # the standard error falls as 1/sqrt(spp): from 0.2 to the limit 0.1 takes 4x the 64 spp
+        assert monte_carlo_advice(0.2, 64, 4e3).endswith("render with at least 256 spp")
+
+    def test_beyond_the_limit_says_what_to_do_instead(self):
+        from imageform.scene.render import monte_carlo_advice
+
+        text = monte_carlo_advice(8e5, 64, 1e9)          # 64 (8e6)^2 = 4.1e15 spp
+        assert "render with at least" not in text
+        assert "beyond the limit of 2^24 = 16777216 spp" in text and "sensor.exposure_time" in text

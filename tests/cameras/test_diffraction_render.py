@@ -36,13 +36,43 @@ class TestBothDirections:
         assert sharp.reshape(4, 12, 4, 12).mean(axis=(1, 3))[0, 0] < 0.2 * b.mean(0)[0, 0]
 
     def test_flux_is_conserved(self):
-        on = imf.render(lens_scene("ptracer", f_number=8.0, pixels=96), spp=64).data.sum()
-        scene = lens_scene("ptracer", f_number=8.0, pixels=96)
-        scene["camera"] = {**scene["camera"], "diffraction": False}
-        off = imf.render(scene, spp=64).data.sum()
-        # the window (8 r_1 wide) misses the Airy tail beyond it: about 2 / (pi v) at v = 4 j_1,1
-        tail = 2 / (np.pi * 4 * diffraction.AIRY_FIRST_ZERO)
-        assert on / off == pytest.approx(1 - tail, abs=0.02)
+        """The power that diffraction carries out of the window is the Airy pattern's, not the asymptote's.
+
+        A disk (image radius 10 um) at f/8 on a window 8 r_1 wide: with and without diffraction over 4 seeds.
+        The window keeps ``sum(geometric image (x) Airy PSF over the window) / sum(geometric image)``: the
+        render without diffraction (its pixels averaged over the seeds) convolved with
+        ``diffraction.airy_intensity`` integrated over each pixel (4 x 4 sub-samples, the source spread over
+        its pixel), about 0.9596; a render without diffraction keeps 1. Bound: k SE (t, 3 dof, family-wise 1 %)
+        plus the model error, the quadrature's change from 2 x 2 to 4 x 4 sub-samples and the Airy power
+        beyond the render's deflection table (``1 - EE(v_max)``, which the table redistributes inside)."""
+        from scipy.signal import fftconvolve
+
+        ratios, geometric = [], []
+        for seed in range(4):
+            scene = lens_scene("ptracer", f_number=8.0, pixels=96)
+            on = imf.render(scene, spp=16, seed=seed)
+            scene["camera"] = {**scene["camera"], "diffraction": False}
+            off = imf.render(scene, spp=16, seed=seed).data.astype(float)
+            ratios.append(on.data.astype(float).sum() / off.sum())
+            geometric.append(off)
+        geometric = np.mean(geometric, axis=0)
+        n, pitch = len(on.u), float(on.u[1] - on.u[0])                     # mm
+
+        def kept(sub):
+            fine = ((np.arange(-n, n + 1)[:, None] + (np.arange(sub) + 0.5)[None] / sub - 0.5) * pitch).ravel()
+            xx, yy = np.meshgrid(fine, fine)
+            psf = diffraction.airy_intensity(np.hypot(xx, yy) * 1e-3, 550e-9, 8.0) * (pitch / sub * 1e-3) ** 2
+            psf = fftconvolve(psf, np.ones((sub, sub)) / sub**2, mode="same")
+            kernel = psf.reshape(2 * n + 1, sub, 2 * n + 1, sub).sum(axis=(1, 3))
+            return fftconvolve(geometric, kernel)[n:2 * n, n:2 * n].sum() / geometric.sum()
+
+        predicted = kept(4)
+        _, omitted = diffraction.fraunhofer_angle_quantiles()
+        model_error = abs(predicted - kept(2)) + omitted
+        se = np.std(ratios, ddof=1) / np.sqrt(len(ratios))
+        bound = k_factor(4, 1) * se + model_error
+        assert abs(np.mean(ratios) - predicted) <= bound, (np.mean(ratios), predicted, se, model_error)
+        assert abs(1.0 - predicted) > 10 * bound                          # no diffraction would fail
 
 
 class TestPinhole:

@@ -49,6 +49,7 @@ import numpy as np
 
 from .._version import __version__
 from ..image import Image
+from ..jsonio import json_text
 from ..variants import channel_kind, select_variant
 from .builders import scene_entries
 from .schema import Scene
@@ -281,7 +282,6 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     seeds) and averaged; ``keep_batches`` puts each batch's film (the contract's
     channels, before any sensor) in ``image.info["batches"]``.
     """
-    import json  # noqa: PLC0415
 
     from .._signals import sigint_deferred  # noqa: PLC0415
 
@@ -395,7 +395,7 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     metadata = {
         "imageform:quantity": scene.render.quantity,
         "imageform:units": scene.units,
-        "imageform:camera": json.dumps(camera.table),
+        "imageform:camera": json_text(camera.table, indent=None).rstrip("\n"),
         "imageform:scene": scene.source,
         "imageform:version": __version__,
         "imageform:variant": chosen,
@@ -420,7 +420,7 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
         return image
     from .. import sensor as sensor_model  # noqa: PLC0415
 
-    metadata["imageform:sensor"] = json.dumps(sensor.table())
+    metadata["imageform:sensor"] = json_text(sensor.table(), indent=None).rstrip("\n")
     digital = sensor_model.expose(image, sensor, seed, pixel_area=model.film.pixel_area)
     if len(halves) >= 2:
         y_halves = [_film_channels(a / n, pixel_format)[0] for a, n in zip(accumulated[:2], halves[:2], strict=True)]

@@ -620,10 +620,10 @@ def _check_checker_size(specs):
 
 
 def _dumps(data) -> str:
-    """A readable TOML-ish rendering of a dict scene for the EXR header (exact TOML is not needed)."""
-    import json  # noqa: PLC0415
+    """A readable rendering of a dict scene for the EXR header: strict JSON (:mod:`imageform.jsonio`)."""
+    from ..jsonio import json_text  # noqa: PLC0415
 
-    return json.dumps(data, indent=1, default=str)
+    return json_text(data, indent=1).rstrip("\n")
 
 
 def load_scene(source, *, name: str | None = None) -> Scene:

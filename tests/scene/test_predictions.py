@@ -44,8 +44,7 @@ class TestDefocusedFilm:
     def test_predictions_report_what_is_missing(self, name):
         out = predictions(scene_with(DEFOCUSED[name]))
         assert out["focus_distance_mm"] is None
-        missing = {m["key"]: m["reason"] for m in out["missing"]}
-        assert "no real object is in focus" in missing["focus_distance_mm"]
+        assert "no real object is in focus" in out["missing"]["focus_distance_mm"]
         # what holds is still predicted: the chief-ray magnification of each object's defocused image
         assert out["objects"][1]["magnification"] < 0
 
@@ -60,7 +59,7 @@ class TestDefocusedFilm:
     def test_the_docs_compound_example_renders_with_its_sidecar(self, tmp_path):
         exr, side, image, sidecar = render_to_files(scene_with(DOCS_COMPOUND), tmp_path / "c.exr", spp=1)
         assert exr.is_file() and side.is_file()
-        assert [m["key"] for m in sidecar["predictions"]["missing"]][:1] == ["focus_distance_mm"]
+        assert "focus_distance_mm" in sidecar["predictions"]["missing"]
         assert "focus" not in image.metadata          # no real object is in focus: no EXR focus attribute
 
 
@@ -82,8 +81,7 @@ class TestOrder:
 
         monkeypatch.setattr(predict_module, "_lens_point_predictions", no_chief_ray)
         out = predictions(scene_with({"type": "lens", "prescription": DGAUSS, "focus_distance": 1000}))
-        missing = {m["key"]: m["reason"] for m in out["missing"]}
-        assert missing["objects.1.real_ray_spot_rms_diameter_mm"] == "no real chief ray reaches the stop"
+        assert out["missing"]["objects.1.real_ray_spot_rms_diameter_mm"] == "no real chief ray reaches the stop"
         assert "real_ray_spot_rms_diameter_mm" not in out["objects"][1]
 
 

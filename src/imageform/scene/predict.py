@@ -91,10 +91,10 @@ class _Missing:
     """Collects the predictions that cannot be made for a scene, each with its reason."""
 
     def __init__(self):
-        self.entries: list[dict] = []
+        self.entries: dict[str, str] = {}
 
     def note(self, key: str, reason: str) -> None:
-        self.entries.append({"key": key, "reason": reason})
+        self.entries[key] = reason
 
     def attempt(self, entry: dict, key: str, where: str, compute) -> None:
         """``entry[key] = compute()``, or a missing entry ``where`` naming the ValueError's message."""
@@ -109,7 +109,7 @@ def predictions(scene: Scene) -> dict:
 
     Computed before a render (so that a scene's errors surface before any work): a prediction that
     cannot be made for this set-up (a film in front of or behind focus has no in-focus object distance;
-    a lens analysis that finds no real ray) is left out and listed under ``"missing"`` as ``{"key", "reason"}``:
+    a lens analysis that finds no real ray) is left out and listed under ``"missing"`` (its key, dotted as in a sweep's columns, and the reason):
     it never stops a render. A defocused film is a legitimate set-up: the blur and the (chief-ray)
     magnification of each object's defocused image are predicted as for a focused one.
 
@@ -124,8 +124,8 @@ def predictions(scene: Scene) -> dict:
     ...     "image_distance": 45, "film": {"width": 4, "height": 4, "pixels": [4, 4]}},
     ...     "objects": [{"type": "point", "center": [0, 0, 1000], "radius": 0.1, "luminance": 1}]})
     >>> out = predictions(scene)
-    >>> out["focus_distance_mm"], out["missing"][0]["key"]
-    (None, 'focus_distance_mm')
+    >>> out["focus_distance_mm"], sorted(out["missing"])
+    (None, ['focus_distance_mm', 'magnification_at_focus'])
     >>> round(out["objects"][0]["blur_circle_diameter_mm"], 6)    # D |1 - S_I/S_I'| = 12.5 (1 - 45/(1000/19))
     1.8125
     """

@@ -30,8 +30,15 @@ DEFOCUSED = {
     "thin_lens_in_front_of_focus": {"type": "thin_lens", "focal_length": 50, "f_number": 4, "image_distance": 45},
     "diverging_lens": {"type": "thin_lens", "focal_length": -50, "aperture_diameter": 10, "image_distance": 45},
     "double_gauss_at_30": {"type": "lens", "prescription": DGAUSS, "image_distance": 30},
-    "double_gauss_focus_1e30": {"type": "lens", "prescription": DGAUSS, "focus_distance": 1e30},
 }
+
+
+@pytest.fixture(autouse=True)
+def quick_ray_efficiency(monkeypatch):
+    """The lens camera's 200k-ray sampling efficiency is not what these tests are about (7 s a lens)."""
+    from imageform.cameras import lens_sensor
+
+    monkeypatch.setattr(lens_sensor, "sampling_efficiency", lambda model: 0.5)
 
 
 def scene_with(camera, objects=OBJECTS, spp=1):
@@ -42,11 +49,27 @@ def scene_with(camera, objects=OBJECTS, spp=1):
 class TestDefocusedFilm:
     @pytest.mark.parametrize("name", sorted(DEFOCUSED))
     def test_predictions_report_what_is_missing(self, name):
-        out = predictions(scene_with(DEFOCUSED[name]))
+        lens = DEFOCUSED[name]["type"] == "lens"       # its real-ray spot of the point takes seconds: the plane
+        out = predictions(scene_with(DEFOCUSED[name], OBJECTS[:1] if lens else OBJECTS))
         assert out["focus_distance_mm"] is None
         assert "no real object is in focus" in out["missing"]["focus_distance_mm"]
         # what holds is still predicted: the chief-ray magnification of each object's defocused image
-        assert out["objects"][1]["magnification"] < 0
+        assert out["objects"][0]["magnification"] < 0
+
+    def test_focus_at_1e30_is_focus_at_infinity(self):
+        """1e30 mm puts the film on the rear focal plane up to rounding (the double Gauss's sums then gave
+        -2.8e17 mm and a failed render): it is focused at infinity, and predicted as such."""
+        scene = scene_with({"type": "lens", "prescription": DGAUSS, "focus_distance": 1e30}, OBJECTS[:1])
+        out = predictions(scene)
+        assert out["focus_distance_mm"] is None and out["magnification_at_focus"] == 0.0
+        assert out["missing"] == {}
+        assert scene.camera.model.focus_distance_from_origin() == float("inf")
+
+    @pytest.mark.parametrize("name", ["docs_compound", "thin_lens_in_front_of_focus", "diverging_lens"])
+    def test_renders_with_its_sidecar(self, name, tmp_path):
+        exr, side, image, sidecar = render_to_files(scene_with(DEFOCUSED[name]), tmp_path / "o.exr", spp=1)
+        assert exr.is_file() and side.is_file() and float(image.data.sum()) > 0
+        assert "focus_distance_mm" in sidecar["predictions"]["missing"]
 
     def test_thin_lens_blur_of_a_defocused_film(self):
         """f = 50 mm, D = 12.5 mm, film at 45 mm, point at 1 m: its image lies at 1000 * 50 / 950 = 52.632 mm,

@@ -371,11 +371,16 @@ class CameraModel:
         The lens equation (Notes eq. 15) solved for ``S_O`` with the film distance from the rear principal
         plane. ``inf`` when the film is in the rear focal plane (and for the pinhole). Negative when no real
         object is in focus: the film nearer than the rear focal plane of a converging lens, or any film behind
-        a diverging one (only a virtual object would be sharp; every real object is imaged defocused).
+        a diverging one (only a virtual object would be sharp; every real object is imaged defocused). A film
+        within rounding of the rear focal plane (16 ulp: ``focus_distance = 1e30`` puts it there) is focused at
+        infinity, rather than at a huge distance of either sign.
         """
         if self.kind == "pinhole":
             return math.inf
-        return float(thin_lens.object_distance(self.focal_length, self.rear_image_distance()))
+        f, s_i = self.focal_length, self.rear_image_distance()
+        if abs(s_i - f) <= 16 * np.finfo(float).eps * max(abs(s_i), abs(f)):
+            return math.inf
+        return float(thin_lens.object_distance(f, s_i))
 
     def focus_distance_from_origin(self) -> float:
         """The same in-focus object distance measured from the camera origin (m): the scene key's datum.

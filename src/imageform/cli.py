@@ -249,10 +249,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("render", help="render a scene file to EXR plus a JSON sidecar",
                        description="Render SCENE through its physical camera. Writes OUT.exr (float32 film "
                                    "illuminance in lux, or irradiance in W/m^2) and OUT.json (the resolved scene, "
-                                   "analytic predictions, OpenCV intrinsics, timing), committed together. The "
-                                   "output is checked before rendering: an existing file that imageform did not "
-                                   "write is never replaced without --force; a directory, FIFO or the scene file "
-                                   "itself never.")
+                                   "analytic predictions, OpenCV intrinsics, timing), committed together. Every "
+                                   "output (EXR, sidecar, --preview, --raw) is checked before rendering, against "
+                                   "the others and the files the scene reads: an existing file that imageform did "
+                                   "not write is never replaced without --force; a directory, FIFO or input "
+                                   "never; a folder must take a file (tried). Predictions that cannot be made for "
+                                   "the set-up are listed in the sidecar's predictions.missing.")
     p.add_argument("scene", help="scene file (TOML)")
     p.add_argument("-o", "--output", default=None, help="output EXR, must end in .exr (default "
                                                         "renders/<scene-name>.exr); the sidecar is OUT.json")
@@ -320,7 +322,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("show", help="print the header, units and statistics of an EXR",
                        description="Print an EXR's size, channels, units, imageform header attributes (camera, "
-                                   "variant, spp, seed) and per-channel statistics (min, mean, max, NaNs).")
+                                   "variant, spp, seed) and per-channel statistics (min, mean, max over the finite "
+                                   "pixels; NaN, +inf and -inf counted). A truncated or damaged file is refused.")
     p.add_argument("file", help="EXR file")
     p.set_defaults(func=_cmd_show)
 

@@ -40,3 +40,15 @@ def test_a_scale_set_through_the_parameters_is_refused(mi):
     params["to_world"] = mi.ScalarTransform4f().scale(2.0)
     with pytest.raises((RuntimeError, ValueError), match="to_world has scale factors"):
         params.update()
+
+
+def test_the_lens_camera_refuses_it_too(mi):
+    from pathlib import Path
+
+    from imageform.optics import lens
+
+    p = lens.load_prescription(Path(__file__).resolve().parents[2] / "scenes" / "lenses" / "dgauss.50mm.dat")
+    entry = sensor_dict(CameraModel.lens(p, lens.image_distance(p, 1.0), FILM), spp=1)
+    entry["to_world"] = mi.ScalarTransform4f().scale([1.0, 1.0, 1.01])
+    with pytest.raises((RuntimeError, ValueError), match="to_world has scale factors"):
+        mi.load_dict(entry)

@@ -272,7 +272,10 @@ def exr_damage(path) -> list[str]:
 
 
 class _decoder_output:
-    """Capture what native code writes to file descriptors 1 and 2 (lines appended to ``lines``)."""
+    """Capture what native code writes to file descriptors 1 and 2 (lines appended to ``lines``).
+
+    Process-wide while it lasts (the decoder's C++ writes to the descriptors, not to ``sys.stdout``);
+    where the descriptors cannot be duplicated (closed), nothing is captured."""
 
     def __init__(self, lines: list):
         self.lines = lines
@@ -285,7 +288,11 @@ class _decoder_output:
         sys.stdout.flush()
         sys.stderr.flush()
         self.capture = tempfile.TemporaryFile()
-        self.saved = [os.dup(1), os.dup(2)]
+        try:
+            self.saved = [os.dup(1), os.dup(2)]
+        except OSError:
+            self.saved = None
+            return self
         os.dup2(self.capture.fileno(), 1)
         os.dup2(self.capture.fileno(), 2)
         return self
@@ -293,6 +300,9 @@ class _decoder_output:
     def __exit__(self, *exc):
         import os  # noqa: PLC0415
 
+        if self.saved is None:
+            self.capture.close()
+            return False
         for fd, saved in zip((1, 2), self.saved, strict=True):
             os.dup2(saved, fd)
             os.close(saved)

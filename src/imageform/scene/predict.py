@@ -109,9 +109,10 @@ def predictions(scene: Scene) -> dict:
 
     Computed before a render (so that a scene's errors surface before any work): a prediction that
     cannot be made for this set-up (a film in front of or behind focus has no in-focus object distance;
-    a lens analysis that finds no real ray) is left out and listed under ``"missing"`` (its key, dotted as in a sweep's columns, and the reason):
-    it never stops a render. A defocused film is a legitimate set-up: the blur and the (chief-ray)
-    magnification of each object's defocused image are predicted as for a focused one.
+    a lens analysis that finds no real ray) is left out and listed under ``"missing"`` (its key, dotted as
+    in a sweep's columns, and the reason): it never stops a render. A defocused film is a legitimate
+    set-up: the blur and the (chief-ray) magnification of each object's defocused image are predicted as
+    for a focused one.
 
     ``focus_distance_mm`` is measured from the camera origin, as the scene key ``camera.focus_distance``;
     ``focus_distance_from_front_principal_plane_mm`` and each object's ``depth_mm`` from the front principal
@@ -171,8 +172,8 @@ def predictions(scene: Scene) -> dict:
         entry = {"index": i, "type": spec.type, "depth_mm": depth / MM}
         objects.append(entry)
         if not depth > 0:
-            missing.note(f"{where}", f"the object lies {-depth / MM:.6g} mm behind the camera's front "
-                         "principal plane: nothing is predicted for it")
+            missing.note(f"{where}", f"the object's centre lies {-depth / MM:.6g} mm behind the camera's "
+                         "aperture (front principal plane): nothing is predicted for it")
             continue
         entry["magnification"] = float(pinhole.magnification(depth, s_i))  # eq. (4): the chief ray
         lum = object_luminance(scene, spec)

@@ -21,6 +21,9 @@ DGAUSS = str(ROOT / "scenes" / "lenses" / "dgauss.50mm.dat")
 FILM = {"width": 4, "height": 4, "pixels": [8, 8]}
 OBJECTS = [{"type": "plane", "center": [0, 0, 2000], "size": [2000, 2000], "luminance": 100},
            {"type": "point", "center": [0, 0, 1000], "radius": 0.1, "luminance": 1e4}]
+# a patterned plane has no single luminance: no on-axis illuminance quadrature (seconds through a real lens)
+PATTERNED = [{"type": "plane", "center": [0, 0, 2000], "size": [2000, 2000], "emissive": True,
+              "pattern": {"type": "checker", "period": 100, "low": 1, "high": 2}}]
 # the two-element compound lens of docs/scene-format.md, with its own film distance
 DOCS_COMPOUND = {"type": "compound", "elements": [{"focal_length": 100, "behind": 0, "diameter": 25},
                                                   {"focal_length": -50, "behind": 60, "diameter": 8}],
@@ -49,8 +52,8 @@ def scene_with(camera, objects=OBJECTS, spp=1):
 class TestDefocusedFilm:
     @pytest.mark.parametrize("name", sorted(DEFOCUSED))
     def test_predictions_report_what_is_missing(self, name):
-        lens = DEFOCUSED[name]["type"] == "lens"       # its real-ray spot of the point takes seconds: the plane
-        out = predictions(scene_with(DEFOCUSED[name], OBJECTS[:1] if lens else OBJECTS))
+        lens = DEFOCUSED[name]["type"] == "lens"       # its real-ray analyses take seconds: a patterned plane
+        out = predictions(scene_with(DEFOCUSED[name], PATTERNED if lens else OBJECTS))
         assert out["focus_distance_mm"] is None
         assert "no real object is in focus" in out["missing"]["focus_distance_mm"]
         # what holds is still predicted: the chief-ray magnification of each object's defocused image
@@ -59,7 +62,7 @@ class TestDefocusedFilm:
     def test_focus_at_1e30_is_focus_at_infinity(self):
         """1e30 mm puts the film on the rear focal plane up to rounding (the double Gauss's sums then gave
         -2.8e17 mm and a failed render): it is focused at infinity, and predicted as such."""
-        scene = scene_with({"type": "lens", "prescription": DGAUSS, "focus_distance": 1e30}, OBJECTS[:1])
+        scene = scene_with({"type": "lens", "prescription": DGAUSS, "focus_distance": 1e30}, PATTERNED)
         out = predictions(scene)
         assert out["focus_distance_mm"] is None and out["magnification_at_focus"] == 0.0
         assert out["missing"] == {}

@@ -81,13 +81,13 @@ def _cmd_variants(args) -> int:
 
 def _cmd_render(args) -> int:
     from .scene import load_scene  # noqa: PLC0415
-    from .scene.output import check_output, render_to_files  # noqa: PLC0415
+    from .scene.output import render_to_files  # noqa: PLC0415
 
     scene = load_scene(args.scene)
     output = args.output or f"renders/{scene.name}.exr"
-    check_output(output, args.scene, args.force)
-    if args.preview:
-        _check_preview_path(output, args.force)
+    # every output (EXR, sidecar, preview, raw) against each other and the scene's inputs, before any work
+    _check_render_outputs(output, args.force, scene_path=args.scene, raw=args.raw, inputs=scene.input_files,
+                          preview=args.preview)
     if args.raw:
         _check_raw(args.raw, scene, args.force, args.variant or scene.render.variant, output=output,
                    scene_path=args.scene, preview=_preview_path(output) if args.preview else None)
@@ -173,14 +173,17 @@ def _preview_path(exr):
     return Path(exr).with_suffix(".png")
 
 
-def _check_preview_path(output, force):
-    from .preview import check_preview_path  # noqa: PLC0415
+def _check_render_outputs(output, force, *, scene_path=None, raw=None, inputs=(), preview=True):
+    """The render command's outputs (EXR, sidecar, the preview PNG when asked, --raw) through the one output
+    check (:func:`imageform.scene.output.check_output`)."""
+    from .scene.output import check_output  # noqa: PLC0415
 
-    check_preview_path(_preview_path(output), force)
+    check_output(output, scene_path, force, preview=_preview_path(output) if preview else None, raw=raw,
+                 inputs=inputs)
 
 
 def _cmd_show(args) -> int:
-    from .preview import describe  # noqa: PLC0415
+    from .image import describe  # noqa: PLC0415
 
     print(describe(args.file))
     return 0
@@ -247,10 +250,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("render", help="render a scene file to EXR plus a JSON sidecar",
                        description="Render SCENE through its physical camera. Writes OUT.exr (float32 film "
                                    "illuminance in lux, or irradiance in W/m^2) and OUT.json (the resolved scene, "
-                                   "analytic predictions, OpenCV intrinsics, timing), committed together. The "
-                                   "output is checked before rendering: an existing file that imageform did not "
-                                   "write is never replaced without --force; a directory, FIFO or the scene file "
-                                   "itself never.")
+                                   "analytic predictions, OpenCV intrinsics, timing), committed together. Every "
+                                   "output (EXR, sidecar, --preview, --raw) is checked before rendering, against "
+                                   "the others and the files the scene reads: an existing file that imageform did "
+                                   "not write is never replaced without --force; a directory, FIFO or input "
+                                   "never; a folder must take a file (tried). Predictions that cannot be made for "
+                                   "the set-up are listed in the sidecar's predictions.missing.")
     p.add_argument("scene", help="scene file (TOML)")
     p.add_argument("-o", "--output", default=None, help="output EXR, must end in .exr (default "
                                                         "renders/<scene-name>.exr); the sidecar is OUT.json")
@@ -321,7 +326,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("show", help="print the header, units and statistics of an EXR",
                        description="Print an EXR's size, channels, units, imageform header attributes (camera, "
-                                   "variant, spp, seed) and per-channel statistics (min, mean, max, NaNs).")
+                                   "variant, spp, seed) and per-channel statistics (min, mean, max over the finite "
+                                   "pixels; NaN, +inf and -inf counted). A truncated or damaged file is refused.")
     p.add_argument("file", help="EXR file")
     p.set_defaults(func=_cmd_show)
 

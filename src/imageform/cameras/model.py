@@ -118,7 +118,7 @@ class Film:
         _finite("film.height", self.height, positive=True)
         if len(self.pixels) != 2:
             raise ValueError(f"film.pixels = {self.pixels!r} is invalid: must be [W, H]")
-        for name, n in zip(("film.pixels[0]", "film.pixels[1]"), self.pixels):
+        for name, n in zip(("film.pixels[0]", "film.pixels[1]"), self.pixels, strict=True):
             if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
                 raise ValueError(f"{name} = {n!r} is out of range: must be an integer >= 1")
         if len(self.shift) != 2:
@@ -284,8 +284,27 @@ class CameraModel:
             raise ValueError(f"prescription = {prescription!r} is invalid: must be an imageform.optics.lens."
                              "Prescription")
         s_i = _finite("image_distance", image_distance, positive=True)
+        reach, surface = cls._rearmost_glass(prescription)
+        if not s_i > reach:
+            raise ValueError(f"image_distance = {s_i / 1e-3:g} mm is out of range: the film would cut the glass "
+                             f"(surface {surface}'s clear aperture reaches {reach / 1e-3:.6g} mm behind the last "
+                             f"vertex); must be > {reach / 1e-3:.6g} mm")
         fo = real_lens.first_order(prescription)
         return cls("lens", (), s_i, film, focal_lengths=(fo.focal_length,), prescription=prescription)
+
+    @staticmethod
+    def _rearmost_glass(prescription) -> tuple[float, int]:
+        """How far behind the last vertex any surface reaches within its clear aperture (m; 0 for a flat or
+        concave rear), and which surface: its sag sampled from the axis to the rim."""
+        vertices = np.asarray(prescription.vertices, float)
+        last = float(vertices[-1])
+        reach, which = 0.0, len(prescription.surfaces) - 1
+        for k, surface in enumerate(prescription.surfaces):
+            heights = np.linspace(0.0, float(surface.semi_diameter), 65)
+            z = float(vertices[k] + np.max(np.asarray(surface.sag(heights), float))) - last
+            if z > reach:
+                reach, which = z, k
+        return reach, which
 
     # ------------------------------------------------------------------ geometry
     @property
@@ -346,18 +365,48 @@ class CameraModel:
         _, rear = self.principal_planes()
         return rear - self.film_z
 
-    def focus_distance(self) -> float:
-        """Object distance from the front principal plane imaged sharply on the film (m).
+    def focus_distance_from_front_principal_plane(self) -> float:
+        """Object distance ``S_O`` from the front principal plane whose paraxial image lies on the film (m).
 
-        ``inf`` when the film is in the rear focal plane (and for the pinhole).
+        The lens equation (Notes eq. 15) solved for ``S_O`` with the film distance from the rear principal
+        plane. ``inf`` when the film is in the rear focal plane (and for the pinhole). Negative when no real
+        object is in focus: the film nearer than the rear focal plane of a converging lens, or any film behind
+        a diverging one (only a virtual object would be sharp; every real object is imaged defocused). A film
+        within rounding of the rear focal plane (16 ulp: ``focus_distance = 1e30`` puts it there) is focused at
+        infinity, rather than at a huge distance of either sign.
         """
         if self.kind == "pinhole":
             return math.inf
-        if self.kind == "lens":
-            # the object distance (from the front principal plane) whose paraxial image is the film
-            fo = self.first_order()
-            return float(thin_lens.object_distance(fo.focal_length, self.rear_image_distance()))
-        return float(thin_lens.object_distance(self.focal_length, self.rear_image_distance()))
+        f, s_i = self.focal_length, self.rear_image_distance()
+        if abs(s_i - f) <= 16 * np.finfo(float).eps * max(abs(s_i), abs(f)):
+            return math.inf
+        return float(thin_lens.object_distance(f, s_i))
+
+    def focus_distance_from_origin(self) -> float:
+        """The same in-focus object distance measured from the camera origin (m): the scene key's datum.
+
+        The origin is the contract's: the principal plane (thin lens), the front principal plane (thick
+        lens), the front element (compound lens), the front vertex (real lens). ``inf`` for the pinhole and
+        for a film in the rear focal plane; not positive when no real object is in focus.
+
+        Examples
+        --------
+        >>> film = Film(0.01, 0.01, (4, 4))
+        >>> lens = CameraModel.compound([(0.1, 0.0, 0.02), (0.1, 0.05, 0.02)], 0.07, film)
+        >>> round(lens.focus_distance_from_origin() - lens.focus_distance_from_front_principal_plane(), 12)
+        -0.033333333333
+        """
+        focus = self.focus_distance_from_front_principal_plane()
+        if math.isinf(focus):
+            return focus
+        return focus + self.principal_planes()[0]
+
+    def object_distance_from_front_principal_plane(self, depth: float) -> float:
+        """Object distance from the front principal plane (m) of a point ``depth`` in front of the camera origin
+        along the axis (the pinhole: its aperture)."""
+        if self.kind == "pinhole":
+            return float(depth)
+        return float(depth) - self.principal_planes()[0]
 
     def aperture_stop(self) -> int:
         """Index of the element that is the aperture stop (paraxial marginal ray from infinity)."""

@@ -196,6 +196,8 @@ class Scene:
     source: str = ""
     raw: dict = field(default_factory=dict, repr=False)
     sensor: object = None
+    input_files: tuple = ()
+    """Every file the scene reads (the scene file, a prescription, pattern pictures): never an output."""
 
     @property
     def units(self) -> str:
@@ -356,12 +358,12 @@ def _camera(table, base_folder=None) -> CameraSpec:
     position = _vector(table, "position", where, 3, default=(0.0, 0.0, 0.0))
     look_at = _vector(table, "look_at", where, 3, default=(0.0, 0.0, 1000.0))
     up = _vector(table, "up", where, 3, default=(0.0, 1.0, 0.0))
-    forward = tuple(b - a for a, b in zip(position, look_at))
+    forward = tuple(b - a for a, b in zip(position, look_at, strict=True))
     if math.sqrt(sum(x * x for x in forward)) == 0:
         raise SceneError(f"camera.look_at = {list(look_at)!r} is invalid: must differ from camera.position")
     f_u = _unit(forward, "camera.look_at - camera.position")
     up_u = _unit(up, "camera.up")
-    if abs(sum(a * b for a, b in zip(f_u, up_u))) > 1 - 1e-9:
+    if abs(sum(a * b for a, b in zip(f_u, up_u, strict=True))) > 1 - 1e-9:
         raise SceneError(f"camera.up = {list(up)!r} is invalid: must not be parallel to the viewing direction")
     film = _film(table["film"])
     resolved = {"type": kind}
@@ -443,11 +445,9 @@ def _camera(table, base_folder=None) -> CameraSpec:
         except ValueError as error:
             raise SceneError(f"camera.diffraction = true is invalid here: {error}") from None
         resolved |= {"diffraction": True, "wavelength": wavelength}
-    focus = model.focus_distance()
-    if kind == "lens" and not math.isinf(focus):
-        focus -= model.first_order().front_principal_plane    # the contract measures it from the front vertex
+    focus = model.focus_distance_from_origin()      # the contract's datum: the camera origin
     resolved |= {"position": list(position), "look_at": list(look_at), "up": list(up),
-                 "focus_distance": None if math.isinf(focus) else focus / MM,
+                 "focus_distance": focus / MM if math.isfinite(focus) and focus > 0 else None,
                  "film": {"width": film.width / MM, "height": film.height / MM, "pixels": list(film.pixels),
                           "shift": [s / MM for s in film.shift], "tilt": [math.degrees(t) for t in film.tilt],
                           "readout": film.readout}}
@@ -525,7 +525,7 @@ def _object(table, index) -> ObjectSpec:
         spec["normal"] = normal
         if "up" in geometry:
             up = _unit(_vector(table, "up", where, 3, default=(0.0, 1.0, 0.0), unit="direction"), f"{where}.up")
-            if abs(sum(a * b for a, b in zip(normal, up))) > 1 - 1e-9:
+            if abs(sum(a * b for a, b in zip(normal, up, strict=True))) > 1 - 1e-9:
                 raise SceneError(f"{where}.up = {list(table.get('up', [0, 1, 0]))!r} is invalid: must not be "
                                  f"parallel to {where}.normal")
             spec["up"] = up
@@ -620,10 +620,10 @@ def _check_checker_size(specs):
 
 
 def _dumps(data) -> str:
-    """A readable TOML-ish rendering of a dict scene for the EXR header (exact TOML is not needed)."""
-    import json  # noqa: PLC0415
+    """A readable rendering of a dict scene for the EXR header: strict JSON (:mod:`imageform.jsonio`)."""
+    from ..jsonio import json_text  # noqa: PLC0415
 
-    return json.dumps(data, indent=1, default=str)
+    return json_text(data, indent=1).rstrip("\n")
 
 
 def load_scene(source, *, name: str | None = None) -> Scene:
@@ -684,5 +684,10 @@ def load_scene(source, *, name: str | None = None) -> Scene:
     light_specs = tuple(_light(x, i) for i, x in enumerate(lights))
     if not object_specs:
         raise SceneError("objects is empty: a scene needs at least one [[objects]] entry")
+    inputs = [] if isinstance(source, dict) else [Path(source)]
+    label = camera.table.get("prescription")
+    if camera.table["type"] == "lens" and label != "inline":
+        inputs.append(Path(label) if Path(label).is_absolute() or base_folder is None else base_folder / label)
+    inputs += [Path(o.pattern["path"]) for o in object_specs if o.pattern is not None and o.pattern["type"] == "image"]
     return Scene(render=settings, camera=camera, objects=object_specs, lights=light_specs, name=scene_name,
-                 source=text, raw=data, sensor=sensor)
+                 source=text, raw=data, sensor=sensor, input_files=tuple(inputs))

@@ -425,8 +425,8 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     if len(halves) >= 2:
         y_halves = [_film_channels(a / n, pixel_format)[0] for a, n in zip(accumulated[:2], halves[:2], strict=True)]
         y_halves = [y if y.ndim == 2 else y[..., -1] for y in y_halves]
-        electrons = float(np.mean(image.channel("Y"))) * model.film.pixel_area * sensor.exposure_time \
-            * sensor.electrons_per_unit(scene.render.quantity)
+        electrons = float(sensor_model.electrons_per_pixel(float(np.mean(image.channel("Y"))),
+                                                           scene.render.quantity, model.film.pixel_area, sensor))
         ratio = sensor_model.monte_carlo_noise_ratio(*y_halves, electrons)
         info["monte_carlo_over_photon_noise"] = ratio
         if ratio > sensor_model.MC_NOISE_FRACTION:

@@ -58,7 +58,8 @@ scene = mi.load_dict({
     "sensor": {"type": "perspective", "fov": 40,
                "film": {"type": "hdrfilm", "width": 8, "height": 8, "pixel_format": "luminance",
                         "component_format": "float32", "rfilter": {"type": "box"}}},
-    "wall": {"type": "rectangle", "to_world": mi.ScalarTransform4f().translate([0, 0, 3]).rotate([0, 1, 0], 180).scale(10),
+    "wall": {"type": "rectangle",
+             "to_world": mi.ScalarTransform4f().translate([0, 0, 3]).rotate([0, 1, 0], 180).scale(10),
              "emitter": {"type": "area", "radiance": {"type": "uniform", "value": 1.0}}},
 })
 import numpy as np
@@ -187,7 +188,8 @@ def select_variant(kind: str = "mono", requested: str = "auto") -> str:
     for variant, (works, _) in report.items():
         if works:
             if variant.startswith("scalar"):
-                print(f"imageform: warning: no JIT variant works here ({'; '.join(f'{v}: {r}' for v, (w, r) in report.items() if not w)}); "
+                failed = '; '.join(f'{v}: {r}' for v, (w, r) in report.items() if not w)
+                print(f"imageform: warning: no JIT variant works here ({failed}); "
                       f"using {variant} (slow). For the LLVM variants install libllvm19 (make llvm).",
                       file=sys.stderr)
             return variant

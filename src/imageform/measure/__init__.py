@@ -33,7 +33,8 @@ import numpy as np
 
 from ..optics import pinhole
 
-__all__ = ["Measurement", "SpotMeasurement", "measure_spot", "combine_batches", "region_mask", "region_mean", "centroid", "second_moment_diameter",
+__all__ = ["Measurement", "SpotMeasurement", "measure_spot", "combine_batches", "region_mask", "region_mean",
+           "centroid", "second_moment_diameter",
            "axis_variances", "disk_edge_spread", "edge_blur_diameter", "band_limits", "edge_mtf",
            "spot_ellipse", "encircled_energy_diameter", "radial_profile", "falloff_exponent", "window_mask"]
 
@@ -231,7 +232,7 @@ def band_limits(positions, sizes, limit):
     k = int(np.argmin(y))
 
     def crossing(indices):
-        for i, j in zip(indices[:-1], indices[1:]):
+        for i, j in zip(indices[:-1], indices[1:], strict=True):
             if (y[i] - limit) * (y[j] - limit) <= 0 and y[i] != y[j]:
                 return float(x[i] + (limit - y[i]) * (x[j] - x[i]) / (y[j] - y[i]))
         raise ValueError(f"limit = {limit!r} is not crossed on one side of the minimum: extend the series")

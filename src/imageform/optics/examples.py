@@ -78,7 +78,8 @@ class WorkedExample:
         raise KeyError(f"example {self.number} has no row {name!r}; rows: {[r.name for r in self.rows]}")
 
     def format(self) -> str:
-        lines = [f"Example {self.number}: {self.title}", "inputs: " + ", ".join(f"{k} = {v}" for k, v in self.inputs.items())]
+        inputs = ", ".join(f"{k} = {v}" for k, v in self.inputs.items())
+        lines = [f"Example {self.number}: {self.title}", "inputs: " + inputs]
         width = max(len(r.name) for r in self.rows)
         for r in self.rows:
             printed = "" if r.printed is None else f"  (notes: {r.printed}{' OK' if r.agrees else ' DIFFERS'})"
@@ -99,7 +100,8 @@ def example1() -> WorkedExample:
                          "ray heights at lens": "-10..10 mm"}, [
         Row("focal-plane radius f tan(phi)", float(thin_lens.focal_plane_radius(f, phi)) / MM, "mm"),
         Row("traced rays at z = f, mean radius", float(np.mean(at_focal_plane)) / MM, "mm"),
-        Row("traced rays at z = f, spread", spread / MM, "mm", "0", "all rays of the bundle meet in one point", tolerance=1e-9),
+        Row("traced rays at z = f, spread", spread / MM, "mm", "0", "all rays of the bundle meet in one point",
+            tolerance=1e-9),
     ])
 
 
@@ -137,7 +139,8 @@ def example3() -> WorkedExample:
             "the example evaluates the correct Delta S_I / M^2; eq. (18b) as printed does not (E6)"),
         Row("half depth of field by eq. (18b) as printed", delta_printed / MM, "mm", "6.2",
             "-Delta S_I / M is 10x too small at M = -0.1 (E6)"),
-        Row("depth of field 2 Delta S_O", 2 * delta / MM, "mm", "12.4", "the notes double the rounded 6.2", tolerance=0.1),
+        Row("depth of field 2 Delta S_O", 2 * delta / MM, "mm", "12.4", "the notes double the rounded 6.2",
+            tolerance=0.1),
         Row("exact near limit (corrected eq. 19a)", float(near) / MM, "mm"),
         Row("exact far limit (corrected eq. 19a)", float(far) / MM, "mm"),
         Row("exact depth of field", (float(far) - float(near)) / MM, "mm", "12.4",

@@ -412,7 +412,8 @@ def tilted_plane_map_as_printed(focal_length, hinge_height, object_distance, ima
     s_i = float(finite(image_distance, "image_distance"))
     rho_o = np.hypot(y_p, s_o)
     rho_i = np.hypot(y_p, s_i)
-    t_o = np.array([[1, 0, 0, 0], [0, s_o / rho_o, -y_p / rho_o, 0], [0, y_p / rho_o, s_o / rho_o, 0], [0, 0, 0, 1]]) @ \
+    t_o = np.array([[1, 0, 0, 0], [0, s_o / rho_o, -y_p / rho_o, 0], [0, y_p / rho_o, s_o / rho_o, 0],
+                    [0, 0, 0, 1]]) @ \
         np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, s_o], [0, 0, 0, 1]])
     t_i = np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -s_i], [0, 0, 0, 1]]) @ \
         np.array([[1, 0, 0, 0], [0, -s_i / rho_i, y_p / rho_i, 0], [0, -y_p / rho_i, -s_i / rho_i, 0], [0, 0, 0, 1]])

@@ -149,7 +149,7 @@ def hinge_height(a, b, c):
     volume = float(np.dot(a, np.cross(b, c)))  # = A . N_O, invariant under the rotation
     if n_m[1] <= 1e-15 * np.linalg.norm(n_m):
         return np.inf
-    return volume / n_m[1]
+    return float(volume / n_m[1])
 
 
 def axial_object_depth(a, b, c):

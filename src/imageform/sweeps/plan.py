@@ -1,0 +1,281 @@
+"""A sweep file and its cases: loading, counting, expanding and seeding (no Dask, no Mitsuba).
+
+The cases are counted from the lengths of the ``[grid]`` and ``[zip]`` values before
+any list is built, so that a sweep beyond :data:`MAX_CASES` is refused at once. Every
+case is then resolved (the base scene with the case's keys set) and checked by the
+scene loader before anything renders.
+
+Examples
+--------
+>>> count_cases({"a": [1, 2, 3], "b": {"from": 0.0, "to": 1.0, "steps": 5}}, {"c": [1, 2]})
+30
+>>> keys, cases = expand({"a": [1, 2]}, {"c": [5, 6], "d": [7, 8]})
+>>> keys, cases[1]
+(('a', 'c', 'd'), {'a': 1, 'c': 6, 'd': 8})
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..jsonio import json_text
+
+__all__ = ["MEASUREMENTS", "DEFAULT_BATCHES", "MAX_CASES", "BATCHES_RANGE", "SweepError", "Sweep", "load_sweep",
+           "count_cases", "expand", "set_key", "case_seed", "case_id", "absolute_paths", "input_files"]
+
+MEASUREMENTS = ("spot", "mean", "edge")
+DEFAULT_BATCHES = 4
+BATCHES_RANGE = (2, 64)
+"""Batches per case: at least 2 for a standard error, at most 64."""
+MAX_CASES = 100_000
+"""Cases in one sweep at most. Each case is resolved and checked by the scene loader before any render
+(measured: about 0.4 ms and 250 B per case, so 10^5 cases take about 40 s and 25 MB); split a larger study
+into several sweeps, or a grid of coarser steps."""
+
+
+class SweepError(ValueError):
+    """A sweep file that cannot run (one line: the key, the case, the loader's message)."""
+
+
+@dataclass
+class Sweep:
+    """A loaded sweep: the base scene (raw dict), its folder, the cases (dicts of dotted key -> value)."""
+
+    base: dict
+    folder: Path
+    measure: tuple
+    keys: tuple
+    cases: list
+    batches: int = DEFAULT_BATCHES
+    window: tuple | None = None
+    name: str = "sweep"
+    resolved: list = field(default_factory=list)   # (case id, resolved raw scene) per case
+    source: Path | None = None                      # the sweep file (None for a dict)
+    scene_file: Path | None = None                  # the base scene file (None for an inline table)
+    max_pixels: int = 0                             # the largest film of any case (pixels)
+
+
+def _length(key, spec, where) -> int:
+    """The number of values of one key, checked, without building a range."""
+    if isinstance(spec, list):
+        if not spec:
+            raise SweepError(f"{where}.{key!r} = [] is invalid: give at least one value")
+        return len(spec)
+    if isinstance(spec, dict):
+        if set(spec) != {"from", "to", "steps"}:
+            raise SweepError(f"{where}.{key!r} = {spec!r} is invalid: a range needs exactly from, to and steps")
+        steps = spec["steps"]
+        if isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= MAX_CASES:
+            raise SweepError(f"{where}.{key!r}.steps = {steps!r} is out of range: must be an integer in "
+                             f"[1, {MAX_CASES}] (the most cases a sweep may have)")
+        for name in ("from", "to"):
+            if isinstance(spec[name], bool) or not isinstance(spec[name], (int, float)) or \
+                    not math.isfinite(spec[name]):
+                raise SweepError(f"{where}.{key!r}.{name} = {spec[name]!r} is invalid: must be a finite number")
+        return steps
+    raise SweepError(f"{where}.{key!r} = {spec!r} is invalid: must be a list of values or {{ from, to, steps }}")
+
+
+def count_cases(grid: dict, zipped: dict) -> int:
+    """The number of cases of ``grid`` crossed with ``zipped``, from the lengths alone (nothing expanded)."""
+    grid_lengths = [_length(k, v, "grid") for k, v in grid.items()]
+    zip_lengths = {k: _length(k, v, "zip") for k, v in zipped.items()}
+    if zip_lengths and len(set(zip_lengths.values())) != 1:
+        raise SweepError(f"zip = {zip_lengths} is invalid: keys varied together need equal lengths")
+    return math.prod(grid_lengths) * (next(iter(zip_lengths.values())) if zip_lengths else 1)
+
+
+def _values(key, spec, where) -> list:
+    _length(key, spec, where)
+    if isinstance(spec, list):
+        return list(spec)
+    return [float(x) for x in np.linspace(spec["from"], spec["to"], spec["steps"])]
+
+
+def expand(grid: dict, zipped: dict) -> tuple[tuple, list]:
+    """The cases: the cartesian product of ``grid`` crossed with the rows of ``zipped`` (equal lengths).
+
+    Refused before anything is built: more than :data:`MAX_CASES` cases."""
+    count = count_cases(grid, zipped)
+    if count > MAX_CASES:
+        raise SweepError(f"the sweep has {count} cases ([grid] x [zip]), more than the limit of {MAX_CASES}: "
+                         "split it into several sweeps or use fewer steps")
+    keys = tuple(grid) + tuple(zipped)
+    grid_values = [_values(k, v, "grid") for k, v in grid.items()]
+    zip_values = [_values(k, v, "zip") for k, v in zipped.items()]
+    zip_rows = list(zip(*zip_values, strict=True)) if zip_values else [()]
+    cases = []
+    for combination in itertools.product(*grid_values) if grid_values else [()]:
+        for row in zip_rows:
+            cases.append(dict(zip(keys, tuple(combination) + tuple(row), strict=True)))
+    return keys, cases
+
+
+def set_key(scene: dict, key: str, value) -> None:
+    """Set a dotted key (``objects.0.center.2``) in a raw scene dict, in place."""
+    parts = key.split(".")
+    if not all(parts):
+        raise SweepError(f"key {key!r} is invalid: dotted names of the scene file's tables and list indices")
+    node = scene
+    for i, part in enumerate(parts[:-1]):
+        nxt = parts[i + 1]
+        if isinstance(node, list):
+            index = _index(part, node, key)
+            node = node[index]
+            continue
+        if not isinstance(node, dict):
+            raise SweepError(f"key {key!r} is invalid: {'.'.join(parts[:i])!r} is not a table or list")
+        if part not in node:
+            node[part] = [] if nxt.isdigit() else {}
+        node = node[part]
+    last = parts[-1]
+    if isinstance(node, list):
+        node[_index(last, node, key)] = value
+    elif isinstance(node, dict):
+        node[last] = value
+    else:
+        raise SweepError(f"key {key!r} is invalid: {'.'.join(parts[:-1])!r} is not a table or list")
+
+
+def _index(part, node, key):
+    if not part.isdigit() or int(part) >= len(node):
+        raise SweepError(f"key {key!r} is invalid: {part!r} is not an index of a list of {len(node)} items")
+    return int(part)
+
+
+def _digest(scene: dict) -> bytes:
+    return hashlib.sha256(json_text(scene, indent=None, sort_keys=True).encode()).digest()
+
+
+def case_seed(resolved: dict) -> int:
+    """A seed from the resolved case (its scene without ``render.seed``): the same case, the same seed."""
+    scene = copy.deepcopy(resolved)
+    scene.get("render", {}).pop("seed", None)
+    return int.from_bytes(_digest(scene)[:4], "big") % (2**31)
+
+
+def case_id(index: int, resolved: dict) -> str:
+    """The case's name: its index in the sweep and a hash of its whole resolved scene (seed and batches
+    included), so that a case whose scene changed is a new case."""
+    return f"{index:05d}-{_digest(resolved)[:4].hex()}"
+
+
+def load_sweep(source, *, batches: int | None = None) -> Sweep:
+    """Load and validate a sweep file (path) or dict; every case passes the scene loader.
+
+    A swept ``render.seed`` or ``render.batches`` is the case's own; otherwise the case's seed is
+    :func:`case_seed` and its batches the sweep's ``batches`` (a base scene's seed and batches are
+    replaced by these)."""
+    import tomllib  # noqa: PLC0415
+
+    from ..scene.schema import SceneError, load_scene  # noqa: PLC0415
+
+    sweep_path = None
+    if isinstance(source, dict):
+        data, folder, name = copy.deepcopy(source), Path.cwd(), "sweep"
+    else:
+        sweep_path = Path(source)
+        if sweep_path.is_dir() or not sweep_path.is_file():
+            raise SweepError(f"sweep file {str(sweep_path)!r} "
+                             f"{'is a directory' if sweep_path.is_dir() else 'does not exist'}")
+        try:
+            data = tomllib.loads(sweep_path.read_bytes().decode("utf-8-sig"))
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+            raise SweepError(f"{sweep_path}: not a valid TOML sweep file: {error}") from None
+        folder, name = sweep_path.resolve().parent, sweep_path.stem
+    allowed = {"scene", "measure", "grid", "zip", "batches", "window"}
+    for key in data:
+        if key not in allowed:
+            raise SweepError(f"{key} is not a valid sweep key; allowed keys: {', '.join(sorted(allowed))}")
+    if "scene" not in data:
+        raise SweepError("scene is missing: a sweep needs a base scene")
+    for table in ("grid", "zip"):
+        if not isinstance(data.get(table, {}), dict):
+            raise SweepError(f"{table} is invalid: must be a table of dotted keys")
+    expand_args = (data.get("grid", {}), data.get("zip", {}))
+    count_cases(*expand_args)          # a bad or oversized grid is refused before the base scene is read
+    base_ref, scene_file = data["scene"], None
+    if isinstance(base_ref, dict):
+        base = copy.deepcopy(base_ref)
+    else:
+        scene_file = (folder / base_ref) if not Path(base_ref).is_absolute() else Path(base_ref)
+        base = copy.deepcopy(load_scene(scene_file).raw)
+        folder = scene_file.resolve().parent     # image patterns resolve against the base scene's folder
+    measure = data.get("measure", ["spot"])
+    if not isinstance(measure, list) or any(m not in MEASUREMENTS for m in measure) or not measure:
+        raise SweepError(f"measure = {measure!r} is invalid: a list of {', '.join(MEASUREMENTS)}")
+    b = data.get("batches", DEFAULT_BATCHES) if batches is None else batches
+    low, high = BATCHES_RANGE
+    if isinstance(b, bool) or not isinstance(b, int) or not low <= b <= high:
+        raise SweepError(f"batches = {b!r} is out of range: must be an integer in [{low}, {high}] (for the SE)")
+    window = data.get("window")
+    if window is not None and (not isinstance(window, list) or len(window) != 4
+                               or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in window)
+                               or not (window[0] < window[2] and window[1] < window[3])):
+        raise SweepError(f"window = {window!r} is invalid: must be [u_min, v_min, u_max, v_max] in mm")
+    keys, cases = expand(*expand_args)
+    sweep = Sweep(base=base, folder=folder, measure=tuple(measure), keys=keys, cases=cases, batches=b,
+                  window=tuple(window) if window else None, name=name, source=sweep_path, scene_file=scene_file)
+    for index, case in enumerate(cases):
+        text = ", ".join(f"{k} = {v!r}" for k, v in case.items())
+        raw = copy.deepcopy(base)
+        for key, value in case.items():
+            set_key(raw, key, value)
+        render = raw.setdefault("render", {})
+        if not isinstance(render, dict):
+            raise SweepError(f"case {index} ({text}): render is invalid: must be a table")
+        if "render.batches" in case:
+            own = case["render.batches"]
+            if isinstance(own, bool) or not isinstance(own, int) or not low <= own <= high:
+                raise SweepError(f"case {index} ({text}): render.batches = {own!r} is out of range: a sweep's case "
+                                 f"needs an integer in [{low}, {high}] (for the SE)")
+        else:
+            render["batches"] = b
+        if "render.seed" not in case:
+            render.pop("seed", None)
+            render["seed"] = case_seed(raw)
+        try:
+            scene = load_scene(absolute_paths(raw, folder))
+        except SceneError as error:
+            raise SweepError(f"case {index} ({text}): {error}") from None
+        sweep.max_pixels = max(sweep.max_pixels, int(np.prod(scene.raw["camera"]["film"]["pixels"])))
+        sweep.resolved.append((case_id(index, raw), raw))
+    return sweep
+
+
+def absolute_paths(raw: dict, folder: Path) -> dict:
+    """Image pattern and lens prescription paths made absolute against the base scene's folder (workers run
+    elsewhere)."""
+    out = copy.deepcopy(raw)
+    camera = out.get("camera")
+    if isinstance(camera, dict) and isinstance(camera.get("prescription"), str) and camera["prescription"]:
+        if not Path(camera["prescription"]).is_absolute():
+            camera["prescription"] = str((folder / camera["prescription"]).resolve())
+    for obj in out.get("objects", []):
+        pattern = obj.get("pattern") if isinstance(obj, dict) else None
+        if isinstance(pattern, dict) and pattern.get("type") == "image" and isinstance(pattern.get("path"), str):
+            if not Path(pattern["path"]).is_absolute():
+                pattern["path"] = str((folder / pattern["path"]).resolve())
+    return out
+
+
+def input_files(plan: Sweep) -> list[Path]:
+    """Every file the sweep reads: the sweep file, the base scene, prescriptions and image patterns."""
+    files = [p for p in (plan.source, plan.scene_file) if p is not None]
+    for _, raw in plan.resolved:
+        scene = absolute_paths(raw, plan.folder)
+        camera = scene.get("camera", {})
+        if isinstance(camera.get("prescription"), str) and camera["prescription"]:
+            files.append(Path(camera["prescription"]))
+        for obj in scene.get("objects", []):
+            pattern = obj.get("pattern") if isinstance(obj, dict) else None
+            if isinstance(pattern, dict) and pattern.get("type") == "image":
+                files.append(Path(pattern["path"]))
+    return list(dict.fromkeys(files))

@@ -138,7 +138,9 @@ def _cmd_sweep(args) -> int:
     frame = sweep(args.file, args.output, workers=args.workers, scheduler=args.scheduler, force=args.force)
     folder = frame.attrs["folder"]
     errors = int(frame.attrs["errors"])
-    print(f"{folder}/results.parquet: {len(frame)} cases, {errors} failed")
+    moved = int(frame.attrs.get("previous", 0))
+    print(f"{folder}/results.parquet: {len(frame)} cases, {errors} failed"
+          + (f"; {moved} rows of an earlier sweep file moved to {folder}/previous/results.parquet" if moved else ""))
     if errors:
         for _, row in frame[frame["error"].astype(bool)].iterrows():
             print(f"  case {row['case']}: {row['error']}", file=sys.stderr)
@@ -287,15 +289,19 @@ def build_parser() -> argparse.ArgumentParser:
                                    "scene keys) as Dask tasks, on an embedded local cluster (one worker process per "
                                    "core) or a running cluster (--scheduler), into DIR/cases/*.exr (+ sidecars) and "
                                    "DIR/results.parquet (one row per case: parameters, pred.* predictions, "
-                                   "measurements with .se columns, exr, seconds, error) and DIR/figures. A rerun "
-                                   "renders only the cases whose row or EXR is missing. Exit status 1 when a case "
-                                   "failed (its row holds the error).")
+                                   "measurements with .se columns, exr, seconds, error), DIR/figures and the "
+                                   "manifest DIR/sweep.json. A rerun renders only the cases whose row, EXR or "
+                                   "sidecar is missing or incomplete; rows of an earlier sweep file move to "
+                                   "DIR/previous. Exit status 1 when a case failed (its row holds the error).")
     p.add_argument("file", help="sweep file (TOML)")
     p.add_argument("-o", "--output", default=None, help="output folder (default renders/sweeps/<sweep-name>)")
     p.add_argument("--workers", type=int, default=None, help="worker processes of the embedded cluster "
-                                                              "(default: one per core)")
-    p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (tcp://host:8786)")
-    p.add_argument("--force", action="store_true", help="use a non-empty folder that is not a sweep's")
+                                                              "(default and most: one per core, as many as "
+                                                              "the memory holds)")
+    p.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (tcp://host:8786); "
+                                                     "it must answer within 20 s")
+    p.add_argument("--force", action="store_true", help="use a non-empty folder that holds no sweep manifest, "
+                                                        "replacing files of the sweep's names")
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("lens", help="a real lens's first-order table and analysis figures",

@@ -84,12 +84,13 @@ async def _identity(address: str, timeout: float) -> dict:
         comm.abort()
 
 
-def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> dict:
+def probe_scheduler(address: str, timeout: float | None = None) -> dict:
     """The scheduler's identity, or a one-line :class:`SweepError` after at most about ``timeout`` seconds.
 
     Dask's own ``Client(address, timeout=...)`` bounds the TCP connect but not the handshake: a port that
     accepts connections and says nothing held it for more than 6 minutes. Here every step has a deadline,
     in an event loop of its own (so this works also where the caller runs one, as in Jupyter)."""
+    timeout = CONNECT_TIMEOUT if timeout is None else timeout
     result = {}
 
     def run():
@@ -113,8 +114,9 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> dict:
     return identity
 
 
-def connect_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> Client:
+def connect_scheduler(address: str, timeout: float | None = None) -> Client:
     """A client of the running scheduler at ``address`` (probed first: see :func:`probe_scheduler`)."""
+    timeout = CONNECT_TIMEOUT if timeout is None else timeout
     probe_scheduler(address, timeout)
     return Client(address, timeout=f"{timeout}s")
 

@@ -33,9 +33,11 @@ from .store import (
 
 __all__ = ["sweep", "usable_cores", "worker_limit", "check_workers", "WORKER_MEMORY", "SweepWarning"]
 
-WORKER_MEMORY = 400e6
-"""Bytes a worker process holds before its render (Python, NumPy, Dask, Mitsuba and Dr.Jit imported, the
-variant set): measured 0.30-0.36 GB resident on Linux (x86-64, LLVM variants), rounded up."""
+WORKER_MEMORY = 100e6
+"""Bytes per local worker beyond its render's :func:`~imageform.scene.render.memory_estimate` (its share of the
+worker program and its nanny). Measured on Linux x86-64 (LLVM mono variant, a 24 x 24 film): 0.20 GB resident
+per worker process at its peak, which the render estimate's 0.25 GB base already covers, and 0.29 GB for the
+sweep's own process."""
 
 
 class SweepWarning(UserWarning):

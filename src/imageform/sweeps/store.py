@@ -98,7 +98,7 @@ def verified_rows(folder: Path, rows: list, manifest: dict | None, current: set)
             continue
         sizes = file_sizes(folder, case)
         if sizes is not None and all(sizes[k] == recorded[case].get(k) for k in sizes):
-            done[case] = row
+            done[case] = dict(row, exr=str(case_paths(folder, case)[0].resolve()))   # the folder may have moved
     return done
 
 

@@ -312,6 +312,7 @@ class TestMeasurements:
         assert not frame["error"].astype(bool).any(), frame["error"].tolist()
         k = k_factor(4, 4)      # 2 cases x 2 measurements, 1 % family-wise
         s_i, s_p = 1 / (1 / 50 - 1 / 550), 1 / (1 / 50 - 1 / 500)
+        centres = -0.5 + 0.025 * (np.arange(40) + 0.5)        # 40 pixels over 1 mm
         for _, row in frame.iterrows():
             aperture = 50 / row["camera.f_number"]
             blur = aperture * abs(s_i - s_p) / s_p
@@ -319,11 +320,15 @@ class TestMeasurements:
             # k/6 relative (k = tan^2 of the marginal ray; see thin_lens_spot_diameter), plus 1 % of a pixel
             model = blur * (aperture / (2 * s_p)) ** 2 / 6 + 0.01 * 0.025
             assert abs(row["edge.diameter"] - blur) <= k * row["edge.diameter.se"] + model, (row, blur)
-            # the window lies >= 0.07 mm beyond the blurred edge: the whole cone sees the bright side; its
-            # corners are 0.46 mm off axis: cos^4 changes E by < 1e-4 there
+            # the window lies >= 0.07 mm beyond the blurred edge: the whole cone sees the bright side, pi L sin^2
+            # on axis, times cos^4 of the film point's angle averaged over the window's pixel centres (1.2e-4 here);
+            # what the cos^4 law leaves out at this aperture is of order sin^2(theta) x 1.2e-4 < 1e-5
             sin2 = (aperture / 2) ** 2 / ((aperture / 2) ** 2 + s_i**2)
-            expected = math.pi * high * sin2
-            assert abs(row["mean.value"] - expected) <= k * row["mean.value.se"] + 1e-4 * expected, (row, expected)
+            uu, vv = np.meshgrid(centres, centres)
+            inside = (uu >= window[0]) & (uu <= window[2]) & (vv >= window[1]) & (vv <= window[3])
+            cos4 = np.mean(1 / (1 + (uu[inside] ** 2 + vv[inside] ** 2) / s_i**2) ** 2)
+            expected = math.pi * high * sin2 * cos4
+            assert abs(row["mean.value"] - expected) <= k * row["mean.value.se"] + 1e-5 * expected, (row, expected)
 
     def test_edge_without_a_slanted_edge(self):
         from imageform.sweeps.case import _measure

@@ -140,7 +140,8 @@ def sweep(source, output=None, *, workers: int | None = None, scheduler: str | N
     todo = [(cid, raw, case) for (cid, raw), case in zip(plan.resolved, plan.cases, strict=True) if cid not in rows]
     if todo:
         chosen = select_variant(kind, variant)
-        _run_on_dask(plan, todo, folder, chosen, n_workers, scheduler, progress, rows, sizes, force)
+        # in a sweep's own folder the case files are the sweep's: an incomplete one is replaced
+        _run_on_dask(plan, todo, folder, chosen, n_workers, scheduler, progress, rows, sizes, force or ours)
     write_state(folder, plan, rows, sizes)
     frame = pd.DataFrame(sorted(rows.values(), key=lambda r: r["case"]))
     if figures and len(frame):

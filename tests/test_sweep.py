@@ -161,6 +161,33 @@ def test_variant_plugin_is_still_public():
 
 
 @pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    """A running Dask cluster (`dask scheduler` and `dask worker`, 2 workers of one thread) shared by the tests
+    that do not test the embedded cluster; yields the scheduler's address."""
+    info = tmp_path_factory.mktemp("cluster") / "scheduler.json"
+    dask = Path(sys.executable).parent / "dask"
+    scheduler = subprocess.Popen([str(dask), "scheduler", "--scheduler-file", str(info), "--port", "0",
+                                  "--no-dashboard", "--host", "127.0.0.1"],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = None
+    try:
+        for _ in range(300):
+            if info.is_file() and info.stat().st_size:
+                break
+            time.sleep(0.1)
+        address = json.loads(info.read_text())["address"]
+        worker = subprocess.Popen([str(dask), "worker", address, "--nthreads", "1", "--nworkers", "2",
+                                   "--no-dashboard", "--host", "127.0.0.1"],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
+        yield address
+    finally:
+        for p in (worker, scheduler):
+            if p is not None:
+                p.terminate()
+                p.wait(timeout=30)
+
+
+@pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     """An undisturbed run of a 12-case sweep (its EXRs are the reference of the fault tests)."""
     folder = tmp_path_factory.mktemp("sweep")
@@ -214,15 +241,15 @@ class TestRun:
         image = imf.render(raw)
         assert np.array_equal(image.data, imf.read_exr(row["exr"]).data)
 
-    def test_camera_tracing_case_is_imageform_render(self, tmp_path):
-        """A path-traced case (2 workers, one Dr.Jit thread each) equals the in-process render (two threads)."""
+    def test_camera_tracing_case_is_imageform_render(self, tmp_path, cluster):
+        """A path-traced case rendered on a worker process equals the in-process render."""
         scene = {"render": {"spp": 64, "integrator": "path"},
                  "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 2.8, "focus_distance": 600,
                             "film": {"width": 4, "height": 4, "pixels": [40, 40]}},
                  "objects": [{"type": "plane", "center": [0, 0, 600], "size": [200, 200], "emissive": True,
                               "pattern": {"type": "checker", "period": 10, "low": 1, "high": 10}}]}
         plan = {"scene": scene, "measure": ["mean"], "grid": {"camera.f_number": [2.8, 4.0]}}
-        frame = imf.sweep(plan, tmp_path / "out", workers=2, progress=False)
+        frame = imf.sweep(plan, tmp_path / "out", scheduler=cluster, progress=False)
         for (case, raw), (_, row) in zip(sw.load_sweep(plan).resolved, frame.sort_values("case").iterrows(),
                                          strict=True):
             assert row["case"] == case
@@ -235,7 +262,7 @@ class TestRun:
         assert len(again) == 12 and again.attrs["previous"] == 0
         assert {p: p.stat().st_mtime_ns for p in (out / "cases").glob("*.exr")} == stamps
 
-    def test_resume_verifies_the_case_files(self, reference, tmp_path):
+    def test_resume_verifies_the_case_files(self, reference, tmp_path, cluster):
         """Issue 18 #22: a truncated EXR and a deleted sidecar are rendered again, the other cases are not."""
         _, ref_out, frame = reference
         out = tmp_path / "out"
@@ -246,7 +273,7 @@ class TestRun:
         (out / "cases" / f"case-{orphan}.json").unlink()
         untouched = {p.name: p.stat().st_mtime_ns for p in (out / "cases").glob("*.exr")
                      if truncated not in p.name and orphan not in p.name}
-        again = imf.sweep(reference[0], out, workers=1, progress=False)
+        again = imf.sweep(reference[0], out, scheduler=cluster, progress=False)
         assert len(again) == 12 and not again["error"].astype(bool).any()
         for case in (truncated, orphan):
             for suffix in (".exr", ".json"):
@@ -260,14 +287,14 @@ class TestRun:
 
 
 @pytest.fixture(scope="module")
-def varied(tmp_path_factory):
+def varied(tmp_path_factory, cluster):
     """A sweep over a list-valued key, render.seed and render.batches (a defocused point: noisy films)."""
     scene = json.loads(json.dumps(BASE))
     scene["objects"][0]["center"][2] = 540.0
     plan = {"scene": scene, "measure": ["spot"],
             "grid": {"camera.film.pixels": [[16, 16], [24, 24]], "render.seed": [1, 2], "render.batches": [2, 3]}}
     out = tmp_path_factory.mktemp("varied") / "out"
-    return plan, out, imf.sweep(plan, out, workers=2, progress=False)
+    return plan, out, imf.sweep(plan, out, scheduler=cluster, progress=False)
 
 
 class TestSweptKeys:
@@ -295,7 +322,7 @@ class TestSweptKeys:
 
 
 class TestMeasurements:
-    def test_edge_and_window(self, tmp_path):
+    def test_edge_and_window(self, tmp_path, cluster):
         """The ``edge`` measurement (the slanted edge's angle from the scene) and ``mean`` over a ``window``,
         against the thin lens: the blur disk A |s_i - s'| / s' and, away from the edge, pi L sin^2(theta)."""
         from imageform.validate.bounds import k_factor
@@ -308,7 +335,7 @@ class TestMeasurements:
                               "pattern": {"type": "slanted_edge", "angle": 5, "low": low, "high": high}}]}
         window = [0.2, -0.45, 0.45, 0.45]
         plan = {"scene": scene, "measure": ["edge", "mean"], "window": window, "grid": {"camera.f_number": [2.8, 5.6]}}
-        frame = imf.sweep(plan, tmp_path / "out", workers=2, progress=False)
+        frame = imf.sweep(plan, tmp_path / "out", scheduler=cluster, progress=False)
         assert not frame["error"].astype(bool).any(), frame["error"].tolist()
         k = k_factor(4, 4)      # 2 cases x 2 measurements, 1 % family-wise
         s_i, s_p = 1 / (1 / 50 - 1 / 550), 1 / (1 / 50 - 1 / 500)
@@ -382,7 +409,7 @@ class TestOutputFolder:
             imf.sweep(path, out, force=True, progress=False)
         assert sorted(p.name for p in out.iterdir()) == ["base.json.toml", "sweep.json"]
 
-    def test_force_writes_into_a_foreign_folder(self, tmp_path):
+    def test_force_writes_into_a_foreign_folder(self, tmp_path, cluster):
         import pandas as pd
 
         out = tmp_path / "out"
@@ -390,21 +417,21 @@ class TestOutputFolder:
         (out / "results.parquet").write_bytes(b"PAR1 another program's table")
         (out / "notes.txt").write_text("kept")
         path = sweep_file(tmp_path, {"camera.f_number": [2.8]})
-        frame = imf.sweep(path, out, workers=1, progress=False, force=True)
+        frame = imf.sweep(path, out, scheduler=cluster, progress=False, force=True)
         assert len(frame) == 1 and not frame["error"].astype(bool).any()
         assert list(pd.read_parquet(out / "results.parquet")["case"]) == list(frame["case"])
         assert (out / "notes.txt").read_text() == "kept"
         assert json.loads((out / "sweep.json").read_text())["done"].keys() == set(frame["case"])
 
-    def test_edited_sweep_file_keeps_only_its_cases(self, tmp_path):
+    def test_edited_sweep_file_keeps_only_its_cases(self, tmp_path, cluster):
         import pandas as pd
 
         out = tmp_path / "out"
         path = sweep_file(tmp_path, {"camera.f_number": [2.8, 4.0]})
-        first = imf.sweep(path, out, workers=2, progress=False)
+        first = imf.sweep(path, out, scheduler=cluster, progress=False)
         path = sweep_file(tmp_path, {"camera.f_number": [5.6, 8.0]})
         with pytest.warns(sw.SweepWarning, match="2 rows of an earlier sweep file were moved"):
-            second = imf.sweep(path, out, workers=2, progress=False)
+            second = imf.sweep(path, out, scheduler=cluster, progress=False)
         table = pd.read_parquet(out / "results.parquet")
         assert sorted(table["camera.f_number"]) == [5.6, 8.0] and sorted(second["camera.f_number"]) == [5.6, 8.0]
         assert second.attrs["previous"] == 2
@@ -460,30 +487,10 @@ def silent_server():
 
 
 class TestScheduler:
-    def test_running_cluster(self, tmp_path):
-        info = tmp_path / "scheduler.json"
-        dask = Path(sys.executable).parent / "dask"
-        scheduler = subprocess.Popen([str(dask), "scheduler", "--scheduler-file", str(info), "--port", "0",
-                                      "--no-dashboard", "--host", "127.0.0.1"],
-                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        worker = None
-        try:
-            for _ in range(200):
-                if info.is_file() and info.stat().st_size:
-                    break
-                time.sleep(0.1)
-            address = json.loads(info.read_text())["address"]
-            worker = subprocess.Popen([str(dask), "worker", address, "--nthreads", "1", "--nworkers", "1",
-                                       "--no-dashboard", "--host", "127.0.0.1"],
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
-            path = sweep_file(tmp_path, {"camera.f_number": [2.8, 5.6]})
-            frame = imf.sweep(path, tmp_path / "out", scheduler=address, progress=False)
-            assert len(frame) == 2 and not frame["error"].astype(bool).any()
-        finally:
-            for p in (worker, scheduler):
-                if p is not None:
-                    p.terminate()
-                    p.wait(timeout=30)
+    def test_running_cluster(self, tmp_path, cluster):
+        path = sweep_file(tmp_path, {"camera.f_number": [2.8, 5.6]})
+        frame = imf.sweep(path, tmp_path / "out", scheduler=cluster, progress=False)
+        assert len(frame) == 2 and not frame["error"].astype(bool).any()
 
     def test_a_silent_port_fails_in_bounded_time(self, tmp_path, monkeypatch):
         """Issue 18 #9: a port that accepts and says nothing is refused after the connect timeout (1 s here)."""
@@ -599,10 +606,10 @@ class TestFaults:
         frame = pd.read_parquet(out / "results.parquet")
         assert sorted(frame["case"]) == sorted(ref_frame["case"])
 
-    def test_a_failing_case_is_recorded(self, tmp_path):
+    def test_a_failing_case_is_recorded(self, tmp_path, cluster):
         path = sweep_file(tmp_path, {"render.integrator": ["ptracer", "aov"]})
         result = subprocess.run([sys.executable, "-m", "imageform", "sweep", str(path), "-o", str(tmp_path / "out"),
-                                 "--workers", "1"], capture_output=True, text=True, timeout=300, env=ENV)
+                                 "--scheduler", cluster], capture_output=True, text=True, timeout=300, env=ENV)
         assert result.returncode == 1
         import pandas as pd
 
@@ -618,7 +625,7 @@ class TestFaults:
         script.write_text("import imageform as imf\n"
                           f"open({str(log)!r}, 'a').write('run\\n')\n"
                           f"plan = {{'scene': {BASE!r}, 'grid': {{'camera.f_number': [2.8, 4.0]}}}}\n"
-                          f"frame = imf.sweep(plan, {str(tmp_path / 'out')!r}, workers=2, progress=False)\n"
+                          f"frame = imf.sweep(plan, {str(tmp_path / 'out')!r}, workers=1, progress=False)\n"
                           "print(len(frame), frame.attrs['errors'])\n")
         result = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300, env=ENV,
                                 cwd=tmp_path)
@@ -633,14 +640,15 @@ def test_shipped_sweeps_load(path):
     assert plan.cases and len(plan.resolved) == len(plan.cases)
 
 
-def test_example3_sweep_reproduces_the_depth_of_field(tmp_path):
+def test_example3_sweep_reproduces_the_depth_of_field(tmp_path, cluster):
     """scenes/sweeps/example3_dof.toml: the measured spot diameters follow the lens equation's blur (with the
     source's own image, computed here) and cross the 20 um circle of confusion where the exact thin-lens limits
     are (543.908 and 556.230 mm at f/2.8)."""
     from imageform.measure import band_limits
     from imageform.validate.bounds import k_factor, spot_sampling_error
 
-    frame = imf.sweep(ROOT / "scenes" / "sweeps" / "example3_dof.toml", tmp_path / "out", workers=2, progress=False)
+    frame = imf.sweep(ROOT / "scenes" / "sweeps" / "example3_dof.toml", tmp_path / "out", scheduler=cluster,
+                      progress=False)
     f28 = frame[frame["camera.f_number"] == 2.8].sort_values("objects.0.center.2")
     k = k_factor(4, len(frame))
     pitch = 0.06 / 48

@@ -627,11 +627,20 @@ class TestFaults:
                           f"plan = {{'scene': {BASE!r}, 'grid': {{'camera.f_number': [2.8, 4.0]}}}}\n"
                           f"frame = imf.sweep(plan, {str(tmp_path / 'out')!r}, workers=1, progress=False)\n"
                           "print(len(frame), frame.attrs['errors'])\n")
-        result = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300, env=ENV,
-                                cwd=tmp_path)
+        try:                       # Dask's default HTTP port taken (as by another scheduler): no warning either
+            busy = socket.create_server(("127.0.0.1", 8787))
+        except OSError:
+            busy = None            # already taken
+        try:
+            result = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300,
+                                    env=ENV, cwd=tmp_path)
+        finally:
+            if busy is not None:
+                busy.close()
         assert result.returncode == 0, result.stderr
         assert result.stdout.split() == ["2", "0"]
         assert log.read_text() == "run\n"
+        assert result.stderr == ""
 
 
 @pytest.mark.parametrize("path", sorted((ROOT / "scenes" / "sweeps").glob("*.toml")), ids=lambda p: p.stem)

@@ -132,8 +132,11 @@ class LocalWorkers:
 
     def __enter__(self) -> Client:
         quiet_dask_logs(logging.ERROR)
+        # no dashboard, and the scheduler's HTTP routes on a free port: the default 8787 may be taken (by
+        # another scheduler), which Dask reports as a warning on every sweep
         self.cluster = LocalCluster(n_workers=0, processes=False, protocol="tcp", host="127.0.0.1",
-                                    scheduler_port=0, dashboard_address=None, silence_logs=logging.ERROR)
+                                    scheduler_port=0, dashboard_address=None, silence_logs=logging.ERROR,
+                                    scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
         address = self.cluster.scheduler_address
         import imageform  # noqa: PLC0415 - the workers import this same imageform
 

@@ -59,6 +59,28 @@ def thin_lens_spot_diameter(f, n, focus, z, radius):
     return math.hypot(blur * math.sqrt(2 * mean_rho2), 2 * radius * s_i / z), blur
 
 
+def ideal_edge_image(u, v, angle, diameter, k, low, high, supersample=16):
+    """The film of a straight edge through the axis, bright towards (cos(angle), -sin(angle)), blurred by a disk of
+    ``diameter`` whose points are lit as 1 / (1 + k rho^2)^2 (cos^4 of the ray angle), each pixel integrated on
+    ``supersample``^2 points: the edge spread is the weighted disk's cumulative profile across the edge."""
+    t = np.linspace(-1.0, 1.0, 4001)
+    y = np.linspace(-1.0, 1.0, 4001)
+    tt, yy = np.meshgrid(t, y)
+    rho2 = tt**2 + yy**2
+    profile = np.where(rho2 <= 1.0, 1 / (1 + k * rho2) ** 2, 0.0).sum(axis=0)
+    spread = np.concatenate([[0.0], np.cumsum(0.5 * (profile[1:] + profile[:-1]))])
+    spread /= spread[-1]
+    pitch_u, pitch_v = abs(u[1] - u[0]), abs(v[1] - v[0])
+    offsets = (np.arange(supersample) + 0.5) / supersample - 0.5
+    film = np.zeros((len(v), len(u)))
+    for du in offsets:
+        for dv in offsets:
+            uu, vv = np.meshgrid(np.asarray(u) + du * pitch_u, np.asarray(v) + dv * pitch_v)
+            x = uu * math.cos(angle) - vv * math.sin(angle)
+            film += np.interp(x / (diameter / 2), t, spread, left=0.0, right=1.0)
+    return low + (high - low) * film / supersample**2
+
+
 class TestExpand:
     def test_grid_and_zip(self):
         keys, cases = sw.expand({"a": [1, 2], "b": {"from": 0.0, "to": 1.0, "steps": 3}}, {"c": [5, 6], "d": [7, 8]})
@@ -324,10 +346,13 @@ class TestSweptKeys:
 class TestMeasurements:
     def test_edge_and_window(self, tmp_path, cluster):
         """The ``edge`` measurement (the slanted edge's angle from the scene) and ``mean`` over a ``window``,
-        against the thin lens: the blur disk A |s_i - s'| / s' and, away from the edge, pi L sin^2(theta)."""
+        against the thin lens. Edge: the fit to the render equals the fit to the ideal image built here (the
+        blur disk A |s_i - s'| / s' lit as cos^4, each pixel integrated), which is within 3 % of the disk's
+        diameter (the estimator's own bias at 3.6 pixels). Mean: away from the edge, pi L sin^2(theta)."""
+        from imageform.measure import edge_blur_diameter
         from imageform.validate.bounds import k_factor
 
-        high, low = 100.0, 10.0
+        high, low, angle = 100.0, 10.0, math.radians(5)
         scene = {"render": {"spp": 256, "integrator": "path"},
                  "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 2.8, "focus_distance": 550,
                             "film": {"width": 1.0, "height": 1.0, "pixels": [40, 40]}},
@@ -339,19 +364,21 @@ class TestMeasurements:
         assert not frame["error"].astype(bool).any(), frame["error"].tolist()
         k = k_factor(4, 4)      # 2 cases x 2 measurements, 1 % family-wise
         s_i, s_p = 1 / (1 / 50 - 1 / 550), 1 / (1 / 50 - 1 / 500)
-        centres = -0.5 + 0.025 * (np.arange(40) + 0.5)        # 40 pixels over 1 mm
         for _, row in frame.iterrows():
+            image = imf.read_exr(row["exr"])
             aperture = 50 / row["camera.f_number"]
             blur = aperture * abs(s_i - s_p) / s_p
-            # the fitted disk edge vs the true cos^4-lit disk: its weighting moves the fitted diameter by at most
-            # k/6 relative (k = tan^2 of the marginal ray; see thin_lens_spot_diameter), plus 1 % of a pixel
-            model = blur * (aperture / (2 * s_p)) ** 2 / 6 + 0.01 * 0.025
-            assert abs(row["edge.diameter"] - blur) <= k * row["edge.diameter.se"] + model, (row, blur)
+            sin2 = (aperture / 2) ** 2 / ((aperture / 2) ** 2 + s_i**2)
+            ideal = ideal_edge_image(image.u, image.v, angle, blur, (aperture / (2 * s_p)) ** 2,
+                                     math.pi * low * sin2, math.pi * high * sin2)
+            expected = edge_blur_diameter(ideal, image.u, image.v, angle)
+            assert abs(expected - blur) <= 0.03 * blur
+            # the ideal image is integrated on 16 x 16 points per pixel: its fit is good to 0.1 % of a pixel
+            assert abs(row["edge.diameter"] - expected) <= k * row["edge.diameter.se"] + 0.001 * 0.025, (row, expected)
             # the window lies >= 0.07 mm beyond the blurred edge: the whole cone sees the bright side, pi L sin^2
             # on axis, times cos^4 of the film point's angle averaged over the window's pixel centres (1.2e-4 here);
             # what the cos^4 law leaves out at this aperture is of order sin^2(theta) x 1.2e-4 < 1e-5
-            sin2 = (aperture / 2) ** 2 / ((aperture / 2) ** 2 + s_i**2)
-            uu, vv = np.meshgrid(centres, centres)
+            uu, vv = np.meshgrid(image.u, image.v)
             inside = (uu >= window[0]) & (uu <= window[2]) & (vv >= window[1]) & (vv <= window[3])
             cos4 = np.mean(1 / (1 + (uu[inside] ** 2 + vv[inside] ** 2) / s_i**2) ** 2)
             expected = math.pi * high * sin2 * cos4

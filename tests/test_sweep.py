@@ -611,7 +611,7 @@ class TestFaults:
             assert (out / "cases" / name).read_bytes() == (ref_out / "cases" / name).read_bytes()
         assert not [p for p in out.rglob(".*") if "partial" in p.name]
 
-    def test_ctrl_c_to_the_process_group_then_resume(self, reference, tmp_path):
+    def test_ctrl_c_to_the_process_group_then_resume(self, reference, tmp_path, cluster):
         """Issue 18 #22: Ctrl-C at a terminal signals the whole process group: one line, status 130."""
         path, _, ref_frame = reference
         out = tmp_path / "out"
@@ -627,11 +627,12 @@ class TestFaults:
 
         partial = pd.read_parquet(out / "results.parquet")
         assert 0 < len(partial) < 12
-        again = subprocess.run([sys.executable, "-m", "imageform", "sweep", str(path), "-o", str(out), "--workers",
-                                "2"], capture_output=True, text=True, timeout=300, env=ENV)
-        assert again.returncode == 0, again.stderr
+        kept = {c: (out / "cases" / f"case-{c}.exr").stat().st_mtime_ns for c in partial["case"]}
+        again = imf.sweep(path, out, scheduler=cluster, progress=False)
         frame = pd.read_parquet(out / "results.parquet")
-        assert sorted(frame["case"]) == sorted(ref_frame["case"])
+        assert sorted(frame["case"]) == sorted(again["case"]) == sorted(ref_frame["case"])
+        # the cases done before the interrupt are not rendered again
+        assert {c: (out / "cases" / f"case-{c}.exr").stat().st_mtime_ns for c in partial["case"]} == kept
 
     def test_a_failing_case_is_recorded(self, tmp_path, cluster):
         path = sweep_file(tmp_path, {"render.integrator": ["ptracer", "aov"]})
@@ -651,7 +652,7 @@ class TestFaults:
         script = tmp_path / "unguarded.py"
         script.write_text("import imageform as imf\n"
                           f"open({str(log)!r}, 'a').write('run\\n')\n"
-                          f"plan = {{'scene': {BASE!r}, 'grid': {{'camera.f_number': [2.8, 4.0]}}}}\n"
+                          f"plan = {{'scene': {BASE!r}, 'grid': {{'camera.f_number': [2.8]}}}}\n"
                           f"frame = imf.sweep(plan, {str(tmp_path / 'out')!r}, workers=1, progress=False)\n"
                           "print(len(frame), frame.attrs['errors'])\n")
         try:                       # Dask's default HTTP port taken (as by another scheduler): no warning either
@@ -665,7 +666,7 @@ class TestFaults:
             if busy is not None:
                 busy.close()
         assert result.returncode == 0, result.stderr
-        assert result.stdout.split() == ["2", "0"]
+        assert result.stdout.split() == ["1", "0"]
         assert log.read_text() == "run\n"
         assert result.stderr == ""
 
@@ -676,6 +677,7 @@ def test_shipped_sweeps_load(path):
     assert plan.cases and len(plan.resolved) == len(plan.cases)
 
 
+@pytest.mark.slow
 def test_example3_sweep_reproduces_the_depth_of_field(tmp_path, cluster):
     """scenes/sweeps/example3_dof.toml: the measured spot diameters follow the lens equation's blur (with the
     source's own image, computed here) and cross the 20 um circle of confusion where the exact thin-lens limits

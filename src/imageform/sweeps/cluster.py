@@ -144,6 +144,8 @@ class LocalWorkers:
         here = str(Path(imageform.__file__).resolve().parents[1])
         env["PYTHONPATH"] = here + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         self._log = tempfile.TemporaryFile(mode="w+")
+        # --memory-limit 0: no per-worker share of the memory (Dask would pause or restart a worker above it);
+        # the sweep bounded the number of workers by the memory its renders need before starting them
         self.process = subprocess.Popen(
             [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", str(self.workers),
              "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1", "--death-timeout", "60",

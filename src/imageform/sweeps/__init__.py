@@ -3,10 +3,12 @@ Parameter sweeps on Dask
 ========================
 
 ``imageform sweep FILE`` renders every case of a grid of scene parameters as a
-Dask task, on an embedded :class:`distributed.LocalCluster` (one worker process
-per core, one thread each, the Mitsuba variant set once per worker by a worker
-plugin) or on any running Dask cluster (``--scheduler ADDRESS``), and gathers
-one row per case into ``DIR/results.parquet``.
+Dask task, on embedded local workers (a scheduler in this process and a
+``dask worker`` program in a session of its own: one worker process per core at
+most, as many as the memory holds, one thread each, the Mitsuba variant set once
+per worker by a worker plugin) or on any running Dask cluster (``--scheduler
+ADDRESS``, which must answer within 20 s), and gathers one row per case into
+``DIR/results.parquet``.
 
 A sweep file (TOML)::
 
@@ -20,7 +22,8 @@ A sweep file (TOML)::
 
 Keys address the scene file's tables with dots, list items by index. Every
 case is validated by the scene loader before anything renders. Each case's
-seed is a hash of its resolved scene (seed and batches aside), so its EXR is
+seed is a hash of its resolved scene (seed aside; a swept ``render.seed`` or
+``render.batches`` is the case's own), so its EXR is
 bit-identical on any worker, in any order, and to ``imageform render`` of the
 resolved scene in its sidecar. Cases are rendered with ``render.batches``
 independent batches (default 4) whose spread gives each measurement its

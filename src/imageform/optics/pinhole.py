@@ -333,7 +333,7 @@ def pinhole_solid_angle_exact(pinhole_diameter, object_distance, field_angle=0.0
     Examples
     --------
     >>> exact = pinhole_solid_angle_exact(2e-3, 1.0)          # on axis: 2 pi (1 - cos(alpha))
-    >>> round(exact / (2 * np.pi * (1 - 1 / np.sqrt(1 + 1e-6))), 9)
+    >>> round(float(exact / (2 * np.pi * (1 - 1 / np.sqrt(1 + 1e-6)))), 9)
     1.0
     >>> small = pinhole_solid_angle(0.5e-3, 0.2, np.radians(30))
     >>> bool(abs(pinhole_solid_angle_exact(0.5e-3, 0.2, np.radians(30)) / small - 1) < 1e-5)

@@ -1,0 +1,222 @@
+"""
+Surface geometry and the ray-surface kernel, in plain Dr.Jit
+=============================================================
+
+One definition of every surface operation a real lens needs, used by the ``lens`` camera (inside Mitsuba, on
+``mi.Float``) and by the analysis (:mod:`~imageform.optics.lens.rays`, on ``drjit.llvm.ad.Float64``): the
+surface classes (:class:`Plane`, :class:`Sphere`: ``sag``, ``normal``, ``intersect``), Snell's law
+(:func:`refract`), the Fresnel transmittance, the rim test and the stop test (circle or regular polygon), and
+:func:`trace_surfaces`, the one routine that carries rays through the surfaces in either direction.
+
+Every function takes and returns tuples ``(x, y, z)`` of Dr.Jit arrays (or Python floats) and uses ``dr.*``
+operations only, so it is generic over the array type it is given (single or double precision, scalar or
+vectorised, with or without AD) and differentiable: there is no numpy and no cast inside. Lens-frame
+conventions (SI, ``z`` towards the film, the front vertex at ``z = 0``) are those of
+:mod:`imageform.optics.lens`.
+
+Intersection
+------------
+A sphere of curvature ``c`` with its vertex at ``z_v`` is ``c |q|^2 - 2 q_z = 0``, ``q = p - (0, 0, z_v)``. The
+ray is first carried to the vertex's tangent plane, ``t_0 = -q_z / d_z`` (no cancellation: from a distant start
+``b^2 - c g`` cancels, catastrophically in single precision), and the sphere is met from there: with ``q_0`` on
+the plane, ``c t^2 + 2 b t + g = 0`` with ``b = c q_0.d - d_z`` and ``g = c |q_0|^2`` has the roots ``g / Q``
+and ``Q / c``, ``Q = -b + sign(-b) sqrt(b^2 - c g)`` (stable as ``c -> 0``). ``g / Q``, continuous with the
+plane's ``t = 0``, is the vertex cap's crossing and must lie on the vertex hemisphere (``c z < 1``) no further
+than :data:`RAY_TOLERANCE` behind the start; ``Q / c`` is the far side of the sphere. The unit normal
+``(c x, c y, c q_z - 1)`` faces the scene.
+
+References
+----------
+:cite:`Pharr2023` M. Pharr, W. Jakob, G. Humphreys, *Physically Based Rendering*, 4th ed., sec. 5.3
+(RealisticCamera: one intersection routine and one refraction for both trace directions).
+:cite:`Smith2008` W. J. Smith, *Modern Optical Engineering*, 4th ed. (2008), ch. 10 (real ray trace).
+:cite:`Hecht2017` E. Hecht, *Optics*, 5th ed. (2017), sec. 4.6 (Fresnel equations).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import drjit as dr
+
+__all__ = ["RAY_TOLERANCE", "Plane", "Sphere", "KernelSurface", "refract", "fresnel_transmittance",
+           "inside_rim", "inside_stop", "trace_surfaces"]
+
+RAY_TOLERANCE = 1e-9
+"""How far (m) behind its start a ray may meet a surface and still count as meeting it: the one tolerance of the
+kernel, in the camera and in the analysis (a ray sampled on the rear plane starts on the rim of the last
+surface; single-precision rounding of positions near 5 cm is about 4e-9 m)."""
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@dataclass(frozen=True)
+class Plane:
+    """A plane ``z = vertex_z`` (m), normal to the axis."""
+
+    vertex_z: float
+
+    curvature = 0.0
+
+    def sag(self, h):
+        """``z`` of the surface at height ``h`` relative to its vertex (m): 0."""
+        return h * 0.0
+
+    def normal(self, point):
+        """Unit normal at ``point``, facing the scene (``-z``)."""
+        return (0.0, 0.0, -1.0)
+
+    def intersect(self, origin, direction):
+        """Where the ray ``origin + t direction`` meets the plane, and whether it does (ahead of the start).
+
+        A ray parallel to the plane gives inf or NaN, which fails the test: it does not meet it.
+        """
+        t = (self.vertex_z - origin[2]) / direction[2]
+        point = (origin[0] + t * direction[0], origin[1] + t * direction[1], self.vertex_z + 0.0 * t)
+        return point, t > -RAY_TOLERANCE
+
+
+@dataclass(frozen=True)
+class Sphere:
+    """A sphere of signed ``curvature`` (1/m, ``> 0``: centre behind the vertex) with its vertex at ``vertex_z``."""
+
+    curvature: float
+    vertex_z: float
+
+    def sag(self, h):
+        """``z`` of the surface at height ``h`` relative to its vertex (m): ``c h^2 / (1 + sqrt(1 - c^2 h^2))``."""
+        c = self.curvature
+        return c * h * h / (1.0 + dr.sqrt(dr.maximum(1.0 - c * c * h * h, 0.0)))
+
+    def normal(self, point):
+        """Unit normal ``(c x, c y, c q_z - 1)`` at a ``point`` on the sphere, facing the scene."""
+        c = self.curvature
+        return (c * point[0], c * point[1], c * (point[2] - self.vertex_z) - 1.0)
+
+    def intersect(self, origin, direction):
+        """Where the ray meets the vertex cap, from the vertex's tangent plane (module docstring), and whether it
+        does."""
+        c = self.curvature
+        t0 = (self.vertex_z - origin[2]) / direction[2]
+        qx = origin[0] + t0 * direction[0]
+        qy = origin[1] + t0 * direction[1]
+        b = c * (qx * direction[0] + qy * direction[1]) - direction[2]
+        g = c * (qx * qx + qy * qy)
+        disc = b * b - c * g
+        t = g / (-b + dr.copysign(dr.safe_sqrt(disc), -b))
+        dz = t * direction[2]
+        ok = (disc >= 0) & (c * dz < 1.0) & (t0 + t > -RAY_TOLERANCE)
+        return (qx + t * direction[0], qy + t * direction[1], self.vertex_z + dz), ok
+
+
+@dataclass(frozen=True)
+class KernelSurface:
+    """One surface as the kernel sees it: its ``shape`` (:class:`Plane` or :class:`Sphere`), its clear
+    aperture's ``semi_diameter`` (m), and whether it is the aperture stop (then ``blades``: 0 circular, ``>= 3`` a
+    regular polygon with a vertex on ``+y``)."""
+
+    shape: Plane | Sphere
+    semi_diameter: float
+    stop: bool = False
+    blades: int = 0
+
+
+def refract(direction, normal, eta):
+    """Snell's law in vector form, ``t = eta d + (eta cos_i - cos_t) N`` (unit when ``d`` and ``N`` are).
+
+    ``normal`` must face against ``direction``; ``eta = n / n'``. Returns ``(t, cos_i, cos_t, ok)``: ``ok`` is
+    false for total internal reflection (``cos_t^2 < 0``) and for a ray meeting the surface from behind
+    (``cos_i <= 0``, not a ray of the system).
+    """
+    cos_i = -_dot(normal, direction)
+    cos_t2 = 1.0 - eta * eta * (1.0 - cos_i * cos_i)
+    cos_t = dr.safe_sqrt(cos_t2)
+    k = eta * cos_i - cos_t
+    out = tuple(eta * direction[i] + k * normal[i] for i in range(3))
+    return out, cos_i, cos_t, (cos_i > 0) & (cos_t2 >= 0)
+
+
+def fresnel_transmittance(eta, cos_i, cos_t):
+    """Unpolarised Fresnel power transmittance ``1 - (r_s^2 + r_p^2) / 2`` (Hecht sec. 4.6), ``eta = n / n'``."""
+    rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t)
+    rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t)
+    return 1.0 - 0.5 * (rs * rs + rp * rp)
+
+
+def inside_rim(point, semi_diameter):
+    """Whether ``point`` lies within a clear aperture of ``semi_diameter`` (m) about the axis."""
+    return point[0] * point[0] + point[1] * point[1] <= semi_diameter * semi_diameter
+
+
+def inside_stop(point, semi_diameter, blades):
+    """Whether ``point`` passes the stop: a circle of ``semi_diameter`` (``blades`` 0), or the regular polygon of
+    ``blades >= 3`` sides inscribed in it with a vertex on ``+y`` (its apothem is ``R cos(pi / blades)``)."""
+    if blades < 3:
+        return inside_rim(point, semi_diameter)
+    x, y = point[0], point[1]
+    sector = 2.0 * math.pi / blades
+    psi = dr.atan2(x, y)
+    psi = psi - sector * dr.floor(psi / sector) - 0.5 * sector
+    return dr.sqrt(x * x + y * y) * dr.cos(psi) <= semi_diameter * math.cos(math.pi / blades)
+
+
+def trace_surfaces(surfaces, origin, direction, valid, etas, *, reverse=False, clip=True, start_on_first=False,
+                   weight=None, fresnel=False, at_stop=None, record=False):
+    """Carry rays through ``surfaces`` (front first), front to back or (``reverse``) back to front.
+
+    Parameters
+    ----------
+    surfaces : sequence of KernelSurface
+    origin, direction : tuple of three arrays
+        Lens frame (m); ``direction`` unit, pointing along the trace (``+z`` forwards, ``-z`` with ``reverse``).
+    valid : bool array
+        Rays already dead stay dead.
+    etas : sequence
+        ``n_from / n_to`` at each surface in the direction of the trace (floats, or arrays per ray).
+    clip : bool
+        Apply the clear apertures and the stop (``False``: each surface extends over its vertex hemisphere).
+    start_on_first : bool
+        ``origin`` already lies on the first surface traced (no intersection there).
+    weight, fresnel :
+        With ``fresnel``, ``weight`` is multiplied by the Fresnel transmittance of every refraction.
+    at_stop : callable or None
+        ``direction -> direction`` applied where the ray crosses the stop (diffraction).
+    record : bool
+        Also return the point on every surface traced, front first.
+
+    Returns
+    -------
+    origin, direction, valid, weight, path
+        The point on the last surface traced, the direction leaving it, whether the ray passed every test, the
+        weight, and the points per surface (``None`` unless ``record``).
+    """
+    order = range(len(surfaces) - 1, -1, -1) if reverse else range(len(surfaces))
+    path = [] if record else None
+    for step, k in enumerate(order):
+        s = surfaces[k]
+        if not (start_on_first and step == 0):
+            origin, ok = s.shape.intersect(origin, direction)
+            valid = valid & ok
+        if s.stop:
+            if clip:
+                valid = valid & inside_stop(origin, s.semi_diameter, s.blades)
+            if at_stop is not None:
+                direction = at_stop(direction)
+        else:
+            if clip:
+                valid = valid & inside_rim(origin, s.semi_diameter)
+            normal = s.shape.normal(origin)
+            if reverse:        # the normal faces the scene; a reversed ray runs towards it
+                normal = (-normal[0], -normal[1], -normal[2])
+            direction, cos_i, cos_t, ok = refract(direction, normal, etas[k])
+            valid = valid & ok
+            if fresnel:
+                weight = weight * fresnel_transmittance(etas[k], cos_i, cos_t)
+        if record:
+            path.append(origin)
+    if record and reverse:
+        path = path[::-1]
+    return origin, direction, valid, weight, path

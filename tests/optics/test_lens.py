@@ -176,7 +176,7 @@ class TestBadPrescriptions:
 
     def test_f_number_beyond_the_rims(self):
         p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
-        with pytest.raises(ValueError, match=r"f_number = 1 is out of range: surface \d+'s clear aperture"):
+        with pytest.raises(ValueError, match=r"f_number = 1 is out of range: a rim would clip the axial beam.*at most 16\.99 mm"):
             lens.stop_diameter_for_f_number(p, 1.0)
 
 
@@ -251,12 +251,15 @@ class TestRealRays:
 
     def test_total_internal_reflection_kills_the_ray(self):
         # leaving glass (n = 1.5) at 45 deg: n sin = 1.06 > 1, and at 40 deg (0.96) it passes
-        normal = np.array([[0.0, 0.0, -1.0]] * 2)
         d = np.array([[0.0, math.sin(math.radians(45)), math.cos(math.radians(45))],
                       [0.0, math.sin(math.radians(40)), math.cos(math.radians(40))]])
-        out, ok = lens._refract(d, normal, np.array([1.5, 1.5]))
-        assert list(ok) == [False, True]
-        assert out[1, 1] == pytest.approx(1.5 * math.sin(math.radians(40)), abs=1e-12)
+        from drjit.llvm.ad import Float64
+
+        from imageform.optics.lens.surfaces import refract
+
+        out, _, _, ok = refract(tuple(Float64(d[:, i]) for i in range(3)), (0.0, 0.0, -1.0), 1.5)
+        assert list(np.asarray(ok)) == [False, True]
+        assert np.asarray(out[1])[1] == pytest.approx(1.5 * math.sin(math.radians(40)), abs=1e-12)
 
     def test_paraxial_limit(self):
         # a marginal ray 1 um high from infinity crosses the axis at the back focal distance
@@ -341,7 +344,10 @@ class TestRealRays:
         z_s, bounds = lens.exit_pupil_bounds(p, z_film, 0.022, bins=16, grid=64)
         rng = np.random.default_rng(3)
         for r in rng.uniform(0, 0.022, 12):
-            pts, _ = lens._sampling_square(p, np.array([r, 0.0, z_film]), 300)
+            # a square twice the rear element's clear aperture, on the rear plane
+            half = 2 * p.surfaces[-1].semi_diameter
+            gx, gy = np.meshgrid(np.linspace(-half, half, 300), np.linspace(-half, half, 300))
+            pts = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, lens.rear_plane_z(p))], axis=-1)
             _, _, alive = lens.trace(p, pts, pts - np.array([r, 0.0, z_film]), reverse=True)
             b = bounds[min(int(r / 0.022 * 16), 15)]
             inside = (pts[:, 0] >= b[0]) & (pts[:, 0] <= b[1]) & (pts[:, 1] >= b[2]) & (pts[:, 1] <= b[3])

@@ -423,8 +423,8 @@ def check_stop_fits(p, what: str, diameter: float | None = None):
     except ValueError:
         power = 0.0
     f_text = f" (f/{1.0 / power / (ep_per_stop * largest):.4g})" if power > 0 else ""
-    raise ValueError(f"{what} is out of range: the rims pass an axial beam through a stop of at most "
-                     f"{largest / MM:.4g} mm{f_text}; a wider stop is not the aperture stop (give at most that)")
+    raise ValueError(f"{what} is out of range: a rim would clip the axial beam (the stop would not be the stop); "
+                     f"the stop may be at most {largest / MM:.4g} mm{f_text}")
 
 
 def stop_diameter_for_f_number(p, f_number: float, wavelength: float = D_LINE) -> float:

@@ -63,21 +63,32 @@ in spectral variants (refused before rendering); a lens without dispersion can.
 from __future__ import annotations
 
 import functools
-import json
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..optics import lens as real_lens
 from ..optics.glass import TABLE_WAVELENGTHS_NM
+from ..optics.lens.surfaces import trace_surfaces
 
-__all__ = ["make_lens_sensor_class", "pupil_bounds", "sampling_efficiency"]
+__all__ = ["make_lens_sensor_class", "pupil_bounds", "sampling_efficiency", "CameraRegion", "camera_region",
+           "trace_camera_rays"]
 
 
 @functools.lru_cache(maxsize=32)
-def _bounds_cached(prescription_json: str, film_z_lens: float, max_radius: float):
-    p = real_lens.Prescription.from_json(json.loads(prescription_json))
-    return real_lens.exit_pupil_bounds(p, film_z_lens, max_radius)
+def _bounds_cached(prescription: real_lens.Prescription, film_z_lens: float, max_radius: float):
+    """Exit-pupil bounds, cached by the (frozen, hashable) prescription itself."""
+    return real_lens.exit_pupil_bounds(prescription, film_z_lens, max_radius)
+
+
+@functools.lru_cache(maxsize=1)
+def _fraunhofer_table() -> np.ndarray:
+    """The Airy pattern's angle quantiles (float32), computed once per process, not on every ``update()``."""
+    from ..optics.diffraction import fraunhofer_angle_quantiles  # noqa: PLC0415
+
+    table, _ = fraunhofer_angle_quantiles()
+    return np.asarray(table, np.float32)
 
 
 def _film_corners_lens(model):
@@ -100,7 +111,7 @@ def pupil_bounds(model):
     max_radius = float(np.max(np.hypot(corners[:, 0], corners[:, 1]))) * (1 + 1e-9) + 1e-12
     z_plane = real_lens.rear_plane_z(p)
     if not any(model.film.tilt):
-        z_s, bounds = _bounds_cached(json.dumps(p.to_json()), float(-model.film_z), max_radius)
+        z_s, bounds = _bounds_cached(p, float(-model.film_z), max_radius)
         return ("radial", z_s, max_radius, bounds)
     last = p.surfaces[-1]
     sag = abs(float(last.sag(last.semi_diameter)))
@@ -112,33 +123,103 @@ def pupil_bounds(model):
     return ("square", z_plane, half)
 
 
+@dataclass(frozen=True)
+class CameraRegion:
+    """The camera-ray sampling region in the kernel's array types: ``kind`` ``"radial"`` (per-bin rectangles
+    ``bounds``, an array of 4 floats per bin, rotated to the film point's azimuth) or ``"square"`` (``half``)."""
+
+    kind: str
+    rear_z: float
+    r_max: float = 0.0
+    bins: int = 0
+    bounds: object = None
+    half: float = 0.0
+
+
+def camera_region(model, float_type) -> CameraRegion:
+    """:func:`pupil_bounds` as the camera samples it, with the bounds in a ``float_type`` array."""
+    region = pupil_bounds(model)
+    if region[0] == "radial":
+        _, z_s, r_max, bounds = region
+        return CameraRegion("radial", float(z_s), float(r_max), len(bounds),
+                            float_type(np.ascontiguousarray(bounds, np.float64).ravel()))
+    return CameraRegion("square", float(region[1]), half=float(region[2]))
+
+
+def trace_camera_rays(p, region: CameraRegion, x, film_normal, sample, etas, *, fresnel=False, at_stop=None,
+                      valid=True):
+    """The camera's ray sampling and trace (``sample_ray``), generic over the Dr.Jit array type.
+
+    ``x``: film points (lens frame, a tuple of three arrays); ``film_normal``: the film's unit normal (three
+    floats); ``sample``: two uniform arrays for the rear plane; ``etas``: ``n_from / n_to`` per surface for a
+    reversed trace. A point ``y`` uniform on the film point's rectangle of the rear plane is joined to ``x`` and
+    traced through the kernel to the scene. Returns ``(origin, direction, valid, weight)`` in the lens frame,
+    ``weight = A_rect cos(th_film) cos(th_y) / |x - y|^2`` (times the Fresnel transmittances).
+    """
+    import drjit as dr  # noqa: PLC0415
+
+    float_type = type(x[0])
+    valid = valid & (x[0] == x[0])
+    if region.kind == "radial":
+        r = dr.sqrt(x[0] * x[0] + x[1] * x[1])
+        has_r = r > 0
+        inv_r = dr.select(has_r, dr.rcp(r), 0.0)
+        cos_phi = dr.select(has_r, x[0] * inv_r, 1.0)
+        sin_phi = dr.select(has_r, x[1] * inv_r, 0.0)
+        i = dr.uint32_array_t(float_type)(dr.minimum(dr.floor(r / region.r_max * region.bins), region.bins - 1))
+        x_lo, x_hi, y_lo, y_hi = (dr.gather(float_type, region.bounds, 4 * i + j) for j in range(4))
+        valid = valid & (x_lo <= x_hi)
+        a = dr.lerp(x_lo, x_hi, sample[0])
+        b = dr.lerp(y_lo, y_hi, sample[1])
+        y = (a * cos_phi - b * sin_phi, a * sin_phi + b * cos_phi, region.rear_z + 0.0 * a)
+        area = (x_hi - x_lo) * (y_hi - y_lo)
+    else:
+        h = region.half
+        y = ((2.0 * sample[0] - 1.0) * h, (2.0 * sample[1] - 1.0) * h, region.rear_z + 0.0 * sample[0])
+        area = 4.0 * h * h
+    seg = (y[0] - x[0], y[1] - x[1], y[2] - x[2])
+    dist2 = seg[0] * seg[0] + seg[1] * seg[1] + seg[2] * seg[2]
+    inv_dist = dr.rsqrt(dist2)
+    d = (seg[0] * inv_dist, seg[1] * inv_dist, seg[2] * inv_dist)
+    cos_film = dr.abs(d[0] * film_normal[0] + d[1] * film_normal[1] + d[2] * film_normal[2])
+    weight = area * cos_film * dr.abs(d[2]) / dist2
+    valid = valid & (seg[2] < 0)
+    origin, direction, valid, weight, _ = trace_surfaces(p.kernel_surfaces, y, d, valid, etas, reverse=True,
+                                                         weight=weight, fresnel=fresnel, at_stop=at_stop)
+    return origin, direction, valid, weight
+
+
+def d_line_etas(p, reverse: bool) -> list[float]:
+    """``n_from / n_to`` at every surface at the d line (mono and rgb variants), in the direction of the trace."""
+    before, after = p.media()
+    return [1.0 if s.stop else (float(after[k].n_d) / float(before[k].n_d) if reverse else
+                                float(before[k].n_d) / float(after[k].n_d)) for k, s in enumerate(p.surfaces)]
+
+
 def sampling_efficiency(model, rays: int = 200_000, seed: int = 1) -> float:
-    """Fraction of camera rays (sampled as the sensor samples them) that pass the lens, by a numpy Monte Carlo
-    over the film and the pupil bound."""
+    """Fraction of camera rays that pass the lens, counted by the camera's own sampling and trace
+    (:func:`trace_camera_rays`, the code ``sample_ray`` runs) in single precision (``drjit.llvm.ad.Float``, as
+    the ``llvm_ad_*`` variants render), at the d line; ``rays`` film points uniform on the film."""
+    import drjit as dr  # noqa: PLC0415
+    from drjit.llvm.ad import Float  # noqa: PLC0415
+
+    rays = int(rays)
+    if not 1 <= rays <= 10_000_000:
+        raise ValueError(f"rays = {rays!r} is out of range: must be 1..10000000")
     rng = np.random.default_rng(seed)
     film = model.film
     u = (rng.random(rays) - 0.5) * film.width + film.shift[0]
     v = (rng.random(rays) - 0.5) * film.height + film.shift[1]
     x = film.point(model.film_z, u, v)
     x[:, 2] = -x[:, 2]
-    region = pupil_bounds(model)
-    s1, s2 = rng.random(rays), rng.random(rays)
-    if region[0] == "radial":
-        _, z_s, r_max, bounds = region
-        r = np.hypot(x[:, 0], x[:, 1])
-        cos_phi = np.where(r > 0, x[:, 0] / np.where(r > 0, r, 1), 1.0)
-        sin_phi = np.where(r > 0, x[:, 1] / np.where(r > 0, r, 1), 0.0)
-        b = bounds[np.minimum((r / r_max * len(bounds)).astype(int), len(bounds) - 1)]
-        a = b[:, 0] + s1 * (b[:, 1] - b[:, 0])
-        c = b[:, 2] + s2 * (b[:, 3] - b[:, 2])
-        y = np.stack([a * cos_phi - c * sin_phi, a * sin_phi + c * cos_phi, np.full(rays, z_s)], axis=-1)
-        empty = b[:, 0] > b[:, 1]
-    else:
-        _, z_s, half = region
-        y = np.stack([(2 * s1 - 1) * half, (2 * s2 - 1) * half, np.full(rays, z_s)], axis=-1)
-        empty = np.zeros(rays, bool)
-    _, _, alive = real_lens.trace(model.prescription, y, y - x, reverse=True)
-    return float(np.mean(alive & ~empty))
+    normal = np.asarray(model.film_frame()[3], float) * np.array([1.0, 1.0, -1.0])
+    region = camera_region(model, Float)
+    s = rng.random((2, rays))
+    xs = tuple(Float(np.ascontiguousarray(x[:, i], np.float32)) for i in range(3))
+    sample = (Float(s[0].astype(np.float32)), Float(s[1].astype(np.float32)))
+    _, _, valid, _ = trace_camera_rays(model.prescription, region, xs, tuple(float(c) for c in normal), sample,
+                                       d_line_etas(model.prescription, True))
+    return float(dr.count(valid)[0]) / rays
 
 
 def make_lens_sensor_class(mi, base):
@@ -161,7 +242,8 @@ def make_lens_sensor_class(mi, base):
             self._e_a_l = mi.ScalarVector3f(*(e_a * mirror))
             self._e_b_l = mi.ScalarVector3f(*(e_b * mirror))
             self._normal_l = mi.ScalarVector3f(*(normal * mirror))
-            self._blades = int(p.stop_blades)
+            self._lens = p
+            self._normal_tuple = tuple(float(c) for c in normal * mirror)
             self._fresnel = bool(p.fresnel)
             before, after = p.media()
             media = []
@@ -170,27 +252,15 @@ def make_lens_sensor_class(mi, base):
                 if m.name not in index_of:
                     index_of[m.name] = len(media)
                     media.append(m)
-            vertices = p.vertices
-            self._surfaces = [dict(z=float(vertices[k]), c=float(s.curvature), semi2=float(s.semi_diameter ** 2),
-                                   semi=float(s.semi_diameter), stop=bool(s.stop),
-                                   n_before=float(before[k].n_d), n_after=float(s.medium.n_d),
-                                   m_before=index_of[before[k].name], m_after=index_of[s.medium.name],
-                                   air_before=before[k].is_air, air_after=s.medium.is_air)
-                              for k, s in enumerate(p.surfaces)]
+            self._media = [dict(m_before=index_of[before[k].name], m_after=index_of[s.medium.name],
+                                air_before=before[k].is_air, air_after=s.medium.is_air, stop=bool(s.stop))
+                           for k, s in enumerate(p.surfaces)]
+            self._etas_d = {True: d_line_etas(p, True), False: d_line_etas(p, False)}
             self._spectral_lens = bool(mi.is_spectral and p.dispersive)
             if self._spectral_lens:
                 self._index_table = mi.Float(np.concatenate([np.asarray(m.table, np.float32) for m in media]))
             # camera-ray sampling region on the rear plane
-            region = pupil_bounds(model)
-            self._region_kind = region[0]
-            self._rear_z = float(region[1])
-            if region[0] == "radial":
-                _, _, r_max, bounds = region
-                self._r_max = float(r_max)
-                self._bins = len(bounds)
-                self._bounds = mi.Float(bounds.astype(np.float64).ravel())     # bins x (x_lo, x_hi, y_lo, y_hi)
-            else:
-                self._half = float(region[2])
+            self._region = camera_region(model, mi.Float)
             # light-tracing sampling on the front cap
             s0 = p.surfaces[0]
             c0 = float(s0.curvature)
@@ -205,10 +275,8 @@ def make_lens_sensor_class(mi, base):
             self._semi0 = float(s0.semi_diameter)
             self._diffraction = bool(model.diffraction)
             if self._diffraction:
-                from ..optics.diffraction import fraunhofer_angle_quantiles  # noqa: PLC0415
-
-                table, _ = fraunhofer_angle_quantiles()
-                self._quantiles = mi.Float(table.astype(np.float32))
+                table = _fraunhofer_table()
+                self._quantiles = mi.Float(table)
                 self._quantile_count = len(table) - 1
                 self._stop = p.stop_index
                 self._stop_diameter = float(p.stop_diameter)
@@ -223,75 +291,32 @@ def make_lens_sensor_class(mi, base):
             return dr.lerp(dr.gather(mi.Float, self._index_table, base_i + i),
                            dr.gather(mi.Float, self._index_table, base_i + i + 1), t)
 
-        def _eta(self, s, reverse, lam_nm):
-            """``n_from / n_to`` at a surface (a Python float, or per ray in spectral variants)."""
+        def _etas(self, reverse, lam_nm):
+            """``n_from / n_to`` at every surface in the direction of the trace (floats, or per ray in spectral
+            variants with a dispersive lens)."""
             if not self._spectral_lens:
-                return (s["n_after"] / s["n_before"]) if reverse else (s["n_before"] / s["n_after"])
-            n_before = 1.0 if s["air_before"] else self._index(s["m_before"], lam_nm)
-            n_after = 1.0 if s["air_after"] else self._index(s["m_after"], lam_nm)
-            return (n_after / n_before) if reverse else (n_before / n_after)
+                return self._etas_d[reverse]
+            out = []
+            for m in self._media:
+                if m["stop"]:
+                    out.append(1.0)
+                    continue
+                n_before = 1.0 if m["air_before"] else self._index(m["m_before"], lam_nm)
+                n_after = 1.0 if m["air_after"] else self._index(m["m_after"], lam_nm)
+                out.append((n_after / n_before) if reverse else (n_before / n_after))
+            return out
 
-        def _surface(self, k, p, d, valid, weight, reverse, lam_nm, deflect=None, on_surface=False):
-            """Intersect and refract at surface ``k`` (lens frame); returns the updated ray and masks.
+        def _stop_deflector(self, deflect):
+            """``direction -> direction`` at the stop: the diffraction deflection (slope change), or None."""
+            if deflect is None:
+                return None
 
-            The ray is first carried to the vertex's tangent plane (no cancellation), and the sphere is met from
-            there: solving from a distant start in single precision would cancel ``b^2 - c g`` catastrophically.
-            ``on_surface``: ``p`` already lies on the surface (the sampled front-cap point).
-            """
-            s = self._surfaces[k]
-            c = s["c"]
-            q = mi.Vector3f(p.x, p.y, p.z - s["z"])
-            if not on_surface:
-                # NaN or inf from a ray parallel to the plane fails every comparison below: the ray dies
-                t0 = -q.z / d.z
-                q = mi.Vector3f(q.x + t0 * d.x, q.y + t0 * d.y, 0.0)
-                if c != 0.0:
-                    b = c * (q.x * d.x + q.y * d.y) - d.z
-                    g = c * (q.x * q.x + q.y * q.y)
-                    disc = b * b - c * g
-                    root = dr.safe_sqrt(disc)
-                    # the root continuous with the plane (small from the tangent plane): the vertex cap's
-                    # crossing; Q / c, the other one, lies on the far side of the sphere
-                    t = g / (-b + dr.copysign(root, -b))
-                    valid &= (disc >= 0) & (c * (t * d.z) < 1.0) & (t0 + t > -1e-9)
-                    q = q + t * d
-                else:
-                    valid &= t0 > -1e-9
-            r2 = q.x * q.x + q.y * q.y
-            if s["stop"]:
-                if self._blades >= 3:
-                    sector = 2.0 * math.pi / self._blades
-                    psi = dr.atan2(q.x, q.y)
-                    psi = psi - sector * dr.floor(psi / sector) - 0.5 * sector
-                    valid &= dr.sqrt(r2) * dr.cos(psi) <= s["semi"] * math.cos(math.pi / self._blades)
-                else:
-                    valid &= r2 <= s["semi2"]
-                if deflect is not None:
-                    delta = deflect()
-                    az = dr.abs(d.z)
-                    d = dr.normalize(mi.Vector3f(d.x + delta.x * az, d.y + delta.y * az, d.z))
-            else:
-                valid &= r2 <= s["semi2"]
-                # the unit normal against the ray: (c x, c y, c z - 1) faces the scene; rays run towards the film
-                # (+z) in light tracing and towards the scene in camera tracing. A ray meeting the surface from
-                # behind (cos_i <= 0) is not a ray of the system
-                if reverse:
-                    normal = mi.Vector3f(-c * q.x, -c * q.y, 1.0 - c * q.z)
-                else:
-                    normal = mi.Vector3f(c * q.x, c * q.y, c * q.z - 1.0)
-                eta = self._eta(s, reverse, lam_nm)
-                cos_i = -dr.dot(normal, d)
-                valid &= cos_i > 0
-                cos_t2 = 1.0 - eta * eta * (1.0 - cos_i * cos_i)
-                valid &= cos_t2 >= 0
-                cos_t = dr.safe_sqrt(cos_t2)
-                d = eta * d + (eta * cos_i - cos_t) * normal      # unit length by construction (Snell)
-                if self._fresnel:
-                    rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t)
-                    rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t)
-                    weight = weight * (1.0 - 0.5 * (rs * rs + rp * rp))
-            p = mi.Point3f(q.x, q.y, q.z + s["z"])
-            return p, d, valid, weight
+            def at_stop(d):
+                delta = deflect()
+                az = dr.abs(d[2])
+                n = dr.normalize(mi.Vector3f(d[0] + delta.x * az, d[1] + delta.y * az, d[2]))
+                return (n.x, n.y, n.z)
+            return at_stop
 
         def _spectral_setup(self, wavelengths):
             """Hero-wavelength weights and the hero wavelength (nm) in spectral variants."""
@@ -312,38 +337,12 @@ def make_lens_sensor_class(mi, base):
             wavelengths, wav_weight = self.sample_wavelengths(dr.zeros(mi.SurfaceInteraction3f), sample1, active)
             spectral, lam_nm = self._spectral_setup(wavelengths)
             x_cam = self._film_point(sample2)
-            x = mi.Point3f(x_cam.x, x_cam.y, -x_cam.z)
-            valid = mi.Bool(active)
-            if self._region_kind == "radial":
-                r = dr.sqrt(x.x * x.x + x.y * x.y)
-                has_r = r > 0
-                inv_r = dr.select(has_r, dr.rcp(r), 0.0)
-                cos_phi = dr.select(has_r, x.x * inv_r, 1.0)
-                sin_phi = dr.select(has_r, x.y * inv_r, 0.0)
-                i = mi.UInt32(dr.minimum(dr.floor(r / self._r_max * self._bins), self._bins - 1))
-                box = dr.gather(mi.Vector4f, self._bounds, i)       # one gather of four consecutive floats
-                x_lo, x_hi, y_lo, y_hi = box.x, box.y, box.z, box.w
-                valid &= x_lo <= x_hi
-                a = dr.lerp(x_lo, x_hi, sample3.x)
-                b = dr.lerp(y_lo, y_hi, sample3.y)
-                y = mi.Point3f(a * cos_phi - b * sin_phi, a * sin_phi + b * cos_phi, self._rear_z)
-                area = (x_hi - x_lo) * (y_hi - y_lo)
-            else:
-                h = self._half
-                y = mi.Point3f((2.0 * sample3.x - 1.0) * h, (2.0 * sample3.y - 1.0) * h, self._rear_z)
-                area = mi.Float(4.0 * h * h)
-            seg = y - x
-            dist2 = dr.squared_norm(seg)
-            inv_dist = dr.rsqrt(dist2)
-            d = seg * inv_dist
-            cos_film = dr.abs(dr.dot(d, mi.Vector3f(self._normal_l)))
-            weight = area * cos_film * dr.abs(d.z) / dist2
-            valid &= seg.z < 0
-            p = mi.Point3f(y)
-            deflect = self._deflector(sample3, sample2.x, wavelengths)
-            for k in range(len(self._surfaces) - 1, -1, -1):
-                p, d, valid, weight = self._surface(k, p, d, valid, weight, True, lam_nm,
-                                                    deflect if (self._diffraction and k == self._stop) else None)
+            x = (x_cam.x, x_cam.y, -x_cam.z)
+            deflect = self._stop_deflector(self._deflector(sample3, sample2.x, wavelengths))
+            p, d, valid, weight = trace_camera_rays(self._lens, self._region, x, self._normal_tuple,
+                                                    (sample3.x, sample3.y), self._etas(True, lam_nm),
+                                                    fresnel=self._fresnel, at_stop=deflect, valid=mi.Bool(active))
+            p, d = mi.Point3f(*p), mi.Vector3f(*d)
             origin = mi.Point3f(p.x, p.y, -p.z)
             direction = mi.Vector3f(d.x, d.y, -d.z)
             world = self._world_from_camera
@@ -378,12 +377,11 @@ def make_lens_sensor_class(mi, base):
             valid = mi.Bool(active) & (cos0 > 0) & (p_l.z < y0.z)
             weight = cos0 / dist2 * (self._cap_area / self._film_area)
             pdf = dist2 / (dr.maximum(cos0, 1e-30) * self._cap_area)
-            p = mi.Point3f(y0)
-            deflect = self._deflector(seed, p_l.z, wavelengths)
-            for k in range(len(self._surfaces)):
-                p, d, valid, weight = self._surface(k, p, d, valid, weight, False, lam_nm,
-                                                    deflect if (self._diffraction and k == self._stop) else None,
-                                                    on_surface=(k == 0))
+            deflect = self._stop_deflector(self._deflector(seed, p_l.z, wavelengths))
+            p, d, valid, weight, _ = trace_surfaces(self._lens.kernel_surfaces, (y0.x, y0.y, y0.z), (d.x, d.y, d.z),
+                                                    valid, self._etas(False, lam_nm), start_on_first=True,
+                                                    weight=weight, fresnel=self._fresnel, at_stop=deflect)
+            p, d = mi.Point3f(*p), mi.Vector3f(*d)
             nrm, c = mi.Vector3f(self._normal_l), mi.Point3f(self._centre_l)
             denom = dr.dot(nrm, d)
             t = dr.dot(nrm, c - p) / denom

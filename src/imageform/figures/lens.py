@@ -26,11 +26,11 @@ import numpy as np
 
 from .._atomic import write_text_atomic
 from ..optics import lens as real_lens
+from ..units import MM
 from . import save_figure
 
 __all__ = ["lens_report", "write_lens_report", "default_field"]
 
-MM = 1e-3
 FULL_FRAME_SEMI_DIAGONAL = 21.633e-3
 """Half the diagonal of a 36 x 24 mm film (m): the default field of the report."""
 
@@ -70,7 +70,7 @@ def lens_report(path, *, f_number=None, stop_diameter=None, focus_distance=None,
     fields = [0.0, 0.5 * theta_max, 0.7 * theta_max, theta_max]
 
     def field_of(theta):
-        return real_lens._field(distance, theta)
+        return real_lens.object_field(distance, theta)
 
     spots = []
     for theta in fields:
@@ -153,16 +153,16 @@ def _layout(report, ax):
     fo = real_lens.first_order(p)
     distance = report["first_order"]["focus_distance"]
     distance = math.inf if distance is None else distance * MM
-    for colour, theta in zip(colours, (0.0, 0.7 * theta_max, theta_max)):
+    for colour, theta in zip(colours, (0.0, 0.7 * theta_max, theta_max), strict=True):
         try:
-            o_c, d_c = real_lens.aim_chief_ray(p, real_lens._field(distance, theta))
+            o_c, d_c = real_lens.aim_chief_ray(p, real_lens.object_field(distance, theta))
         except ValueError:
             continue
         centre = real_lens.to_plane(o_c, d_c, fo.entrance_pupil_position).reshape(3)[1]
         ys = centre + np.linspace(-1, 1, 11) * fo.entrance_pupil_diameter * 0.75
         xy = np.stack([np.zeros_like(ys), ys], axis=-1)
         start = real_lens.front_cap_z(p) - 0.15 * max(p.last_vertex, 1e-3)
-        o, d = real_lens._object_rays(p, real_lens._field(distance, theta), xy, fo.entrance_pupil_position, start)
+        o, d = real_lens.object_rays(p, real_lens.object_field(distance, theta), xy, fo.entrance_pupil_position, start)
         pts, dd, alive, path = real_lens.trace(p, o, d, record=True)
         end = real_lens.to_plane(pts, dd, image_z)
         for i in np.nonzero(alive)[0]:
@@ -199,7 +199,7 @@ def write_lens_report(path, folder, **kwargs) -> dict:
     spots = [s for s in report["spots"] if "points" in s]
     fig, axes = plt.subplots(1, max(1, len(spots)), figsize=(3.2 * max(1, len(spots)), 3.4))
     axes = np.atleast_1d(axes)
-    for ax, s in zip(axes, spots):
+    for ax, s in zip(axes, spots, strict=False):
         xy = s["points"] / 1e-6
         c = np.asarray(s["centroid_mm"]) * 1e3
         ax.scatter(xy[:, 0] - c[0], xy[:, 1] - c[1], s=0.3, color="tab:blue")

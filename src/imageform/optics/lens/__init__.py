@@ -53,6 +53,7 @@ from .paraxial import (
     magnification,
     marginal_heights,
     marginal_ray,
+    source_image_diameter,
     system_power,
     working_f_number,
 )
@@ -99,4 +100,4 @@ __all__ = ["Surface", "Prescription", "FirstOrder", "load_prescription", "prescr
            "largest_stop_diameter",
            "focus_image_distance", "system_power", "entrance_pupil", "marginal_ray", "marginal_heights",
            "chief_ray", "lagrange_invariant", "entrance_pupil_solid_angle", "pupil_region", "object_field",
-           "object_rays", "to_plane", "disk_diameter_from_rms", "C_LINE", "D_LINE", "F_LINE"]
+           "object_rays", "to_plane", "disk_diameter_from_rms", "source_image_diameter", "C_LINE", "D_LINE", "F_LINE"]

@@ -36,7 +36,7 @@ from ..glass import D_LINE
 
 __all__ = ["FirstOrder", "first_order", "system_power", "entrance_pupil", "image_distance",
            "focus_image_distance", "magnification", "working_f_number", "marginal_ray", "marginal_heights",
-           "chief_ray", "lagrange_invariant"]
+           "chief_ray", "lagrange_invariant", "source_image_diameter"]
 
 
 def _refraction(c, n, n_after):
@@ -249,3 +249,9 @@ def working_f_number(p, object_distance: float = math.inf, wavelength: float = D
     ``object_distance`` (m) in front of the front vertex. For a thin lens with the stop at it, ``S_I / D``."""
     system_power(p, wavelength)
     return 1.0 / (2.0 * abs(float(marginal_ray(p, object_distance, wavelength)[1][-1])))
+
+
+def source_image_diameter(p, source_diameter: float, object_distance: float, wavelength: float = D_LINE) -> float:
+    """Diameter (m) of the paraxial image of a source disk of ``source_diameter`` (m) at ``object_distance`` in
+    front of the front vertex: ``|m| D`` (the geometric image a finite source adds to a point's spot)."""
+    return float(source_diameter) * abs(magnification(p, object_distance, wavelength))

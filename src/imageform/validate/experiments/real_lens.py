@@ -20,6 +20,7 @@ import numpy as np
 
 from ...optics import illuminance
 from ...optics import lens as real_lens
+from ...scene.schema import load_scene
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings, measure_spot, point_source, spot_films, wall_films
@@ -109,8 +110,8 @@ def lens_focus_height(s: Settings):
         pitch = abs(u[1] - u[0])
         rms, _ = real_lens.spot_rms_radius(p, ("point", (0.0, 0.0, -z_obj * MM)),
                                            p.last_vertex + (s_i + dz) * MM)
-        a = 2 * radius * abs(real_lens.magnification(p, z_obj * MM))
-        realray.append(math.hypot(2 * math.sqrt(2) * rms / MM, a))
+        a = real_lens.source_image_diameter(p, 2 * radius, z_obj * MM)
+        realray.append(math.hypot(real_lens.disk_diameter_from_rms(rms) / MM, a))
         bound_shift.append(bounds.spot_sampling_error(pitch, realray[-1]))
     per_batch = np.array(per_batch).T          # batches x offsets
     apexes = np.array([_best_focus(d, offsets) for d in per_batch])
@@ -137,10 +138,9 @@ def lens_focus_height(s: Settings):
     camera = _camera(key, {}, stop_diameter=2.0, image_distance=s_i)
     scene_probe = {"camera": {**camera, "film": {"width": 1, "height": 1, "pixels": [1, 1]}},
                    "objects": [point_source(0, h, z_obj, radius)]}
-    import imageform as imf  # noqa: PLC0415
     from ...scene.predict import predictions  # noqa: PLC0415
 
-    pred = predictions(imf.load_scene(scene_probe))["objects"][0]
+    pred = predictions(load_scene(scene_probe))["objects"][0]
     centre = pred["real_ray_centroid_mm"]
     # a 12 um window: the ~3.5 um spot spans 18 pixels (centroids of few-pixel spots carry pixelisation bias)
     films, u, v, _ = spot_films(s, camera, point_source(0, h, z_obj, radius), centre, 0.012, 64, 64, salt=510)
@@ -169,19 +169,18 @@ def lens_spot_rms(s: Settings):
     p = base.with_stop(real_lens.stop_diameter_for_f_number(base, 4.0))
     s_i = real_lens.image_distance(p, z_obj * MM) / MM
     camera = _camera(key, {}, f_number=4.0, image_distance=s_i)
-    import imageform as imf  # noqa: PLC0415
     from ...scene.predict import predictions  # noqa: PLC0415
 
     for k, degrees in enumerate((0.0, 10.0)):
         h = z_obj * math.tan(math.radians(degrees))
         source = point_source(0, h, z_obj, radius)
-        probe = imf.load_scene({"camera": {**camera, "film": {"width": 1, "height": 1, "pixels": [1, 1]}},
+        probe = load_scene({"camera": {**camera, "film": {"width": 1, "height": 1, "pixels": [1, 1]}},
                                 "objects": [source]})
         pred = predictions(probe)["objects"][0]
         rr = pred["real_ray_spot_rms_diameter_mm"]
-        a = 2 * radius * abs(real_lens.magnification(p, z_obj * MM))
-        coarse = 2 * math.sqrt(2) * real_lens.spot_rms_radius(
-            p, ("point", (0.0, h * MM, -z_obj * MM)), p.last_vertex + s_i * MM, samples=101)[0] / MM
+        a = real_lens.source_image_diameter(p, 2 * radius, z_obj * MM)
+        coarse = real_lens.disk_diameter_from_rms(real_lens.spot_rms_radius(
+            p, ("point", (0.0, h * MM, -z_obj * MM)), p.last_vertex + s_i * MM, samples=101)[0]) / MM
         predicted = math.hypot(rr, a)
         size = 8 * predicted
         films, u, v, _ = spot_films(s, camera, source, pred["real_ray_centroid_mm"], size, 96, 64, salt=520 + k)
@@ -219,7 +218,7 @@ def lens_flux(s: Settings):
     fo = real_lens.first_order(p)
     s_i = real_lens.image_distance(p, z_obj * MM) / MM
     camera = _camera(key, {}, f_number=4.0, image_distance=s_i)
-    image = 2 * radius * abs(real_lens.magnification(p, z_obj * MM))
+    image = real_lens.source_image_diameter(p, 2 * radius, z_obj * MM)
     films, u, v, _ = spot_films(s, camera, point_source(0, 0, z_obj, radius), (0, 0), 2.5 * image + 0.05, 64, 32,
                                 salt=530)
     sp = measure_spot(films, u, v)
@@ -265,7 +264,6 @@ def lens_relative_illumination(s: Settings):
         values.append(films.mean(axis=(1, 2)))
         figures["lens_relative_illumination"]["radius_mm"].append(r)
     values = np.array(values)                 # radii x batches
-    xs = (np.arange(pixels) + 0.5) / pixels * window - window / 2
     fo = real_lens.first_order(p)
 
     def quadrature(r, grid):
@@ -298,7 +296,6 @@ def lens_relative_illumination(s: Settings):
 # ------------------------------------------------------------------------------------------- distortion
 def lens_distortion(s: Settings):
     """Distortion of the double Gauss and the fisheye from rendered point images against the chief-ray trace."""
-    import imageform as imf  # noqa: PLC0415
     from ...scene.predict import predictions  # noqa: PLC0415
 
     rows = []
@@ -312,7 +309,7 @@ def lens_distortion(s: Settings):
             h = z_obj * math.tan(math.radians(degrees))
             # the point stays at z_obj in front of the front vertex: the field angle is seen from there
             source = point_source(0, h, z_obj, 0.02 * z_obj / 1000)
-            probe = imf.load_scene({"camera": {**camera, "film": {"width": 1, "height": 1, "pixels": [1, 1]}},
+            probe = load_scene({"camera": {**camera, "film": {"width": 1, "height": 1, "pixels": [1, 1]}},
                                     "objects": [source]})
             pred = predictions(probe)["objects"][0]
             centre = pred["real_ray_centroid_mm"]
@@ -389,9 +386,9 @@ def lens_longitudinal_colour(s: Settings):
     realray, fit_error = {}, 0.0
     pitch = size / pixels
     for k, lam in lines.items():
-        d = np.array([math.hypot(2 * math.sqrt(2) * real_lens.spot_rms_radius(p, ("point", (0.0, 0.0, -z_obj)),
-                                                                              p.last_vertex + centre + dz, lam)[0],
-                                 2 * radius * abs(real_lens.magnification(p, z_obj, lam))) / MM for dz in offsets])
+        d = np.array([math.hypot(real_lens.disk_diameter_from_rms(real_lens.spot_rms_radius(
+                                     p, ("point", (0.0, 0.0, -z_obj)), p.last_vertex + centre + dz, lam)[0]),
+                                 real_lens.source_image_diameter(p, 2 * radius, z_obj, lam)) / MM for dz in offsets])
         realray[k] = _best_focus(d, offsets / MM)
         skew = np.array([bounds.spot_sampling_error(pitch, x) for x in d]) * np.sign(offsets)
         fit_error += abs(_best_focus(d + skew, offsets / MM) - realray[k])
@@ -462,7 +459,7 @@ def _distortion_fit(p, distances, film_z, tan_max, area_weighted=True, points=40
 def _board_views(views, rng):
     """Board poses: centre (mm, camera frame: x right, y up, z ahead) and tilts (deg) about x and y."""
     out = []
-    for i in range(views):
+    for _ in range(views):
         z = 750.0 + 350.0 * rng.random()
         # a 200 x 140 mm board stays inside the 36 x 24 mm film's view (half widths 0.34 z and 0.23 z)
         out.append({"z": z, "x": (2 * rng.random() - 1) * 0.18 * z, "y": (2 * rng.random() - 1) * 0.11 * z,
@@ -475,7 +472,6 @@ def lens_calibration(s: Settings):
     (k1 < 0) the chief-ray trace predicts."""
     import cv2  # noqa: PLC0415
 
-    import imageform as imf  # noqa: PLC0415
     from ...scene.predict import opencv_intrinsics  # noqa: PLC0415
     from ..harness import world  # noqa: PLC0415
 
@@ -506,9 +502,11 @@ def lens_calibration(s: Settings):
                  "normal": list(to_world @ normal), "up": list(to_world @ up), "luminance": 100.0}
         back = {"type": "plane", "center": world(0, 0, 3000), "size": [8000, 8000], "luminance": 100.0}
         scene = {"render": {"integrator": "path", "max_depth": 1}, "camera": camera, "objects": [board, strip, back]}
-        resolved = imf.load_scene(scene)
+        resolved = load_scene(scene)
         K = np.array(opencv_intrinsics(resolved)["camera_matrix"])
-        image = imf.render(resolved, spp=32 * s.spp_scale, seed=s.seed + 97 * 700 + i, progress=False).channel("Y")
+        from ...scene.render import render  # noqa: PLC0415
+
+        image = render(resolved, spp=32 * s.spp_scale, seed=s.seed + 97 * 700 + i, progress=False).channel("Y")
         gray = np.clip(image / np.percentile(image, 99.5) * 230.0, 0, 255).astype(np.uint8)
         found, corners = cv2.findChessboardCorners(gray, (9, 6))
         if not found:

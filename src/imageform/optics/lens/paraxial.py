@@ -228,8 +228,8 @@ def chief_ray(p, field_angle: float, object_distance: float = math.inf, waveleng
 def lagrange_invariant(p, field_angle: float, object_distance: float = math.inf,
                        wavelength: float = D_LINE) -> float:
     """The Lagrange invariant ``H = nu_bar y - nu y_bar`` (m) of the marginal and chief rays, at the front surface
-    (it is the same at every surface). In image space ``H = n' u' h'``: with the marginal ray's image-space slope
-    ``n' u'`` it gives the paraxial image height ``h'``."""
+    (it is the same at every surface). In the image plane the marginal ray's height is 0, so ``H = -n' u' h'``: with
+    the marginal ray's image-space slope ``n' u'`` it gives the paraxial image height ``h'``."""
     y, nu_before = marginal_ray(p, object_distance, wavelength)[0][0], _object_slope(p, object_distance, wavelength)
     y_bar = chief_ray(p, field_angle, object_distance, wavelength)[0][0]
     return float(-math.tan(float(field_angle)) * y - nu_before * y_bar)

@@ -39,9 +39,11 @@ __all__ = ["MAX_SURFACES", "STOP_RIM_TOLERANCE", "Surface", "Prescription", "loa
            "prescription_from_table",
            "prescription_from_dat", "largest_stop_diameter", "check_stop_fits", "stop_diameter_for_f_number"]
 
-MAX_SURFACES = 256
-"""The most surfaces a prescription may have. Photographic and zoom lenses have under 100; the camera unrolls
-every surface into its kernel, so a longer list is refused before any work."""
+MAX_SURFACES = 128
+"""The most surfaces a prescription may have. Photographic and zoom lenses have under 100. The kernel is unrolled
+per surface (one block of vectorised code each), so its compile time grows with the count: the first exit-pupil
+bounds of a 30-surface lens take about 2 s, of a 100-surface lens about 20 s (2 shared cores); a longer list is
+refused before any work."""
 
 
 # ============================================================================================ prescriptions
@@ -264,6 +266,8 @@ def prescription_from_table(data: dict, *, name: str | None = None) -> Prescript
     rows = data.get("surfaces")
     if not isinstance(rows, list) or not rows:
         raise ValueError(f"surfaces = {rows!r} is invalid: must be a non-empty array of tables ([[surfaces]])")
+    if len(rows) > MAX_SURFACES:
+        raise ValueError(f"surfaces has {len(rows)} rows: out of range, a lens may have at most {MAX_SURFACES}")
     surfaces = []
     for i, row in enumerate(rows):
         where = f"surfaces[{i}]"
@@ -305,6 +309,9 @@ def prescription_from_dat(text: str, *, name: str = "lens") -> Prescription:
             continue
         fields = body.replace(",", " ").split()
         i = len(surfaces)
+        if i >= MAX_SURFACES:
+            raise ValueError(f"line {line_no}: the lens file has more than {MAX_SURFACES} surface rows: out of range, "
+                             f"a lens may have at most {MAX_SURFACES}")
         if len(fields) != 4:
             raise ValueError(f"line {line_no}: {body!r} is invalid: a lens row has 4 numbers (radius, thickness, "
                              "index, aperture)")

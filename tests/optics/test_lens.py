@@ -176,7 +176,8 @@ class TestBadPrescriptions:
 
     def test_f_number_beyond_the_rims(self):
         p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
-        with pytest.raises(ValueError, match=r"f_number = 1 is out of range: a rim would clip the axial beam.*at most 16\.99 mm"):
+        with pytest.raises(ValueError,
+                           match=r"f_number = 1 is out of range: a rim would clip the axial beam.*at most 16\.99 mm"):
             lens.stop_diameter_for_f_number(p, 1.0)
 
 

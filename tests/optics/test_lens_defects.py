@@ -200,7 +200,8 @@ class TestValues:
 
     def test_paraxial_chief_ray_and_lagrange_invariant(self, dgauss):
         """The paraxial chief ray crosses the stop's centre; the Lagrange invariant H = nu_bar y - nu y_bar is the
-        same at every surface, and in the image plane ``-H / (n' u')`` is the paraxial image height ``-f tan(theta)``."""
+        same at every surface, and in the image plane ``-H / (n' u')`` is the paraxial image height
+        ``-f tan(theta)``."""
         theta = math.radians(3)
         y_bar, nu_bar = lens.chief_ray(dgauss, theta)
         y, nu = lens.marginal_ray(dgauss)

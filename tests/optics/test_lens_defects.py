@@ -114,7 +114,7 @@ class TestStopAgainstTheRims:
 class TestSurfaceLimit:
     def test_a_million_rows_are_refused_before_work(self):
         """Issue 18 #12: a 10^6-row lens file ran for minutes. It is refused at row MAX_SURFACES + 1, at once."""
-        row = "50.0 1.0 1.5 20.0\n-50.0 1.0 1.0 20.0\n"
+        row = "50.0 5.0 1.5 20.0\n-50.0 5.0 1.0 20.0\n"
         text = "0 1.0 0 5.0\n" + row * 500_000
         start = time.perf_counter()
         with pytest.raises(ValueError, match=rf"more than {lens.MAX_SURFACES} surface rows.*at most "

@@ -142,36 +142,76 @@ class TestRadiometry:
         se = ratio * math.hypot(*(v.std(ddof=1) / v.mean() for v in values.values())) / math.sqrt(8)
         assert abs(ratio - 0.96**2) <= k_factor(8) * se + 1e-4
 
-    def test_pupil_sampling_wastes_few_rays_at_f8(self):
-        from imageform.cameras.lens_sensor import sampling_efficiency
+    def test_sampling_efficiency_is_the_documented_sampler_traced(self):
+        """camera_ray_efficiency (the camera's own Dr.Jit sampling and trace, float32) against an independent
+        Monte Carlo: film points and rear-plane points drawn here by the documented scheme (uniform in the bin's
+        rectangle, rotated to the film point's azimuth) and traced by the analysis in double precision; the two
+        binomial estimates agree within k SE (family-wise 1 %, two lenses). At f/8 the passing region on axis is
+        nearly a disk inside its bounding rectangle: the efficiency cannot exceed pi/4 by more than k SE."""
+        from imageform.cameras.lens_sensor import pupil_bounds, sampling_efficiency
 
-        f2 = imf.load_scene(wall_scene())          # the prescribed stop: f/2.03
-        f8 = imf.load_scene(wall_scene(f_number=8))
-        e2, e8 = sampling_efficiency(f2.camera.model), sampling_efficiency(f8.camera.model)
-        assert e8 >= 0.6 and e8 >= 0.9 * e2
+        k = k_factor(2)
+        rays = 40_000
+        for scene in (wall_scene(), wall_scene(f_number=8)):
+            model = imf.load_scene(scene).camera.model
+            ours = sampling_efficiency(model, rays=rays, seed=5)
+            rng = np.random.default_rng(11)
+            film = model.film
+            x = film.point(model.film_z, (rng.random(rays) - 0.5) * film.width, (rng.random(rays) - 0.5) *
+                           film.height)
+            x[:, 2] = -x[:, 2]
+            _, z_s, r_max, bounds = pupil_bounds(model)
+            r = np.hypot(x[:, 0], x[:, 1])
+            phi = np.arctan2(x[:, 1], x[:, 0])
+            b = bounds[np.minimum((r / r_max * len(bounds)).astype(int), len(bounds) - 1)]
+            a = b[:, 0] + rng.random(rays) * (b[:, 1] - b[:, 0])
+            c = b[:, 2] + rng.random(rays) * (b[:, 3] - b[:, 2])
+            y = np.stack([a * np.cos(phi) - c * np.sin(phi), a * np.sin(phi) + c * np.cos(phi),
+                          np.full(rays, z_s)], -1)
+            _, _, alive = lens.trace(model.prescription, y, y - x, reverse=True)
+            theirs = float(alive.mean())
+            se = math.sqrt(theirs * (1 - theirs) * 2 / rays)
+            assert abs(ours - theirs) <= k * se
+        axial = imf.load_scene(wall_scene(f_number=8, film={"width": 0.2, "height": 0.2, "pixels": [2, 2]}))
+        e_axis = sampling_efficiency(axial.camera.model, rays=rays)
+        assert e_axis <= math.pi / 4 + k * math.sqrt(e_axis * (1 - e_axis) / rays)
 
 
 class TestSceneKeys:
     def test_inline_surfaces_and_sidecar(self, tmp_path):
-        surfaces = [{"stop": True, "diameter": 6, "thickness": 3},
-                    {"radius": 51.68, "thickness": 4, "material": "N-BK7", "diameter": 25},
-                    {"radius": -51.68, "diameter": 25}]
-        scene = wall_scene(film={"width": 2, "height": 2, "pixels": [4, 4]})
-        scene["camera"] = {**{k: v for k, v in scene["camera"].items() if k != "prescription"}, "surfaces": surfaces}
-        out = tmp_path / "lens.exr"
-        imf.render(scene, spp=4).save(out)
-        sidecar = json.loads(out.with_suffix(".json").read_text()) if out.with_suffix(".json").exists() else None
-        resolved = imf.load_scene(scene)
-        from imageform.scene.predict import predictions
+        """An inline N-BK7 biconvex singlet rendered by ``imageform render``: the sidecar's focal length is the
+        thick-lens formula (Smith 2008 eq. 3.19) with Schott's n_d = 1.51680, and it reports the camera's ray
+        efficiency as a fraction."""
+        from imageform.cli import main
 
-        camera = predictions(resolved)["camera"]
-        fo = lens.first_order(resolved.camera.model.prescription)
-        assert camera["focal_length"] == pytest.approx(fo.focal_length / MM)
-        for key in ("back_focal_distance", "front_focal_distance", "front_principal_plane", "rear_principal_plane",
-                    "entrance_pupil", "exit_pupil", "f_number", "image_distance"):
-            assert key in camera
-        if sidecar is not None:
-            assert sidecar["predictions"]["camera"]["focal_length"] == pytest.approx(fo.focal_length / MM)
+        path = tmp_path / "lens.toml"
+        path.write_text("""[render]
+integrator = "path"
+max_depth = 2
+spp = 4
+[camera]
+type = "lens"
+focus_distance = 1000
+surfaces = [{ stop = true, diameter = 6, thickness = 3 },
+            { radius = 51.68, thickness = 4, material = "N-BK7", diameter = 25 },
+            { radius = -51.68, diameter = 25 }]
+[camera.film]
+width = 2
+height = 2
+pixels = [4, 4]
+[[objects]]
+type = "plane"
+center = [0, 0, 1000]
+size = [1500, 1000]
+luminance = 100.0
+""")
+        out = tmp_path / "lens.exr"
+        assert main(["render", str(path), "-o", str(out)]) == 0
+        camera = json.loads(out.with_suffix(".json").read_text())["predictions"]["camera"]
+        n, r, t = 1.51680, 51.68, 4.0
+        phi = (n - 1) * (2 / r) - (n - 1) ** 2 * t / (n * r * r)
+        assert camera["focal_length"] == pytest.approx(1 / phi, rel=2e-5)        # n_d to 5 decimals
+        assert 0 < camera["camera_ray_efficiency"] <= 1
 
     def test_relative_prescription_path(self, tmp_path):
         (tmp_path / "lenses").mkdir()

@@ -59,11 +59,22 @@ class TestGlass:
             glass.AIR.index(300e-9)
 
     def test_table_interpolation_is_accurate(self):
-        # linear interpolation on the 1 nm grid against the catalogue formula between grid points
+        """The 1 nm table is exact at its nodes (the catalogue formula, to 1e-12) and a cubic spline between them:
+        at the midpoints the error is within the cubic bound ``(5/384) h^4 max|n^(4)|`` (h = 1 nm; ``n^(4)`` of the
+        catalogue formula by fourth differences), which linear interpolation, erring by ``(h^2 / 8) |n''|``,
+        would exceed (checked: the test tells the two apart)."""
         g = glass.catalogue_glass("SF5")
         medium = glass._factory().create_glass("SF5", "Schott")
-        lam = np.array([400.5, 486.1327, 555.3, 656.2725, 700.7])
-        assert np.max(np.abs(g.index(lam * 1e-9) - medium.calc_rindex(lam))) < 3e-8
+        nodes = np.array([400.0, 486.0, 555.0, 656.0, 700.0])
+        assert np.max(np.abs(g.index(nodes * 1e-9) - medium.calc_rindex(nodes))) < 1e-12
+        mid = nodes + 0.5
+        n = medium.calc_rindex
+        second = n(mid + 1) - 2 * n(mid) + n(mid - 1)
+        fourth = n(mid + 2) - 4 * n(mid + 1) + 6 * n(mid) - 4 * n(mid - 1) + n(mid - 2)
+        cubic = 5 / 384 * np.abs(fourth) * 1.5 + 1e-14     # 1.5: n^(4) varies over the +-2 nm stencil
+        linear = np.abs(second) / 8
+        assert np.all(linear > 10 * cubic)
+        assert np.all(np.abs(g.index(mid * 1e-9) - n(mid)) <= cubic)
 
 
 class TestPrescriptionFiles:
@@ -300,11 +311,27 @@ class TestRealRays:
         bound = 2 * (abs(ours[401] - ours[201]) + abs(theirs[401] - theirs[201]))
         assert abs(ours[401] - theirs[401]) <= bound
 
-    def test_distortion_sign(self):
-        # the double Gauss has slight barrel distortion, the fisheye strong barrel distortion
-        d = lens.distortion(lens.load_prescription(LENSES / "dgauss.50mm.dat"), np.radians([10, 20]))
-        f = lens.distortion(lens.load_prescription(LENSES / "fisheye.10mm.dat"), np.radians([60]))
-        assert (d < 0).all() and d[1] < d[0] and f[0] < -0.3
+    @pytest.mark.parametrize("name, degrees", [("dgauss.50mm.dat", 10.0), ("dgauss.50mm.dat", 20.0),
+                                               ("fisheye.10mm.dat", 60.0)])
+    def test_distortion_matches_optiland(self, name, degrees):
+        """Chief-ray distortion at the paraxial focus against optiland's chief ray with iterative (real) ray
+        aiming to 1e-12 of the pupil, converted to optiland's +y field: equal to 1e-9 (the two aiming
+        tolerances, moved through the lens, are far below it)."""
+        import warnings
+
+        from imageform.validate.outside import optiland_lens
+
+        p = lens.load_prescription(LENSES / name)
+        fo = lens.first_order(p)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            op = optiland_lens(p, fo.back_focal_distance, field_angles_deg=(0.0, degrees))
+            op.set_ray_aiming("iterative", max_iter=50, tol=1e-12)
+            op.trace_generic(Hx=0.0, Hy=1.0, Px=0.0, Py=0.0, wavelength=0.5875618)
+            height = -float(np.asarray(op.surface_group.y)[-1].ravel()[0]) * MM
+        paraxial = -fo.focal_length * math.tan(math.radians(degrees))
+        ours = lens.distortion(p, [math.radians(degrees)])[0]
+        assert ours == pytest.approx((height - paraxial) / paraxial, abs=1e-9)
 
     def test_field_curves_vanish_on_axis(self):
         p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
@@ -330,12 +357,33 @@ class TestRealRays:
         assert abs(fine[0] - exact) <= 2 * abs(fine[0] - coarse[0])
 
     def test_small_pupils_are_found(self):
-        """At f/22 the quadrature still converges (the pupil region is seeded by the paraxial exit pupil)."""
+        """At f/22 on axis the film irradiance of a uniform scene is ``pi L sin^2(theta)`` (a cone, by symmetry),
+        with ``theta`` the widest angle from the film point whose reversed ray passes the lens, found here by
+        bisection on single traced rays; the quadrature (its pupil region seeded by the paraxial exit pupil, so
+        a pupil smaller than a coarse cell is not missed) agrees within the midpoint rule's rim error."""
         p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
         p = p.with_stop(lens.stop_diameter_for_f_number(p, 22.0))
         z = p.last_vertex + lens.image_distance(p, math.inf)
-        e = [lens.film_irradiance(p, (0.01, 0.0, z), grid=g) for g in (100, 200, 400)]
-        assert e[0] > 0 and abs(e[2] - e[1]) < abs(e[1] - e[0]) + 1e-3 * e[2]
+        film = np.array([[0.0, 0.0, z]])
+
+        def passes(theta):
+            d = np.array([[0.0, math.sin(theta), -math.cos(theta)]])
+            return bool(lens.trace(p, film, d, reverse=True)[2][0])
+
+        lo, hi = 0.0, 0.2
+        assert passes(lo) and not passes(hi)
+        for _ in range(50):
+            lo, hi = ((lo + hi) / 2, hi) if passes((lo + hi) / 2) else (lo, (lo + hi) / 2)
+        exact = math.pi * math.sin(lo) ** 2
+        grid = 400
+        e = lens.film_irradiance(p, (0.0, 0.0, z), grid=grid)
+        # the midpoint rule errs only in the cells the pupil's rim cuts: a circle of radius rho meets at most
+        # 4 (2 pi rho / h + 1) cells of side h, each off by at most h^2 w_max (w = cos^2 / r^2 <= 1 / dist^2)
+        x0, x1, _, _ = lens.pupil_region(p, (0.0, 0.0, z))
+        h = (x1 - x0) / grid
+        dist = z - lens.rear_plane_z(p)
+        rho = dist * math.tan(lo)
+        assert abs(e - exact) <= 4 * (2 * math.pi * rho / h + 1) * h * h / dist ** 2
 
     def test_exit_pupil_bounds_hold_every_passing_ray(self):
         # every ray through the real pupil from a film point lies inside the rectangle of its bin

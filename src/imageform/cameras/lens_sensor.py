@@ -343,10 +343,13 @@ def make_lens_sensor_class(mi, base):
                                                     (sample3.x, sample3.y), self._etas(True, lam_nm),
                                                     fresnel=self._fresnel, at_stop=deflect, valid=mi.Bool(active))
             p, d = mi.Point3f(*p), mi.Vector3f(*d)
-            origin = mi.Point3f(p.x, p.y, -p.z)
-            direction = mi.Vector3f(d.x, d.y, -d.z)
+            # a ray the lens stopped carries nothing: it leaves from the front vertex along the axis with no
+            # length (maxt = 0), so the integrator's scene intersection rejects it at once instead of tracing it
+            origin = dr.select(valid, mi.Point3f(p.x, p.y, -p.z), mi.Point3f(0.0, 0.0, 0.0))
+            direction = dr.select(valid, mi.Vector3f(d.x, d.y, -d.z), mi.Vector3f(0.0, 0.0, 1.0))
             world = self._world_from_camera
-            ray = mi.Ray3f(world @ origin, world @ direction, time, wavelengths)
+            ray = mi.Ray3f(world @ origin, world @ direction, dr.select(valid, dr.largest(mi.Float), 0.0), time,
+                           wavelengths)
             weight = dr.select(valid, weight, 0.0)
             return ray, wav_weight * spectral * mi.Spectrum(weight)
 

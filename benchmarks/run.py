@@ -392,37 +392,169 @@ def diffraction_cost(repeats):
     return out
 
 
-def lens_cost(mi, dr, size, spp, repeats):
-    """The Kolb double Gauss (scenes/lenses/dgauss.50mm.dat) at its prescribed f/2.03 and at f/8, next to the
-    built-in `thinlens` with the same focal length, entrance-pupil diameter and focus, on the same scene (a wall
-    and a spot, camera tracing), each pair timed side by side. Also the share of camera rays that reach the
-    scene (pupil-bounded sampling)."""
+def _time_pair(mi, dr, scenes, spp, repeats):
+    """Render each scene of ``scenes`` (name -> scene) once to compile, then alternately ``repeats`` times; per
+    name the median wall and process-CPU seconds (CPU time is steadier on a shared machine), and the spread
+    (max / min of the per-repeat wall-time ratios of the first name over the second)."""
+    for scene in scenes.values():
+        dr.eval(mi.render(scene, spp=spp, seed=0))
+        dr.sync_thread()
+    wall = {name: [] for name in scenes}
+    cpu = {name: [] for name in scenes}
+    for i in range(repeats):
+        for name, scene in scenes.items():
+            start, start_cpu = time.perf_counter(), time.process_time()
+            dr.eval(mi.render(scene, spp=spp, seed=i + 1))
+            dr.sync_thread()
+            wall[name].append(time.perf_counter() - start)
+            cpu[name].append(time.process_time() - start_cpu)
+    first, second = list(scenes)
+    ratios = [b / a for a, b in zip(wall[first], wall[second], strict=True)]
+    return ({name: statistics.median(v) for name, v in wall.items()},
+            {name: statistics.median(v) for name, v in cpu.items()}, (min(ratios), max(ratios)))
+
+
+def _lens_setup(mi, size, spp):
+    """The double Gauss at f/2.03 (as prescribed) and f/8 focused at 1 m, with the built-in ``thinlens`` of the
+    same focal length, entrance pupil and focus: (name, model, ours, builtin) per f-number."""
     from imageform.cameras import CameraModel, Film, film_dict, sensor_dict  # noqa: PLC0415
-    from imageform.cameras.lens_sensor import sampling_efficiency  # noqa: PLC0415
     from imageform.optics import lens  # noqa: PLC0415
 
     base = lens.load_prescription(HERE.parent / "scenes" / "lenses" / "dgauss.50mm.dat")
-    spp, repeats = 4 * spp, max(repeats, 5)      # renders of about a second: steadier timings
     film = Film(width=0.036, height=0.024, pixels=(size, size * 2 // 3))
     look = mi.ScalarTransform4f().look_at(origin=[0, 0, 0], target=[0, 0, 1], up=[0, 1, 0])
-    rows = []
-    samples = film.pixels[0] * film.pixels[1] * spp
+    out = []
     for name, p in (("f/2.03 (prescribed)", base), ("f/8", base.with_stop(lens.stop_diameter_for_f_number(base, 8)))):
         fo = lens.first_order(p)
         model = CameraModel.lens(p, lens.image_distance(p, 1.0), film)
-        ours = sensor_dict(model, spp=spp)
         s_i = 1.0 / (1.0 / fo.focal_length - 1.0 / (1.0 + fo.front_principal_plane))
         builtin = {"type": "thinlens", "fov": math.degrees(2 * math.atan(0.018 / s_i)), "fov_axis": "x",
                    "to_world": look, "film": film_dict(model), "aperture_radius": fo.entrance_pupil_diameter / 2,
                    "focus_distance": 1.0, "sampler": {"type": "independent", "sample_count": spp}}
-        t_ours = _time_render(mi, dr, _scene(mi, ours), spp, repeats)
-        t_builtin = _time_render(mi, dr, _scene(mi, builtin), spp, repeats)
-        t_ours = min(t_ours, _time_render(mi, dr, _scene(mi, ours), spp, repeats))
-        t_builtin = min(t_builtin, _time_render(mi, dr, _scene(mi, builtin), spp, repeats))
-        rows.append({"lens": name, "spp": spp, "msamples_per_s": samples / t_ours / 1e6,
-                     "builtin_msamples_per_s": samples / t_builtin / 1e6, "ratio": t_builtin / t_ours,
-                     "rays_reaching_scene": sampling_efficiency(model)})
+        out.append((name, model, sensor_dict(model, spp=spp), builtin))
+    return out
+
+
+def lens_cost(mi, dr, size, spp, repeats):
+    """The Kolb double Gauss (scenes/lenses/dgauss.50mm.dat) at its prescribed f/2.03 and at f/8, next to the
+    built-in `thinlens` with the same focal length, entrance-pupil diameter and focus, on the same scene (a wall
+    and a spot, camera tracing, path integrator), the two renders alternating in one process. Also the share of
+    camera rays that reach the scene (pupil-bounded sampling, counted by the camera's kernel)."""
+    from imageform.cameras.lens_sensor import sampling_efficiency  # noqa: PLC0415
+
+    spp, repeats = 4 * spp, max(repeats, 5)      # renders of about a second: steadier timings
+    samples = size * (size * 2 // 3) * spp
+    rows = []
+    for name, model, ours, builtin in _lens_setup(mi, size, spp):
+        wall, cpu, spread = _time_pair(mi, dr, {"ours": _scene(mi, ours), "builtin": _scene(mi, builtin)}, spp,
+                                       repeats)
+        rows.append({"lens": name, "spp": spp, "msamples_per_s": samples / wall["ours"] / 1e6,
+                     "builtin_msamples_per_s": samples / wall["builtin"] / 1e6,
+                     "ratio": wall["builtin"] / wall["ours"], "ratio_cpu": cpu["builtin"] / cpu["ours"],
+                     "ratio_spread": spread, "repeats": repeats, "rays_reaching_scene": sampling_efficiency(model)})
     return rows
+
+
+def lens_hidden_costs(repeats):
+    """The set-up a lens render pays before and after its samples, each timed alone (median of ``repeats``, after
+    one call that compiles the kernels): reading and validating the prescription (the stop checked against the
+    rims by real rays), the exit-pupil bounds (cache cleared), the sidecar's ray efficiency (200 000 rays), and
+    the whole sidecar's predictions."""
+    from imageform.cameras import lens_sensor  # noqa: PLC0415
+    from imageform.cameras.model import CameraModel, Film  # noqa: PLC0415
+    from imageform.optics import lens  # noqa: PLC0415
+
+    path = HERE.parent / "scenes" / "lenses" / "dgauss.50mm.dat"
+    p = lens.load_prescription(path)
+    model = CameraModel.lens(p, lens.image_distance(p, 1.0), Film(width=0.036, height=0.024, pixels=(512, 341)))
+
+    def bounds():
+        lens_sensor._bounds_cached.cache_clear()
+        lens_sensor.pupil_bounds(model)
+
+    out = {}
+    for name, job in (("load_prescription", lambda: lens.load_prescription(path)), ("pupil_bounds", bounds),
+                      ("sampling_efficiency", lambda: lens_sensor.sampling_efficiency(model))):
+        job()
+        times = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            job()
+            times.append(time.perf_counter() - start)
+        out[name] = statistics.median(times)
+    return out
+
+
+def lens_whole_process(size, spp, repeats):
+    """`imageform render` of a lens scene (the double Gauss at f/2.03 focused at 1 m, the wall and spot of the
+    in-process benchmark) against a plain Mitsuba script rendering the same scene with the built-in `thinlens`
+    (same focal length, entrance pupil, focus, film, spp, integrator), whole process (start-up, imports, pupil
+    bounds and sidecar for ours, render, EXR), alternating; medians, ratio = built-in / ours."""
+    import subprocess  # noqa: PLC0415
+    import tempfile  # noqa: PLC0415
+
+    from imageform.optics import lens  # noqa: PLC0415
+
+    p = lens.load_prescription(HERE.parent / "scenes" / "lenses" / "dgauss.50mm.dat")
+    fo = lens.first_order(p)
+    s_i = 1.0 / (1.0 / fo.focal_length - 1.0 / (1.0 + fo.front_principal_plane))
+    height = size * 2 // 3
+    scene_toml = f"""[render]
+integrator = "path"
+max_depth = 2
+spp = {spp}
+variant = "llvm_ad_rgb"
+[camera]
+type = "lens"
+prescription = "{HERE.parent / 'scenes' / 'lenses' / 'dgauss.50mm.dat'}"
+focus_distance = 1000
+[camera.film]
+width = 36
+height = 24
+pixels = [{size}, {height}]
+[[objects]]
+type = "plane"
+center = [0, 0, 1000]
+size = [4000, 4000]
+luminance = 10.0
+[[objects]]
+type = "disk"
+center = [-50, 30, 600]
+radius = 20
+luminance = 100.0
+"""
+    builtin = f"""import sys, mitsuba as mi
+mi.set_variant("llvm_ad_rgb")
+black = {{"type": "diffuse", "reflectance": {{"type": "uniform", "value": 0.0}}}}
+T = mi.ScalarTransform4f
+scene = mi.load_dict({{"type": "scene", "integrator": {{"type": "path", "max_depth": 2}},
+    "sensor": {{"type": "thinlens", "fov": {math.degrees(2 * math.atan(0.018 / s_i))!r}, "fov_axis": "x",
+        "aperture_radius": {fo.entrance_pupil_diameter / 2!r}, "focus_distance": 1.0,
+        "to_world": T().look_at(origin=[0, 0, 0], target=[0, 0, 1], up=[0, 1, 0]),
+        "film": {{"type": "hdrfilm", "width": {size}, "height": {height}, "rfilter": {{"type": "box"}}}},
+        "sampler": {{"type": "independent", "sample_count": {spp}}}}},
+    "wall": {{"type": "rectangle", "to_world": T().translate([0, 0, 1.0]).rotate([0, 1, 0], 180).scale(2.0),
+        "bsdf": black, "emitter": {{"type": "area", "radiance": {{"type": "uniform", "value": 10.0}}}}}},
+    "spot": {{"type": "disk", "to_world": T().translate([0.05, 0.03, 0.6]).rotate([0, 1, 0], 180).scale(0.02),
+        "bsdf": black, "emitter": {{"type": "area", "radiance": {{"type": "uniform", "value": 100.0}}}}}}}})
+mi.util.write_bitmap(sys.argv[1], mi.render(scene))
+"""
+    times = {"ours": [], "builtin": []}
+    with tempfile.TemporaryDirectory() as folder:
+        (Path(folder) / "lens.toml").write_text(scene_toml)
+        (Path(folder) / "builtin.py").write_text(builtin)
+        commands = {"ours": [sys.executable, "-m", "imageform", "render", f"{folder}/lens.toml", "-o",
+                             f"{folder}/ours.exr", "--force"],
+                    "builtin": [sys.executable, f"{folder}/builtin.py", f"{folder}/builtin.exr"]}
+        for _ in range(max(repeats, 3)):
+            for name, command in commands.items():
+                start = time.perf_counter()
+                subprocess.run(command, check=True, capture_output=True)
+                times[name].append(time.perf_counter() - start)
+    ours, theirs = statistics.median(times["ours"]), statistics.median(times["builtin"])
+    ratios = [b / a for a, b in zip(times["ours"], times["builtin"], strict=True)]
+    return {"ours_s": ours, "builtin_s": theirs, "ratio": theirs / ours, "ratio_spread": (min(ratios), max(ratios)),
+            "runs": len(times["ours"]), "size": size, "spp": spp}
 
 
 def main(argv=None):
@@ -468,6 +600,8 @@ def main(argv=None):
     overhead = results.get("camera_overhead", [])
     if "lens" in sections:
         results["lens_cost"] = lens_cost(mi, dr, args.size, args.spp, args.repeats)
+        results["lens_hidden_costs"] = lens_hidden_costs(max(args.repeats, 5))
+        results["lens_whole_process"] = lens_whole_process(args.size, 4 * args.spp, args.repeats)
     if "process" in sections:
         results["whole_process"] = whole_process(args.repeats)
         results["deterministic_cost"] = deterministic_cost(args.repeats)
@@ -500,15 +634,33 @@ def main(argv=None):
         lines.append(f"| {row['camera']} | {row['msamples_per_s']:.1f} | {row['builtin']} | "
                      f"{row['builtin_msamples_per_s']:.1f} | {row['ratio']:.2f} |")
     if "lens_cost" in results:
+        lens_rows = results["lens_cost"]
         lines += ["", f"## Real lens: the double Gauss against the built-in `thinlens` ({args.size} px wide, "
-                      f"{results['lens_cost'][0].get('spp', args.spp)} spp)", "",
-                  "Same scene, variant and spp, side by side; the built-in has the same focal length, entrance pupil "
-                  "and focus. Ratio = built-in time / our time (target >= 0.6 at f/2; at f/8 our M samples/s no lower than at f/2).", "",
-                  "| lens | M samples/s | built-in M samples/s | ratio | camera rays reaching the scene |",
-                  "|---|---|---|---|---|"]
-        for row in results["lens_cost"]:
+                      f"{lens_rows[0].get('spp', args.spp)} spp)", "",
+                  "Same scene, variant and spp, the two renders alternating in one process "
+                  f"({lens_rows[0].get('repeats', args.repeats)} repeats); the built-in has the same focal length, "
+                  "entrance pupil and focus. Ratio = built-in time / our time (target >= 0.85 at f/2), by wall "
+                  "time and by process CPU time; spread: the lowest and highest wall-time ratio of one repeat.", "",
+                  "| lens | M samples/s | built-in M samples/s | ratio | ratio (CPU) | spread | camera rays reaching "
+                  "the scene |", "|---|---|---|---|---|---|---|"]
+        for row in lens_rows:
+            lo, hi = row.get("ratio_spread", (row["ratio"], row["ratio"]))
             lines.append(f"| {row['lens']} | {row['msamples_per_s']:.1f} | {row['builtin_msamples_per_s']:.1f} | "
-                         f"{row['ratio']:.2f} | {100 * row['rays_reaching_scene']:.0f} % |")
+                         f"{row['ratio']:.2f} | {row.get('ratio_cpu', math.nan):.2f} | {lo:.2f}-{hi:.2f} | "
+                         f"{100 * row['rays_reaching_scene']:.0f} % |")
+    if "lens_hidden_costs" in results:
+        h = results["lens_hidden_costs"]
+        lines += ["", "Set-up a lens render pays (double Gauss, 36 x 24 mm film, median after a compiling call): "
+                      f"reading and validating the prescription {h['load_prescription']:.3f} s, exit-pupil bounds "
+                      f"{h['pupil_bounds']:.3f} s, the sidecar's camera_ray_efficiency (200 000 rays through the "
+                      f"camera's kernel) {h['sampling_efficiency']:.3f} s."]
+    if "lens_whole_process" in results:
+        w = results["lens_whole_process"]
+        lo, hi = w["ratio_spread"]
+        lines += ["", f"Whole process ({w['size']} px wide, {w['spp']} spp, alternating, median of {w['runs']}): "
+                      f"`imageform render` of the double Gauss at f/2.03 {w['ours_s']:.2f} s against a Mitsuba "
+                      f"script with the equivalent built-in `thinlens` {w['builtin_s']:.2f} s: ratio (built-in / "
+                      f"ours) {w['ratio']:.2f} (spread {lo:.2f}-{hi:.2f}; target >= 0.85)."]
     if "whole_process" in results:
         w = results["whole_process"]
         lines += ["", "## Whole process: `imageform render` against a Mitsuba script with the built-in `thinlens`", "",

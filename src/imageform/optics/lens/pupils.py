@@ -8,7 +8,8 @@ camera samples (:func:`exit_pupil_bounds`, pbrt-v4's method, refined), the film 
 the real exit pupil (:func:`film_irradiance`, :func:`relative_illumination`) and the solid angle of the real
 entrance pupil seen from a near object (:func:`entrance_pupil_solid_angle`).
 
-Bounds for a lens of many surfaces are built in slices between which Python can be interrupted (Ctrl-C).
+The bounds are built in two kernel calls (a coarse pass for every film point at once, then the fine grids),
+returning to Python (and so to Ctrl-C) between them.
 
 References
 ----------
@@ -30,7 +31,7 @@ from .paraxial import first_order
 from .prescription import Prescription
 from .rays import pupil_rays, rear_plane_z, trace
 
-__all__ = ["pupil_region", "film_irradiance", "relative_illumination", "exit_pupil_bounds",
+__all__ = ["pupil_region", "pupil_regions", "film_irradiance", "relative_illumination", "exit_pupil_bounds",
            "entrance_pupil_solid_angle"]
 
 
@@ -61,22 +62,33 @@ def pupil_region(p: Prescription, film_point, wavelength=D_LINE, *, coarse=64):
     the passing points of a coarse grid over the whole rear element, grown by 1.5 cells, joined with the paraxial
     exit pupil's projection from the film point at twice its size (so a pupil smaller than a coarse cell is not
     missed)."""
-    film_point = np.asarray(film_point, float)
+    return pupil_regions(p, np.asarray(film_point, float)[None, :], wavelength, coarse=coarse)[0]
+
+
+def pupil_regions(p: Prescription, film_points, wavelength=D_LINE, *, coarse=64):
+    """:func:`pupil_region` of several film points ``(n, 3)``, traced in one kernel call: ``(n, 4)`` boxes."""
+    films = np.asarray(film_points, float).reshape(-1, 3)
     z_s = rear_plane_z(p)
-    pts, area = _sampling_square(p, film_point, coarse)
-    half = float(np.max(np.abs(pts[:, 0]))) + math.sqrt(area) / 2
-    _, _, alive = trace(p, pts, pts - film_point, wavelength, reverse=True)
     fo = first_order(p, wavelength)
-    scale = (z_s - film_point[2]) / (fo.exit_pupil_position - film_point[2])
-    centre = film_point[:2] * (1 - scale)
-    radius = abs(fo.exit_pupil_diameter / 2 * scale) * 2
-    box = [centre[0] - radius, centre[0] + radius, centre[1] - radius, centre[1] + radius]
-    if alive.any():
-        cell = 1.5 * math.sqrt(area)
-        sel = pts[alive, :2]
-        box = [min(box[0], sel[:, 0].min() - cell), max(box[1], sel[:, 0].max() + cell),
-               min(box[2], sel[:, 1].min() - cell), max(box[3], sel[:, 1].max() + cell)]
-    return np.clip(np.array(box), -half, half)
+    squares = [_sampling_square(p, film, coarse) for film in films]
+    pts = np.stack([sq[0] for sq in squares])                                   # films x coarse^2 x 3
+    _, _, alive = trace(p, pts.reshape(-1, 3), (pts - films[:, None, :]).reshape(-1, 3), wavelength,
+                        reverse=True)
+    alive = alive.reshape(len(films), -1)
+    out = np.zeros((len(films), 4))
+    for j, (film, (grid_pts, area)) in enumerate(zip(films, squares, strict=True)):
+        half = float(np.max(np.abs(grid_pts[:, 0]))) + math.sqrt(area) / 2
+        scale = (z_s - film[2]) / (fo.exit_pupil_position - film[2])
+        centre = film[:2] * (1 - scale)
+        radius = abs(fo.exit_pupil_diameter / 2 * scale) * 2
+        box = [centre[0] - radius, centre[0] + radius, centre[1] - radius, centre[1] + radius]
+        if alive[j].any():
+            cell = 1.5 * math.sqrt(area)
+            sel = grid_pts[alive[j], :2]
+            box = [min(box[0], sel[:, 0].min() - cell), max(box[1], sel[:, 0].max() + cell),
+                   min(box[2], sel[:, 1].min() - cell), max(box[3], sel[:, 1].max() + cell)]
+        out[j] = np.clip(np.array(box), -half, half)
+    return out
 
 
 def film_irradiance(p: Prescription, film_point, radiance=1.0, wavelength=D_LINE, *, grid=400):
@@ -143,7 +155,7 @@ def exit_pupil_bounds(p: Prescription, film_z: float, max_radius: float, *, bins
         cell = np.stack([(squares[:, 1] - squares[:, 0]) / n, (squares[:, 3] - squares[:, 2]) / n], axis=-1)
         return boxes, cell
 
-    grown = np.array([pupil_region(circle, film, coarse=max(grid // 2, 16)) for film in films])
+    grown = pupil_regions(circle, films, coarse=max(grid // 2, 16))
     fine, cell = passing_boxes(grown, grid)
     out = np.zeros((bins, 4))
     for i in range(bins):

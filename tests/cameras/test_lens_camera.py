@@ -264,3 +264,41 @@ class TestLensCommand:
 
         assert main(["lens", str(LENSES / "dgauss.50mm.dat"), "-o", str(tmp_path / "o"), "--f-number", "0"]) == 2
         assert "--f-number = 0.0 is out of range" in capsys.readouterr().err
+
+
+class TestDiffraction:
+    def test_the_stop_diffracts_and_conserves_flux(self):
+        """``diffraction = true`` through the double Gauss at f/16, a small disk 100 m away on the axis (its image
+        4 um across, the Airy ring's radius r_1 = 1.22 lambda N_w = 10.7 um), light traced: on a window 4 r_1 wide
+        the film keeps the share of the flux of the same render without diffraction that the Airy pattern puts
+        on it (0.923; without diffraction 1, beyond k SE), and the window's corner blocks, dark without
+        diffraction, receive light. The share is the Airy pattern
+        ``(2 J_1(v) / v)^2 / (4 pi)`` integrated over the square ``|x|, |y| <= 2 j_1,1`` (midpoint rule, 2000^2
+        cells); the aberrations at f/16 and the 4 um geometric image change it by far less than the SE."""
+        from imageform.optics import diffraction
+
+        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        n_w = lens.working_f_number(p.with_stop(lens.stop_diameter_for_f_number(p, 16.0)), 100.0)
+        r1 = diffraction.airy_first_zero_radius(550e-9, n_w) / MM
+        scene = {"render": {"integrator": "ptracer", "max_depth": 2},
+                 "camera": {"type": "lens", "prescription": str(LENSES / "dgauss.50mm.dat"), "f_number": 16,
+                            "focus_distance": 1e5, "diffraction": True,
+                            "film": {"width": 4 * r1, "height": 4 * r1, "pixels": [32, 32]}},
+                 "objects": [{"type": "disk", "center": [0, 0, 1e5], "radius": 4.0, "normal": [0, 0, -1],
+                              "luminance": 1e8}]}
+        off_scene = {**scene, "camera": {**scene["camera"], "diffraction": False}}
+        on = np.array([imf.render(scene, spp=64, seed=s).data.astype(float).sum() for s in range(4)])
+        off = np.array([imf.render(off_scene, spp=64, seed=s).data.astype(float) for s in range(4)])
+        ratio = on.mean() / off.sum(axis=(1, 2)).mean()
+        se = ratio * math.hypot(on.std(ddof=1) / on.mean(), off.sum(axis=(1, 2)).std(ddof=1) /
+                                off.sum(axis=(1, 2)).mean()) / 2
+        from scipy.special import j1
+
+        half = 2 * diffraction.AIRY_FIRST_ZERO
+        v = (np.arange(2000) + 0.5) / 2000 * 2 * half - half
+        vx, vy = np.meshgrid(v, v)
+        r = np.hypot(vx, vy)
+        share = float(np.sum((2 * j1(r) / r) ** 2) * (2 * half / 2000) ** 2 / (4 * math.pi))
+        assert abs(ratio - share) <= k_factor(4) * se
+        corner = imf.render(scene, spp=64).data.astype(float)[:8, :8].mean()
+        assert off.mean(axis=0)[:8, :8].mean() == 0 and corner > 0

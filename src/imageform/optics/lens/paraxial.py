@@ -121,6 +121,7 @@ def entrance_pupil(p, wavelength: float = D_LINE) -> tuple[float, float]:
 def first_order(p, wavelength: float = D_LINE) -> FirstOrder:
     """First-order data of ``p`` at ``wavelength`` (m).
 
+    >>> from imageform.optics.lens import prescription_from_table
     >>> lens = prescription_from_table({"surfaces": [{"radius": 50, "thickness": 5, "n": 1.5, "diameter": 20},
     ...     {"radius": -50, "diameter": 20}, {"stop": True, "diameter": 10}]})
     >>> round(float(first_order(lens).focal_length) / MM, 6)   # thick-lens formula: 1/f = (n-1)(2/R - (n-1) t/(n R^2))

@@ -11,10 +11,12 @@ plugin ``imageform_lens``  parameters (SI: metres, radians)
 film and pose              as every imageform camera (``film_width``, ``film_height``, ``shift_u``, ...)
 =========================  =======================================================================
 
-The surfaces are traced exactly (sphere intersection on the vertex hemisphere, Snell's law in vector form,
-:mod:`imageform.optics.lens` has the derivations); a ray outside a clear aperture, off the hemisphere or
-totally reflected carries nothing. Every surface is one unrolled block of vectorised Dr.Jit code (no
-per-ray branching), so the camera runs on ``llvm_ad_*``, ``cuda_ad_*`` and ``scalar_*`` alike.
+The surfaces are traced by the one ray-surface kernel of :mod:`imageform.optics.lens.surfaces` (sphere
+intersection from the vertex's tangent plane, Snell's law in vector form, the rim and stop tests), the routine
+the analysis traces with in double precision; a ray outside a clear aperture, off the hemisphere or totally
+reflected carries nothing and leaves with no length (``maxt = 0``), so the integrator does not trace it.
+Every surface is one unrolled block of vectorised Dr.Jit code (no per-ray branching) on ``llvm_ad_*`` and
+``cuda_ad_*`` (``scalar_*`` variants are not supported: the pupil bounds and index tables are arrays).
 
 Frames
 ------

@@ -469,7 +469,7 @@ def lens_hidden_costs(repeats):
     model = CameraModel.lens(p, lens.image_distance(p, 1.0), Film(width=0.036, height=0.024, pixels=(512, 341)))
 
     def bounds():
-        lens_sensor._bounds_cached.cache_clear()
+        lens_sensor.clear_bounds_cache()
         lens_sensor.pupil_bounds(model)
 
     out = {}

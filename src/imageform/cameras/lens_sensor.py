@@ -75,13 +75,18 @@ from ..optics.glass import TABLE_WAVELENGTHS_NM
 from ..optics.lens.surfaces import trace_surfaces
 
 __all__ = ["make_lens_sensor_class", "pupil_bounds", "sampling_efficiency", "CameraRegion", "camera_region",
-           "trace_camera_rays"]
+           "trace_camera_rays", "d_line_etas", "clear_bounds_cache"]
 
 
 @functools.lru_cache(maxsize=32)
 def _bounds_cached(prescription: real_lens.Prescription, film_z_lens: float, max_radius: float):
     """Exit-pupil bounds, cached by the (frozen, hashable) prescription itself."""
     return real_lens.exit_pupil_bounds(prescription, film_z_lens, max_radius)
+
+
+def clear_bounds_cache():
+    """Forget the cached exit-pupil bounds (for timing their construction)."""
+    _bounds_cached.cache_clear()
 
 
 @functools.lru_cache(maxsize=1)

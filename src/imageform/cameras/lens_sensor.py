@@ -233,8 +233,13 @@ def make_lens_sensor_class(mi, base):
     """The ``imageform_lens`` sensor class, derived from the shared film sensor ``base``."""
     import drjit as dr  # noqa: PLC0415
 
-    table_size = len(TABLE_WAVELENGTHS_NM)
+    # the camera's index table: glass.Medium.index (the catalogue table's cubic spline, the analysis's index)
+    # sampled every 0.1 nm, so linear interpolation on it adds under 1e-8 (a hundredth of the 1 nm table's)
     lam0 = float(TABLE_WAVELENGTHS_NM[0])
+    step_nm = 0.1
+    grid_nm = lam0 + step_nm * np.arange(int(round((float(TABLE_WAVELENGTHS_NM[-1]) - lam0) / step_nm)) + 1)
+    table_size = len(grid_nm)
+    grid_m = np.clip(grid_nm, lam0 + 1e-9, float(TABLE_WAVELENGTHS_NM[-1]) - 1e-9) * 1e-9   # inside the table
 
     class LensSensor(base):
         """A real lens in front of the film (see the module docstring)."""
@@ -265,7 +270,8 @@ def make_lens_sensor_class(mi, base):
             self._etas_d = {True: d_line_etas(p, True), False: d_line_etas(p, False)}
             self._spectral_lens = bool(mi.is_spectral and p.dispersive)
             if self._spectral_lens:
-                self._index_table = mi.Float(np.concatenate([np.asarray(m.table, np.float32) for m in media]))
+                self._index_table = mi.Float(np.concatenate([np.asarray(m.index(grid_m), np.float32)
+                                                             for m in media]))
             # camera-ray sampling region on the rear plane
             self._region = camera_region(model, mi.Float)
             # light-tracing sampling on the front cap
@@ -291,7 +297,7 @@ def make_lens_sensor_class(mi, base):
 
         # ---------------------------------------------------------------- the surfaces
         def _index(self, medium, lam_nm):
-            f = dr.clip(lam_nm - lam0, 0.0, table_size - 1.000001)
+            f = dr.clip((lam_nm - lam0) * (1.0 / step_nm), 0.0, table_size - 1.000001)
             i = mi.UInt32(dr.floor(f))
             t = f - mi.Float(i)
             base_i = medium * table_size

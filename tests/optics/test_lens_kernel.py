@@ -122,7 +122,9 @@ def float32_bound(p, path, directions_in, m=32):
 def test_single_precision_camera_within_the_derived_float32_bound(setup):
     """In single precision (``drjit.llvm.ad.Float``, as the ``llvm_ad_*`` variants render) the camera's rays
     differ from the double-precision analysis by no more than :func:`float32_bound` derives; a ray alive in one
-    and dead in the other must pass within that bound of a rim."""
+    and dead in the other must pass within that bound of a rim. (Measured: at most 9 nm against a median bound
+    of 2.7 um. The camera's rays start on the rear plane, millimetres from each surface, so this comparison does
+    not exercise the cancellation that the tangent-plane step avoids for distant starts.)"""
     from drjit.llvm.ad import Float
 
     p, _, x, _, y = setup
@@ -130,9 +132,6 @@ def test_single_precision_camera_within_the_derived_float32_bound(setup):
     o, d, alive, path = analysis_trace(setup)
     both = alive & alive32
     e_p, e_d = float32_bound(p, path[:, both], (y - x)[both])
-    # the bound lies below sqrt(u) Z, the error scale of a cancelling square root (b^2 - c g solved from a
-    # distant start), so the comparison can tell a kernel that lost the tangent-plane step
-    assert np.median(e_p) < math.sqrt(U32) * float(np.max(np.abs(path)))
     assert np.all(np.max(np.abs(o32[both] - o[both]), axis=-1) <= e_p)
     assert np.all(np.max(np.abs(d32[both] - d[both]), axis=-1) <= e_d)
     # disagreements only at a rim

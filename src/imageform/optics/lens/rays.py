@@ -99,8 +99,14 @@ def trace(p: Prescription, origins, directions, wavelength=D_LINE, *, reverse=Fa
         that misses a surface, meets it from behind or is totally reflected is dead; its numbers are not
         meaningful).
     """
+    return _kernel_trace(p, origins, directions, wavelength, reverse=reverse, record=record, clip=clip)
+
+
+def _kernel_trace(p, origins, directions, wavelength, *, reverse=False, record=False, clip=True, upto=None):
+    """:func:`trace` through the surfaces ``0..upto-1`` (all by default): numpy to ``Float64`` and back."""
     from drjit.llvm.ad import Bool  # noqa: PLC0415
 
+    surfaces = p.kernel_surfaces if upto is None else p.kernel_surfaces[:upto]
     pts = np.array(origins, float)
     d = np.array(directions, float)
     shape = np.broadcast_shapes(pts.shape, d.shape)
@@ -110,15 +116,15 @@ def trace(p: Prescription, origins, directions, wavelength=D_LINE, *, reverse=Fa
     n = len(pts)
     if n == 0:
         empty = np.zeros(shape), np.zeros(shape), np.zeros(shape[:-1], bool)
-        return (*empty, np.zeros((len(p.surfaces),) + shape)) if record else empty
+        return (*empty, np.zeros((len(surfaces),) + shape)) if record else empty
     origin = tuple(_float64(pts[:, i]) for i in range(3))
     direction = tuple(_float64(d[:, i]) for i in range(3))
-    o, dd, valid, _, path = trace_surfaces(p.kernel_surfaces, origin, direction, Bool(True),
-                                           _etas(p, wavelength, n, reverse), reverse=reverse, clip=clip,
-                                           record=record)
+    etas = _etas(p, wavelength, n, reverse)[:len(surfaces)]
+    o, dd, valid, _, path = trace_surfaces(surfaces, origin, direction, Bool(True), etas, reverse=reverse,
+                                           clip=clip, record=record)
     valid = valid | Bool(False)       # a full-size mask even when every test was a constant
     arrays = [*o, *dd, valid] + ([c for point in path for c in point] if record else [])
-    arrays = [a + 0.0 * o[0] if isinstance(a, float) else a for a in arrays]
+    arrays = [a + 0.0 * origin[0] if isinstance(a, float) else a for a in arrays]
     dr.eval(*arrays)
     flat = [np.broadcast_to(np.asarray(a), (n,)) for a in arrays]
     points = np.stack(flat[0:3], axis=-1).reshape(shape)
@@ -223,20 +229,8 @@ def aim_chief_ray(p: Prescription, field, wavelength=D_LINE):
 
 def _trace_unclipped(p, origins, directions, wavelength, upto):
     """Trace through surfaces ``0..upto-1`` ignoring apertures (for ray aiming; a ray that misses gives NaN)."""
-    from drjit.llvm.ad import Bool  # noqa: PLC0415
-
-    o = tuple(_float64(np.asarray(origins, float)[:, i]) for i in range(3))
-    d = np.asarray(directions, float)
-    d = d / np.linalg.norm(d, axis=-1, keepdims=True)
-    d = tuple(_float64(d[:, i]) for i in range(3))
-    etas = _etas(p, wavelength, len(origins), False)[:upto]
-    o, d, valid, _, _ = trace_surfaces(p.kernel_surfaces[:upto], o, d, Bool(True), etas, clip=False)
-    valid = valid | Bool(False)
-    dr.eval(*o, *d, valid)
-    ok = np.asarray(valid, bool)
-    pts = np.where(ok[:, None], np.stack([np.asarray(c) for c in o], axis=-1), np.nan)
-    dd = np.where(ok[:, None], np.stack([np.asarray(c) for c in d], axis=-1), np.nan)
-    return pts, dd
+    pts, dd, ok = _kernel_trace(p, origins, directions, wavelength, clip=False, upto=upto)
+    return np.where(ok[..., None], pts, np.nan), np.where(ok[..., None], dd, np.nan)
 
 
 def pupil_rays(p: Prescription, field, wavelength=D_LINE, *, samples=201, pupil="real"):

@@ -312,6 +312,8 @@ def disk_diameter_from_rms(rms_radius):
 def spot_rms_radius(p: Prescription, field, image_plane_z, wavelength=D_LINE, *, samples=201, pupil="real"):
     """RMS radius (m) of the spot about its flux-weighted centroid, and the centroid ``(x, y)`` (m)."""
     xy, w = spot_diagram(p, field, image_plane_z, wavelength, samples=samples, pupil=pupil)
+    if not len(w) or not np.sum(w) > 0:
+        raise RayAimingError(f"no ray of field {field} reaches the image plane")
     centroid = np.average(xy, axis=0, weights=w)
     r2 = np.sum((xy - centroid) ** 2, axis=1)
     return float(math.sqrt(np.average(r2, weights=w))), centroid

@@ -1,0 +1,449 @@
+"""
+Lens prescriptions: surfaces, validation, TOML and pbrt-v4 ``.dat`` files
+=========================================================================
+
+A lens is a sequence of refracting surfaces (spheres, and planes where the radius is 0), front (scene side)
+first, with exactly one aperture stop. This module holds the :class:`Surface` and :class:`Prescription`
+records, refuses a prescription that is not physical (naming the surface, and the file line for a lens file)
+and reads the two file formats. The conventions are in :mod:`imageform.optics.lens`.
+
+A prescription has at most :data:`MAX_SURFACES` surfaces (refused before any work), and its stop must pass
+the axial beam from infinity unclipped by every rim (real rays; :data:`STOP_RIM_TOLERANCE`): a prescribed stop
+wider than the rims allow is refused, naming the largest that passes (:func:`largest_stop_diameter`).
+
+References
+----------
+:cite:`Kolb1995` C. Kolb, D. Mitchell, P. Hanrahan, *A realistic camera model for computer graphics*,
+SIGGRAPH 1995 (the prescription rows).
+:cite:`Smith2008` W. J. Smith, *Modern Optical Engineering*, 4th ed. (2008), ch. 2-4 (the marginal ray).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ...units import MM
+from .. import glass as _glass
+from ..glass import AIR, D_LINE, Medium
+from . import paraxial as _paraxial
+from .surfaces import KernelSurface, Plane, Sphere, trace_surfaces
+
+__all__ = ["MAX_SURFACES", "STOP_RIM_TOLERANCE", "Surface", "Prescription", "load_prescription",
+           "prescription_from_table",
+           "prescription_from_dat", "largest_stop_diameter", "check_stop_fits", "stop_diameter_for_f_number"]
+
+MAX_SURFACES = 128
+"""The most surfaces a prescription may have. Photographic and zoom lenses have under 100. The kernel is unrolled
+per surface (one block of vectorised code each), so its compile time grows with the count: the first exit-pupil
+bounds of a 30-surface lens take about 2 s, of a 100-surface lens about 20 s (2 shared cores); a longer list is
+refused before any work."""
+
+
+# ============================================================================================ prescriptions
+@dataclass(frozen=True)
+class Surface:
+    """One surface (SI). ``radius`` 0 is a plane; ``medium`` lies behind it; ``semi_diameter`` is half the clear
+    aperture; ``stop`` marks the aperture stop (a plane in air)."""
+
+    radius: float
+    thickness: float
+    medium: Medium
+    semi_diameter: float
+    stop: bool = False
+
+    @property
+    def curvature(self) -> float:
+        return 0.0 if self.radius == 0 else 1.0 / self.radius
+
+    def shape(self, vertex_z: float = 0.0) -> Plane | Sphere:
+        """The surface's geometry (:mod:`~imageform.optics.lens.surfaces`) with its vertex at ``vertex_z`` (m)."""
+        return Plane(float(vertex_z)) if self.radius == 0 else Sphere(self.curvature, float(vertex_z))
+
+    def sag(self, h):
+        """``z`` of the surface at height ``h`` (m, scalar or numpy array) relative to its vertex (m)."""
+        from drjit.llvm.ad import Float64  # noqa: PLC0415
+
+        h = np.asarray(h, float)
+        out = np.asarray(self.shape().sag(Float64(h.ravel())), float)
+        return out.reshape(h.shape) if h.shape else float(out[0])
+
+
+@dataclass(frozen=True)
+class Prescription:
+    """A validated lens: surfaces front first, one stop, optional polygonal stop (``stop_blades >= 3``)."""
+
+    surfaces: tuple
+    name: str = "lens"
+    stop_blades: int = 0
+    fresnel: bool = False
+
+    def __post_init__(self):
+        _validate(self.surfaces, self.stop_blades)
+        check_stop_fits(self, f"surfaces[{self.stop_index}] (the stop).diameter = {self.stop_diameter / MM:.6g} mm")
+
+    @functools.cached_property
+    def kernel_surfaces(self) -> tuple:
+        """The surfaces as the ray-surface kernel takes them (:class:`~.surfaces.KernelSurface`, front first)."""
+        z = self.vertices
+        return tuple(KernelSurface(s.shape(z[k]), float(s.semi_diameter), bool(s.stop),
+                                   int(self.stop_blades) if s.stop else 0) for k, s in enumerate(self.surfaces))
+
+    # -------------------------------------------------------------------- geometry
+    @property
+    def vertices(self) -> np.ndarray:
+        """``z`` of every vertex (m), the front one at 0."""
+        return np.concatenate([[0.0], np.cumsum([s.thickness for s in self.surfaces[:-1]])])
+
+    @property
+    def stop_index(self) -> int:
+        return next(i for i, s in enumerate(self.surfaces) if s.stop)
+
+    @property
+    def stop_diameter(self) -> float:
+        return 2.0 * self.surfaces[self.stop_index].semi_diameter
+
+    @property
+    def last_vertex(self) -> float:
+        return float(self.vertices[-1])
+
+    @property
+    def dispersive(self) -> bool:
+        return any(s.medium.dispersive for s in self.surfaces)
+
+    def media(self):
+        """Media in front of each surface and behind it: ``(before, after)`` lists."""
+        after = [s.medium for s in self.surfaces]
+        return [AIR] + after[:-1], after
+
+    def indices(self, wavelength=D_LINE):
+        """``(n_before, n_after)`` arrays at one wavelength (m)."""
+        before, after = self.media()
+        return (np.array([m.index(wavelength) for m in before], float),
+                np.array([m.index(wavelength) for m in after], float))
+
+    def with_stop(self, diameter=None, blades=None, *, what=None) -> "Prescription":
+        """The same lens with the stop's diameter (m) and/or blade count changed; a stop that a rim would clip on
+        axis is refused (``what`` names the setting in the message, such as ``"camera.stop_diameter = 40"``)."""
+        surfaces = list(self.surfaces)
+        if diameter is not None:
+            d = float(diameter)
+            what = what or f"stop_diameter = {d / MM:.6g} mm"
+            if not (math.isfinite(d) and d > 0):
+                raise ValueError(f"{what} is out of range: must be > 0")
+            k = self.stop_index
+            check_stop_fits(self, what, d)
+            surfaces[k] = dataclasses.replace(surfaces[k], semi_diameter=d / 2)
+        return dataclasses.replace(self, surfaces=tuple(surfaces),
+                                   stop_blades=self.stop_blades if blades is None else int(blades))
+
+    def to_json(self) -> dict:
+        """A JSON-able dict (SI, media tabulated) that :meth:`from_json` restores exactly."""
+        return {"name": self.name, "stop_blades": self.stop_blades, "fresnel": self.fresnel,
+                "surfaces": [{"radius": s.radius, "thickness": s.thickness, "semi_diameter": s.semi_diameter,
+                              "stop": s.stop, "medium": s.medium.to_json()} for s in self.surfaces]}
+
+    @classmethod
+    def from_json(cls, data: dict) -> "Prescription":
+        return cls(tuple(Surface(float(s["radius"]), float(s["thickness"]), Medium.from_json(s["medium"]),
+                                 float(s["semi_diameter"]), bool(s["stop"])) for s in data["surfaces"]),
+                   name=str(data["name"]), stop_blades=int(data["stop_blades"]), fresnel=bool(data["fresnel"]))
+
+    def table(self) -> list[dict]:
+        """The prescription in mm, one row per surface (for reports)."""
+        return [{"surface": i, "radius_mm": s.radius / MM, "thickness_mm": s.thickness / MM,
+                 "medium": "stop" if s.stop else s.medium.name, "n_d": s.medium.n_d,
+                 "diameter_mm": 2 * s.semi_diameter / MM} for i, s in enumerate(self.surfaces)]
+
+
+def _where(i, label=None):
+    return f"surfaces[{i}]" + (f" ({label})" if label else "")
+
+
+def _validate(surfaces, stop_blades=0, labels=None):
+    """Refuse a prescription that is not physical, naming the surface (``labels``: extra names, such as the line
+    of a lens file)."""
+    labels = labels or {}
+    if not surfaces:
+        raise ValueError("surfaces = [] is invalid: a lens needs at least one surface")
+    if len(surfaces) > MAX_SURFACES:
+        raise ValueError(f"surfaces has {len(surfaces)} rows: out of range, a lens may have at most {MAX_SURFACES}")
+    stops = [i for i, s in enumerate(surfaces) if s.stop]
+    if not stops:
+        raise ValueError("surfaces has no stop: exactly one surface must be the aperture stop (stop = true, or a "
+                         "pbrt row with radius 0 and index 0)")
+    if len(stops) > 1:
+        raise ValueError(f"surfaces {stops} are all stops: exactly one surface must be the aperture stop")
+    if isinstance(stop_blades, bool) or not isinstance(stop_blades, int) or \
+            not (stop_blades == 0 or 3 <= stop_blades <= 64):
+        raise ValueError(f"stop_blades = {stop_blades!r} is out of range: must be 0 (circular) or 3..64")
+    before = [AIR] + [s.medium for s in surfaces[:-1]]
+    for i, s in enumerate(surfaces):
+        w = _where(i, labels.get(i))
+        for name, value in (("radius", s.radius), ("thickness", s.thickness), ("diameter", 2 * s.semi_diameter)):
+            if not math.isfinite(value):
+                raise ValueError(f"{w}.{name} = {value!r} is invalid: must be finite")
+        if s.thickness < 0:
+            raise ValueError(f"{w}.thickness = {s.thickness / MM!r} mm is out of range: must be >= 0 (surfaces "
+                             "front to back)")
+        if not s.semi_diameter > 0:
+            raise ValueError(f"{w}.diameter = {2 * s.semi_diameter / MM!r} mm is out of range: must be > 0")
+        if s.radius != 0 and s.semi_diameter > abs(s.radius):
+            raise ValueError(f"{w}.diameter = {2 * s.semi_diameter / MM!r} mm is out of range: larger than the "
+                             f"sphere it lies on (radius {s.radius / MM!r} mm); must be <= {2 * abs(s.radius) / MM!r}")
+        if not s.medium.is_air and not s.medium.n_d > 1.0:
+            raise ValueError(f"{w}: medium {s.medium.name} has n_d = {s.medium.n_d!r}: a glass needs an index > 1")
+        if s.stop:
+            if s.radius != 0:
+                raise ValueError(f"{w}: the stop must be flat (radius 0), got radius {s.radius / MM!r} mm")
+            if not (before[i].is_air and s.medium.is_air):
+                raise ValueError(f"{w}: the stop must lie in air, but the medium in front of it is "
+                                 f"{before[i].name}")
+    if not surfaces[-1].medium.is_air:
+        raise ValueError(f"{_where(len(surfaces) - 1, labels.get(len(surfaces) - 1))}: the last surface must have "
+                         f"air behind it (the image space), got {surfaces[-1].medium.name}")
+    # neighbouring surfaces must not cross inside their common clear aperture
+    z = np.concatenate([[0.0], np.cumsum([s.thickness for s in surfaces[:-1]])])
+    for i in range(len(surfaces) - 1):
+        a, b = surfaces[i], surfaces[i + 1]
+        h = np.linspace(0.0, min(a.semi_diameter, b.semi_diameter), 257)
+        gap = (z[i + 1] + b.sag(h)) - (z[i] + a.sag(h))
+        if np.min(gap) < -1e-12:
+            k = int(np.argmin(gap))
+            raise ValueError(f"{_where(i + 1, labels.get(i + 1))} crosses {_where(i, labels.get(i))} inside the "
+                             f"clear aperture: at height {h[k] / MM:.4g} mm it lies {-gap[k] / MM:.4g} mm in front "
+                             "of it (increase the thickness or reduce a diameter)")
+
+
+_SURFACE_KEYS = {"radius", "thickness", "material", "n", "abbe", "diameter", "stop"}
+
+
+def _number(table, key, where, default=None):
+    value = table.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{where}.{key} = {value!r} is invalid: must be a finite number")
+    return float(value)
+
+
+def _medium(table, where) -> Medium:
+    if "material" in table and ("n" in table or "abbe" in table):
+        raise ValueError(f"{where}: give either material or n (and abbe), not both")
+    if "abbe" in table and "n" not in table:
+        raise ValueError(f"{where}.abbe needs {where}.n (the d-line index)")
+    if "n" in table:
+        n = _number(table, "n", where)
+        try:
+            if "abbe" in table:
+                return _glass.abbe_glass(n, _number(table, "abbe", where), name=f"{where}.n")
+            return _glass.fixed_index(n, name=f"{where}.n")
+        except ValueError as error:
+            raise ValueError(str(error).replace("abbe =", f"{where}.abbe =")) from None
+    material = table.get("material", "air")
+    if not isinstance(material, str):
+        raise ValueError(f"{where}.material = {material!r} is invalid: must be a glass name or \"air\"")
+    if material.strip().lower() == "air":
+        return AIR
+    try:
+        return _glass.catalogue_glass(material)
+    except ValueError as error:
+        raise ValueError(f"{where}.{error}") from None
+
+
+def prescription_from_table(data: dict, *, name: str | None = None) -> Prescription:
+    """A prescription from a TOML-like dict: ``name`` and ``surfaces = [{radius, thickness, material | n [abbe],
+    diameter, stop}]`` in mm (contract); also ``fresnel = true`` for Fresnel losses at every glass surface."""
+    if not isinstance(data, dict):
+        raise ValueError(f"prescription = {data!r} is invalid: must be a table with [[surfaces]]")
+    unknown = set(data) - {"name", "surfaces", "fresnel"}
+    if unknown:
+        raise ValueError(f"prescription has unknown key(s) {sorted(unknown)}: allowed are name, surfaces, fresnel")
+    rows = data.get("surfaces")
+    if not isinstance(rows, list) or not rows:
+        raise ValueError(f"surfaces = {rows!r} is invalid: must be a non-empty array of tables ([[surfaces]])")
+    if len(rows) > MAX_SURFACES:
+        raise ValueError(f"surfaces has {len(rows)} rows: out of range, a lens may have at most {MAX_SURFACES}")
+    surfaces = []
+    for i, row in enumerate(rows):
+        where = f"surfaces[{i}]"
+        if not isinstance(row, dict):
+            raise ValueError(f"{where} = {row!r} is invalid: must be a table")
+        extra = set(row) - _SURFACE_KEYS
+        if extra:
+            raise ValueError(f"{where} has unknown key(s) {sorted(extra)}: allowed are {sorted(_SURFACE_KEYS)}")
+        stop = row.get("stop", False)
+        if not isinstance(stop, bool):
+            raise ValueError(f"{where}.stop = {stop!r} is invalid: must be true or false")
+        if "diameter" not in row:
+            raise ValueError(f"{where}.diameter is missing: every surface needs its clear aperture (mm)")
+        if stop:
+            extra = set(row) - {"stop", "diameter", "thickness"}
+            if extra:
+                raise ValueError(f"{where} is the stop: it takes diameter and thickness only, not {sorted(extra)}")
+            surfaces.append(Surface(0.0, _number(row, "thickness", where, 0.0) * MM, AIR,
+                                    _number(row, "diameter", where) * MM / 2, True))
+            continue
+        if "radius" not in row:
+            raise ValueError(f"{where}.radius is missing (mm, signed; 0 for a plane)")
+        surfaces.append(Surface(_number(row, "radius", where) * MM, _number(row, "thickness", where, 0.0) * MM,
+                                _medium(row, where), _number(row, "diameter", where) * MM / 2))
+    fresnel = data.get("fresnel", False)
+    if not isinstance(fresnel, bool):
+        raise ValueError(f"fresnel = {fresnel!r} is invalid: must be true or false")
+    title = data.get("name", name or "lens")
+    return Prescription(tuple(surfaces), name=str(title), fresnel=fresnel)
+
+
+def prescription_from_dat(text: str, *, name: str = "lens") -> Prescription:
+    """A pbrt-v4 / Kolb lens file: rows ``radius thickness index aperture`` (mm), front first; the stop is the
+    row of radius 0 and index 0; an index of 1 is air; ``#`` starts a comment. Indices carry no dispersion."""
+    surfaces, labels = [], {}
+    for line_no, line in enumerate(text.splitlines(), 1):
+        body = line.split("#", 1)[0].strip()
+        if not body:
+            continue
+        fields = body.replace(",", " ").split()
+        i = len(surfaces)
+        if i >= MAX_SURFACES:
+            raise ValueError(f"line {line_no}: the lens file has more than {MAX_SURFACES} surface rows: out of range, "
+                             f"a lens may have at most {MAX_SURFACES}")
+        if len(fields) != 4:
+            raise ValueError(f"line {line_no}: {body!r} is invalid: a lens row has 4 numbers (radius, thickness, "
+                             "index, aperture)")
+        try:
+            radius, thickness, index, aperture = (float(x) for x in fields)
+        except ValueError:
+            raise ValueError(f"line {line_no}: {body!r} is invalid: a lens row has 4 numbers") from None
+        labels[i] = f"line {line_no}"
+        if radius == 0 and index == 0:
+            surfaces.append(Surface(0.0, thickness * MM, AIR, aperture * MM / 2, True))
+            continue
+        if index == 1:
+            medium = AIR
+        else:
+            try:
+                medium = _glass.fixed_index(index, name=f"surfaces[{i}] (line {line_no}).index")
+            except ValueError as error:
+                raise ValueError(str(error)) from None
+        surfaces.append(Surface(radius * MM, thickness * MM, medium, aperture * MM / 2))
+    if not surfaces:
+        raise ValueError("the lens file has no surface rows")
+    _validate(tuple(surfaces), 0, labels)        # first with the file's line numbers in the messages
+    return Prescription(tuple(surfaces), name=name)
+
+
+def load_prescription(path) -> Prescription:
+    """Read a prescription file: TOML (contract) or a pbrt-v4 ``.dat`` lens file (by extension)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"prescription = {str(path)!r} is not a file")
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError) as error:
+        raise ValueError(f"prescription = {str(path)!r} cannot be read: {error}") from None
+    try:
+        if path.suffix.lower() == ".dat":
+            return prescription_from_dat(text, name=path.name)
+        if path.suffix.lower() != ".toml":
+            raise ValueError("must end in .toml (a prescription) or .dat (a pbrt-v4 lens file)")
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as error:
+            raise ValueError(f"not valid TOML: {error}") from None
+        return prescription_from_table(data, name=path.stem)
+    except ValueError as error:
+        raise ValueError(f"prescription {path.name}: {error}") from None
+
+
+
+
+# ============================================================================================ the stop
+STOP_RIM_TOLERANCE = 0.01
+"""How much wider (relative, in diameter) than the rims pass on axis a stop may be: Kolb's double Gauss as
+published (``dgauss.50mm.dat``, stop 17.1 mm) is 0.68 % wider than its rims pass (real rays: 16.985 mm), a
+published design's rounding; a stop a rim makes meaningless (that lens with a 40 mm stop) is refused."""
+
+
+def largest_stop_diameter(p) -> float:
+    """The widest stop (m) whose axial beam from infinity passes every rim: real rays parallel to the axis, traced
+    through the kernel with the stop opened, up to the first height that a rim stops; the stop height of the last
+    one that passes (refined by bisection to 1e-6 of the front aperture). ``inf`` when no rim limits the beam
+    before the front surface's own rim."""
+    import drjit as dr  # noqa: PLC0415
+    from drjit.llvm.ad import Bool, Float64  # noqa: PLC0415
+
+    k_stop = p.stop_index
+    opened = list(p.kernel_surfaces)
+    opened[k_stop] = dataclasses.replace(opened[k_stop], semi_diameter=math.inf, blades=0)
+    before, after = p.media()
+    etas = [1.0 if s.stop else float(before[k].n_d) / float(after[k].n_d) for k, s in enumerate(p.surfaces)]
+    stop_z = float(p.vertices[k_stop])
+    front = p.surfaces[0].semi_diameter
+    z0 = min(0.0, float(p.surfaces[0].sag(front))) - 1e-3
+
+    def passing(heights):
+        """Whether each axial ray at ``heights`` passes every rim, and its height at the stop."""
+        h = np.asarray(heights, float)
+        zero = Float64(np.zeros_like(h))
+        o = (zero, Float64(h), zero + z0)
+        d = (zero, zero, zero + 1.0)
+        path = trace_surfaces(opened, o, d, Bool(True), etas, record=True)
+        valid = path[2] | Bool(False)
+        at_stop = path[4][k_stop][1] + 0.0 * zero
+        dr.eval(valid, at_stop)
+        return np.asarray(valid, bool), np.asarray(at_stop, float), stop_z
+
+    h = np.linspace(0.0, front, 2049)[1:]
+    ok, at_stop, _ = passing(h)
+    if ok.all():
+        return math.inf
+    i = int(np.argmin(ok))
+    if i == 0:
+        return 0.0
+    lo, hi = h[i - 1], h[i]
+    for _ in range(20):
+        mid = 0.5 * (lo + hi)
+        if passing([mid])[0][0]:
+            lo = mid
+        else:
+            hi = mid
+    return 2.0 * abs(float(passing([lo])[1][0]))
+
+
+def check_stop_fits(p, what: str, diameter: float | None = None):
+    """Refuse a stop (of ``diameter``, m; default the prescribed one) wider than the rims pass on axis
+    (:func:`largest_stop_diameter`, beyond :data:`STOP_RIM_TOLERANCE`): a rim, not the stop, would set the
+    aperture. ``what`` names the setting in the one-line message, which names the largest stop that passes on
+    axis and its f-number."""
+    d = p.stop_diameter if diameter is None else float(diameter)
+    largest = largest_stop_diameter(p)
+    if d <= largest * (1 + STOP_RIM_TOLERANCE):
+        return
+    ep_per_stop = _paraxial.entrance_pupil(p)[1] / p.stop_diameter
+    try:
+        power = _paraxial.system_power(p)
+    except ValueError:
+        power = 0.0
+    f_text = f" (f/{1.0 / power / (ep_per_stop * largest):.4g})" if power > 0 else ""
+    raise ValueError(f"{what} is out of range: a rim would clip the axial beam (the stop would not be the stop); "
+                     f"the stop may be at most {largest / MM:.4g} mm{f_text}")
+
+
+def stop_diameter_for_f_number(p, f_number: float, wavelength: float = D_LINE) -> float:
+    """Stop diameter (m) giving ``focal_length / D_EP = f_number``; refuses one that a rim would clip on axis."""
+    n = float(f_number)
+    if not (math.isfinite(n) and n > 0):
+        raise ValueError(f"f_number = {f_number!r} is out of range: must be > 0")
+    fo = _paraxial.first_order(p, wavelength)
+    if fo.focal_length <= 0:
+        raise ValueError(f"f_number needs a converging lens (focal length {fo.focal_length / MM:.6g} mm): give "
+                         "stop_diameter")
+    scale = fo.entrance_pupil_diameter / p.stop_diameter        # EP diameter per stop diameter (1/|A1|)
+    diameter = fo.focal_length / n / scale
+    check_stop_fits(p, f"f_number = {n:g}", diameter)
+    return diameter

@@ -14,24 +14,24 @@ illumination rows show to be an approximation for real lenses.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 
+from ... import resources
 from ...optics import illuminance
 from ...optics import lens as real_lens
 from ...scene.schema import load_scene
 from .. import bounds
 from ..claims import Outcome, claim
-from ..harness import Settings, measure_spot, point_source, spot_films, wall_films
+from ..harness import Settings, measure_spot, mitsuba_variant, point_source, spot_films, wall_films
 from .common import MM
 
 __all__ = ["LENS_FOLDER", "lens_path", "lens_first_order", "lens_focus_height", "lens_spot_rms", "lens_flux",
            "lens_relative_illumination", "lens_distortion", "lens_longitudinal_colour", "lens_thick_equivalent",
            "lens_calibration"]
 
-LENS_FOLDER = Path(__file__).resolve().parents[4] / "scenes" / "lenses"
-"""The shipped prescriptions (the repository's ``scenes/lenses``)."""
+LENS_FOLDER = resources.scenes_folder() / "lenses"
+"""The shipped prescriptions (``scenes/lenses``, installed with the package)."""
 
 PRESCRIPTIONS = {"dgauss50": "dgauss.50mm.dat", "telephoto250": "telephoto.250mm.dat", "fisheye10": "fisheye.10mm.dat",
                  "achromat100": "achromat100.toml"}
@@ -40,7 +40,7 @@ PRESCRIPTIONS = {"dgauss50": "dgauss.50mm.dat", "telephoto250": "telephoto.250mm
 def lens_path(key: str) -> str:
     path = LENS_FOLDER / PRESCRIPTIONS[key]
     if not path.is_file():
-        raise FileNotFoundError(f"lens prescription {str(path)!r} is missing (the repository's scenes/lenses)")
+        raise FileNotFoundError(f"lens prescription {str(path)!r} is missing (the package's scenes/lenses)")
     return str(path)
 
 
@@ -334,8 +334,7 @@ def lens_longitudinal_colour(s: Settings):
     """Spectral renders of an N-BK7 singlet at the F and C lines: the focus moves as the paraxial trace says."""
     import mitsuba as mi  # noqa: PLC0415
 
-    from ...cameras import CameraModel, Film, register, sensor_dict  # noqa: PLC0415
-    from ...scene.render import select_variant  # noqa: PLC0415
+    from ...cameras import CameraModel, Film, sensor_dict  # noqa: PLC0415
 
     rows = []
     p = real_lens.prescription_from_table(
@@ -348,36 +347,35 @@ def lens_longitudinal_colour(s: Settings):
     focus = {k: real_lens.image_distance(p, z_obj, lam) for k, lam in lines.items()}
     centre = 0.5 * (focus["F"] + focus["C"])
     offsets = np.array([-0.6, -0.3, 0.0, 0.3, 0.6]) * MM
-    mi.set_variant(select_variant("spectral", "auto"))
-    register()
+    with mitsuba_variant("spectral"):
+        def band(lam):
+            nm = lam * 1e9
+            return {"type": "regular", "wavelength_min": nm - 0.5, "wavelength_max": nm + 0.5, "values": "1, 1"}
 
-    def band(lam):
-        nm = lam * 1e9
-        return {"type": "regular", "wavelength_min": nm - 0.5, "wavelength_max": nm + 0.5, "values": "1, 1"}
+        from ... import measure  # noqa: PLC0415
 
-    from ... import measure  # noqa: PLC0415
-
-    per_line = {k: [] for k in lines}
-    size, pixels = 0.16e-3 * 1e3, 64
-    for j, dz in enumerate(offsets):
-        film = Film(width=size * MM, height=size * MM, pixels=(pixels, pixels))
-        model = CameraModel.lens(p, centre + dz, film)
-        diam = {k: [] for k in lines}
-        for b in range(s.batches):
-            entry = sensor_dict(model, (0, 0, 0), (0, 0, 1), (0, 1, 0), spp=64, seed=b)
-            entry["film"] = {"type": "specfilm", "width": pixels, "height": pixels, "component_format": "float32",
-                             "rfilter": {"type": "box"}, "band_F": band(lines["F"]), "band_C": band(lines["C"])}
-            scene = mi.load_dict({"type": "scene", "integrator": {"type": "path", "max_depth": 2}, "sensor": entry,
-                                  "source": {"type": "disk", "to_world": mi.ScalarTransform4f().translate(
-                                      [0, 0, z_obj]).rotate([1, 0, 0], 180).scale(radius),
-                                      "emitter": {"type": "area", "radiance": {"type": "uniform", "value": 1.0}}}})
-            seed = s.seed + 97 * (600 + j) + b
-            image = np.array(mi.render(scene, seed=seed, spp=256 * s.spp_scale), dtype=np.float64)
-            u = (np.arange(pixels) + 0.5) / pixels * size - size / 2
-            for c, k in enumerate(lines):
-                diam[k].append(measure.second_moment_diameter(image[..., c], u, u[::-1]))
-        for k in lines:
-            per_line[k].append(diam[k])
+        per_line = {k: [] for k in lines}
+        size, pixels = 0.16e-3 * 1e3, 64
+        for j, dz in enumerate(offsets):
+            film = Film(width=size * MM, height=size * MM, pixels=(pixels, pixels))
+            model = CameraModel.lens(p, centre + dz, film)
+            diam = {k: [] for k in lines}
+            for b in range(s.batches):
+                entry = sensor_dict(model, (0, 0, 0), (0, 0, 1), (0, 1, 0), spp=64, seed=b)
+                entry["film"] = {"type": "specfilm", "width": pixels, "height": pixels, "component_format": "float32",
+                                 "rfilter": {"type": "box"}, "band_F": band(lines["F"]), "band_C": band(lines["C"])}
+                scene = mi.load_dict({"type": "scene", "integrator": {"type": "path", "max_depth": 2},
+                                      "sensor": entry,
+                                      "source": {"type": "disk", "to_world": mi.ScalarTransform4f().translate(
+                                          [0, 0, z_obj]).rotate([1, 0, 0], 180).scale(radius),
+                                          "emitter": {"type": "area", "radiance": {"type": "uniform", "value": 1.0}}}})
+                seed = s.seed + 97 * (600 + j) + b
+                image = np.array(mi.render(scene, seed=seed, spp=256 * s.spp_scale), dtype=np.float64)
+                u = (np.arange(pixels) + 0.5) / pixels * size - size / 2
+                for c, k in enumerate(lines):
+                    diam[k].append(measure.second_moment_diameter(image[..., c], u, u[::-1]))
+            for k in lines:
+                per_line[k].append(diam[k])
     apex = {k: np.array([_best_focus(np.array(per_line[k])[:, b], offsets / MM) for b in range(s.batches)])
             for k in lines}
     shift = apex["C"] - apex["F"]

@@ -206,7 +206,7 @@ def predictions(scene: Scene) -> dict:
                 continue
             try:
                 entry |= _lens_point_predictions(scene, spec)
-            except ValueError as error:      # the lens analysis finds no real ray for this point
+            except ValueError as error:      # RayAimingError and the like: no real ray reaches this point
                 missing.note(f"{where}.real_ray_spot_rms_diameter_mm", str(error))
                 continue
             # the source's own (paraxial) image adds in quadrature, as for the thin lens
@@ -255,7 +255,8 @@ def _lens_point_predictions(scene: Scene, spec) -> dict:
     q = np.array([cx, cy, model.film_z]) - centre
     u = film.readout_sign * float(np.dot(q, e_a)) + film.shift[0]
     v = film.readout_sign * float(np.dot(q, e_b)) + film.shift[1]
-    return {"real_ray_spot_rms_diameter_mm": 2 * math.sqrt(2) * rms / MM, "real_ray_centroid_mm": [u / MM, v / MM]}
+    return {"real_ray_spot_rms_diameter_mm": real_lens.disk_diameter_from_rms(rms) / MM,
+            "real_ray_centroid_mm": [u / MM, v / MM]}
 
 
 def scene_warnings(scene: Scene, integrator: str) -> list[str]:

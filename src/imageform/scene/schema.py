@@ -313,8 +313,7 @@ def _lens_camera(table, where, film, base_folder):
             prescription = prescription.with_stop(real_lens.stop_diameter_for_f_number(prescription, n))
         elif stop == "stop_diameter":
             d = _number(table, "stop_diameter", where, positive=True, unit="mm")
-            prescription = prescription.with_stop(d * MM)
-            real_lens.check_stop_fits(prescription, f"camera.stop_diameter = {d:g}")
+            prescription = prescription.with_stop(d * MM, what=f"camera.stop_diameter = {d:g}")
         prescription = prescription.with_stop(blades=blades)
         fo = real_lens.first_order(prescription)
     except ValueError as error:

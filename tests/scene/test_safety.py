@@ -155,11 +155,15 @@ class TestCommit:
         assert sorted(p.name for p in tmp_path.iterdir()) == ["o.exr", "o.json"]
 
     def test_files_get_the_umask_mode(self, tmp_path):
-        old = os.umask(0o027)
-        try:
-            exr, side, _, _ = render_to_files(imf.load_scene(SMALL), tmp_path / "o.exr", spp=1)
-        finally:
-            os.umask(old)
+        """New files get the mode of the umask the process had when imageform was imported (read once: flipping
+        it per file races under threads), not mkstemp's 0600."""
+        script = ("import json, os, sys; os.umask(0o027); import imageform as imf; "
+                  "from imageform.scene.output import render_to_files; "
+                  "render_to_files(imf.load_scene(json.loads(sys.argv[1])), sys.argv[2], spp=1)")
+        env = {**os.environ, "PYTHONPATH": str(Path(imf.__file__).parents[1])}
+        subprocess.run([sys.executable, "-c", script, json.dumps(SMALL), str(tmp_path / "o.exr")], check=True, env=env,
+                       capture_output=True, timeout=300)
+        exr, side = tmp_path / "o.exr", tmp_path / "o.json"
         assert exr.stat().st_mode & 0o777 == 0o640 and side.stat().st_mode & 0o777 == 0o640
 
 

@@ -1,0 +1,316 @@
+"""
+Bit-identical light tracing
+===========================
+
+Mitsuba's light tracer (``ptracer``) adds every splat to the film with an atomic
+float add from whichever thread traced it. Float addition is not associative, so
+the film's last bits depend on thread timing: with more than one thread, two runs
+of one scene and seed differ.
+
+:func:`render_light_traced` runs the same estimator in two steps that are each
+independent of the thread count:
+
+1. **Trace** (every core). One Dr.Jit kernel traces each light path and records,
+   for every connection to the camera (the emitter itself, then each bounce), the
+   pixel it lands on and its value, at a fixed place in memory (lane ``i``,
+   connection ``k``). Each lane's arithmetic is the same whichever thread runs it,
+   so the records are bit-identical for any thread count.
+2. **Sum** (in a fixed order). The records are added into a float64 film with
+   :func:`numpy.bincount`, which adds them one after another in record order
+   (connection, then lane). No atomics, no rounding that depends on timing, and
+   float64 sums: the rounding error of a pixel's sum is at most
+   ``n * 2**-53`` relative for ``n`` splats (Higham 2002, eq. 4.4), far below the
+   float32 atomics of ``ptracer`` (``n * 2**-24``).
+
+The estimator is Mitsuba's ``ptracer`` (``AdjointIntegrator``) step for step,
+including the order in which it draws sampler dimensions, so the same seed gives
+the same light paths as ``mi.render`` with ``ptracer``: the two films agree
+pixel by pixel to float32 rounding (``tests/scene/test_lighttrace.py``).
+
+Bounded memory: a record is ``4 + 4 * channels`` bytes (pixel index, value),
+``1 + max(0, max_depth - 1)`` records per light path. A render is split into
+parts of whole groups of ``spp`` light paths so that the records of a part stay
+under :data:`RECORD_BYTES_PER_PART`; part ``j > 0`` is seeded with
+:func:`part_seed`. The number of parts depends on the scene only (film size,
+spp, depth, channels), never on the machine's threads.
+
+Limits: ``max_depth`` from 0 to :data:`MAX_RECORDED_DEPTH` (a path's records
+need a bound); :func:`supports` says whether a depth is covered. ``max_depth =
+-1`` (unbounded) is not: imageform then adds the splats in one thread, as before
+(``scene/render.py``), at about twice the time on 2 cores.
+
+References
+----------
+- Mitsuba 3, ``src/integrators/ptracer.cpp`` and ``AdjointIntegrator::render``
+  (``src/render/integrator.cpp``): the estimator and its sample scale.
+- E. Veach, *Robust Monte Carlo Methods for Light Transport Simulation*, PhD
+  thesis, Stanford 1997, sec. 5.3 (adjoint BSDF with shading normals).
+- N. J. Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., SIAM
+  2002, sec. 4.2 (error bound of recursive summation).
+
+Examples
+--------
+>>> supports(3), supports(-1), record_count(3)
+(True, False, 3)
+>>> part_seed(7, 0)
+7
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["render_light_traced", "supports", "record_count", "part_seed", "part_plan", "memory_estimate",
+           "MAX_RECORDED_DEPTH", "RECORD_BYTES_PER_PART", "PEAK_PER_RECORD_BYTES", "RR_DEPTH"]
+
+MAX_RECORDED_DEPTH = 64
+"""Largest ``max_depth`` covered: each light path keeps ``max_depth`` records in memory."""
+
+RECORD_BYTES_PER_PART = 1 << 27
+"""Bytes of splat records held at once (128 MiB); a render with more is split into parts. The peak is at
+most :data:`PEAK_PER_RECORD_BYTES` times this (:func:`memory_estimate`)."""
+
+PEAK_PER_RECORD_BYTES = 3
+"""Peak bytes per byte of records: the records, then the hits gathered from them (at most as large), then
+their numpy copies as intp and float64 (twice as large) once the records are freed."""
+
+RR_DEPTH = 5
+"""Depth after which Russian roulette may end a path: ``ptracer``'s default ``rr_depth``, which imageform keeps."""
+
+
+def supports(max_depth: int) -> bool:
+    """Whether :func:`render_light_traced` covers ``max_depth`` (0 to :data:`MAX_RECORDED_DEPTH`)."""
+    return 0 <= int(max_depth) <= MAX_RECORDED_DEPTH
+
+
+def record_count(max_depth: int) -> int:
+    """Camera connections of one light path: the emitter seen directly, then one per bounce before ``max_depth``."""
+    if not supports(max_depth):
+        raise ValueError(f"max_depth = {max_depth!r} is out of range: must be an integer in [0, {MAX_RECORDED_DEPTH}]")
+    return 0 if max_depth == 0 else max_depth
+
+
+def part_seed(seed: int, part: int) -> int:
+    """Sampler seed of part ``part`` of a render seeded ``seed``; part 0 keeps ``seed`` (the paths of ``mi.render``)."""
+    if part == 0:
+        return int(seed)
+    return int(np.random.SeedSequence([int(seed), int(part)]).generate_state(1, dtype=np.uint32)[0])
+
+
+def memory_estimate(pixels: int, spp: int, max_depth: int, channels: int) -> int:
+    """Peak bytes the records of :func:`render_light_traced` take, beyond the film (float64, ``channels`` per pixel)."""
+    record_bytes = pixels * spp * record_count(max_depth) * (4 + 4 * channels)
+    return PEAK_PER_RECORD_BYTES * min(record_bytes, max(RECORD_BYTES_PER_PART, spp * record_count(max_depth)
+                                                            * (4 + 4 * channels))) + 8 * channels * (pixels + 1)
+
+
+def part_plan(pixels: int, spp: int, records: int, channels: int,
+              budget: int = RECORD_BYTES_PER_PART) -> list[int]:
+    """Pixels' worth of light paths (groups of ``spp``) in each part, so that a part's records fit ``budget`` bytes."""
+    per_group = max(1, spp * records * (4 + 4 * channels))
+    groups = max(1, budget // per_group)
+    full, rest = divmod(pixels, groups)
+    return [groups] * full + ([rest] if rest else [])
+
+
+def render_light_traced(mi, scene, *, seed: int, spp: int, max_depth: int) -> np.ndarray:
+    """Film of Mitsuba's light tracer, bit-identical for any thread count.
+
+    Parameters
+    ----------
+    mi : module
+        Mitsuba, its variant set (a JIT variant: ``llvm_*`` or ``cuda_*``).
+    scene : mitsuba.Scene
+        A loaded scene whose sensor has an ``hdrfilm`` with a box filter and no crop.
+    seed : int
+        Sampler seed, as ``mi.render``'s.
+    spp : int
+        Light paths per film pixel (``mi.render``'s ``spp``).
+    max_depth : int
+        Longest path, as ``ptracer``'s (0 to :data:`MAX_RECORDED_DEPTH`).
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 array (rows, columns, channels): the film ``mi.render`` returns for
+        ``ptracer`` (each splat times ``1 / spp``), in the film's units.
+    """
+    import drjit as dr  # noqa: PLC0415
+
+    if not supports(max_depth):
+        raise ValueError(f"max_depth = {max_depth!r} is out of range: must be an integer in [0, {MAX_RECORDED_DEPTH}]")
+    if isinstance(spp, bool) or int(spp) != spp or spp < 1:
+        raise ValueError(f"spp = {spp!r} is out of range: must be an integer >= 1")
+    sensor = scene.sensors()[0]
+    film = sensor.film()
+    width, height = (int(n) for n in film.size())
+    crop = film.crop_size()
+    if (int(crop[0]), int(crop[1])) != (width, height) or not film.rfilter().is_box_filter() or film.sample_border():
+        raise ValueError("the film must have a box filter, no crop window and no sample border for light tracing")
+    channels = _channel_count(mi)
+    probe = sensor.sampler().clone()
+    probe.set_sample_count(int(spp))
+    spp = int(probe.sample_count())       # as mi.render: a sampler may round spp (multijitter, stratified)
+    pixels = width * height
+    from .render import MEMORY_FRACTION, available_memory  # noqa: PLC0415 - render imports this module
+
+    need = memory_estimate(pixels, spp, max_depth, channels)
+    if need > MEMORY_FRACTION * available_memory():
+        raise ValueError(f"spp = {spp} is out of range here: light tracing's splat records need about "
+                         f"{need / 1e9:.3g} GB, {MEMORY_FRACTION * available_memory() / 1e9:.3g} GB can be used")
+    out = np.zeros((pixels + 1) * channels, dtype=np.float64)     # bin `pixels`: splats that miss the film
+    records = record_count(max_depth)
+    if records == 0 or not scene.emitters():
+        return out[:pixels * channels].reshape(height, width, channels)
+    for part, groups in enumerate(part_plan(pixels, spp, records, channels)):
+        index, value = _trace(mi, dr, scene, sensor, part_seed(seed, part), spp, groups * spp, max_depth,
+                              (width, height), channels)
+        for c in range(channels):          # one after another, in record order (connection, then lane)
+            out[c::channels] += np.bincount(index, weights=value[c], minlength=pixels + 1)
+        del index, value
+    return out[:pixels * channels].reshape(height, width, channels) / spp
+
+
+def _channel_count(mi) -> int:
+    variant = mi.variant()
+    return 1 if "mono" in variant else 3
+
+
+def _film_value(mi, spectrum, wavelengths, active):
+    """What the film's block stores for a splat of ``spectrum`` (mono: the value; rgb: R, G, B; spectral: X, Y, Z)."""
+    variant = mi.variant()
+    if "mono" in variant:
+        return [spectrum[0]]
+    if "spectral" in variant:
+        xyz = mi.spectrum_to_xyz(spectrum, wavelengths, active)
+        return [xyz[0], xyz[1], xyz[2]]
+    return [spectrum[0], spectrum[1], spectrum[2]]
+
+
+def _trace(mi, dr, scene, sensor, seed, spp, lanes, max_depth, size, channels):
+    """Trace ``lanes`` light paths; return the hits' pixel indices and values (numpy), in record order."""
+    sampler = sensor.sampler().clone()
+    sampler.set_sample_count(spp)
+    sampler.set_samples_per_wavefront(spp)
+    sampler.seed(seed, lanes)
+    width, height = size
+    miss = width * height
+    records = record_count(max_depth)
+    # record k of lane i at k * lanes + i: a fixed place, whichever thread traces the lane
+    buffers = {"index": dr.full(mi.UInt32, miss, records * lanes),
+               "value": dr.zeros(mi.Float, records * lanes * channels)}
+    lane = dr.arange(mi.UInt32, lanes)
+
+    def connect(si, ds, weight, active, bsdf, depth):
+        """ptracer's connect_sensor: shadow ray, foreshortening or adjoint BSDF; records the pixel and value."""
+        active = active & (ds.pdf > 0) & dr.any(weight != 0)
+        ray = si.spawn_ray_to(ds.p)
+        active &= ~scene.ray_test(ray, active)
+        local = si.to_local(ray.d)
+        cos_local = mi.Frame3f.cos_theta(local)
+        if bsdf is None:
+            # an emitter seen directly: the foreshortening of its surface; none behind it
+            on_surface = si.shape != None  # noqa: E711 - Dr.Jit pointer comparison, lane by lane
+            surface = mi.Spectrum(dr.select(on_surface, dr.maximum(0.0, cos_local),
+                                            dr.select(cos_local <= 0, 0.0, 1.0)))
+        else:
+            ctx = mi.BSDFContext(mi.TransportMode.Importance)
+            wi_geo = dr.dot(si.n, si.to_world(si.wi))
+            wo_geo = dr.dot(si.n, ray.d)
+            valid = (wi_geo * mi.Frame3f.cos_theta(si.wi) > 0) & (wo_geo * cos_local > 0)
+            correction = dr.select(valid, dr.abs((mi.Frame3f.cos_theta(si.wi) * wo_geo) / (cos_local * wi_geo)), 0.0)
+            surface = correction * bsdf.eval(ctx, si, local, active)
+        value = weight * surface
+        column = mi.Int32(dr.floor(ds.uv.x))
+        row = mi.Int32(dr.floor(ds.uv.y))
+        active &= (column >= 0) & (column < width) & (row >= 0) & (row < height)
+        slot = mi.UInt32(depth) * lanes + lane
+        dr.scatter(buffers["index"], mi.UInt32(row) * width + mi.UInt32(column), slot, active)
+        for c, v in enumerate(_film_value(mi, value, si.wavelengths, active)):
+            dr.scatter(buffers["value"], v, slot * channels + c, active)
+
+    # 1. the emitter seen directly (ptracer's sample_visible_emitters)
+    time = mi.Float(sensor.shutter_open())
+    if sensor.shutter_open_time() > 0:
+        time += sampler.next_1d() * sensor.shutter_open_time()
+    emitter_index, emitter_index_weight, _ = scene.sample_emitter(sampler.next_1d())
+    emitter = dr.gather(mi.EmitterPtr, scene.emitters_dr(), emitter_index)
+    flags = emitter.flags()
+    active = ~mi.has_flag(flags, mi.EmitterFlags.Delta)
+    is_infinite = mi.has_flag(flags, mi.EmitterFlags.Infinite)
+    emitter_weight = dr.zeros(mi.Spectrum, lanes)
+    si = dr.zeros(mi.SurfaceInteraction3f, lanes)
+    no_wavelengths = dr.zeros(type(si.wavelengths), lanes)
+    active_e = active & is_infinite
+    if hasattr(mi.EmitterFlags, "Medium"):            # Mitsuba > 3.9: medium emitters are not sampled here
+        active_e &= ~mi.has_flag(flags, mi.EmitterFlags.Medium)
+    reference = dr.zeros(mi.Interaction3f, lanes)
+    reference.time = time
+    reference.p = mi.Point3f(sensor.world_transform().translation())
+    ds, _ = emitter.sample_direction(reference, sampler.next_2d(), active_e)
+    emitter_weight[active_e] = dr.select(ds.pdf > 0, dr.rcp(ds.pdf), 0.0) * dr.square(ds.dist)
+    ps = dr.zeros(mi.PositionSample3f, lanes)
+    ps.p, ps.n, ps.uv, ps.time, ps.pdf, ps.delta = ds.p, ds.n, ds.uv, ds.time, ds.pdf, ds.delta
+    si[active_e] = mi.SurfaceInteraction3f(ps, no_wavelengths)
+    active_e = active & ~is_infinite
+    ps, position_weight = emitter.sample_position(time, sampler.next_2d(active_e), active_e)
+    emitter_weight[active_e] = position_weight
+    si[active_e] = mi.SurfaceInteraction3f(ps, no_wavelengths)
+    sensor_ds, sensor_weight = sensor.sample_direction(si, sampler.next_2d(), active)
+    si.wi = sensor_ds.d
+    wavelengths, wavelength_weight = emitter.sample_wavelengths(si, sampler.next_1d(active), active)
+    si.wavelengths = wavelengths
+    si.shape = emitter.get_shape()
+    weight = emitter_index_weight * emitter_weight * wavelength_weight * sensor_weight
+    connect(si, sensor_ds, weight, active, None, 0)
+
+    # 2. light paths (ptracer's prepare_ray and trace_light_ray)
+    time = mi.Float(sensor.shutter_open())
+    if sensor.shutter_open_time() > 0:
+        time += sampler.next_1d() * sensor.shutter_open_time()
+    wavelength_sample = sampler.next_1d()
+    direction_sample = sampler.next_2d()
+    position_sample = sampler.next_2d()
+    ray, throughput, _ = scene.sample_emitter_ray(time, wavelength_sample, direction_sample, position_sample, True)
+    active = dr.max(throughput) != 0
+    si = scene.ray_intersect(ray, active)
+    active &= si.is_valid() & (1 < max_depth)
+    ctx = mi.BSDFContext(mi.TransportMode.Importance)
+
+    def body(active, depth, ray, throughput, si, eta, sampler):
+        bsdf = si.bsdf(ray)
+        sensor_ds, sensor_weight = sensor.sample_direction(si, sampler.next_2d(), active)
+        connect(si, sensor_ds, throughput * sensor_weight, active, bsdf, depth)
+        bs, bsdf_value = bsdf.sample(ctx, si, sampler.next_1d(active), sampler.next_2d(active), active)
+        wi_geo = dr.dot(si.n, -ray.d)
+        wo_geo = dr.dot(si.n, si.to_world(bs.wo))
+        active &= (wi_geo * mi.Frame3f.cos_theta(si.wi) > 0) & (wo_geo * mi.Frame3f.cos_theta(bs.wo) > 0)
+        correction = dr.abs((mi.Frame3f.cos_theta(si.wi) * wo_geo) / (mi.Frame3f.cos_theta(bs.wo) * wi_geo))
+        throughput = throughput * bsdf_value * correction
+        eta = eta * bs.eta
+        active &= dr.any(throughput != 0)
+        ray = si.spawn_ray(si.to_world(bs.wo))
+        si = scene.ray_intersect(ray, active)
+        depth = depth + 1
+        active &= (depth < max_depth) & si.is_valid()
+        use_rr = depth > RR_DEPTH                        # Russian roulette, as ptracer (rr_depth = 5)
+        q = dr.minimum(dr.max(throughput) * dr.square(eta), 0.95)
+        survive = sampler.next_1d(active) < q
+        active = dr.select(use_rr, active & survive, active)
+        throughput = dr.select(use_rr, throughput * dr.rcp(q), throughput)
+        return active, depth, ray, throughput, si, eta, sampler
+
+    dr.while_loop((active, mi.Int32(1), ray, throughput, si, mi.Float(1.0), sampler),
+                  lambda active, *_: active, body, label="imageform light tracer")
+    dr.eval(buffers["index"], buffers["value"])
+    hit = dr.compress(buffers["index"] != miss)          # in record order
+    hit_index = dr.gather(mi.UInt32, buffers["index"], hit)
+    hit_value = [dr.gather(mi.Float, buffers["value"], hit * channels + c) for c in range(channels)]
+    dr.eval(hit_index, hit_value)
+    buffers.clear()
+    del hit
+    # numpy's bincount is fastest on intp indices and float64 weights (uint32 takes a slow path: 4x)
+    index = np.asarray(hit_index).astype(np.intp)
+    del hit_index
+    value = [np.asarray(v).astype(np.float64) for v in hit_value]
+    return index, value

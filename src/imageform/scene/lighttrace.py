@@ -41,7 +41,7 @@ need a bound); :func:`supports` says whether a depth is covered. ``max_depth =
 
 References
 ----------
-- Mitsuba 3, ``src/integrators/ptracer.cpp`` and ``AdjointIntegrator::render``
+- Mitsuba 3.9.1, ``src/integrators/ptracer.cpp`` and ``AdjointIntegrator::render``
   (``src/render/integrator.cpp``): the estimator and its sample scale.
 - E. Veach, *Robust Monte Carlo Methods for Light Transport Simulation*, PhD
   thesis, Stanford 1997, sec. 5.3 (adjoint BSDF with shading normals).
@@ -247,13 +247,13 @@ def _trace(mi, dr, scene, sensor, seed, spp, lanes, max_depth, size, channels):
     reference = dr.zeros(mi.Interaction3f, lanes)
     reference.time = time
     reference.p = mi.Point3f(sensor.world_transform().translation())
-    ds, _ = emitter.sample_direction(reference, sampler.next_2d(), active_e)
+    ds, _ = emitter.sample_direction(reference, sampler.next_2d(active), active_e)
     emitter_weight[active_e] = dr.select(ds.pdf > 0, dr.rcp(ds.pdf), 0.0) * dr.square(ds.dist)
     ps = dr.zeros(mi.PositionSample3f, lanes)
     ps.p, ps.n, ps.uv, ps.time, ps.pdf, ps.delta = ds.p, ds.n, ds.uv, ds.time, ds.pdf, ds.delta
     si[active_e] = mi.SurfaceInteraction3f(ps, no_wavelengths)
     active_e = active & ~is_infinite
-    ps, position_weight = emitter.sample_position(time, sampler.next_2d(active_e), active_e)
+    ps, position_weight = emitter.sample_position(time, sampler.next_2d(active), active_e)
     emitter_weight[active_e] = position_weight
     si[active_e] = mi.SurfaceInteraction3f(ps, no_wavelengths)
     sensor_ds, sensor_weight = sensor.sample_direction(si, sampler.next_2d(), active)
@@ -289,15 +289,16 @@ def _trace(mi, dr, scene, sensor, seed, spp, lanes, max_depth, size, channels):
         throughput = throughput * bsdf_value * correction
         eta = eta * bs.eta
         active &= dr.any(throughput != 0)
-        ray = si.spawn_ray(si.to_world(bs.wo))
-        si = scene.ray_intersect(ray, active)
         depth = depth + 1
-        active &= (depth < max_depth) & si.is_valid()
+        active &= depth < max_depth
         use_rr = depth > RR_DEPTH                        # Russian roulette, as ptracer (rr_depth = 5)
         q = dr.minimum(dr.max(throughput) * dr.square(eta), 0.95)
         survive = sampler.next_1d(active) < q
         active = dr.select(use_rr, active & survive, active)
         throughput = dr.select(use_rr, throughput * dr.rcp(q), throughput)
+        ray = si.spawn_ray(si.to_world(bs.wo))
+        si = scene.ray_intersect(ray, active)
+        active &= si.is_valid()
         return active, depth, ray, throughput, si, eta, sampler
 
     dr.while_loop((active, mi.Int32(1), ray, throughput, si, mi.Float(1.0), sampler),

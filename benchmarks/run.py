@@ -115,8 +115,9 @@ def _spot_scene(integrator, spp, seed):
     return scene
 
 
-def time_to_accuracy(mi, dr, repeats):
-    """Seconds to the blur diameter at 1 % SE, camera against light tracing (extrapolated as SE ~ 1/sqrt(t))."""
+def time_to_accuracy(mi, dr, repeats, variant):
+    """Seconds to the blur diameter at 1 % SE, camera against light tracing (extrapolated as SE ~ 1/sqrt(t)),
+    both in `variant`."""
     import numpy as np  # noqa: PLC0415
 
     import imageform as imf  # noqa: PLC0415
@@ -125,11 +126,11 @@ def time_to_accuracy(mi, dr, repeats):
     rows = []
     for integrator, spp in (("ptracer", 64), ("path", 4096)):
         scene = _spot_scene(integrator, spp, 0)
-        imf.render(scene, spp=spp, seed=99, integrator=integrator)  # warm-up (JIT)
+        imf.render(scene, spp=spp, seed=99, integrator=integrator, variant=variant)  # warm-up (JIT)
         diameters, seconds = [], 0.0
         for seed in range(8):
             start = time.perf_counter()
-            image = imf.render(scene, spp=spp, seed=seed, integrator=integrator)
+            image = imf.render(scene, spp=spp, seed=seed, integrator=integrator, variant=variant)
             seconds += time.perf_counter() - start
             film = image.data.astype(np.float64)
             diameters.append(measure.second_moment_diameter(film, image.u, image.v) if film.sum() > 0 else np.nan)
@@ -206,9 +207,9 @@ scene = imf.load_scene({"render": {"integrator": "path"},
     "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 2.8, "focus_distance": 1000,
                "film": {"width": 24, "height": 24, "pixels": [size, size]}},
     "objects": [{"type": "plane", "center": [0, 0, 1000], "size": [2000, 2000], "luminance": 100}]})
-imf.render(scene, spp=1, seed=0)
+imf.render(scene, spp=1, seed=0, variant=sys.argv[2])
 start = time.perf_counter()
-image = imf.render(scene, spp=spp, seed=1)
+image = imf.render(scene, spp=spp, seed=1, variant=sys.argv[2])
 seconds = time.perf_counter() - start
 print(json.dumps({"seconds": seconds, "passes": image.info["passes"],
                   "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
@@ -243,9 +244,10 @@ def validation_time(full):
     return out
 
 
-def whole_process(repeats):
-    """`imageform render` of scenes/bench_thin_lens.toml against a plain Mitsuba script with the built-in
-    `thinlens` (benchmarks/builtin_thinlens.py), whole process (start-up, imports, render, EXR), alternating,
+def whole_process(repeats, variant):
+    """`imageform render --variant V` of scenes/bench_thin_lens.toml against a plain Mitsuba script with the
+    built-in `thinlens` (benchmarks/builtin_thinlens.py) in the same variant V, whole process (start-up, imports,
+    render, EXR), alternating,
     each 2 x repeats times; and `imageform --help`. Medians; ratio = ours / built-in (target <= 1.05)."""
     import statistics  # noqa: PLC0415
     import subprocess  # noqa: PLC0415
@@ -256,8 +258,9 @@ def whole_process(repeats):
     ours, builtin = [], []
     with tempfile.TemporaryDirectory() as folder:
         commands = {
-            "ours": [sys.executable, "-m", "imageform", "render", str(scene), "-o", f"{folder}/ours.exr"],
-            "builtin": [sys.executable, str(HERE / "builtin_thinlens.py"), f"{folder}/builtin.exr"]}
+            "ours": [sys.executable, "-m", "imageform", "render", str(scene), "-o", f"{folder}/ours.exr",
+                     "--variant", variant],
+            "builtin": [sys.executable, str(HERE / "builtin_thinlens.py"), f"{folder}/builtin.exr", variant]}
         for _ in range(2 * repeats):
             for name, times in (("ours", ours), ("builtin", builtin)):
                 start = time.perf_counter()
@@ -270,32 +273,53 @@ def whole_process(repeats):
             helps.append(time.perf_counter() - start)
     return {"ours_s": statistics.median(ours), "builtin_s": statistics.median(builtin),
             "ratio": statistics.median(ours) / statistics.median(builtin), "help_s": statistics.median(helps),
-            "runs": 2 * repeats}
+            "runs": 2 * repeats, "variant": variant}
 
 
-def deterministic_cost(repeats):
-    """Light tracing (scenes/example3.toml, 512 spp) with render.deterministic true (one thread, bit-identical)
-    and false (every core), side by side, medians of 2 x repeats."""
+def deterministic_cost(repeats, variant):
+    """Light tracing (scenes/example3.toml, 512 spp, `variant`) three ways, interleaved, medians of 2 x repeats:
+    `render.deterministic = true` (every core, splats summed in a fixed order: scene/lighttrace.py), `false`
+    (Mitsuba's ptracer on every core, atomic float adds) and `false` on one thread (what `true` cost before).
+    Also checks that `true` gives the same bits on 1 and on every thread. The load average is recorded: the
+    machine may be shared."""
     import statistics  # noqa: PLC0415
     import time  # noqa: PLC0415
+
+    import drjit as dr  # noqa: PLC0415
 
     import imageform as imf  # noqa: PLC0415
 
     raw = imf.load_scene(HERE.parent / "scenes" / "example3.toml").raw
     scenes = {flag: imf.load_scene({**raw, "render": {**raw.get("render", {}), "deterministic": flag}})
               for flag in (True, False)}
-    imf.render(scenes[True], spp=8)  # compile the kernels once
-    times = {True: [], False: []}
-    for _ in range(2 * repeats):
-        for flag, scene in scenes.items():
-            start = time.perf_counter()
-            imf.render(scene)
-            times[flag].append(time.perf_counter() - start)
-    one, many = statistics.median(times[True]), statistics.median(times[False])
-    return {"deterministic_s": one, "parallel_s": many, "ratio": one / many}
+    threads = dr.thread_count()
+    modes = {"fixed_order": (scenes[True], threads), "every_core": (scenes[False], threads),
+             "one_thread": (scenes[False], 1)}
+    for scene in scenes.values():
+        imf.render(scene, spp=8, variant=variant)  # compile the kernels once
+    times = {name: [] for name in modes}
+    load_before = os.getloadavg()[0]
+    try:
+        for _ in range(2 * repeats):
+            for name, (scene, count) in modes.items():
+                dr.set_thread_count(count)
+                start = time.perf_counter()
+                imf.render(scene, variant=variant)
+                times[name].append(time.perf_counter() - start)
+        dr.set_thread_count(1)
+        one = imf.render(scenes[True], variant=variant).data
+    finally:
+        dr.set_thread_count(threads)
+    every = imf.render(scenes[True], variant=variant).data
+    t = {name: statistics.median(v) for name, v in times.items()}
+    return {"deterministic_s": t["fixed_order"], "parallel_s": t["every_core"], "one_thread_s": t["one_thread"],
+            "ratio": t["fixed_order"] / t["every_core"], "one_thread_ratio": t["one_thread"] / t["every_core"],
+            "bit_identical_1_and_all_threads": one.tobytes() == every.tobytes(),
+            "threads": threads, "runs": 2 * repeats, "variant": variant,
+            "load_average": [load_before, os.getloadavg()[0]]}
 
 
-def sensor_cost(repeats):
+def sensor_cost(repeats, variant):
     """The sensor model on a 4096 x 3000 film against rendering that film at 16 spp (scenes/bench_thin_lens.toml
     with that film and scenes/sensor_example6.toml's sensor), side by side, medians of `repeats`. An exposure is
     timed as one frame of a series (the fixed patterns of the seed drawn at its first frame, which is timed
@@ -313,7 +337,7 @@ def sensor_cost(repeats):
     render_s, sensor_s, first_s = [], [], []
     for k in range(repeats):
         start = time.perf_counter()
-        image = imf.render(scene, spp=16)
+        image = imf.render(scene, spp=16, variant=variant)
         render_s.append(time.perf_counter() - start)
         start = time.perf_counter()
         expose(image, sensor, seed=100 + k, frame=0)       # a new seed: its fixed patterns are drawn
@@ -325,7 +349,7 @@ def sensor_cost(repeats):
     return {"render_s": r, "sensor_s": e, "first_frame_s": f, "ratio": e / r, "first_frame_ratio": f / r}
 
 
-def sweep_overhead(cases=64):
+def sweep_overhead(variant, cases=64):
     """A `cases`-case sweep serially (one process, a loop of imf.render of the resolved cases) against the
     embedded cluster with 2 workers, in one run. Each case is a path-traced 256 x 256 film at a spp that takes
     about 2 s on one core. Overhead per case = (cluster wall time x workers - serial core time) / cases, the
@@ -338,7 +362,7 @@ def sweep_overhead(cases=64):
     import imageform as imf  # noqa: PLC0415
     from imageform import sweeps  # noqa: PLC0415
 
-    scene = {"render": {"spp": 768, "integrator": "path", "sampler": "independent"},
+    scene = {"render": {"spp": 768, "integrator": "path", "sampler": "independent", "variant": variant},
              "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 2.8, "focus_distance": 600,
                         "film": {"width": 8, "height": 8, "pixels": [256, 256]}},
              "objects": [{"type": "plane", "center": [0, 0, 600], "size": [400, 400], "luminance": 100}]}
@@ -366,7 +390,7 @@ def sweep_overhead(cases=64):
             "errors": int(frame.attrs["errors"])}
 
 
-def diffraction_cost(repeats):
+def diffraction_cost(repeats, variant):
     """scenes/bench_thin_lens.toml (camera tracing) and scenes/example3.toml (light tracing) with
     camera.diffraction true and false, side by side, medians of 2 x repeats."""
     import statistics  # noqa: PLC0415
@@ -380,12 +404,12 @@ def diffraction_cost(repeats):
         scenes = {flag: imf.load_scene({**raw, "camera": {**raw["camera"], "diffraction": flag}})
                   for flag in (False, True)}
         for scene in scenes.values():
-            imf.render(scene, spp=2)
+            imf.render(scene, spp=2, variant=variant)
         times = {False: [], True: []}
         for _ in range(2 * repeats):
             for flag, scene in scenes.items():
                 start = time.perf_counter()
-                imf.render(scene, spp=spp)
+                imf.render(scene, spp=spp, variant=variant)
                 times[flag].append(time.perf_counter() - start)
         off, on = statistics.median(times[False]), statistics.median(times[True])
         out[name] = {"geometric_s": off, "diffraction_s": on, "extra": on / off - 1}
@@ -455,7 +479,8 @@ def main(argv=None):
                                             capture_output=True, text=True).stdout.strip()
         except OSError:
             pass
-    sections = set(args.only or ["overhead", "lens", "process", "sensor", "sweep", "diffraction", "accuracy", "samplers",
+    sections = set(args.only or ["overhead", "lens", "process", "sensor", "sweep", "diffraction", "accuracy",
+                                 "samplers",
                                  "scaling", "validation"])
     results = {"machine": machine, "settings": {"size": args.size, "spp": args.spp, "repeats": args.repeats}}
     previous = Path(args.out) / "results.json"
@@ -469,16 +494,16 @@ def main(argv=None):
     if "lens" in sections:
         results["lens_cost"] = lens_cost(mi, dr, args.size, args.spp, args.repeats)
     if "process" in sections:
-        results["whole_process"] = whole_process(args.repeats)
-        results["deterministic_cost"] = deterministic_cost(args.repeats)
+        results["whole_process"] = whole_process(args.repeats, variant)
+        results["deterministic_cost"] = deterministic_cost(args.repeats, variant)
     if "sensor" in sections:
-        results["sensor_cost"] = sensor_cost(args.repeats)
+        results["sensor_cost"] = sensor_cost(args.repeats, variant)
     if "sweep" in sections:
-        results["sweep"] = sweep_overhead()
+        results["sweep"] = sweep_overhead(variant)
     if "diffraction" in sections:
-        results["diffraction_cost"] = diffraction_cost(args.repeats)
+        results["diffraction_cost"] = diffraction_cost(args.repeats, variant)
     if "accuracy" in sections:
-        results["time_to_accuracy"] = time_to_accuracy(mi, dr, args.repeats)
+        results["time_to_accuracy"] = time_to_accuracy(mi, dr, args.repeats, variant)
     if "samplers" in sections:
         results["samplers"] = sampler_convergence(mi, dr)
     if "scaling" in sections:
@@ -491,7 +516,8 @@ def main(argv=None):
     lines = ["# imageform benchmarks", "",
              f"Machine: {machine['cores']} cores, {machine['processor']}, variant `{variant}`"
              + (f", GPU {machine['gpu']}" if machine.get("gpu") else "")
-             + f"; mitsuba {machine['mitsuba']}, drjit {machine['drjit']}.", "",
+             + f"; mitsuba {machine['mitsuba']}, drjit {machine['drjit']}. Every render below runs in `{variant}`, "
+             "ours and the built-in alike (imageform's are given it: `--variant`, `imf.render(variant=...)`).", "",
              f"## Camera overhead ({args.size}x{args.size} px, {args.spp} spp, median of {args.repeats})", "",
              "Same scene, variant, resolution and spp, measured side by side. Ratio = built-in time / our time "
              "(target >= 0.95).", "",
@@ -512,6 +538,9 @@ def main(argv=None):
     if "whole_process" in results:
         w = results["whole_process"]
         lines += ["", "## Whole process: `imageform render` against a Mitsuba script with the built-in `thinlens`", "",
+                  f"Both in variant `{w.get('variant', variant)}` (`imageform render --variant`, the script's "
+                  "argument).",
+                  "",
                   "scenes/bench_thin_lens.toml (1024 x 1024 px, 128 spp, 50 mm f/2.8, camera tracing, independent "
                   "sampler) against benchmarks/builtin_thinlens.py (the same film, aperture, focus, spp and "
                   f"integrator); process start to EXR on disk, alternating, median of {w['runs']}.", "",
@@ -521,14 +550,22 @@ def main(argv=None):
     if "deterministic_cost" in results:
         d = results["deterministic_cost"]
         lines += ["", "## Bit-identical light tracing", "",
-                  "scenes/example3.toml (light tracing, 512 spp) with `render.deterministic = true` (splats added in "
-                  "one thread) and `false` (every core), side by side:", "",
-                  "| deterministic (s) | every core (s) | ratio |", "|---|---|---|",
-                  f"| {d['deterministic_s']:.3f} | {d['parallel_s']:.3f} | {d['ratio']:.2f} |"]
+                  f"scenes/example3.toml (light tracing, 512 spp, variant `{d.get('variant', variant)}`), three ways "
+                  f"interleaved in one run, median of {d.get('runs', 2 * args.repeats)}: `render.deterministic = true` "
+                  f"(traced on every core, {d.get('threads', '?')} threads, splats summed in a fixed order), `false` "
+                  "(Mitsuba's ptracer on every core, atomic float adds) and `false` on one thread (what `true` cost "
+                  "before). Load average of the machine before and after: "
+                  + " / ".join(f"{x:.2f}" for x in d.get("load_average", [])) + ".", "",
+                  "| deterministic (s) | every core (s) | ratio (target <= 1.25) | one thread (s) | ratio | "
+                  "same bits on 1 and all threads |", "|---|---|---|---|---|---|",
+                  f"| {d['deterministic_s']:.3f} | {d['parallel_s']:.3f} | {d['ratio']:.2f} | "
+                  f"{d.get('one_thread_s', float('nan')):.3f} | {d.get('one_thread_ratio', float('nan')):.2f} | "
+                  f"{'yes' if d.get('bit_identical_1_and_all_threads') else 'NO'} |"]
     if "sensor_cost" in results:
         c = results["sensor_cost"]
         lines += ["", "## The sensor model against rendering", "",
-                  "A 4096 x 3000 film (3.45 um pixels) rendered at 16 spp (bench_thin_lens.toml's camera), then exposed "
+                  "A 4096 x 3000 film (3.45 um pixels) rendered at 16 spp (bench_thin_lens.toml's camera), then "
+                  "exposed "
                   "through sensor_example6.toml's sensor (Poisson, PRNU, DSNU, read noise, ADC), side by side:", "",
                   "| render (s) | sensor, a frame (s) | ratio (target < 0.10) | first frame of a seed (s) | ratio |",
                   "|---|---|---|---|---|",
@@ -542,7 +579,8 @@ def main(argv=None):
                   "(one core each; EXR, sidecar and measurement included), in one run:", "",
                   "| serial (s) | cluster (s) | speed-up | overhead per case (s) | overhead / case (target < 5 %) |",
                   "|---|---|---|---|---|",
-                  f"| {w['serial_s']:.1f} | {w['cluster_s']:.1f} | {w['speedup']:.2f} | {w['overhead_per_case_s']:.3f} | "
+                  f"| {w['serial_s']:.1f} | {w['cluster_s']:.1f} | {w['speedup']:.2f} | "
+                  f"{w['overhead_per_case_s']:.3f} | "
                   f"{100 * w['overhead_fraction']:.1f} % |"]
     if "diffraction_cost" in results:
         lines += ["", "## Diffraction sampling", "",

@@ -198,7 +198,7 @@ def _trace(mi, dr, scene, sensor, seed, spp, lanes, max_depth, size, channels):
     records = record_count(max_depth)
     # record k of lane i at k * lanes + i: a fixed place, whichever thread traces the lane
     buffers = {"index": dr.full(mi.UInt32, miss, records * lanes),
-               "value": dr.zeros(mi.Float, records * lanes * channels)}
+               "value": dr.empty(mi.Float, records * lanes * channels)}   # read only where a hit wrote it
     lane = dr.arange(mi.UInt32, lanes)
 
     def connect(si, ds, weight, active, bsdf, depth):
@@ -273,11 +273,13 @@ def _trace(mi, dr, scene, sensor, seed, spp, lanes, max_depth, size, channels):
     position_sample = sampler.next_2d()
     ray, throughput, _ = scene.sample_emitter_ray(time, wavelength_sample, direction_sample, position_sample, True)
     active = dr.max(throughput) != 0
-    si = scene.ray_intersect(ray, active)
-    active &= si.is_valid() & (1 < max_depth)
+    # the loop carries the preliminary intersection (smaller than a surface interaction), as ptracer does
+    pi = scene.ray_intersect_preliminary(ray, False, active)
+    active &= pi.is_valid() & (1 < max_depth)
     ctx = mi.BSDFContext(mi.TransportMode.Importance)
 
-    def body(active, depth, ray, throughput, si, eta, sampler):
+    def body(active, depth, ray, throughput, pi, eta, sampler):
+        si = pi.compute_surface_interaction(ray, mi.RayFlags.All)
         bsdf = si.bsdf(ray)
         sensor_ds, sensor_weight = sensor.sample_direction(si, sampler.next_2d(), active)
         connect(si, sensor_ds, throughput * sensor_weight, active, bsdf, depth)
@@ -297,21 +299,20 @@ def _trace(mi, dr, scene, sensor, seed, spp, lanes, max_depth, size, channels):
         active = dr.select(use_rr, active & survive, active)
         throughput = dr.select(use_rr, throughput * dr.rcp(q), throughput)
         ray = si.spawn_ray(si.to_world(bs.wo))
-        si = scene.ray_intersect(ray, active)
-        active &= si.is_valid()
-        return active, depth, ray, throughput, si, eta, sampler
+        pi = scene.ray_intersect_preliminary(ray, False, active)
+        active &= pi.is_valid()
+        return active, depth, ray, throughput, pi, eta, sampler
 
-    dr.while_loop((active, mi.Int32(1), ray, throughput, si, mi.Float(1.0), sampler),
+    dr.while_loop((active, mi.Int32(1), ray, throughput, pi, mi.Float(1.0), sampler),
                   lambda active, *_: active, body, label="imageform light tracer")
     dr.eval(buffers["index"], buffers["value"])
     hit = dr.compress(buffers["index"] != miss)          # in record order
-    hit_index = dr.gather(mi.UInt32, buffers["index"], hit)
-    hit_value = [dr.gather(mi.Float, buffers["value"], hit * channels + c) for c in range(channels)]
+    # gathered straight to the types numpy's bincount works in (intp, float64), in one parallel kernel
+    hit_index = mi.Int64(dr.gather(mi.UInt32, buffers["index"], hit))
+    hit_value = [mi.Float64(dr.gather(mi.Float, buffers["value"], hit * channels + c)) for c in range(channels)]
     dr.eval(hit_index, hit_value)
     buffers.clear()
     del hit
-    # numpy's bincount is fastest on intp indices and float64 weights (uint32 takes a slow path: 4x)
-    index = np.asarray(hit_index).astype(np.intp)
-    del hit_index
-    value = [np.asarray(v).astype(np.float64) for v in hit_value]
+    index = np.asarray(hit_index).view(np.intp)
+    value = [np.asarray(v) for v in hit_value]
     return index, value

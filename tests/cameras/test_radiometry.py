@@ -2,7 +2,14 @@
 
 Statistical checks: batch means over independent seeds (fixed in CI), tolerance
 k * SE plus a stated model error. k = 5 with 16 batches (Student t with 15 dof:
-two-sided p = 1.6e-4 per comparison).
+two-sided p = 1.6e-4 per comparison). Light against camera tracing: k from
+Student's t with 15 dof (conservative for the difference of two 16-batch means,
+whose Welch dof lie between 15 and 30), Sidak-corrected for all its block
+comparisons at the family-wise rate ``FAMILYWISE_RATE`` (1 %).
+
+Light tracing goes through imageform's bit-identical light tracer
+(``imageform.scene.lighttrace``), so these renders, and the verdicts, are the
+same on every run and any thread count.
 """
 
 import math
@@ -13,6 +20,7 @@ import pytest
 from imageform.cameras import CameraModel, Film
 from imageform.cameras.render import render_batches
 from imageform.optics import illuminance, thin_lens
+from imageform.validate.bounds import FAMILYWISE_RATE, k_factor
 
 from .scenes import block_means, film_radius_grid, pattern_scene, uniform_wall
 
@@ -92,18 +100,58 @@ CONFIGS = {
 }
 
 
+def light_traced_films(mi, model, entries, *, batches, spp, seed, max_depth=3):
+    """``batches`` films (seeds ``seed``, ``seed + 1``, ...) of imageform's bit-identical light tracer."""
+    from imageform.cameras import sensor_dict
+    from imageform.scene import lighttrace
+
+    scene = mi.load_dict({"type": "scene", "integrator": {"type": "ptracer", "max_depth": max_depth},
+                          "sensor": sensor_dict(model, spp=spp, seed=seed), **entries})
+    return np.stack([lighttrace.render_light_traced(mi, scene, seed=seed + i, spp=spp, max_depth=max_depth)[..., 0]
+                     for i in range(batches)])
+
+
+BLOCK = 4
+LIGHT_CHECKS = len(CONFIGS) * (FILM.pixels[0] // BLOCK) * (FILM.pixels[1] // BLOCK)
+"""Block comparisons of TestLightTracingAgrees, judged as one family."""
+K_LIGHT = k_factor(BATCHES, LIGHT_CHECKS, FAMILYWISE_RATE)
+CAMERA_SPP = 32
+ROUNDING = (CAMERA_SPP + 1) * 2.0 ** -24
+"""Model error: the camera film sums a pixel's 32 samples in float32 (gamma_33 relative; the light tracer's
+float64 sums add below 1e-12)."""
+
+
 class TestLightTracingAgrees:
     @pytest.mark.parametrize("name", sorted(CONFIGS))
     def test_blocks_agree(self, mono, name):
         model = CONFIGS[name]()
         scene = pattern_scene(mono)
-        camera = render_batches(model, scene, batches=BATCHES, spp=32, seed=100, integrator="path")
-        light = render_batches(model, scene, batches=BATCHES, spp=32, seed=200, integrator="ptracer")
-        c, l_ = block_means(camera.films, 4), block_means(light.films, 4)
+        camera = render_batches(model, scene, batches=BATCHES, spp=CAMERA_SPP, seed=100, integrator="path")
+        light = light_traced_films(mono, model, scene, batches=BATCHES, spp=32, seed=200)
+        c, l_ = block_means(camera.films, BLOCK), block_means(light, BLOCK)
         diff = c.mean(0) - l_.mean(0)
         se = np.sqrt(c.var(0, ddof=1) / BATCHES + l_.var(0, ddof=1) / BATCHES)
-        assert c.mean() > 0
-        assert np.all(np.abs(diff) <= K * se), np.round(diff / se, 1)
+        assert c.mean() > 0 and np.all(se > 0)
+        assert np.all(np.abs(diff) <= K_LIGHT * se + ROUNDING * np.abs(c.mean(0))), np.round(diff / se, 1)
+
+    def test_reproducible(self, mono):
+        # the same films on a second run and on one thread: the verdicts above cannot change run to run
+        import drjit as dr
+
+        model, scene = CONFIGS["tilted"](), pattern_scene(mono)
+        first = light_traced_films(mono, model, scene, batches=2, spp=8, seed=200)
+        threads = dr.thread_count()
+        dr.set_thread_count(1)
+        try:
+            again = light_traced_films(mono, model, scene, batches=2, spp=8, seed=200)
+        finally:
+            dr.set_thread_count(threads)
+        assert first.tobytes() == again.tobytes() and first.max() > 0
+
+    def test_k_is_derived(self):
+        # 160 block comparisons at 1 % family-wise: t_15 at two-sided 1 - (0.99)^(1/160) = 6.28e-5
+        assert LIGHT_CHECKS == 160
+        assert K_LIGHT == pytest.approx(5.485, abs=1e-3)
 
 
 class TestApertureStop:

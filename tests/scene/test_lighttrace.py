@@ -19,21 +19,28 @@ from imageform.validate.bounds import k_factor
 F32 = 2.0 ** -24
 """Unit roundoff of float32."""
 
-# a point source seen directly (depth 0), a reflector lit by a point light (depth 1) and a box beside it that
-# the reflector's light reaches (depth 2): every kind of camera connection
+# point sources seen directly (depth 0), a reflector lit by a point light (depth 1) and a box beside it that
+# the reflector's light reaches (depth 2): every kind of camera connection, and nine emitters (Mitsuba lists a
+# loaded scene's emitters in an order that changes from load to load)
 SCENE = {
     "render": {"integrator": "ptracer", "max_depth": 3, "sampler": "independent"},
     "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 4, "focus_distance": 600,
                "film": {"width": 8, "height": 4, "pixels": [16, 8]}},
-    "objects": [{"type": "point", "center": [20, 5, 600], "radius": 0.5, "luminance": 1e5},
-                {"type": "plane", "center": [0, 0, 700], "size": [300, 300], "reflectance": 0.6},
-                {"type": "box", "center": [-40, 0, 650], "size": [30, 60, 30], "reflectance": 0.8}],
+    "objects": [{"type": "point", "center": [20 - 8 * i, 5, 600], "radius": 0.5, "luminance": 1e5 * (i + 1)}
+                for i in range(8)]
+    + [{"type": "plane", "center": [0, 0, 700], "size": [300, 300], "reflectance": 0.6},
+       {"type": "box", "center": [-40, 0, 650], "size": [30, 60, 30], "reflectance": 0.8}],
     "lights": [{"type": "point", "position": [30, 40, 500], "intensity": 2e4}],
 }
 
+# one emitter (a glowing sphere) lighting the reflector and the box: Mitsuba's emitter order cannot differ
+ONE_EMITTER = {**SCENE, "lights": [],
+               "objects": [{"type": "sphere", "center": [20, 30, 600], "radius": 5, "luminance": 1e4}]
+               + SCENE["objects"][-2:]}
 
-def scene_with(**render):
-    return imf.load_scene({**SCENE, "render": {**SCENE["render"], **render}})
+
+def scene_with(base=SCENE, **render):
+    return imf.load_scene({**base, "render": {**base["render"], **render}})
 
 
 @pytest.fixture
@@ -97,7 +104,7 @@ class TestMitsubaPaths:
         except (ImportError, AttributeError):
             pytest.skip(f"{variant} is not available")
         spp = 4
-        scene = scene_with()
+        scene = scene_with(ONE_EMITTER)
         mi_scene = _mitsuba_scene(mi, scene, spp, pixel_format)
         theirs = np.array(mi.render(mi_scene, seed=7, spp=spp), dtype=np.float64)
         ours = lighttrace.render_light_traced(mi, mi_scene, seed=7, spp=spp, max_depth=3)
@@ -107,6 +114,7 @@ class TestMitsubaPaths:
         n = w * h * spp * lighttrace.record_count(3)
         gamma = (n + 1) * F32 / (1 - (n + 1) * F32)
         assert ours.shape == theirs.shape and theirs.max() > 0
+        assert np.count_nonzero(theirs) > 20            # the sphere, the reflector and the box
         assert np.all(np.abs(ours - theirs) <= gamma * theirs + 1e-30), np.max(np.abs(ours / theirs - 1))
         # the test can fail: another seed's paths differ by far more than the rounding
         other = lighttrace.render_light_traced(mi, mi_scene, seed=8, spp=spp, max_depth=3)

@@ -24,8 +24,16 @@ independent of the thread count:
 
 The estimator is Mitsuba's ``ptracer`` (``AdjointIntegrator``) step for step,
 including the order in which it draws sampler dimensions, so the same seed gives
-the same light paths as ``mi.render`` with ``ptracer``: the two films agree
-pixel by pixel to float32 rounding (``tests/scene/test_lighttrace.py``).
+the same light paths as ``mi.render`` with ``ptracer`` in a scene with one
+emitter: the two films agree pixel by pixel to float32 rounding
+(``tests/scene/test_lighttrace.py``).
+
+A fixed emitter order: Mitsuba lists a loaded scene's emitters in an order that
+changes from one load to the next (measured: 26 emitters, three loads, three
+orders, with ``parallel`` loading on or off), and picks an emitter by its place
+in that list. Here emitters are picked, uniformly as Mitsuba does, from the list
+sorted by their scene-dict keys (the shape's for an area emitter), so that a
+scene loaded again gives the same paths.
 
 Bounded memory: a record is ``4 + 4 * channels`` bytes (pixel index, value),
 ``1 + max(0, max_depth - 1)`` records per light path. A render is split into
@@ -61,6 +69,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["render_light_traced", "supports", "record_count", "part_seed", "part_plan", "memory_estimate",
+           "emitter_key", "emitters_in_fixed_order",
            "MAX_RECORDED_DEPTH", "RECORD_BYTES_PER_PART", "PEAK_PER_RECORD_BYTES", "RR_DEPTH"]
 
 MAX_RECORDED_DEPTH = 64
@@ -162,13 +171,35 @@ def render_light_traced(mi, scene, *, seed: int, spp: int, max_depth: int) -> np
     records = record_count(max_depth)
     if records == 0 or not scene.emitters():
         return out[:pixels * channels].reshape(height, width, channels)
+    emitters = emitters_in_fixed_order(scene)
     for part, groups in enumerate(part_plan(pixels, spp, records, channels)):
-        index, value = _trace(mi, dr, scene, sensor, part_seed(seed, part), spp, groups * spp, max_depth,
-                              (width, height), channels)
+        index, value = _trace(mi, dr, scene, sensor, emitters, part_seed(seed, part), spp, groups * spp,
+                              max_depth, (width, height), channels)
         for c in range(channels):          # one after another, in record order (connection, then lane)
             out[c::channels] += np.bincount(index, weights=value[c], minlength=pixels + 1)
         del index, value
     return out[:pixels * channels].reshape(height, width, channels) / spp
+
+
+def emitter_key(emitter) -> str:
+    """An emitter's scene-dict key: its shape's for an area emitter, its own otherwise."""
+    shape = emitter.get_shape()
+    return str(shape.id() if shape is not None else emitter.id())
+
+
+def emitters_in_fixed_order(scene) -> list:
+    """The scene's emitters sorted by :func:`emitter_key` (Mitsuba's own list changes order from load to load)."""
+    emitters = sorted(scene.emitters(), key=emitter_key)
+    keys = [emitter_key(e) for e in emitters]
+    for e, key in zip(emitters, keys, strict=True):
+        if e.sampling_weight() != 1.0:
+            raise ValueError(f"emitter {key!r}: sampling_weight = {e.sampling_weight()!r} is out of range: the "
+                             "bit-identical light tracer samples emitters uniformly (sampling_weight = 1)")
+    duplicates = sorted({k for k in keys if keys.count(k) > 1})
+    if duplicates:
+        raise ValueError(f"emitters {duplicates} share a scene key: the bit-identical light tracer orders emitters "
+                         "by their keys, which must be unique")
+    return emitters
 
 
 def _channel_count(mi) -> int:
@@ -187,7 +218,7 @@ def _film_value(mi, spectrum, wavelengths, active):
     return [spectrum[0], spectrum[1], spectrum[2]]
 
 
-def _trace(mi, dr, scene, sensor, seed, spp, lanes, max_depth, size, channels):
+def _trace(mi, dr, scene, sensor, emitters, seed, spp, lanes, max_depth, size, channels):
     """Trace ``lanes`` light paths; return the hits' pixel indices and values (numpy), in record order."""
     sampler = sensor.sampler().clone()
     sampler.set_sample_count(spp)
@@ -200,6 +231,16 @@ def _trace(mi, dr, scene, sensor, seed, spp, lanes, max_depth, size, channels):
     buffers = {"index": dr.full(mi.UInt32, miss, records * lanes),
                "value": dr.empty(mi.Float, records * lanes * channels)}   # read only where a hit wrote it
     lane = dr.arange(mi.UInt32, lanes)
+    table = mi.EmitterPtr(emitters)
+    count = len(emitters)
+
+    def sample_emitter(sample):
+        """Scene::sample_emitter (uniform) over the emitters in fixed order: index, weight, the sample reused."""
+        if count == 1:
+            return dr.zeros(mi.UInt32, lanes), mi.Float(1.0), sample
+        scaled = sample * count
+        index = dr.minimum(mi.UInt32(scaled), count - 1)
+        return index, mi.Float(count), scaled - mi.Float(index)
 
     def connect(si, ds, weight, active, bsdf, depth):
         """ptracer's connect_sensor: shadow ray, foreshortening or adjoint BSDF; records the pixel and value."""
@@ -233,8 +274,8 @@ def _trace(mi, dr, scene, sensor, seed, spp, lanes, max_depth, size, channels):
     time = mi.Float(sensor.shutter_open())
     if sensor.shutter_open_time() > 0:
         time += sampler.next_1d() * sensor.shutter_open_time()
-    emitter_index, emitter_index_weight, _ = scene.sample_emitter(sampler.next_1d())
-    emitter = dr.gather(mi.EmitterPtr, scene.emitters_dr(), emitter_index)
+    emitter_index, emitter_index_weight, _ = sample_emitter(sampler.next_1d())
+    emitter = dr.gather(mi.EmitterPtr, table, emitter_index)
     flags = emitter.flags()
     active = ~mi.has_flag(flags, mi.EmitterFlags.Delta)
     is_infinite = mi.has_flag(flags, mi.EmitterFlags.Infinite)
@@ -271,7 +312,11 @@ def _trace(mi, dr, scene, sensor, seed, spp, lanes, max_depth, size, channels):
     wavelength_sample = sampler.next_1d()
     direction_sample = sampler.next_2d()
     position_sample = sampler.next_2d()
-    ray, throughput, _ = scene.sample_emitter_ray(time, wavelength_sample, direction_sample, position_sample, True)
+    # Scene::sample_emitter_ray over the emitters in fixed order
+    emitter_index, emitter_index_weight, reused = sample_emitter(wavelength_sample)
+    emitter = dr.gather(mi.EmitterPtr, table, emitter_index)
+    ray, throughput = emitter.sample_ray(time, reused, direction_sample, position_sample, True)
+    throughput = throughput * emitter_index_weight
     active = dr.max(throughput) != 0
     # the loop carries the preliminary intersection (smaller than a surface interaction), as ptracer does
     pi = scene.ray_intersect_preliminary(ray, False, active)
@@ -307,6 +352,8 @@ def _trace(mi, dr, scene, sensor, seed, spp, lanes, max_depth, size, channels):
                   lambda active, *_: active, body, label="imageform light tracer")
     dr.eval(buffers["index"], buffers["value"])
     hit = dr.compress(buffers["index"] != miss)          # in record order
+    if dr.width(hit) == 0:                               # nothing reached the film
+        return np.zeros(0, dtype=np.intp), [np.zeros(0) for _ in range(channels)]
     # gathered straight to the types numpy's bincount works in (intp, float64), in one parallel kernel
     hit_index = mi.Int64(dr.gather(mi.UInt32, buffers["index"], hit))
     hit_value = [mi.Float64(dr.gather(mi.Float, buffers["value"], hit * channels + c)) for c in range(channels)]

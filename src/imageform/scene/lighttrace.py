@@ -328,7 +328,11 @@ def _trace(mi, dr, scene, sensor, emitters, seed, spp, lanes, max_depth, size, c
         bsdf = si.bsdf(ray)
         sensor_ds, sensor_weight = sensor.sample_direction(si, sampler.next_2d(), active)
         connect(si, sensor_ds, throughput * sensor_weight, active, bsdf, depth)
-        bs, bsdf_value = bsdf.sample(ctx, si, sampler.next_1d(active), sampler.next_2d(active), active)
+        # ptracer.cpp passes next_1d() and next_2d() as arguments of one call, whose order C++ leaves open; the
+        # Linux wheels evaluate them right to left (measured: the same paths only in this order)
+        sample_2d = sampler.next_2d(active)
+        sample_1d = sampler.next_1d(active)
+        bs, bsdf_value = bsdf.sample(ctx, si, sample_1d, sample_2d, active)
         wi_geo = dr.dot(si.n, -ray.d)
         wo_geo = dr.dot(si.n, si.to_world(bs.wo))
         active &= (wi_geo * mi.Frame3f.cos_theta(si.wi) > 0) & (wo_geo * mi.Frame3f.cos_theta(bs.wo) > 0)

@@ -19,15 +19,17 @@ from imageform.validate.bounds import k_factor
 F32 = 2.0 ** -24
 """Unit roundoff of float32."""
 
-# point sources seen directly (depth 0), a reflector lit by a point light (depth 1) and a box beside it that
-# the reflector's light reaches (depth 2): every kind of camera connection, and nine emitters (Mitsuba lists a
-# loaded scene's emitters in an order that changes from load to load)
+# point sources and small glowing squares seen directly (depth 0), a reflector lit by a point light (depth 1)
+# and a box beside it that the reflector's light reaches (depth 2): every kind of camera connection, and eleven
+# emitters (Mitsuba lists a loaded scene's emitters, meshes among them, in an order that changes from load to load)
 SCENE = {
     "render": {"integrator": "ptracer", "max_depth": 3, "sampler": "independent"},
     "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 4, "focus_distance": 600,
                "film": {"width": 8, "height": 4, "pixels": [16, 8]}},
     "objects": [{"type": "point", "center": [20 - 8 * i, 5, 600], "radius": 0.5, "luminance": 1e5 * (i + 1)}
-                for i in range(8)]
+                for i in range(2)]
+    + [{"type": "plane", "center": [12 - 4 * i, -5, 600], "size": [2, 2], "luminance": 1e4 * (i + 1)}
+       for i in range(8)]
     + [{"type": "plane", "center": [0, 0, 700], "size": [300, 300], "reflectance": 0.6},
        {"type": "box", "center": [-40, 0, 650], "size": [30, 60, 30], "reflectance": 0.8}],
     "lights": [{"type": "point", "position": [30, 40, 500], "intensity": 2e4}],
@@ -54,10 +56,10 @@ def threads():
 
 
 class TestBitIdentical:
-    def test_same_bits_on_1_2_and_4_threads(self, threads, tmp_path):
+    def test_same_bits_on_1_to_4_threads(self, threads, tmp_path):
         scene = scene_with()
         files = []
-        for count in (2, 4, 1, 2):
+        for count in (2, 4, 1, 2, 3, 2):
             threads.set_thread_count(count)
             image = imf.render(scene, spp=16, seed=5)
             files.append(image.save(tmp_path / f"{len(files)}_{count}.exr").read_bytes())
@@ -75,7 +77,9 @@ class TestBitIdentical:
         assert np.array_equal(films[0], films[1]) and films[0].max() > 0
 
     def test_unbounded_depth_is_serial_and_bit_identical(self, threads):
-        scene = scene_with(max_depth=-1)
+        # max_depth = -1: Mitsuba's ptracer on one thread, in Mitsuba's emitter order (one emitter here: that
+        # order cannot change; with several mesh emitters it can, documented)
+        scene = scene_with(ONE_EMITTER, max_depth=-1)
         threads.set_thread_count(2)
         a = imf.render(scene, spp=4, seed=2).data
         b = imf.render(scene, spp=4, seed=2).data

@@ -161,7 +161,19 @@ class TestPlan:
         assert seeds[0] == 11 and len(set(seeds)) == 50
 
     def test_memory_estimate_is_bounded_by_the_part_budget(self):
-        small = lighttrace.memory_estimate(100, 4, 3, 1)
-        assert small == 3 * 100 * 4 * 3 * 8 + 8 * 101
-        huge = lighttrace.memory_estimate(4096 * 4096, 1024, 3, 3)
-        assert huge == 3 * lighttrace.RECORD_BYTES_PER_PART + 24 * (4096 * 4096 + 1)
+        # more spp adds parts, not memory: the records of one part are bounded
+        assert lighttrace.memory_estimate(4096 * 4096, 64, 3, 1) == lighttrace.memory_estimate(4096 * 4096, 4096, 3, 1)
+        film = 8 * (4096 * 4096 + 1)
+        assert lighttrace.memory_estimate(4096 * 4096, 64, 3, 1) - film <= 4 * lighttrace.RECORD_BYTES_PER_PART
+        assert lighttrace.memory_estimate(100, 4, 3, 1) < 1e6          # a small render: a small estimate
+
+    def test_refuses_what_cannot_fit_before_tracing(self, monkeypatch):
+        import imageform.scene.render as render_module
+        from imageform.variants import select_variant
+
+        mi = pytest.importorskip("mitsuba")
+        mi.set_variant(select_variant("mono"))
+        mi_scene = _mitsuba_scene(mi, scene_with(ONE_EMITTER), 16, "luminance")
+        monkeypatch.setattr(render_module, "available_memory", lambda: 1e5)
+        with pytest.raises(ValueError, match=r"^spp = 16 is out of range here: light tracing's splat records need"):
+            lighttrace.render_light_traced(mi, mi_scene, seed=1, spp=16, max_depth=3)

@@ -29,14 +29,16 @@ emitter: the two films agree pixel by pixel to float32 rounding
 (``tests/scene/test_lighttrace.py``).
 
 A fixed emitter order: Mitsuba lists a loaded scene's emitters in an order that
-changes from one load to the next (measured: 26 emitters, three loads, three
-orders, with ``parallel`` loading on or off), and picks an emitter by its place
-in that list. Here emitters are picked, uniformly as Mitsuba does, from the list
-sorted by their scene-dict keys (the shape's for an area emitter), so that a
-scene loaded again gives the same paths.
+can change from one load to the next (measured: ten plane or box emitters, six
+loads, six orders, with ``parallel`` loading on or off; disks and spheres kept
+theirs), and picks an emitter by its place in that list. Here emitters are
+picked, uniformly as Mitsuba does, from the list sorted by their scene-dict keys
+(the shape's for an area emitter), so that a scene loaded again gives the same
+paths.
 
 Bounded memory: a record is ``4 + 4 * channels`` bytes (pixel index, value),
-``1 + max(0, max_depth - 1)`` records per light path. A render is split into
+``max_depth`` records per light path (the emitter seen directly, then one per
+bounce before ``max_depth``). A render is split into
 parts of whole groups of ``spp`` light paths so that the records of a part stay
 under :data:`RECORD_BYTES_PER_PART`; part ``j > 0`` is seeded with
 :func:`part_seed`. The number of parts depends on the scene only (film size,
@@ -79,9 +81,10 @@ RECORD_BYTES_PER_PART = 1 << 27
 """Bytes of splat records held at once (128 MiB); a render with more is split into parts. The peak is at
 most :data:`PEAK_PER_RECORD_BYTES` times this (:func:`memory_estimate`)."""
 
-PEAK_PER_RECORD_BYTES = 3
-"""Peak bytes per byte of records: the records, then the hits gathered from them (at most as large), then
-their numpy copies as intp and float64 (twice as large) once the records are freed."""
+PEAK_PER_RECORD_BYTES = 4
+"""Peak bytes per byte of records, rounded up from 3.5: the records, the indices of the hits among them (at
+most half as large) and the hits gathered as int64 and float64 (at most twice as large), which numpy then
+reads in place."""
 
 RR_DEPTH = 5
 """Depth after which Russian roulette may end a path: ``ptracer``'s default ``rr_depth``, which imageform keeps."""

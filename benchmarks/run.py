@@ -281,7 +281,7 @@ def deterministic_cost(repeats, variant):
     `render.deterministic = true` (every core, splats summed in a fixed order: scene/lighttrace.py), `false`
     (Mitsuba's ptracer on every core, atomic float adds) and `false` on one thread (what `true` cost before).
     Also checks that `true` gives the same bits on 1 and on every thread. The load average is recorded: the
-    machine may be shared."""
+    machine may be shared; so is each mode's CPU time (all threads), which other processes disturb less."""
     import statistics  # noqa: PLC0415
     import time  # noqa: PLC0415
 
@@ -298,21 +298,24 @@ def deterministic_cost(repeats, variant):
     for scene in scenes.values():
         imf.render(scene, spp=8, variant=variant)  # compile the kernels once
     times = {name: [] for name in modes}
+    cpu = {name: [] for name in modes}
     load_before = os.getloadavg()[0]
     try:
         for _ in range(2 * repeats):
             for name, (scene, count) in modes.items():
                 dr.set_thread_count(count)
-                start = time.perf_counter()
+                start, start_cpu = time.perf_counter(), time.process_time()
                 imf.render(scene, variant=variant)
                 times[name].append(time.perf_counter() - start)
+                cpu[name].append(time.process_time() - start_cpu)
         dr.set_thread_count(1)
         one = imf.render(scenes[True], variant=variant).data
     finally:
         dr.set_thread_count(threads)
     every = imf.render(scenes[True], variant=variant).data
     t = {name: statistics.median(v) for name, v in times.items()}
-    return {"deterministic_s": t["fixed_order"], "parallel_s": t["every_core"], "one_thread_s": t["one_thread"],
+    c = {name: statistics.median(v) for name, v in cpu.items()}
+    return {"cpu_s": c, "cpu_ratio": c["fixed_order"] / c["every_core"],"deterministic_s": t["fixed_order"], "parallel_s": t["every_core"], "one_thread_s": t["one_thread"],
             "ratio": t["fixed_order"] / t["every_core"], "one_thread_ratio": t["one_thread"] / t["every_core"],
             "bit_identical_1_and_all_threads": one.tobytes() == every.tobytes(),
             "threads": threads, "runs": 2 * repeats, "variant": variant,
@@ -561,6 +564,13 @@ def main(argv=None):
                   f"| {d['deterministic_s']:.3f} | {d['parallel_s']:.3f} | {d['ratio']:.2f} | "
                   f"{d.get('one_thread_s', float('nan')):.3f} | {d.get('one_thread_ratio', float('nan')):.2f} | "
                   f"{'yes' if d.get('bit_identical_1_and_all_threads') else 'NO'} |"]
+        if "cpu_s" in d:
+            cs = d["cpu_s"]
+            lines += ["", "CPU seconds of the process (all threads), medians: deterministic "
+                      f"{cs['fixed_order']:.3f}, every core {cs['every_core']:.3f} (ratio {d['cpu_ratio']:.2f}), "
+                      f"one thread {cs['one_thread']:.3f}. The one-thread ratio shows how many cores were free: "
+                      "about 2 on an idle 2-core machine (1.94 measured before), near 1 when other work fills "
+                      "them."]
     if "sensor_cost" in results:
         c = results["sensor_cost"]
         lines += ["", "## The sensor model against rendering", "",

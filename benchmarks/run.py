@@ -315,7 +315,8 @@ def deterministic_cost(repeats, variant):
     every = imf.render(scenes[True], variant=variant).data
     t = {name: statistics.median(v) for name, v in times.items()}
     c = {name: statistics.median(v) for name, v in cpu.items()}
-    return {"cpu_s": c, "cpu_ratio": c["fixed_order"] / c["every_core"],"deterministic_s": t["fixed_order"], "parallel_s": t["every_core"], "one_thread_s": t["one_thread"],
+    return {"cpu_s": c, "cpu_ratio": c["fixed_order"] / c["every_core"],
+            "deterministic_s": t["fixed_order"], "parallel_s": t["every_core"], "one_thread_s": t["one_thread"],
             "ratio": t["fixed_order"] / t["every_core"], "one_thread_ratio": t["one_thread"] / t["every_core"],
             "bit_identical_1_and_all_threads": one.tobytes() == every.tobytes(),
             "threads": threads, "runs": 2 * repeats, "variant": variant,

@@ -76,15 +76,15 @@ class TestBitIdentical:
             films.append(imf.render(scene, spp=4, seed=9).data)
         assert np.array_equal(films[0], films[1]) and films[0].max() > 0
 
-    def test_unbounded_depth_is_serial_and_bit_identical(self, threads):
-        # max_depth = -1: Mitsuba's ptracer on one thread, in Mitsuba's emitter order (one emitter here: that
-        # order cannot change; with several mesh emitters it can, documented)
-        scene = scene_with(ONE_EMITTER, max_depth=-1)
-        threads.set_thread_count(2)
-        a = imf.render(scene, spp=4, seed=2).data
-        b = imf.render(scene, spp=4, seed=2).data
-        assert np.array_equal(a, b) and a.max() > 0
-        assert threads.thread_count() == 2     # restored after the one-thread render
+    def test_unbounded_depth_is_bit_identical(self, threads, monkeypatch):
+        # max_depth = -1, traced 2 connections at a time (the chunks of deep paths, made short here)
+        monkeypatch.setattr(lighttrace, "CHUNK_DEPTH", 2)
+        scene = scene_with(max_depth=-1)
+        films = []
+        for count in (2, 1, 3):
+            threads.set_thread_count(count)
+            films.append(imf.render(scene, spp=4, seed=2).data)
+        assert all(f.tobytes() == films[0].tobytes() for f in films[1:]) and films[0].max() > 0
 
 
 def _mitsuba_scene(mi, scene, spp, pixel_format):
@@ -124,10 +124,28 @@ class TestMitsubaPaths:
         other = lighttrace.render_light_traced(mi, mi_scene, seed=8, spp=spp, max_depth=3)
         assert np.max(np.abs(other - theirs) - gamma * theirs) > 0
 
+    @pytest.mark.parametrize("max_depth", [3, -1])
+    def test_paths_traced_in_chunks_are_mitsubas(self, monkeypatch, max_depth):
+        # deep paths go 2 connections at a time here (16 in use): the chunks join up to ptracer's paths
+        from imageform.variants import select_variant
+
+        mi = pytest.importorskip("mitsuba")
+        mi.set_variant(select_variant("mono"))
+        monkeypatch.setattr(lighttrace, "CHUNK_DEPTH", 2)
+        spp = 4
+        scene = scene_with(ONE_EMITTER, max_depth=max_depth)
+        mi_scene = _mitsuba_scene(mi, scene, spp, "luminance")
+        theirs = np.array(mi.render(mi_scene, seed=3, spp=spp), dtype=np.float64)
+        ours = lighttrace.render_light_traced(mi, mi_scene, seed=3, spp=spp, max_depth=max_depth)
+        w, h = scene.camera.model.film.pixels
+        n = w * h * spp * 64                  # splats a pixel can take: far above the paths' depths here
+        gamma = (n + 1) * F32 / (1 - (n + 1) * F32)
+        assert theirs.max() > 0 and np.all(np.abs(ours - theirs) <= gamma * theirs)
+
     def test_bad_depth_refused(self):
         mi = pytest.importorskip("mitsuba")
-        with pytest.raises(ValueError, match=r"max_depth = -1 is out of range"):
-            lighttrace.render_light_traced(mi, None, seed=0, spp=1, max_depth=-1)
+        with pytest.raises(ValueError, match=r"max_depth = -2 is out of range: must be an integer >= -1"):
+            lighttrace.render_light_traced(mi, None, seed=0, spp=1, max_depth=-2)
 
 
 class TestSameExpectation:
@@ -152,9 +170,12 @@ class TestSameExpectation:
 
 class TestPlan:
     def test_part_plan_covers_the_film_within_the_budget(self):
-        plan = lighttrace.part_plan(pixels=1000, spp=16, records=3, channels=1, budget=16 * 3 * 8 * 64)
+        plan = lighttrace.part_plan(pixels=1000, spp=16, max_depth=3, channels=1, budget=16 * 3 * 8 * 64)
         assert sum(plan) == 1000 and max(plan) == 64 and len(plan) == 16
         assert lighttrace.part_plan(10, 4, 3, 3) == [10]
+        # deep paths: 16 records and the state of a path between chunks
+        deep = lighttrace.part_plan(1000, 16, -1, 1, budget=16 * (16 * 8 + lighttrace.STATE_BYTES) * 10)
+        assert sum(deep) == 1000 and max(deep) == 10
 
     def test_part_seeds_differ_and_part_0_keeps_the_seed(self):
         seeds = [lighttrace.part_seed(11, j) for j in range(50)]

@@ -37,17 +37,15 @@ picked, uniformly as Mitsuba does, from the list sorted by their scene-dict keys
 paths.
 
 Bounded memory: a record is ``4 + 4 * channels`` bytes (pixel index, value),
-``max_depth`` records per light path (the emitter seen directly, then one per
-bounce before ``max_depth``). A render is split into
+one per camera connection (the emitter seen directly, then one per bounce
+before ``max_depth``), at most :data:`CHUNK_DEPTH` per light path at once:
+deeper paths (``max_depth`` above it, or -1, unbounded) are traced that many
+connections at a time, their state kept between chunks, and each chunk's
+records summed before the next. A render is split into
 parts of whole groups of ``spp`` light paths so that the records of a part stay
 under :data:`RECORD_BYTES_PER_PART`; part ``j > 0`` is seeded with
 :func:`part_seed`. The number of parts depends on the scene only (film size,
 spp, depth, channels), never on the machine's threads.
-
-Limits: ``max_depth`` from 0 to :data:`MAX_RECORDED_DEPTH` (a path's records
-need a bound); :func:`supports` says whether a depth is covered. ``max_depth =
--1`` (unbounded) is not: imageform then adds the splats in one thread, as before
-(``scene/render.py``), at about twice the time on 2 cores.
 
 References
 ----------
@@ -60,8 +58,8 @@ References
 
 Examples
 --------
->>> supports(3), supports(-1), record_count(3)
-(True, False, 3)
+>>> supports(3), supports(-1), supports(-2), record_count(3), record_count(-1)
+(True, True, False, 3, 16)
 >>> part_seed(7, 0)
 7
 """
@@ -71,11 +69,18 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["render_light_traced", "supports", "record_count", "part_seed", "part_plan", "memory_estimate",
-           "emitter_key", "emitters_in_fixed_order",
-           "MAX_RECORDED_DEPTH", "RECORD_BYTES_PER_PART", "PEAK_PER_RECORD_BYTES", "RR_DEPTH"]
+           "emitter_key", "emitters_in_fixed_order", "CHUNK_DEPTH", "STATE_BYTES", "RECORD_BYTES_PER_PART",
+           "PEAK_PER_RECORD_BYTES", "RR_DEPTH"]
 
-MAX_RECORDED_DEPTH = 64
-"""Largest ``max_depth`` covered: each light path keeps ``max_depth`` records in memory."""
+CHUNK_DEPTH = 16
+"""Connections recorded per light path at once. Deeper paths (``max_depth`` > 16 or -1, unbounded) are traced
+16 connections at a time: the paths' state is kept between chunks and each chunk's records are summed before
+the next (in chunk order, so the sum's order stays fixed)."""
+
+STATE_BYTES = 256
+"""Bytes of one light path's state between chunks: two copies (the chunk's input and output) of its ray,
+throughput, preliminary intersection, eta, depth and sampler state, 100 to 130 bytes counted from the types
+(mono to spectral), rounded up."""
 
 RECORD_BYTES_PER_PART = 1 << 27
 """Bytes of splat records held at once (128 MiB); a render with more is split into parts. The peak is at
@@ -91,15 +96,21 @@ RR_DEPTH = 5
 
 
 def supports(max_depth: int) -> bool:
-    """Whether :func:`render_light_traced` covers ``max_depth`` (0 to :data:`MAX_RECORDED_DEPTH`)."""
-    return 0 <= int(max_depth) <= MAX_RECORDED_DEPTH
+    """Whether :func:`render_light_traced` covers ``max_depth``: every depth ptracer takes (-1, unbounded, or >= 0)."""
+    return isinstance(max_depth, int) and not isinstance(max_depth, bool) and max_depth >= -1
 
 
 def record_count(max_depth: int) -> int:
-    """Camera connections of one light path: the emitter seen directly, then one per bounce before ``max_depth``."""
+    """Records one light path holds at once: one per camera connection (the emitter seen directly, then one per
+    bounce before ``max_depth``), at most :data:`CHUNK_DEPTH`."""
     if not supports(max_depth):
-        raise ValueError(f"max_depth = {max_depth!r} is out of range: must be an integer in [0, {MAX_RECORDED_DEPTH}]")
-    return 0 if max_depth == 0 else max_depth
+        raise ValueError(f"max_depth = {max_depth!r} is out of range: must be an integer >= -1")
+    return CHUNK_DEPTH if max_depth == -1 else min(max_depth, CHUNK_DEPTH)
+
+
+def _lane_bytes(max_depth: int, channels: int) -> int:
+    chunked = max_depth == -1 or max_depth > CHUNK_DEPTH
+    return record_count(max_depth) * (4 + 4 * channels) + (STATE_BYTES if chunked else 0)
 
 
 def part_seed(seed: int, part: int) -> int:
@@ -110,16 +121,17 @@ def part_seed(seed: int, part: int) -> int:
 
 
 def memory_estimate(pixels: int, spp: int, max_depth: int, channels: int) -> int:
-    """Peak bytes the records of :func:`render_light_traced` take, beyond the film (float64, ``channels`` per pixel)."""
-    record_bytes = pixels * spp * record_count(max_depth) * (4 + 4 * channels)
-    return PEAK_PER_RECORD_BYTES * min(record_bytes, max(RECORD_BYTES_PER_PART, spp * record_count(max_depth)
-                                                            * (4 + 4 * channels))) + 8 * channels * (pixels + 1)
+    """Peak bytes of :func:`render_light_traced`'s records (and paths' state), and its float64 film."""
+    lane_bytes = _lane_bytes(max_depth, channels)
+    part = min(pixels * spp * lane_bytes, max(RECORD_BYTES_PER_PART, spp * lane_bytes))
+    return PEAK_PER_RECORD_BYTES * part + 8 * channels * (pixels + 1)
 
 
-def part_plan(pixels: int, spp: int, records: int, channels: int,
+def part_plan(pixels: int, spp: int, max_depth: int, channels: int,
               budget: int = RECORD_BYTES_PER_PART) -> list[int]:
-    """Pixels' worth of light paths (groups of ``spp``) in each part, so that a part's records fit ``budget`` bytes."""
-    per_group = max(1, spp * records * (4 + 4 * channels))
+    """Pixels' worth of light paths (groups of ``spp``) in each part, so that a part's records (and the paths'
+    state, when traced in chunks) fit ``budget`` bytes."""
+    per_group = max(1, spp * _lane_bytes(max_depth, channels))
     groups = max(1, budget // per_group)
     full, rest = divmod(pixels, groups)
     return [groups] * full + ([rest] if rest else [])
@@ -139,7 +151,7 @@ def render_light_traced(mi, scene, *, seed: int, spp: int, max_depth: int) -> np
     spp : int
         Light paths per film pixel (``mi.render``'s ``spp``).
     max_depth : int
-        Longest path, as ``ptracer``'s (0 to :data:`MAX_RECORDED_DEPTH`).
+        Longest path, as ``ptracer``'s (-1: unbounded, ended by Russian roulette).
 
     Returns
     -------
@@ -150,7 +162,7 @@ def render_light_traced(mi, scene, *, seed: int, spp: int, max_depth: int) -> np
     import drjit as dr  # noqa: PLC0415
 
     if not supports(max_depth):
-        raise ValueError(f"max_depth = {max_depth!r} is out of range: must be an integer in [0, {MAX_RECORDED_DEPTH}]")
+        raise ValueError(f"max_depth = {max_depth!r} is out of range: must be an integer >= -1")
     if isinstance(spp, bool) or int(spp) != spp or spp < 1:
         raise ValueError(f"spp = {spp!r} is out of range: must be an integer >= 1")
     sensor = scene.sensors()[0]
@@ -171,16 +183,15 @@ def render_light_traced(mi, scene, *, seed: int, spp: int, max_depth: int) -> np
         raise ValueError(f"spp = {spp} is out of range here: light tracing's splat records need about "
                          f"{need / 1e9:.3g} GB, {MEMORY_FRACTION * available_memory() / 1e9:.3g} GB can be used")
     out = np.zeros((pixels + 1) * channels, dtype=np.float64)     # bin `pixels`: splats that miss the film
-    records = record_count(max_depth)
-    if records == 0 or not scene.emitters():
+    if max_depth == 0 or not scene.emitters():
         return out[:pixels * channels].reshape(height, width, channels)
     emitters = emitters_in_fixed_order(scene)
-    for part, groups in enumerate(part_plan(pixels, spp, records, channels)):
-        index, value = _trace(mi, dr, scene, sensor, emitters, part_seed(seed, part), spp, groups * spp,
-                              max_depth, (width, height), channels)
-        for c in range(channels):          # one after another, in record order (connection, then lane)
-            out[c::channels] += np.bincount(index, weights=value[c], minlength=pixels + 1)
-        del index, value
+    for part, groups in enumerate(part_plan(pixels, spp, max_depth, channels)):
+        for index, value in _trace(mi, dr, scene, sensor, emitters, part_seed(seed, part), spp, groups * spp,
+                                   max_depth, (width, height), channels):
+            for c in range(channels):      # one after another, in record order (chunk, connection, lane)
+                out[c::channels] += np.bincount(index, weights=value[c], minlength=pixels + 1)
+            del index, value
     return out[:pixels * channels].reshape(height, width, channels) / spp
 
 
@@ -222,7 +233,8 @@ def _film_value(mi, spectrum, wavelengths, active):
 
 
 def _trace(mi, dr, scene, sensor, emitters, seed, spp, lanes, max_depth, size, channels):
-    """Trace ``lanes`` light paths; return the hits' pixel indices and values (numpy), in record order."""
+    """Trace ``lanes`` light paths; yield, chunk by chunk, the hits' pixel indices and values (numpy) in record
+    order."""
     sampler = sensor.sampler().clone()
     sampler.set_sample_count(spp)
     sampler.set_samples_per_wavefront(spp)
@@ -230,9 +242,16 @@ def _trace(mi, dr, scene, sensor, emitters, seed, spp, lanes, max_depth, size, c
     width, height = size
     miss = width * height
     records = record_count(max_depth)
-    # record k of lane i at k * lanes + i: a fixed place, whichever thread traces the lane
-    buffers = {"index": dr.full(mi.UInt32, miss, records * lanes),
-               "value": dr.empty(mi.Float, records * lanes * channels)}   # read only where a hit wrote it
+    # record k of lane i at k * lanes + i (k: the connection's depth within its chunk): a fixed place,
+    # whichever thread traces the lane
+    buffers = {}
+    chunk = {"base": 0}
+
+    def new_buffers():
+        buffers["index"] = dr.full(mi.UInt32, miss, records * lanes)
+        buffers["value"] = dr.empty(mi.Float, records * lanes * channels)   # read only where a hit wrote it
+
+    new_buffers()
     lane = dr.arange(mi.UInt32, lanes)
     table = mi.EmitterPtr(emitters)
     count = len(emitters)
@@ -268,7 +287,7 @@ def _trace(mi, dr, scene, sensor, emitters, seed, spp, lanes, max_depth, size, c
         column = mi.Int32(dr.floor(ds.uv.x))
         row = mi.Int32(dr.floor(ds.uv.y))
         active &= (column >= 0) & (column < width) & (row >= 0) & (row < height)
-        slot = mi.UInt32(depth) * lanes + lane
+        slot = mi.UInt32(depth - chunk["base"]) * lanes + lane
         dr.scatter(buffers["index"], mi.UInt32(row) * width + mi.UInt32(column), slot, active)
         for c, v in enumerate(_film_value(mi, value, si.wavelengths, active)):
             dr.scatter(buffers["value"], v, slot * channels + c, active)
@@ -323,7 +342,7 @@ def _trace(mi, dr, scene, sensor, emitters, seed, spp, lanes, max_depth, size, c
     active = dr.max(throughput) != 0
     # the loop carries the preliminary intersection (smaller than a surface interaction), as ptracer does
     pi = scene.ray_intersect_preliminary(ray, False, active)
-    active &= pi.is_valid() & (1 < max_depth)
+    active &= pi.is_valid() & (max_depth < 0 or 1 < max_depth)
     ctx = mi.BSDFContext(mi.TransportMode.Importance)
 
     def body(active, depth, ray, throughput, pi, eta, sampler):
@@ -344,7 +363,8 @@ def _trace(mi, dr, scene, sensor, emitters, seed, spp, lanes, max_depth, size, c
         eta = eta * bs.eta
         active &= dr.any(throughput != 0)
         depth = depth + 1
-        active &= depth < max_depth
+        if max_depth >= 0:
+            active &= depth < max_depth
         use_rr = depth > RR_DEPTH                        # Russian roulette, as ptracer (rr_depth = 5)
         q = dr.minimum(dr.max(throughput) * dr.square(eta), 0.95)
         survive = sampler.next_1d(active) < q
@@ -355,18 +375,32 @@ def _trace(mi, dr, scene, sensor, emitters, seed, spp, lanes, max_depth, size, c
         active &= pi.is_valid()
         return active, depth, ray, throughput, pi, eta, sampler
 
-    dr.while_loop((active, mi.Int32(1), ray, throughput, pi, mi.Float(1.0), sampler),
-                  lambda active, *_: active, body, label="imageform light tracer")
+    state = (active, mi.Int32(1), ray, throughput, pi, mi.Float(1.0), sampler)
+    while True:
+        end = chunk["base"] + records          # this chunk records depths base .. end - 1
+        last = 0 <= max_depth <= end
+        state = dr.while_loop(state, (lambda active, *_: active) if last else
+                              (lambda active, depth, *_, end=end: active & (depth < end)), body,
+                              label="imageform light tracer")
+        if not last:
+            dr.eval(state, buffers["index"], buffers["value"])   # the paths go on in the next chunk
+        yield _hits(mi, dr, buffers, miss, channels)
+        if last or not dr.any(state[0]):
+            return
+        chunk["base"] = end
+        new_buffers()
+
+
+def _hits(mi, dr, buffers, miss, channels):
+    """The records that reached the film, in record order: pixel indices (intp) and values (float64 per channel)."""
     dr.eval(buffers["index"], buffers["value"])
     hit = dr.compress(buffers["index"] != miss)          # in record order
     if dr.width(hit) == 0:                               # nothing reached the film
+        buffers.clear()
         return np.zeros(0, dtype=np.intp), [np.zeros(0) for _ in range(channels)]
     # gathered straight to the types numpy's bincount works in (intp, float64), in one parallel kernel
     hit_index = mi.Int64(dr.gather(mi.UInt32, buffers["index"], hit))
     hit_value = [mi.Float64(dr.gather(mi.Float, buffers["value"], hit * channels + c)) for c in range(channels)]
     dr.eval(hit_index, hit_value)
     buffers.clear()
-    del hit
-    index = np.asarray(hit_index).view(np.intp)
-    value = [np.asarray(v) for v in hit_value]
-    return index, value
+    return np.asarray(hit_index).view(np.intp), [np.asarray(v) for v in hit_value]

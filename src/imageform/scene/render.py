@@ -342,34 +342,22 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     accumulated = [None] * len(halves)
     # Light tracing splats into the film with atomic float adds from every thread, so the sum's rounding
     # depends on thread timing. render.deterministic = true traces on every core and adds the splats in a
-    # fixed order (scene/lighttrace.py): bit-identical for any thread count. A depth it does not cover
-    # (max_depth = -1) adds in one thread, as Mitsuba's ptracer on one thread. Camera tracing adds each
+    # fixed order (scene/lighttrace.py): bit-identical for any thread count. Camera tracing adds each
     # pixel's samples in one thread: deterministic as it is.
-    import drjit as dr  # noqa: PLC0415
-
     from . import lighttrace  # noqa: PLC0415
 
     fixed_order = integrator_name == "ptracer" and scene.render.deterministic and not chosen.startswith("scalar")
-    recorded = fixed_order and lighttrace.supports(scene.render.max_depth)
-    serial = fixed_order and not recorded
-    threads = dr.thread_count()
-    if serial:
-        dr.set_thread_count(1)
-    try:
-        for index, pass_spp in enumerate(passes):
-            pass_seed = _pass_seed(seed, index)
-            if recorded:
-                film = lighttrace.render_light_traced(mi, mi_scene, seed=pass_seed, spp=pass_spp,
-                                                      max_depth=scene.render.max_depth)
-            else:
-                film = np.array(mi.render(mi_scene, seed=pass_seed, spp=pass_spp), dtype=np.float64)
-            k = half_of_pass[index]
-            accumulated[k] = film * pass_spp if accumulated[k] is None else accumulated[k] + film * pass_spp
-            del film
-            bar.step()
-    finally:
-        if serial:
-            dr.set_thread_count(threads)
+    for index, pass_spp in enumerate(passes):
+        pass_seed = _pass_seed(seed, index)
+        if fixed_order:
+            film = lighttrace.render_light_traced(mi, mi_scene, seed=pass_seed, spp=pass_spp,
+                                                  max_depth=scene.render.max_depth)
+        else:
+            film = np.array(mi.render(mi_scene, seed=pass_seed, spp=pass_spp), dtype=np.float64)
+        k = half_of_pass[index]
+        accumulated[k] = film * pass_spp if accumulated[k] is None else accumulated[k] + film * pass_spp
+        del film
+        bar.step()
     seconds = time.perf_counter() - start
     film = sum(accumulated) / spp
     data, channels = _film_channels(film, pixel_format)

@@ -516,7 +516,9 @@ def main(argv=None):
         results["validation_seconds"] = validation_time(args.full)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+    from imageform.jsonio import write_json_atomic  # noqa: PLC0415 - strict JSON, written atomically
+
+    write_json_atomic(out / "results.json", results)
     lines = ["# imageform benchmarks", "",
              f"Machine: {machine['cores']} cores, {machine['processor']}, variant `{variant}`"
              + (f", GPU {machine['gpu']}" if machine.get("gpu") else "")

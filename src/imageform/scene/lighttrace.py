@@ -176,6 +176,9 @@ def render_light_traced(mi, scene, *, seed: int, spp: int, max_depth: int) -> np
     probe.set_sample_count(int(spp))
     spp = int(probe.sample_count())       # as mi.render: a sampler may round spp (multijitter, stratified)
     pixels = width * height
+    if spp * record_count(max_depth) >= 2**31:
+        raise ValueError(f"spp = {spp} is out of range for light tracing at max_depth = {max_depth}: at most "
+                         f"{(2**31 - 1) // record_count(max_depth)} in one pass (Dr.Jit's index range)")
     from .render import MEMORY_FRACTION, available_memory  # noqa: PLC0415 - render imports this module
 
     need = memory_estimate(pixels, spp, max_depth, channels)

@@ -189,12 +189,24 @@ def render_light_traced(mi, scene, *, seed: int, spp: int, max_depth: int) -> np
     if max_depth == 0 or not scene.emitters():
         return out[:pixels * channels].reshape(height, width, channels)
     emitters = emitters_in_fixed_order(scene)
+
+    def add(hits):
+        index, value = hits
+        for c in range(channels):          # one after another, in record order (part, chunk, connection, lane)
+            out[c::channels] += np.bincount(index, weights=value[c], minlength=pixels + 1)
+
+    pending = None
     for part, groups in enumerate(part_plan(pixels, spp, max_depth, channels)):
-        for index, value in _trace(mi, dr, scene, sensor, emitters, part_seed(seed, part), spp, groups * spp,
-                                   max_depth, (width, height), channels):
-            for c in range(channels):      # one after another, in record order (chunk, connection, lane)
-                out[c::channels] += np.bincount(index, weights=value[c], minlength=pixels + 1)
-            del index, value
+        for finish in _trace(mi, dr, scene, sensor, emitters, part_seed(seed, part), spp, groups * spp,
+                             max_depth, (width, height), channels):
+            # the kernel of this chunk runs (Dr.Jit launches it asynchronously) while numpy sums the last
+            # chunk's hits: the sum's order is unchanged
+            if pending is not None:
+                add(pending)
+                pending = None             # freed before the next hits are gathered (memory_estimate)
+            pending = finish()
+    if pending is not None:
+        add(pending)
     return out[:pixels * channels].reshape(height, width, channels) / spp
 
 
@@ -236,8 +248,8 @@ def _film_value(mi, spectrum, wavelengths, active):
 
 
 def _trace(mi, dr, scene, sensor, emitters, seed, spp, lanes, max_depth, size, channels):
-    """Trace ``lanes`` light paths; yield, chunk by chunk, the hits' pixel indices and values (numpy) in record
-    order."""
+    """Trace ``lanes`` light paths. Yields, chunk by chunk once its kernel is launched, a function that waits
+    for it and returns the hits' pixel indices and values (numpy) in record order."""
     sampler = sensor.sampler().clone()
     sampler.set_sample_count(spp)
     sampler.set_samples_per_wavefront(spp)
@@ -385,9 +397,12 @@ def _trace(mi, dr, scene, sensor, emitters, seed, spp, lanes, max_depth, size, c
         state = dr.while_loop(state, (lambda active, *_: active) if last else
                               (lambda active, depth, *_, end=end: active & (depth < end)), body,
                               label="imageform light tracer")
-        if not last:
+        if last:
+            dr.eval(buffers["index"], buffers["value"])
+        else:
             dr.eval(state, buffers["index"], buffers["value"])   # the paths go on in the next chunk
-        yield _hits(mi, dr, buffers, miss, channels)
+        chunk_buffers = dict(buffers)
+        yield lambda chunk_buffers=chunk_buffers: _hits(mi, dr, chunk_buffers, miss, channels)
         if last or not dr.any(state[0]):
             return
         chunk["base"] = end

@@ -315,7 +315,10 @@ def deterministic_cost(repeats, variant):
     every = imf.render(scenes[True], variant=variant).data
     t = {name: statistics.median(v) for name, v in times.items()}
     c = {name: statistics.median(v) for name, v in cpu.items()}
-    return {"cpu_s": c, "cpu_ratio": c["fixed_order"] / c["every_core"],
+    fastest = {name: min(v) for name, v in times.items()}     # the least disturbed run of each mode
+    return {"cpu_s": c, "cpu_ratio": c["fixed_order"] / c["every_core"], "fastest_s": fastest,
+            "fastest_ratio": fastest["fixed_order"] / fastest["every_core"],
+            "fastest_one_thread_ratio": fastest["one_thread"] / fastest["every_core"],
             "deterministic_s": t["fixed_order"], "parallel_s": t["every_core"], "one_thread_s": t["one_thread"],
             "ratio": t["fixed_order"] / t["every_core"], "one_thread_ratio": t["one_thread"] / t["every_core"],
             "bit_identical_1_and_all_threads": one.tobytes() == every.tobytes(),
@@ -567,6 +570,10 @@ def main(argv=None):
                   f"| {d['deterministic_s']:.3f} | {d['parallel_s']:.3f} | {d['ratio']:.2f} | "
                   f"{d.get('one_thread_s', float('nan')):.3f} | {d.get('one_thread_ratio', float('nan')):.2f} | "
                   f"{'yes' if d.get('bit_identical_1_and_all_threads') else 'NO'} |"]
+        if "fastest_s" in d:
+            f = d["fastest_s"]
+            lines.append(f"| fastest run: {f['fixed_order']:.3f} | {f['every_core']:.3f} | {d['fastest_ratio']:.2f} | "
+                         f"{f['one_thread']:.3f} | {d['fastest_one_thread_ratio']:.2f} | |")
         if "cpu_s" in d:
             cs = d["cpu_s"]
             lines += ["", "CPU seconds of the process (all threads), medians: deterministic "

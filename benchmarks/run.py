@@ -565,14 +565,14 @@ def main(argv=None):
                   "(Mitsuba's ptracer on every core, atomic float adds) and `false` on one thread (what `true` cost "
                   "before). Load average of the machine before and after: "
                   + " / ".join(f"{x:.2f}" for x in d.get("load_average", [])) + ".", "",
-                  "| deterministic (s) | every core (s) | ratio (target <= 1.25) | one thread (s) | ratio | "
-                  "same bits on 1 and all threads |", "|---|---|---|---|---|---|",
-                  f"| {d['deterministic_s']:.3f} | {d['parallel_s']:.3f} | {d['ratio']:.2f} | "
+                  "| run | deterministic (s) | every core (s) | ratio (target <= 1.25) | one thread (s) | ratio | "
+                  "same bits on 1 and all threads |", "|---|---|---|---|---|---|---|",
+                  f"| median | {d['deterministic_s']:.3f} | {d['parallel_s']:.3f} | {d['ratio']:.2f} | "
                   f"{d.get('one_thread_s', float('nan')):.3f} | {d.get('one_thread_ratio', float('nan')):.2f} | "
                   f"{'yes' if d.get('bit_identical_1_and_all_threads') else 'NO'} |"]
         if "fastest_s" in d:
             f = d["fastest_s"]
-            lines.append(f"| fastest run: {f['fixed_order']:.3f} | {f['every_core']:.3f} | {d['fastest_ratio']:.2f} | "
+            lines.append(f"| fastest | {f['fixed_order']:.3f} | {f['every_core']:.3f} | {d['fastest_ratio']:.2f} | "
                          f"{f['one_thread']:.3f} | {d['fastest_one_thread_ratio']:.2f} | |")
         if "cpu_s" in d:
             cs = d["cpu_s"]

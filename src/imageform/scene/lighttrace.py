@@ -17,7 +17,7 @@ independent of the thread count:
    so the records are bit-identical for any thread count.
 2. **Sum** (in a fixed order). The records are added into a float64 film with
    :func:`numpy.bincount`, which adds them one after another in record order
-   (connection, then lane). No atomics, no rounding that depends on timing, and
+   (part, chunk, connection, then lane). No atomics, no rounding that depends on timing, and
    float64 sums: the rounding error of a pixel's sum is at most
    ``n * 2**-53`` relative for ``n`` splats (Higham 2002, eq. 4.4), far below the
    float32 atomics of ``ptracer`` (``n * 2**-24``).
@@ -171,6 +171,9 @@ def render_light_traced(mi, scene, *, seed: int, spp: int, max_depth: int) -> np
     crop = film.crop_size()
     if (int(crop[0]), int(crop[1])) != (width, height) or not film.rfilter().is_box_filter() or film.sample_border():
         raise ValueError("the film must have a box filter, no crop window and no sample border for light tracing")
+    if "polarized" in mi.variant():
+        raise ValueError(f"variant {mi.variant()!r} is not supported by the bit-identical light tracer: use a mono, "
+                         "rgb or spectral variant (or render.deterministic = false)")
     channels = _channel_count(mi)
     probe = sensor.sampler().clone()
     probe.set_sample_count(int(spp))

@@ -174,6 +174,16 @@ class TestRawFiles:
         assert other.dtype == np.uint16
         assert np.array_equal(other[..., ::-1] if len(shape) == 3 else other, dn)
 
+    def test_png_goes_through_the_one_encoder(self, tmp_path):
+        """The raw PNG is the project's one PNG encoder's file (``image.png_bytes``), text chunks included."""
+        from imageform.image import png_bytes
+        from imageform.sensor import rawfile
+
+        dn = np.arange(30, dtype=np.uint16).reshape(2, 5, 3) * 2000
+        path = write_raw(tmp_path / "r.png", dn, {"imageform:quantity": "DN"})
+        assert path.read_bytes() == png_bytes(dn, {"imageform:quantity": "DN"})
+        assert not hasattr(rawfile, "png16")
+
     def test_rgb_tiff_is_a_baseline_rgb_tiff(self, tmp_path):
         import tifffile
 

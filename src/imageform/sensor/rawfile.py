@@ -11,7 +11,8 @@ order), tifffile and raw pipelines read unchanged. Values must be integers in
 exactly, colour in R, G, B order.
 
 Pillow is not used: it has no 16-bit RGB mode, and reads a 16-bit RGB PNG as
-8 bits per channel. TIFF goes through tifffile, PNG is read with OpenCV.
+8 bits per channel. TIFF goes through tifffile; PNG is encoded by the project's one PNG encoder,
+:func:`imageform.image.png_bytes`, and read with OpenCV.
 
 References
 ----------
@@ -21,33 +22,16 @@ TIFF Revision 6.0 (Adobe, 1992), baseline RGB images (section 6); PNG (ISO/IEC 1
 from __future__ import annotations
 
 import io
-import struct
-import zlib
 from pathlib import Path
 
 import numpy as np
 
 from .._atomic import write_bytes_atomic
+from ..image import png_bytes
 
-__all__ = ["RAW_SUFFIXES", "write_raw", "read_raw", "png16", "check_raw_planes"]
+__all__ = ["RAW_SUFFIXES", "write_raw", "read_raw", "check_raw_planes"]
 
 RAW_SUFFIXES = (".png", ".tif", ".tiff")
-
-
-def png16(planes: np.ndarray, text: dict | None = None) -> bytes:
-    """A 16-bit PNG file of ``H x W`` (grey) or ``H x W x 3`` (RGB) unsigned integers."""
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
-
-    pixels = np.asarray(planes, dtype=">u2")
-    h, w = pixels.shape[:2]
-    colour = 2 if pixels.ndim == 3 else 0
-    rows = pixels.reshape(h, -1)
-    raw = b"".join(b"\x00" + rows[i].tobytes() for i in range(h))
-    out = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 16, colour, 0, 0, 0))
-    for key, value in (text or {}).items():
-        out += chunk(b"tEXt", key.encode("latin-1") + b"\x00" + str(value).encode("latin-1", "replace"))
-    return out + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
 
 
 def check_raw_planes(path, shape) -> None:
@@ -74,7 +58,7 @@ def write_raw(path, planes, text: dict | None = None) -> Path:
     path = Path(path)
     data = _check(path, planes)
     if path.suffix.lower() == ".png":
-        return write_bytes_atomic(path, png16(data, text))
+        return write_bytes_atomic(path, png_bytes(data, text))
     import tifffile  # noqa: PLC0415
 
     buffer = io.BytesIO()

@@ -155,11 +155,16 @@ class TestCommit:
         assert sorted(p.name for p in tmp_path.iterdir()) == ["o.exr", "o.json"]
 
     def test_files_get_the_umask_mode(self, tmp_path):
-        old = os.umask(0o027)
-        try:
-            exr, side, _, _ = render_to_files(imf.load_scene(SMALL), tmp_path / "o.exr", spp=1)
-        finally:
-            os.umask(old)
+        """The EXR and its sidecar get the mode of the umask the process had when imageform was imported (the
+        writer reads it once, at import): a fresh process under umask 027 writes 0640 files."""
+        code = ("import os, sys; os.umask(0o027)\n"
+                "from pathlib import Path\n"
+                "import imageform as imf\n"
+                "from imageform.scene.output import render_to_files\n"
+                f"render_to_files(imf.load_scene({SMALL!r}), Path(sys.argv[1]), spp=1)\n")
+        subprocess.run([sys.executable, "-c", code, str(tmp_path / "o.exr")], check=True, capture_output=True,
+                       timeout=120)
+        exr, side = tmp_path / "o.exr", tmp_path / "o.json"
         assert exr.stat().st_mode & 0o777 == 0o640 and side.stat().st_mode & 0o777 == 0o640
 
 

@@ -79,7 +79,8 @@ def test_wheel_ships_every_scene_sweep_and_lens(wheel):
 def test_core_dependencies_exclude_the_test_extra():
     core = {requirement_name(r) for r in PYPROJECT["project"]["dependencies"]}
     assert not core & {requirement_name(r) for r in PYPROJECT["project"]["optional-dependencies"]["test"]}
-    assert "cv2" in TEST_EXTRA_MODULES and "optiland" in TEST_EXTRA_MODULES and "pytest" in TEST_EXTRA_MODULES
+    assert "optiland" in TEST_EXTRA_MODULES and "prysm" in TEST_EXTRA_MODULES and "pytest" in TEST_EXTRA_MODULES
+    assert "cv2" not in TEST_EXTRA_MODULES     # OpenCV reads the 16-bit RGB raw PNG: a core dependency
 
 
 BLOCKER = """
@@ -113,10 +114,10 @@ def test_no_library_module_imports_a_test_extra():
 
 
 def test_the_blocker_bites():
-    """The check above can fail: a module that imports cv2 at module level is caught."""
+    """The check above can fail: a module that imports optiland at module level is caught."""
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
-    probe = BLOCKER.replace("import imageform\n", "import imageform\nimport cv2\n")
-    result = subprocess.run([sys.executable, "-c", probe, "cv2"], capture_output=True, text=True, timeout=300,
+    probe = BLOCKER.replace("import imageform\n", "import imageform\nimport optiland\n")
+    result = subprocess.run([sys.executable, "-c", probe, "optiland"], capture_output=True, text=True, timeout=300,
                             env=env, cwd=ROOT)
     assert result.returncode == 1 and "blocked: a test extra" in result.stderr
 

@@ -59,9 +59,12 @@ class TestCircularAperturePsf:
         a, z = 1e-3, 0.05
         c = 20e-6 / (z * z)       # 20 um of defocus
         n_w = z / (2 * a)
-        r = np.linspace(0, 300 * LAM * n_w, 30001)   # beyond: about 2 / (pi^2 300) = 7e-4 of the power
+        # out to v = pi r / (lambda N_w) = 100 pi, 100 samples per lambda N_w (the rings' spacing); the power
+        # beyond is the Airy tail J0(v)^2 + J1(v)^2 = 2 / (pi v) + O(v^-2) = 2 / (pi^2 100) = 2.0e-3, known to
+        # about 1e-5 (the defocus is 0.015 Fresnel zones: the tail is the edge's, the Airy one)
+        r = np.linspace(0, 100 * LAM * n_w, 10001)
         psf = d.circular_aperture_psf(r, LAM, a, z, c)
-        assert np.trapezoid(2 * np.pi * r * psf, r) == pytest.approx(1 - 2 / (np.pi**2 * 300), abs=5e-4)
+        assert np.trapezoid(2 * np.pi * r * psf, r) == pytest.approx(1 - 2 / (np.pi**2 * 100), abs=5e-4)
 
     def test_large_defocus_is_the_geometric_blur_circle(self):
         """Many Fresnel zones: the half-power radius tends to that of a uniform disk of diameter 2 a |c| z."""
@@ -69,8 +72,11 @@ class TestCircularAperturePsf:
         c = 5e-3 / (z * z)        # a 5 mm defocus at f/5: N_F = a^2 c / lambda = 91 zones
         assert d.fresnel_number(a, c, LAM) > 90
         disk = a * abs(c) * z     # radius of the geometric blur circle
-        r50 = d.encircled_energy_radius(0.5, LAM, a, z, c)
-        assert r50 == pytest.approx(disk / math.sqrt(2), rel=0.02)
+        # the half-power radius within 2 % of disk / sqrt(2): the encircled energy (monotone there) crosses
+        # one half between 0.98 and 1.02 of it (1000 samples of the PSF out to 1.02 disk / sqrt(2), 0.36 um apart,
+        # finer than the 0.2 lambda N_w = 0.55 um of the ripples)
+        below, above = d.encircled_energy(np.array([0.98, 1.02]) * disk / math.sqrt(2), LAM, a, z, c, samples=1000)
+        assert below < 0.5 < above, (below, above)
 
     def test_pinhole_limits(self):
         # a 20 um hole at 55 mm (Example 5): Fraunhofer, the Airy half-power diameter 1.0696 lambda N_w
@@ -131,7 +137,8 @@ class TestOutsideLibrary:
             a, z = diameter_mm / 2 * 1e-3, efl_mm * 1e-3
             # W020 = defocus_waves * lambda at the rim: curvature c with pi c a^2 / lambda = 2 pi W020 / lambda
             c = -2 * defocus_waves * lam_um * 1e-6 / a**2
-            ours = d.circular_aperture_psf(ro.ravel() * 1e-6, lam_um * 1e-6, a, z, c).reshape(ro.shape)
+            radii, where = np.unique(ro, return_inverse=True)       # the grid's symmetry: each radius once
+            ours = d.circular_aperture_psf(radii * 1e-6, lam_um * 1e-6, a, z, c)[where].reshape(ro.shape)
             ours = ours / ours.sum()
             core = ro < 40
             assert np.max(np.abs(psf[core] - ours[core])) < 0.01 * ours.max(), defocus_waves

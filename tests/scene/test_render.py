@@ -23,9 +23,19 @@ def mono_variant():
     return select_variant("mono")
 
 
+@pytest.fixture
+def coarse_textures(monkeypatch):
+    """Pattern textures of 256 texels on the longer side instead of TEXTURE_TEXELS (2048): a pattern's
+    texture costs 16 x 2048^2 evaluations (5 s for a Siemens star), and the assertions here are of regions
+    many texels wide. The full resolution stays covered by the slanted edge and the CLI determinism test."""
+    from imageform.scene import builders
+
+    monkeypatch.setattr(builders, "TEXTURE_TEXELS", 256)
+
+
 class TestEveryScene:
     @pytest.mark.parametrize("path", SCENES, ids=[p.stem for p in SCENES])
-    def test_renders_at_low_spp(self, path, mono_variant):
+    def test_renders_at_low_spp(self, path, mono_variant, coarse_textures):
         scene = imf.load_scene(path)
         image = imf.render(scene, spp=2, seed=1)
         w, h = scene.camera.model.film.pixels
@@ -166,7 +176,7 @@ class TestEveryPattern:
         x = uu * math.cos(math.radians(10)) - vv * math.sin(math.radians(10))
         assert film[x > 0.3].mean() > 8 * film[x < -0.3].mean()
 
-    def test_siemens_star(self, mono_variant):
+    def test_siemens_star(self, mono_variant, coarse_textures):
         film, (uu, vv) = self.render({"type": "siemens_star", "spokes": 8, "low": 10, "high": 100})
         theta = np.arctan2(vv, uu)
         r = np.hypot(uu, vv)
@@ -174,7 +184,7 @@ class TestEveryPattern:
         second = (theta > np.pi / 8 + 0.05) & (theta < np.pi / 4 - 0.05) & (r > 1) & (r < 3.5)
         assert film[first].mean() > 5 * film[second].mean()
 
-    def test_grid_and_dots(self, mono_variant):
+    def test_grid_and_dots(self, mono_variant, coarse_textures):
         film, (uu, vv) = self.render({"type": "grid", "period": 6, "line_width": 1.5, "low": 10, "high": 100})
         assert film[(np.abs(uu) < 0.15) & (np.abs(vv - 1.0) < 0.2)].mean() > 5 * film[
             (np.abs(uu - 1.0) < 0.2) & (np.abs(vv - 1.0) < 0.2)].mean()

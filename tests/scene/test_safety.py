@@ -302,9 +302,11 @@ class TestApi:
 
 
 class TestCli:
-    @pytest.mark.parametrize("delay", [0.0, 0.05, 0.3, 1.0])
+    @pytest.mark.parametrize("delay", [0.0, 0.05, 0.3])
     def test_ctrl_c_exits_130_with_one_line(self, tmp_path, delay):
-        """At any moment (while Mitsuba initialises too: a Ctrl-C there once crashed the process)."""
+        """At any moment (while Mitsuba initialises too: a Ctrl-C there once crashed the process). 0 and 0.05 s
+        land while Mitsuba initialises, 0.3 s in the first pass (on an idle machine; 1 s, which took the same
+        path at 4x the wait for the pass to end, is left out)."""
         out = tmp_path / "big.exr"
         proc = subprocess.Popen([sys.executable, "-m", "imageform", "render",
                                  str(ROOT / "scenes" / "bench_thin_lens.toml"), "--spp", "100000", "-o", str(out)],

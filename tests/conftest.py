@@ -1,9 +1,17 @@
-"""Shared test settings: hypothesis profiles (fixed seed in CI) and renders shared between tests."""
+"""Shared test settings: one BLAS thread, hypothesis profiles (fixed seed in CI), renders shared between tests.
+
+OpenBLAS's threads and Dr.Jit's thread pool compete for the cores once Mitsuba is imported: measured on
+2 cores, a complex matrix-vector product took 4x, and ``diffraction.circular_aperture_psf`` on 10^4 radii
+0.34 s with one BLAS thread against 5.3 s with OpenBLAS's default. The tests run with one BLAS thread (set
+before numpy is imported; subprocesses inherit it); the numbers are the same, the matrices here are small.
+"""
 
 import os
 
-import pytest
-from hypothesis import settings
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import pytest  # noqa: E402
+from hypothesis import settings  # noqa: E402
 
 settings.register_profile("ci", derandomize=True, max_examples=60, deadline=None)
 settings.register_profile("dev", max_examples=100, deadline=None)

@@ -33,3 +33,39 @@ def render_once():
         return cache[key]
 
     return get
+
+
+@pytest.fixture
+def cli_in_process():
+    """Run the ``imageform`` command in this process: ``cli_in_process(*args)`` calls
+    :func:`imageform.cli.main` (what the program calls) with stdout and stderr captured, and returns a
+    :class:`subprocess.CompletedProcess` like ``subprocess.run(..., capture_output=True, text=True)`` does.
+
+    Saves a fresh interpreter and Mitsuba's import (about 0.5 s to 2 s on 2 cores) for checks of what the
+    command prints and writes; the program itself (``python -m imageform``, its exit status, a Ctrl-C) stays
+    tested in subprocesses. The SIGINT handler and ``warnings.showwarning`` that ``main`` installs are restored.
+    """
+    import contextlib
+    import io
+    import signal
+    import subprocess
+    import warnings
+
+    from imageform.cli import main
+
+    def run(*args):
+        argv = [str(a) for a in args]
+        out, err = io.StringIO(), io.StringIO()
+        handler, showwarning = signal.getsignal(signal.SIGINT), warnings.showwarning
+        try:
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+                try:
+                    status = main(argv)
+                except SystemExit as stop:              # argparse: --help, a bad option
+                    status = stop.code if isinstance(stop.code, int) else (0 if stop.code is None else 1)
+        finally:
+            signal.signal(signal.SIGINT, handler)
+            warnings.showwarning = showwarning
+        return subprocess.CompletedProcess(["imageform", *argv], status, out.getvalue(), err.getvalue())
+
+    return run

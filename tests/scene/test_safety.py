@@ -46,43 +46,45 @@ def scene_copy(tmp_path_factory):
 
 class TestOutputRefused:
     @pytest.mark.parametrize("name", ["result.json", "out.png", "noext"])
-    def test_not_an_exr_name(self, tmp_path, name, scene_copy):
-        r = cli("render", scene_copy, "-o", tmp_path / name, "--spp", "1")
+    def test_not_an_exr_name(self, tmp_path, name, scene_copy, cli_in_process):
+        r = cli_in_process("render", scene_copy, "-o", tmp_path / name, "--spp", "1")
         one_line_error(r, "must be a file name ending in .exr")
         assert list(tmp_path.iterdir()) == []
 
-    def test_the_scene_itself(self, tmp_path):
+    def test_the_scene_itself(self, tmp_path, cli_in_process):
         scene = tmp_path / "s.exr"   # a scene file named like the output: refused as the scene file
         scene.write_text(SCENE.read_text())
         before = scene.read_bytes()
-        one_line_error(cli("render", scene, "-o", scene), "is an input of this command")
+        one_line_error(cli_in_process("render", scene, "-o", scene), "is an input of this command")
         assert scene.read_bytes() == before
         scene_json = tmp_path / "t.json"
         scene_json.write_text(SCENE.read_text())
-        one_line_error(cli("render", scene_json, "-o", tmp_path / "t.exr"), "is an input of this command")
+        one_line_error(cli_in_process("render", scene_json, "-o", tmp_path / "t.exr"), "is an input of this command")
         assert scene_json.read_text() == SCENE.read_text()
 
-    def test_directory_and_fifo(self, tmp_path, scene_copy):
+    def test_directory_and_fifo(self, tmp_path, scene_copy, cli_in_process):
         (tmp_path / "d.exr").mkdir()
-        one_line_error(cli("render", scene_copy, "-o", tmp_path / "d.exr"), "is a directory")
+        one_line_error(cli_in_process("render", scene_copy, "-o", tmp_path / "d.exr"), "is a directory")
         os.mkfifo(tmp_path / "f.exr")
-        one_line_error(cli("render", scene_copy, "-o", tmp_path / "f.exr", "--force"), "not a regular file")
+        one_line_error(cli_in_process("render", scene_copy, "-o", tmp_path / "f.exr", "--force"), "not a regular file")
         assert (tmp_path / "f.exr").is_fifo()
 
-    def test_foreign_files_need_force(self, tmp_path, scene_copy):
+    def test_foreign_files_need_force(self, tmp_path, scene_copy, cli_in_process):
         exr, side = tmp_path / "x.exr", tmp_path / "x.json"
         exr.write_text("my notes")
-        one_line_error(cli("render", scene_copy, "-o", exr, "--spp", "1"), "not written by imageform", "--force")
+        one_line_error(cli_in_process("render", scene_copy, "-o", exr, "--spp", "1"), "not written by imageform",
+                       "--force")
         assert exr.read_text() == "my notes"
         exr.unlink()
         side.write_text('{"mine": 1}')
-        one_line_error(cli("render", scene_copy, "-o", exr, "--spp", "1"), "sidecar", "not written by imageform")
+        one_line_error(cli_in_process("render", scene_copy, "-o", exr, "--spp", "1"), "sidecar",
+                       "not written by imageform")
         assert side.read_text() == '{"mine": 1}' and not exr.exists()
-        r = cli("render", scene_copy, "-o", exr, "--spp", "1", "--force")
+        r = cli_in_process("render", scene_copy, "-o", exr, "--spp", "1", "--force")
         assert r.returncode == 0, r.stderr
         assert imf.read_exr(exr).metadata["imageform:spp"] == 1 and "resolved_scene" in json.loads(side.read_text())
         # its own files are replaced without --force
-        assert cli("render", scene_copy, "-o", exr, "--spp", "2").returncode == 0
+        assert cli_in_process("render", scene_copy, "-o", exr, "--spp", "2").returncode == 0
         assert imf.read_exr(exr).metadata["imageform:spp"] == 2
 
     def test_unwritable_folder_is_found_before_rendering(self, monkeypatch):
@@ -239,19 +241,20 @@ class TestOneLineErrors:
         path = self.write(tmp_path, {**SMALL, "render": {"integrator": "nonesuch"}})
         one_line_error(cli("render", path, "-o", tmp_path / "o.exr"), "render.integrator = 'nonesuch'")
 
-    def test_unusable_or_unknown_variant(self, tmp_path):
+    def test_unusable_or_unknown_variant(self, tmp_path, cli_in_process):
         path = self.write(tmp_path, SMALL)
-        one_line_error(cli("render", path, "-o", tmp_path / "o.exr", "--variant", "nope"), "variant = 'nope'")
-        line = one_line_error(cli("render", path, "-o", tmp_path / "o.exr", "--variant", "cuda_ad_mono"),
+        one_line_error(cli_in_process("render", path, "-o", tmp_path / "o.exr", "--variant", "nope"),
+                       "variant = 'nope'")
+        line = one_line_error(cli_in_process("render", path, "-o", tmp_path / "o.exr", "--variant", "cuda_ad_mono"),
                               "cuda_ad_mono")
         assert "working variants" in line or "not available" in line
 
-    def test_pattern_file_that_is_not_an_image(self, tmp_path):
+    def test_pattern_file_that_is_not_an_image(self, tmp_path, cli_in_process):
         (tmp_path / "pic.png").write_text("not a png")
         scene = {**SMALL, "objects": [{"type": "plane", "center": [0, 0, 500], "size": [100, 100],
                                        "pattern": {"type": "image", "path": "pic.png"}, "emissive": True}]}
         path = self.write(tmp_path, scene)
-        one_line_error(cli("render", path, "-o", tmp_path / "o.exr"), "pic.png", "not an image")
+        one_line_error(cli_in_process("render", path, "-o", tmp_path / "o.exr"), "pic.png", "not an image")
 
     def test_image_path_resolves_against_the_scene_folder(self, tmp_path):
         import matplotlib.image
@@ -265,20 +268,20 @@ class TestOneLineErrors:
         loaded = imf.load_scene(path)   # the working folder is elsewhere
         assert Path(loaded.objects[0].pattern["path"]) == (folder / "pic.png").resolve()
 
-    def test_scene_is_a_directory_or_not_text(self, tmp_path):
-        one_line_error(cli("render", tmp_path, "-o", tmp_path / "o.exr"), "is a directory")
+    def test_scene_is_a_directory_or_not_text(self, tmp_path, cli_in_process):
+        one_line_error(cli_in_process("render", tmp_path, "-o", tmp_path / "o.exr"), "is a directory")
         (tmp_path / "bin.toml").write_bytes(b"\xff\xfe\x00garbage")
-        one_line_error(cli("render", tmp_path / "bin.toml", "-o", tmp_path / "o.exr"), "bin.toml", "UTF-8")
-        one_line_error(cli("render", tmp_path / "missing.toml"), "does not exist")
+        one_line_error(cli_in_process("render", tmp_path / "bin.toml", "-o", tmp_path / "o.exr"), "bin.toml", "UTF-8")
+        one_line_error(cli_in_process("render", tmp_path / "missing.toml"), "does not exist")
 
     def test_bom_is_accepted(self, tmp_path):
         path = self.write(tmp_path, SMALL)
         path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes())
         assert imf.load_scene(path).camera.model.film.pixels == (16, 16)
 
-    def test_show_non_exr(self, tmp_path):
+    def test_show_non_exr(self, tmp_path, cli_in_process):
         (tmp_path / "x.exr").write_text("text")
-        one_line_error(cli("show", tmp_path / "x.exr"), "not an OpenEXR file")
+        one_line_error(cli_in_process("show", tmp_path / "x.exr"), "not an OpenEXR file")
 
 
 class TestWarnings:
@@ -325,19 +328,20 @@ class TestCli:
         ("render", ["--output", "--spp", "--seed", "--variant", "--force", "--preview", ".json"]),
         ("show", ["statistics"]), ("validate", ["--quick", "--output", "--only"]),
         ("figures", ["--output", "--data"])])
-    def test_help_describes_every_option(self, command, words):
-        text = cli(command, "--help").stdout
+    def test_help_describes_every_option(self, command, words, cli_in_process):
+        text = cli_in_process(command, "--help").stdout
         for word in words:
             assert word in text, (command, word)
 
-    def test_preview_and_show(self, tmp_path, scene_copy):
-        r = cli("render", scene_copy, "-o", tmp_path / "o.exr", "--spp", "2", "--preview")
+    def test_preview_and_show(self, tmp_path, scene_copy, cli_in_process):
+        r = cli_in_process("render", scene_copy, "-o", tmp_path / "o.exr", "--spp", "2", "--preview")
         assert r.returncode == 0, r.stderr
         png = (tmp_path / "o.png").read_bytes()
         assert png.startswith(b"\x89PNG") and b"imageform:exposure" in png and b"per lux" in png
-        text = cli("show", tmp_path / "o.exr").stdout
+        text = cli_in_process("show", tmp_path / "o.exr").stdout
         assert "units lux" in text and "imageform:spp = 2" in text and "Y: min" in text
         # a PNG that imageform did not write is not replaced
         (tmp_path / "p.png").write_bytes(b"mine")
-        one_line_error(cli("render", scene_copy, "-o", tmp_path / "p.exr", "--preview"), "preview", "--force")
+        one_line_error(cli_in_process("render", scene_copy, "-o", tmp_path / "p.exr", "--preview"), "preview",
+                       "--force")
         assert (tmp_path / "p.png").read_bytes() == b"mine" and not (tmp_path / "p.exr").exists()

@@ -258,14 +258,9 @@ class TestPoissonLimit:
 
 
 class TestRenderWithSensor:
-    def test_scene_renders_dn_and_raw(self, tmp_path):
-        import subprocess
-        import sys
-
+    def test_scene_renders_dn_and_raw(self, tmp_path, cli_in_process):
         out = tmp_path / "s.exr"
-        result = subprocess.run([sys.executable, "-m", "imageform", "render", SCENE,
-                                 "-o", str(out), "--spp", "64", "--raw", str(tmp_path / "s.tiff")],
-                                capture_output=True, text=True)
+        result = cli_in_process("render", SCENE, "-o", out, "--spp", "64", "--raw", tmp_path / "s.tiff")
         assert result.returncode == 0, result.stderr
         assert "Monte Carlo noise" in result.stderr          # 64 spp is too few: the warning says so
         image = imf.read_exr(out)
@@ -273,15 +268,11 @@ class TestRenderWithSensor:
         assert np.array_equal(read_raw(tmp_path / "s.tiff"), image.channel("DN"))
         assert "imageform:sensor" in image.metadata
 
-    def test_raw_tiff_holds_three_channels(self, tmp_path):
+    def test_raw_tiff_holds_three_channels(self, tmp_path, cli_in_process):
         """A colour render without a mosaic writes its DN.R, DN.G, DN.B as a 16-bit RGB TIFF (it was refused)."""
-        import subprocess
-        import sys
-
         out = tmp_path / "s.exr"
-        result = subprocess.run([sys.executable, "-m", "imageform", "render", SCENE,
-                                 "-o", str(out), "--variant", "llvm_ad_rgb", "--spp", "4", "--raw",
-                                 str(tmp_path / "s.tiff")], capture_output=True, text=True)
+        result = cli_in_process("render", SCENE, "-o", out, "--variant", "llvm_ad_rgb", "--spp", "4", "--raw",
+                                tmp_path / "s.tiff")
         assert result.returncode == 0, result.stderr
         image = imf.read_exr(out)
         planes = np.stack([image.channel(c) for c in ("DN.R", "DN.G", "DN.B")], axis=-1)

@@ -1,7 +1,8 @@
-"""The render command's outputs: every path checked before any work (issue 18 #2, #20 and the first principle)."""
+"""The render command's outputs: every path checked before any work (issue 18 #2, #20 and the first principle).
 
-import subprocess
-import sys
+The command runs in this process (``cli_in_process``, ``imageform.cli.main``); the program itself is tested in
+``test_safety.py``.
+"""
 
 import pytest
 
@@ -35,11 +36,6 @@ bits = 12
 """
 
 
-def cli(*args, timeout=120):
-    return subprocess.run([sys.executable, "-m", "imageform", *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout)
-
-
 def one_line_error(result, *fragments):
     lines = [x for x in result.stderr.splitlines() if x.strip()]
     assert result.returncode != 0 and len(lines) == 1 and lines[0].startswith("imageform: error:"), result.stderr
@@ -57,35 +53,35 @@ def sensor_scene(tmp_path):
 
 
 class TestBeforeAnyWork:
-    def test_output_under_proc_is_refused_by_trying(self, sensor_scene):
+    def test_output_under_proc_is_refused_by_trying(self, sensor_scene, cli_in_process):
         # os.access says "writable" to root here; only trying finds out
-        line = one_line_error(cli("render", sensor_scene, "-o", "/proc/imageform-test.exr"), "not writable")
+        line = one_line_error(cli_in_process("render", sensor_scene, "-o", "/proc/imageform-test.exr"), "not writable")
         assert ".partial" not in line
 
-    def test_raw_under_proc_is_refused(self, sensor_scene, tmp_path):
-        one_line_error(cli("render", sensor_scene, "-o", tmp_path / "o.exr", "--raw", "/proc/imageform-test.tiff"),
-                       "--raw", "not writable")
+    def test_raw_under_proc_is_refused(self, sensor_scene, tmp_path, cli_in_process):
+        one_line_error(cli_in_process("render", sensor_scene, "-o", tmp_path / "o.exr", "--raw",
+                                      "/proc/imageform-test.tiff"), "--raw", "not writable")
         assert not (tmp_path / "o.exr").exists()
 
-    def test_raw_on_the_preview_is_refused(self, sensor_scene, tmp_path):
+    def test_raw_on_the_preview_is_refused(self, sensor_scene, tmp_path, cli_in_process):
         """``-o o.exr --preview --raw o.png`` would write the raw DN and then the preview over it."""
-        one_line_error(cli("render", sensor_scene, "-o", tmp_path / "o.exr", "--preview", "--raw", tmp_path / "o.png"),
-                       "--raw", "same file as --preview")
+        one_line_error(cli_in_process("render", sensor_scene, "-o", tmp_path / "o.exr", "--preview", "--raw",
+                                      tmp_path / "o.png"), "--raw", "same file as --preview")
         assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
 
-    def test_raw_on_the_scene_file_is_refused(self, sensor_scene, tmp_path):
-        one_line_error(cli("render", sensor_scene, "-o", tmp_path / "o.exr", "--raw", sensor_scene, "--force"),
-                       "is an input of this command")
+    def test_raw_on_the_scene_file_is_refused(self, sensor_scene, tmp_path, cli_in_process):
+        one_line_error(cli_in_process("render", sensor_scene, "-o", tmp_path / "o.exr", "--raw", sensor_scene,
+                                      "--force"), "is an input of this command")
         assert sensor_scene.read_text() == SENSOR_SCENE
 
-    def test_a_foreign_preview_is_kept(self, sensor_scene, tmp_path):
+    def test_a_foreign_preview_is_kept(self, sensor_scene, tmp_path, cli_in_process):
         foreign = tmp_path / "o.png"
         foreign.write_bytes(b"\x89PNG\r\n\x1a\nsomeone else's picture")
-        one_line_error(cli("render", sensor_scene, "-o", tmp_path / "o.exr", "--preview"), "--preview",
+        one_line_error(cli_in_process("render", sensor_scene, "-o", tmp_path / "o.exr", "--preview"), "--preview",
                        "not written by imageform")
         assert foreign.read_bytes() == b"\x89PNG\r\n\x1a\nsomeone else's picture"
 
-    def test_an_input_picture_is_never_an_output(self, tmp_path):
+    def test_an_input_picture_is_never_an_output(self, tmp_path, cli_in_process):
         import numpy as np  # noqa: PLC0415
 
         from imageform.image import png_bytes  # noqa: PLC0415
@@ -102,15 +98,15 @@ emissive = true
 pattern = { type = "image", path = "o.png", low = 0, high = 100 }
 """)
         before = picture.read_bytes()
-        one_line_error(cli("render", scene, "-o", tmp_path / "o.exr", "--preview", "--force"),
+        one_line_error(cli_in_process("render", scene, "-o", tmp_path / "o.exr", "--preview", "--force"),
                        "is an input of this command")
         assert picture.read_bytes() == before
 
 
 class TestMonoSensorPreview:
-    def test_preview_of_a_mono_sensor_scene(self, sensor_scene, tmp_path):
+    def test_preview_of_a_mono_sensor_scene(self, sensor_scene, tmp_path, cli_in_process):
         """Channels Y and DN: the preview shows Y (it once took them for R, G, B, after writing the EXR)."""
-        r = cli("render", sensor_scene, "-o", tmp_path / "o.exr", "--preview")
+        r = cli_in_process("render", sensor_scene, "-o", tmp_path / "o.exr", "--preview")
         assert r.returncode == 0, r.stderr
         import cv2  # noqa: PLC0415
 

@@ -190,6 +190,23 @@ def tiny_scene(**sensor):
                            "sensor": {**raw["sensor"], **sensor}})
 
 
+@pytest.fixture
+def placeholder_figures(monkeypatch):
+    """The run's three figures as empty files of the same names: for tests of the folder (reruns, --force),
+    which drawing them (5 of a tiny run's 7 s) does not change. ``first_run`` draws them."""
+    from imageform.figures import sensor as sensor_figures
+
+    def placeholders(data, results, folder):
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        paths = [folder / f"{stem}.{ext}" for stem in ("photon_transfer", "snr", "linearity") for ext in ("png", "pdf")]
+        for path in paths:
+            path.write_bytes(b"")
+        return [str(path) for path in paths]
+
+    monkeypatch.setattr(sensor_figures, "photon_transfer_figures", placeholders)
+
+
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory):
     folder = tmp_path_factory.mktemp("emva") / "run"
@@ -256,7 +273,7 @@ class TestCommand:
         assert after == before
         assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]          # no staging folder left
 
-    def test_rerun_with_fewer_steps_leaves_no_stale_image(self, first_run, tmp_path):
+    def test_rerun_with_fewer_steps_leaves_no_stale_image(self, first_run, tmp_path, placeholder_figures):
         import shutil
 
         folder = tmp_path / "run"
@@ -368,7 +385,7 @@ def test_cli_refuses_a_foreign_descriptor_before_rendering(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]
 
 
-def test_force_replaces_a_foreign_entry_and_keeps_the_rest(tmp_path):
+def test_force_replaces_a_foreign_entry_and_keeps_the_rest(tmp_path, placeholder_figures):
     folder = tmp_path / "o"
     (folder / "images").mkdir(parents=True)
     (folder / "EMVA1288descriptor.txt").write_text("v 4.0\n")

@@ -305,13 +305,18 @@ class TestApi:
 
 
 class TestCli:
-    @pytest.mark.parametrize("delay", [0.0, 0.05, 0.3])
+    # the program with passes of 2^22 samples instead of MAX_SAMPLES_PER_PASS (2^28, 4 to 12 s on 2 cores): a
+    # Ctrl-C in a pass is taken when the pass ends, and the same loop, in shorter passes, answers in a second
+    SHORT_PASSES = ("import functools\nimport imageform.scene.render as r\n"
+                    "r.pass_plan = functools.partial(r.pass_plan, max_samples=1 << 22)\n"
+                    "from imageform.cli import run\nrun()\n")
+
+    @pytest.mark.parametrize("delay", [0.0, 0.05, 0.3, 1.0])
     def test_ctrl_c_exits_130_with_one_line(self, tmp_path, delay):
-        """At any moment (while Mitsuba initialises too: a Ctrl-C there once crashed the process). 0 and 0.05 s
-        land while Mitsuba initialises, 0.3 s in the first pass (on an idle machine; 1 s, which took the same
-        path at 4x the wait for the pass to end, is left out)."""
+        """At any moment (while Mitsuba initialises too: a Ctrl-C there once crashed the process): 0 and 0.05 s
+        land while Mitsuba initialises, 0.3 and 1 s in the passes (on an idle machine)."""
         out = tmp_path / "big.exr"
-        proc = subprocess.Popen([sys.executable, "-m", "imageform", "render",
+        proc = subprocess.Popen([sys.executable, "-c", self.SHORT_PASSES, "render",
                                  str(ROOT / "scenes" / "bench_thin_lens.toml"), "--spp", "100000", "-o", str(out)],
                                 stderr=subprocess.PIPE, text=True)
         first = proc.stderr.readline()          # progress: the render has started

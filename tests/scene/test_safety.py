@@ -311,10 +311,11 @@ class TestCli:
                     "r.pass_plan = functools.partial(r.pass_plan, max_samples=1 << 22)\n"
                     "from imageform.cli import run\nrun()\n")
 
-    @pytest.mark.parametrize("delay", [0.0, 0.05, 0.3, 1.0])
+    @pytest.mark.parametrize("delay", [0.0, 0.05, 1.0])
     def test_ctrl_c_exits_130_with_one_line(self, tmp_path, delay):
         """At any moment (while Mitsuba initialises too: a Ctrl-C there once crashed the process): 0 and 0.05 s
-        land while Mitsuba initialises, 0.3 and 1 s in the passes (on an idle machine)."""
+        land while Mitsuba initialises (it takes 0.2 s on an idle machine), 1 s in the passes (0.15 s each), also
+        on a loaded machine. (0.3 s, once a fourth case, took the passes' path too.)"""
         out = tmp_path / "big.exr"
         proc = subprocess.Popen([sys.executable, "-c", self.SHORT_PASSES, "render",
                                  str(ROOT / "scenes" / "bench_thin_lens.toml"), "--spp", "100000", "-o", str(out)],

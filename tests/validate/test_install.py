@@ -206,8 +206,9 @@ def test_the_wheel_without_extras_validates(wheel, tmp_path):
         assert result.returncode == 0, (args, result.stdout[-4000:], result.stderr[-4000:])
         return result.stdout
 
-    check = subprocess.run([str(python), "-c", "import cv2"], cwd=outside, env=env, capture_output=True, text=True)
-    assert check.returncode != 0, "the fresh venv sees OpenCV: it is not an install without extras"
+    check = subprocess.run([str(python), "-c", "import optiland"], cwd=outside, env=env, capture_output=True,
+                           text=True)
+    assert check.returncode != 0, "the fresh venv sees optiland: it is not an install without extras"
     location = run("-c", "import imageform; print(imageform.__file__)").strip()
     assert location.startswith(str(venv)), location
     lens = run("-c", "from imageform.resources import lens_path; print(lens_path('dgauss.50mm.dat'))").strip()
@@ -221,6 +222,6 @@ def test_the_wheel_without_extras_validates(wheel, tmp_path):
     statuses = {c["id"]: c["status"] for c in report["checks"]}
     assert "failed" not in statuses.values(), [k for k, s in statuses.items() if s == "failed"]
     skipped = {c["id"]: c["evidence_note"] for c in report["checks"] if c["status"] == "skipped"}
-    assert "lens_calibration" in skipped and "opencv-python-headless" in skipped["lens_calibration"]
+    assert "lens_calibration" not in skipped        # OpenCV is a core dependency
     assert "lens_first_order" in skipped and "optiland" in skipped["lens_first_order"]
     assert report["summary"]["skipped"] == len(skipped)

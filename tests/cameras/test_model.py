@@ -138,7 +138,7 @@ class TestFilmInsideTheGlass:
         from imageform.optics import lens as real_lens
 
         return real_lens.prescription_from_table({"surfaces": [
-            {"stop": True, "diameter": 16, "thickness": 1},
+            {"stop": True, "diameter": 14, "thickness": 1},      # the rims pass 15.29 mm
             {"radius": -50, "thickness": 5, "n": 1.5, "diameter": 16},
             {"radius": 25, "thickness": 0, "diameter": 16}]})
 

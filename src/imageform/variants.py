@@ -28,7 +28,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from ._atomic import write_text_atomic
+from .jsonio import write_json_atomic
 
 __all__ = [
     "CANDIDATES",
@@ -112,7 +112,7 @@ def _load_cache() -> dict:
 def _store_cache(results: dict) -> None:
     path = _cache_path()
     try:
-        write_text_atomic(path, json.dumps({"fingerprint": _fingerprint(), "results": results}, indent=1))
+        write_json_atomic(path, {"fingerprint": _fingerprint(), "results": results}, indent=1)
     except OSError:
         pass  # a read-only home only costs a re-probe next time
 

@@ -74,6 +74,7 @@ import math
 
 import numpy as np
 
+from ..jsonio import json_text
 from .model import CameraModel, Film
 
 __all__ = ["register", "PLUGINS", "model_from_properties", "properties_from_model"]
@@ -119,7 +120,7 @@ def properties_from_model(model: CameraModel) -> dict:
         props["elements"] = _elements_to_text(
             (e.focal_length, -e.z_front, 2 * e.radius) for e in model.elements)
     elif model.kind == "lens":
-        props["prescription"] = json.dumps(model.prescription.to_json())
+        props["prescription"] = json_text(model.prescription.to_json(), indent=None)
     else:
         props["aperture_diameter"] = 2 * model.elements[0].radius
     if model.kind in ("thin_lens", "thick_lens"):

@@ -18,13 +18,13 @@ Every number comes from :mod:`imageform.optics.lens`.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 import numpy as np
 
 from .._atomic import write_text_atomic
+from ..jsonio import write_json_atomic
 from ..optics import lens as real_lens
 from ..units import MM
 from . import save_figure
@@ -188,7 +188,7 @@ def write_lens_report(path, folder, **kwargs) -> dict:
     data = {"first_order": report["first_order"], "field_deg": report["field_deg"],
             "spots": [{k: v for k, v in s.items() if k not in ("points", "weights")} for s in report["spots"]],
             "distortion": report["distortion"], "relative_illumination": report["relative_illumination"]}
-    write_text_atomic(folder / "first_order.json", json.dumps(data, indent=1, default=float) + "\n")
+    write_json_atomic(folder / "first_order.json", data, indent=1)
     write_text_atomic(folder / "first_order.txt", format_table(report) + "\n")
     files = [str(folder / "first_order.json"), str(folder / "first_order.txt")]
 

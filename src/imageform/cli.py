@@ -24,7 +24,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import __version__
+from ._version import __version__
 
 __all__ = ["main", "run", "build_parser"]
 
@@ -44,21 +44,25 @@ def _cmd_lens(args) -> int:
     import os  # noqa: PLC0415
     from pathlib import Path  # noqa: PLC0415
 
-    from .figures.lens import format_table, write_lens_report  # noqa: PLC0415
+    from .figures.lens import format_table, is_lens_report, write_lens_report  # noqa: PLC0415
+    from .outputs import check_folder_writable  # noqa: PLC0415
+    from .units import MM  # noqa: PLC0415
 
-    mm = 1e-3
     for name in ("f_number", "stop_diameter", "focus_distance", "field"):
         value = getattr(args, name)
         if value is not None and not value > 0:
             raise ValueError(f"--{name.replace('_', '-')} = {value!r} is out of range: must be > 0")
     folder = Path(args.output or f"renders/lenses/{Path(args.prescription).stem}")
-    if folder.exists() and any(folder.iterdir()) and not (folder / "first_order.json").exists() and not args.force:
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"--output = {str(folder)!r} is not a folder: give a new or empty folder")
+    if folder.is_dir() and any(folder.iterdir()) and not is_lens_report(folder) and not args.force:
         raise ValueError(f"--output = {str(folder)!r} is a non-empty folder that holds no lens report: give an "
                          "empty or new folder (or --force)")
+    check_folder_writable(folder, "--output")
     report = write_lens_report(
         args.prescription, folder, f_number=args.f_number,
-        stop_diameter=None if args.stop_diameter is None else args.stop_diameter * mm,
-        focus_distance=None if args.focus_distance is None else args.focus_distance * mm,
+        stop_diameter=None if args.stop_diameter is None else args.stop_diameter * MM,
+        focus_distance=None if args.focus_distance is None else args.focus_distance * MM,
         field=None if args.field is None else __import__("math").radians(args.field))
     print(format_table(report))
     print()

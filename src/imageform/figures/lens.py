@@ -29,7 +29,7 @@ from ..optics import lens as real_lens
 from ..units import MM
 from . import save_figure
 
-__all__ = ["lens_report", "write_lens_report", "default_field"]
+__all__ = ["lens_report", "write_lens_report", "is_lens_report", "default_field"]
 
 FULL_FRAME_SEMI_DIAGONAL = 21.633e-3
 """Half the diagonal of a 36 x 24 mm film (m): the default field of the report."""
@@ -173,6 +173,19 @@ def _layout(report, ax):
     ax.set_xlabel("z (mm, from the front vertex)")
     ax.set_ylabel("y (mm)")
     ax.set_title(f"{p.name}: layout and ray fans (0, 0.7, 1 x {report['field_deg']:.1f} deg)")
+
+
+def is_lens_report(folder) -> bool:
+    """Whether ``folder`` holds a report :func:`write_lens_report` wrote: its ``first_order.json`` is strict JSON
+    with the report's keys (a file of that name written by another program does not count)."""
+    import json  # noqa: PLC0415
+
+    try:
+        data = json.loads((Path(folder) / "first_order.json").read_text(encoding="utf-8"),
+                          parse_constant=lambda name: (_ for _ in ()).throw(ValueError(name)))
+    except (OSError, ValueError, UnicodeDecodeError):
+        return False
+    return isinstance(data, dict) and {"first_order", "field_deg", "spots", "distortion"} <= set(data)
 
 
 def write_lens_report(path, folder, **kwargs) -> dict:

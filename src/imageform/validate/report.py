@@ -13,8 +13,8 @@ import math
 import time
 from pathlib import Path
 
-from .. import __version__
 from .._atomic import write_text_atomic
+from .._version import __version__
 from ..jsonio import write_json_atomic
 from .bounds import FAMILYWISE_RATE
 from .experiments import run_all

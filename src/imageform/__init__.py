@@ -19,15 +19,31 @@ Python API (contract)::
 """
 
 from ._version import __version__
-from .image import Image, read_exr
-from .scene.schema import SceneError, load_scene
+
+# imported on first use (PEP 562): ``imageform render`` and ``--help`` do not pay for the scene schema, the
+# camera model and the image module before they need them; ``imf.load_scene`` and the rest work as before
+_LAZY = {"Image": ".image", "read_exr": ".image", "SceneError": ".scene.schema", "load_scene": ".scene.schema"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib  # noqa: PLC0415
+
+        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
 
 
 def render(scene, spp=None, seed=None, **kwargs):
     """Render a scene: a loaded :class:`~imageform.scene.schema.Scene`, a scene file path or a dict
     (see :func:`imageform.scene.render.render`)."""
     from .scene.render import render as _render  # noqa: PLC0415
-    from .scene.schema import Scene  # noqa: PLC0415
+    from .scene.schema import Scene, load_scene  # noqa: PLC0415
 
     if not isinstance(scene, Scene):
         scene = load_scene(scene)

@@ -302,3 +302,19 @@ class TestDiffraction:
         assert abs(ratio - share) <= k_factor(4) * se
         corner = imf.render(scene, spp=64).data.astype(float)[:8, :8].mean()
         assert off.mean(axis=0)[:8, :8].mean() == 0 and corner > 0
+
+
+def test_import_imageform_defers_the_scene_and_camera_modules():
+    """Issue 17 §5: ``import imageform`` imported the scene schema, the camera model and the image module (0.3-0.6 s
+    of every process); they load on first use, and ``imf.load_scene`` and the rest still work."""
+    import subprocess
+    import sys
+
+    code = ("import sys, imageform as imf; heavy = [m for m in ('imageform.scene.schema', 'imageform.cameras.model', "
+            "'imageform.image', 'drjit') if m in sys.modules]; print(heavy); "
+            "print(imf.load_scene.__module__, imf.Image.__module__, imf.read_exr.__module__, imf.SceneError.__name__)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split("\n")
+    assert out[0] == "[]"
+    assert out[1] == "imageform.scene.schema imageform.image imageform.image SceneError"
+    with pytest.raises(AttributeError, match="no attribute 'nonexistent'"):
+        imf.nonexistent  # noqa: B018

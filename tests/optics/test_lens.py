@@ -401,3 +401,51 @@ class TestRealRays:
             b = bounds[min(int(r / 0.022 * 16), 15)]
             inside = (pts[:, 0] >= b[0]) & (pts[:, 0] <= b[1]) & (pts[:, 1] >= b[2]) & (pts[:, 1] <= b[3])
             assert alive.any() and np.all(inside[alive])
+
+
+class TestFirstOrderCache:
+    """First-order data, index tables and the on-axis quadrature are computed once per prescription (issue 17 §5:
+    the sidecar rebuilt the paraxial matrices about 1,100 times per render)."""
+
+    def test_first_order_computed_once(self, monkeypatch):
+        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        calls = []
+        original = glass.Medium.index
+        monkeypatch.setattr(glass.Medium, "index", lambda self, w: calls.append(1) or original(self, w))
+        first = lens.first_order(p)
+        n = len(calls)
+        assert n > 0
+        for _ in range(5):
+            assert lens.first_order(p) is first
+            lens.working_f_number(p, 1.0)
+            lens.image_distance(p, 1.0)
+        assert len(calls) == n      # no index looked up again, no matrix rebuilt
+
+    def test_cache_follows_the_prescription(self):
+        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        fo = lens.first_order(p)
+        stopped = p.with_stop(lens.stop_diameter_for_f_number(p, 8))
+        # a new stop: a new entrance pupil (f/2.03 -> f/8), the same focal length
+        assert lens.first_order(stopped).f_number == pytest.approx(8, rel=1e-9)
+        assert fo.f_number == pytest.approx(2.03, abs=0.01)
+        assert lens.first_order(stopped).focal_length == pytest.approx(fo.focal_length, rel=1e-12)
+        # another wavelength is another entry: N-BK7's dispersion shortens the F-line focal length
+        bk7 = singlet_bk7()
+        assert lens.first_order(bk7, 486.1e-9).focal_length < lens.first_order(bk7).focal_length
+
+    def test_cached_arrays_are_read_only(self):
+        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        n_before, _ = p.indices()
+        with pytest.raises(ValueError, match="read-only"):
+            n_before[0] = 2.0
+
+    def test_film_irradiance_quadrature_once_and_linear(self, monkeypatch):
+        from imageform.optics.lens import pupils
+
+        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        point = (0.0, 0.0, p.last_vertex + lens.image_distance(p, 1.0))
+        one = lens.film_irradiance(p, point, 1.0, grid=64)
+        traced = []
+        monkeypatch.setattr(pupils, "trace", lambda *a, **k: traced.append(1))
+        assert lens.film_irradiance(p, point, 250.0, grid=64) == 250.0 * one
+        assert traced == []

@@ -48,14 +48,19 @@ def _transfer(t, n):
 
 
 def _matrix(p, first: int, last: int, wavelength) -> np.ndarray:
-    """System matrix from just before surface ``first`` to just after surface ``last`` (``(y, n u)``)."""
-    n_before, n_after = p.indices(wavelength)
-    m = np.eye(2)
-    for k in range(first, last + 1):
-        if k > first:
-            m = _transfer(p.surfaces[k - 1].thickness, n_after[k - 1]) @ m
-        m = _refraction(p.surfaces[k].curvature, n_before[k], n_after[k]) @ m
-    return m
+    """System matrix from just before surface ``first`` to just after surface ``last`` (``(y, n u)``), computed
+    once per prescription, surface range and wavelength (read-only)."""
+    def compute():
+        n_before, n_after = p.indices(wavelength)
+        m = np.eye(2)
+        for k in range(first, last + 1):
+            if k > first:
+                m = _transfer(p.surfaces[k - 1].thickness, n_after[k - 1]) @ m
+            m = _refraction(p.surfaces[k].curvature, n_before[k], n_after[k]) @ m
+        m.flags.writeable = False
+        return m
+
+    return p.cached(("paraxial_matrix", first, last, float(wavelength)), compute)
 
 
 @dataclass(frozen=True)
@@ -127,6 +132,10 @@ def first_order(p, wavelength: float = D_LINE) -> FirstOrder:
     >>> round(float(first_order(lens).focal_length) / MM, 6)   # thick-lens formula: 1/f = (n-1)(2/R - (n-1) t/(n R^2))
     50.847458
     """
+    return p.cached(("first_order", float(wavelength)), lambda: _first_order(p, wavelength))
+
+
+def _first_order(p, wavelength):
     system_power(p, wavelength)
     a, b, c, d = (float(v) for v in _matrix(p, 0, len(p.surfaces) - 1, wavelength).ravel())
     z_last = p.last_vertex

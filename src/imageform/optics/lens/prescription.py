@@ -122,11 +122,31 @@ class Prescription:
         after = [s.medium for s in self.surfaces]
         return [AIR] + after[:-1], after
 
+    def cached(self, key, compute):
+        """``compute()``, computed once per prescription and ``key`` (a hashable tuple) and kept on it.
+
+        A prescription is immutable (frozen, its media too), so whatever depends on it alone (its first-order data,
+        its index tables) can be kept with it; :func:`dataclasses.replace` makes a new one with an empty store. The
+        value is shared by every caller: store only immutable values (read-only arrays, frozen dataclasses).
+        """
+        store = self.__dict__.setdefault("_cached", {})
+        if key not in store:
+            store[key] = compute()
+        return store[key]
+
     def indices(self, wavelength=D_LINE):
-        """``(n_before, n_after)`` arrays at one wavelength (m)."""
-        before, after = self.media()
-        return (np.array([m.index(wavelength) for m in before], float),
-                np.array([m.index(wavelength) for m in after], float))
+        """``(n_before, n_after)`` read-only arrays at one wavelength (m), computed once per wavelength."""
+        def compute():
+            before, after = self.media()
+            out = (np.array([m.index(wavelength) for m in before], float),
+                   np.array([m.index(wavelength) for m in after], float))
+            for a in out:
+                a.flags.writeable = False
+            return out
+
+        if np.ndim(wavelength) != 0:
+            return compute()
+        return self.cached(("indices", float(wavelength)), compute)
 
     def with_stop(self, diameter=None, blades=None, *, what=None) -> "Prescription":
         """The same lens with the stop's diameter (m) and/or blade count changed; a stop that a rim would clip on

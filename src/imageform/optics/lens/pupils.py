@@ -95,16 +95,22 @@ def film_irradiance(p: Prescription, film_point, radiance=1.0, wavelength=D_LINE
     """Irradiance (W/m^2 per W m^-2 sr^-1, or lux per cd/m^2) at a film point behind the lens from a uniform
     scene of radiance ``radiance``: the quadrature ``L sum cos(th_film) cos(th_plane) dA / r^2`` over a
     ``grid x grid`` midpoint grid covering :func:`pupil_region` on the rear plane, counting the points whose rays
-    pass the lens (the real exit pupil seen from that point; untilted film).
+    pass the lens (the real exit pupil seen from that point; untilted film). The quadrature's sum is computed
+    once per prescription, film point, wavelength and grid (:meth:`Prescription.cached`).
     """
     film_point = np.asarray(film_point, float)
-    pts, area = _grid_on_plane(pupil_region(p, film_point, wavelength), grid, rear_plane_z(p))
-    seg = pts - film_point
-    r2 = np.einsum("ij,ij->i", seg, seg)
-    d = seg / np.sqrt(r2)[:, None]
-    _, _, alive = trace(p, pts, d, wavelength, reverse=True)
-    cos = np.abs(d[:, 2])
-    return float(radiance * np.sum((cos * cos / r2 * area)[alive]))
+
+    def unit_sum():
+        pts, area = _grid_on_plane(pupil_region(p, film_point, wavelength), grid, rear_plane_z(p))
+        seg = pts - film_point
+        r2 = np.einsum("ij,ij->i", seg, seg)
+        d = seg / np.sqrt(r2)[:, None]
+        _, _, alive = trace(p, pts, d, wavelength, reverse=True)
+        cos = np.abs(d[:, 2])
+        return np.sum((cos * cos / r2 * area)[alive])
+
+    key = ("film_irradiance", tuple(float(x) for x in film_point.ravel()), float(wavelength), int(grid))
+    return float(radiance * p.cached(key, unit_sum))
 
 
 def relative_illumination(p: Prescription, film_radii, image_plane_z, wavelength=D_LINE, *, grid=400):

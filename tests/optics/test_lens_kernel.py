@@ -166,3 +166,36 @@ def test_the_kernel_is_differentiable():
 
 def test_one_tolerance():
     assert lens.RAY_TOLERANCE == lens.surfaces.RAY_TOLERANCE and math.isfinite(lens.RAY_TOLERANCE)
+
+
+@pytest.mark.parametrize("forward", [True, False])
+@pytest.mark.parametrize("curvature", [25.0, -40.0, 1e-3])
+def test_sphere_intersection_against_the_centre_form(forward, curvature):
+    """``Sphere.intersect`` (one reciprocal per surface, issue 17 §5) against the textbook form, solved here
+    independently in numpy: the centre ``C = (0, 0, z_v + 1/c)``, ``|o + t d - C|^2 = 1/c^2``, the root on the
+    vertex cap (``t`` of the smaller ``|z - z_v|``). Double precision: the two agree to 1e-12 m."""
+    from drjit.llvm.ad import Float64
+
+    from imageform.optics.lens.surfaces import Sphere
+
+    rng = np.random.default_rng(3)
+    n, z_v = 2000, 0.01
+    start = z_v - 0.02 if forward else z_v + 0.02
+    o = np.stack([rng.uniform(-4e-3, 4e-3, n), rng.uniform(-4e-3, 4e-3, n), np.full(n, start)], axis=1)
+    target = np.stack([rng.uniform(-5e-3, 5e-3, n), rng.uniform(-5e-3, 5e-3, n), np.full(n, z_v)], axis=1)
+    d = target - o
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    point, ok = Sphere(curvature, z_v).intersect(tuple(Float64(o[:, i]) for i in range(3)),
+                                                 tuple(Float64(d[:, i]) for i in range(3)))
+    got = np.stack([np.asarray(c, float) for c in point], axis=1)
+    ok = np.asarray(ok, bool)
+    radius = 1.0 / curvature
+    oc = o - np.array([0.0, 0.0, z_v + radius])
+    b = np.einsum("ij,ij->i", oc, d)
+    disc = b * b - (np.einsum("ij,ij->i", oc, oc) - radius * radius)
+    roots = -b[:, None] + np.array([-1.0, 1.0])[None, :] * np.sqrt(disc)[:, None]
+    hits = o[:, None, :] + roots[..., None] * d[:, None, :]
+    cap = np.argmin(np.abs(hits[..., 2] - z_v), axis=1)
+    expected = hits[np.arange(n), cap]
+    assert ok.all() and (disc > 0).all()
+    assert np.max(np.abs(got - expected)) < 1e-12

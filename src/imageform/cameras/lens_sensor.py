@@ -168,12 +168,13 @@ def trace_camera_rays(p, region: CameraRegion, x, film_normal, sample, etas, *, 
     float_type = type(x[0])
     valid = valid & (x[0] == x[0])
     if region.kind == "radial":
-        r = dr.sqrt(x[0] * x[0] + x[1] * x[1])
-        has_r = r > 0
-        inv_r = dr.select(has_r, dr.rcp(r), 0.0)
+        r2 = dr.fma(x[0], x[0], x[1] * x[1])
+        has_r = r2 > 0
+        inv_r = dr.select(has_r, dr.rsqrt(r2), 0.0)
         cos_phi = dr.select(has_r, x[0] * inv_r, 1.0)
-        sin_phi = dr.select(has_r, x[1] * inv_r, 0.0)
-        i = dr.uint32_array_t(float_type)(dr.minimum(dr.floor(r / region.r_max * region.bins), region.bins - 1))
+        sin_phi = x[1] * inv_r                      # 0 on the axis (inv_r = 0 there)
+        bins_per_metre = region.bins / region.r_max    # a literal in the kernel
+        i = dr.uint32_array_t(float_type)(dr.minimum(dr.floor(r2 * inv_r * bins_per_metre), region.bins - 1))
         x_lo, x_hi, y_lo, y_hi = (dr.gather(float_type, region.bounds, 4 * i + j) for j in range(4))
         valid = valid & (x_lo <= x_hi)
         a = dr.lerp(x_lo, x_hi, sample[0])
@@ -189,7 +190,7 @@ def trace_camera_rays(p, region: CameraRegion, x, film_normal, sample, etas, *, 
     inv_dist = dr.rsqrt(dist2)
     d = (seg[0] * inv_dist, seg[1] * inv_dist, seg[2] * inv_dist)
     cos_film = dr.abs(d[0] * film_normal[0] + d[1] * film_normal[1] + d[2] * film_normal[2])
-    weight = area * cos_film * dr.abs(d[2]) / dist2
+    weight = area * cos_film * dr.abs(d[2]) * (inv_dist * inv_dist)
     valid = valid & (seg[2] < 0)
     origin, direction, valid, weight, _ = trace_surfaces(p.kernel_surfaces, y, d, valid, etas, reverse=True,
                                                          weight=weight, fresnel=fresnel, at_stop=at_stop)

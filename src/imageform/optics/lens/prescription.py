@@ -419,6 +419,9 @@ def largest_stop_diameter(p) -> float:
         return np.asarray(valid, bool), np.asarray(at_stop, float), stop_z
 
     h = np.linspace(0.0, front, 2049)[1:]
+    # the ray exactly on the front rim grazes every later rim as wide (a thin lens's rear surface), where the last
+    # bit of rounding decides: it is taken 1e-9 of the front aperture inside, below the bisection's resolution
+    h[-1] = front * (1.0 - 1e-9)
     ok, at_stop, _ = passing(h)
     if ok.all():
         return math.inf

@@ -100,16 +100,22 @@ class Sphere:
         """Where the ray meets the vertex cap, from the vertex's tangent plane (module docstring), and whether it
         does."""
         c = self.curvature
-        t0 = (self.vertex_z - origin[2]) / direction[2]
-        qx = origin[0] + t0 * direction[0]
-        qy = origin[1] + t0 * direction[1]
-        b = c * (qx * direction[0] + qy * direction[1]) - direction[2]
-        g = c * (qx * qx + qy * qy)
-        disc = b * b - c * g
-        t = g / (-b + dr.copysign(dr.safe_sqrt(disc), -b))
-        dz = t * direction[2]
-        ok = (disc >= 0) & (c * dz < 1.0) & (t0 + t > -RAY_TOLERANCE)
-        return (qx + t * direction[0], qy + t * direction[1], self.vertex_z + dz), ok
+        dx, dy, dz = direction
+        # the module docstring's q_0, b and b^2 - c g, each times d_z (d_z^2 for the square), so that the two
+        # divisions (t_0 = -q_z / d_z and g / Q) become one reciprocal, 1 / (d_z Q d_z)
+        n0 = self.vertex_z - origin[2]                      # t_0 d_z
+        qx = dr.fma(origin[0], dz, n0 * dx)                 # q_0 d_z
+        qy = dr.fma(origin[1], dz, n0 * dy)
+        r2 = dr.fma(qx, qx, qy * qy)                        # |q_0|^2 d_z^2
+        b = dr.fma(c, dr.fma(qx, dx, qy * dy), -(dz * dz))  # b d_z
+        disc = dr.fma(b, b, -(c * c) * r2)                  # (b^2 - c g) d_z^2
+        q = dr.copysign(dr.safe_sqrt(disc), -b) - b         # Q d_z
+        inv = dr.rcp(dz * q)
+        t = (c * r2) * inv                                  # g / Q
+        inv_dz = q * inv                                    # 1 / d_z
+        tz = t * dz
+        ok = (disc >= 0) & (c * tz < 1.0) & (dr.fma(n0, inv_dz, t) > -RAY_TOLERANCE)
+        return (dr.fma(qx, inv_dz, t * dx), dr.fma(qy, inv_dz, t * dy), self.vertex_z + tz), ok
 
 
 @dataclass(frozen=True)
@@ -132,10 +138,10 @@ def refract(direction, normal, eta):
     (``cos_i <= 0``, not a ray of the system).
     """
     cos_i = -_dot(normal, direction)
-    cos_t2 = 1.0 - eta * eta * (1.0 - cos_i * cos_i)
+    cos_t2 = 1.0 - eta * eta * dr.fma(-cos_i, cos_i, 1.0)
     cos_t = dr.safe_sqrt(cos_t2)
-    k = eta * cos_i - cos_t
-    out = tuple(eta * direction[i] + k * normal[i] for i in range(3))
+    k = dr.fma(eta, cos_i, -cos_t)
+    out = tuple(dr.fma(k, normal[i], eta * direction[i]) for i in range(3))
     return out, cos_i, cos_t, (cos_i > 0) & (cos_t2 >= 0)
 
 

@@ -517,11 +517,12 @@ def lens_hidden_costs(repeats):
     return out
 
 
-def lens_whole_process(size, spp, repeats):
+def lens_whole_process(size, spp, repeats, variant="llvm_ad_rgb"):
     """`imageform render` of a lens scene (the double Gauss at f/2.03 focused at 1 m, the wall and spot of the
     in-process benchmark) against a plain Mitsuba script rendering the same scene with the built-in `thinlens`
     (same focal length, entrance pupil, focus, film, spp, integrator), whole process (start-up, imports, pupil
-    bounds and sidecar for ours, render, EXR), alternating; medians, ratio = built-in / ours."""
+    bounds and sidecar for ours, render, EXR), alternating; medians, ratio = built-in / ours; both in ``variant``
+    with the independent sampler (an RGB variant also pays the luminance channel's colour-science import)."""
     import subprocess  # noqa: PLC0415
     import tempfile  # noqa: PLC0415
 
@@ -535,7 +536,8 @@ def lens_whole_process(size, spp, repeats):
 integrator = "path"
 max_depth = 2
 spp = {spp}
-variant = "llvm_ad_rgb"
+variant = "{variant}"
+sampler = "independent"
 [camera]
 type = "lens"
 prescription = "{HERE.parent / 'scenes' / 'lenses' / 'dgauss.50mm.dat'}"
@@ -556,7 +558,7 @@ radius = 20
 luminance = 100.0
 """
     builtin = f"""import sys, mitsuba as mi
-mi.set_variant("llvm_ad_rgb")
+mi.set_variant("{variant}")
 black = {{"type": "diffuse", "reflectance": {{"type": "uniform", "value": 0.0}}}}
 T = mi.ScalarTransform4f
 scene = mi.load_dict({{"type": "scene", "integrator": {{"type": "path", "max_depth": 2}},
@@ -571,7 +573,10 @@ scene = mi.load_dict({{"type": "scene", "integrator": {{"type": "path", "max_dep
         "bsdf": black, "emitter": {{"type": "area", "radiance": {{"type": "uniform", "value": 100.0}}}}}}}})
 mi.util.write_bitmap(sys.argv[1], mi.render(scene))
 """
+    import resource  # noqa: PLC0415
+
     times = {"ours": [], "builtin": []}
+    cpu = {"ours": [], "builtin": []}
     with tempfile.TemporaryDirectory() as folder:
         (Path(folder) / "lens.toml").write_text(scene_toml)
         (Path(folder) / "builtin.py").write_text(builtin)
@@ -580,13 +585,18 @@ mi.util.write_bitmap(sys.argv[1], mi.render(scene))
                     "builtin": [sys.executable, f"{folder}/builtin.py", f"{folder}/builtin.exr"]}
         for _ in range(max(repeats, 3)):
             for name, command in commands.items():
-                start = time.perf_counter()
+                start, before = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
                 subprocess.run(command, check=True, capture_output=True)
+                after = resource.getrusage(resource.RUSAGE_CHILDREN)
                 times[name].append(time.perf_counter() - start)
+                cpu[name].append(after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime)
     ours, theirs = statistics.median(times["ours"]), statistics.median(times["builtin"])
     ratios = [b / a for a, b in zip(times["ours"], times["builtin"], strict=True)]
     return {"ours_s": ours, "builtin_s": theirs, "ratio": theirs / ours, "ratio_spread": (min(ratios), max(ratios)),
-            "runs": len(times["ours"]), "size": size, "spp": spp}
+            "ours_cpu_s": statistics.median(cpu["ours"]), "builtin_cpu_s": statistics.median(cpu["builtin"]),
+            "ratio_cpu": statistics.median(cpu["builtin"]) / statistics.median(cpu["ours"]),
+            "runs": len(times["ours"]), "size": size, "spp": spp, "variant": variant,
+            "sampler": "independent"}
 
 
 def main(argv=None):
@@ -635,6 +645,8 @@ def main(argv=None):
         results["lens_cost"] = lens_cost(mi, dr, args.size, args.spp, args.repeats)
         results["lens_hidden_costs"] = lens_hidden_costs(max(args.repeats, 5))
         results["lens_whole_process"] = lens_whole_process(args.size, 4 * args.spp, args.repeats)
+        if variant != "llvm_ad_rgb":
+            results["lens_whole_process_variant"] = lens_whole_process(args.size, 4 * args.spp, args.repeats, variant)
     if "process" in sections:
         results["whole_process"] = whole_process(args.repeats, variant)
         results["deterministic_cost"] = deterministic_cost(args.repeats, variant)
@@ -690,13 +702,18 @@ def main(argv=None):
                       f"reading and validating the prescription {h['load_prescription']:.3f} s, exit-pupil bounds "
                       f"{h['pupil_bounds']:.3f} s, the sidecar's camera_ray_efficiency (200 000 rays through the "
                       f"camera's kernel) {h['sampling_efficiency']:.3f} s."]
-    if "lens_whole_process" in results:
-        w = results["lens_whole_process"]
+    for key in ("lens_whole_process", "lens_whole_process_variant"):
+        if key not in results:
+            continue
+        w = results[key]
         lo, hi = w["ratio_spread"]
         lines += ["", f"Whole process ({w['size']} px wide, {w['spp']} spp, alternating, median of {w['runs']}): "
                       f"`imageform render` of the double Gauss at f/2.03 {w['ours_s']:.2f} s against a Mitsuba "
                       f"script with the equivalent built-in `thinlens` {w['builtin_s']:.2f} s: ratio (built-in / "
-                      f"ours) {w['ratio']:.2f} (spread {lo:.2f}-{hi:.2f}; target >= 0.85)."]
+                      f"ours) {w['ratio']:.2f} (spread {lo:.2f}-{hi:.2f}; target >= 0.85)"
+                      + (f"; CPU {w['ours_cpu_s']:.2f} s against {w['builtin_cpu_s']:.2f} s, ratio "
+                         f"{w['ratio_cpu']:.2f}; both `{w['variant']}`, `{w['sampler']}` sampler" if "ratio_cpu" in w
+                         else "") + "."]
     if "whole_process" in results:
         w = results["whole_process"]
         lines += ["", "## Whole process: `imageform render` against a Mitsuba script with the built-in `thinlens`", "",

@@ -23,7 +23,9 @@ the plane, ``c t^2 + 2 b t + g = 0`` with ``b = c q_0.d - d_z`` and ``g = c |q_0
 and ``Q / c``, ``Q = -b + sign(-b) sqrt(b^2 - c g)`` (stable as ``c -> 0``). ``g / Q``, continuous with the
 plane's ``t = 0``, is the vertex cap's crossing and must lie on the vertex hemisphere (``c z < 1``) no further
 than :data:`RAY_TOLERANCE` behind the start; ``Q / c`` is the far side of the sphere. The unit normal
-``(c x, c y, c q_z - 1)`` faces the scene.
+``(c x, c y, c q_z - 1)`` faces the scene. The kernel carries ``q_0``, ``b`` and ``b^2 - c g`` multiplied by
+``d_z`` (``d_z^2``), so that ``t_0`` and ``g / Q`` share one reciprocal, ``1 / (d_z Q d_z)``: one division per
+sphere instead of two (the same roots; float32 results agree to rounding, ``test_lens_kernel.py``).
 
 References
 ----------

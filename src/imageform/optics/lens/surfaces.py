@@ -23,7 +23,9 @@ the plane, ``c t^2 + 2 b t + g = 0`` with ``b = c q_0.d - d_z`` and ``g = c |q_0
 and ``Q / c``, ``Q = -b + sign(-b) sqrt(b^2 - c g)`` (stable as ``c -> 0``). ``g / Q``, continuous with the
 plane's ``t = 0``, is the vertex cap's crossing and must lie on the vertex hemisphere (``c z < 1``) no further
 than :data:`RAY_TOLERANCE` behind the start; ``Q / c`` is the far side of the sphere. The unit normal
-``(c x, c y, c q_z - 1)`` faces the scene.
+``(c x, c y, c q_z - 1)`` faces the scene. The kernel carries ``q_0``, ``b`` and ``b^2 - c g`` multiplied by
+``d_z`` (``d_z^2``), so that ``t_0`` and ``g / Q`` share one reciprocal, ``1 / (d_z Q d_z)``: one division per
+sphere instead of two (the same roots; float32 results agree to rounding, ``test_lens_kernel.py``).
 
 References
 ----------
@@ -100,16 +102,22 @@ class Sphere:
         """Where the ray meets the vertex cap, from the vertex's tangent plane (module docstring), and whether it
         does."""
         c = self.curvature
-        t0 = (self.vertex_z - origin[2]) / direction[2]
-        qx = origin[0] + t0 * direction[0]
-        qy = origin[1] + t0 * direction[1]
-        b = c * (qx * direction[0] + qy * direction[1]) - direction[2]
-        g = c * (qx * qx + qy * qy)
-        disc = b * b - c * g
-        t = g / (-b + dr.copysign(dr.safe_sqrt(disc), -b))
-        dz = t * direction[2]
-        ok = (disc >= 0) & (c * dz < 1.0) & (t0 + t > -RAY_TOLERANCE)
-        return (qx + t * direction[0], qy + t * direction[1], self.vertex_z + dz), ok
+        dx, dy, dz = direction
+        # the module docstring's q_0, b and b^2 - c g, each times d_z (d_z^2 for the square), so that the two
+        # divisions (t_0 = -q_z / d_z and g / Q) become one reciprocal, 1 / (d_z Q d_z)
+        n0 = self.vertex_z - origin[2]                      # t_0 d_z
+        qx = dr.fma(origin[0], dz, n0 * dx)                 # q_0 d_z
+        qy = dr.fma(origin[1], dz, n0 * dy)
+        r2 = dr.fma(qx, qx, qy * qy)                        # |q_0|^2 d_z^2
+        b = dr.fma(c, dr.fma(qx, dx, qy * dy), -(dz * dz))  # b d_z
+        disc = dr.fma(b, b, -(c * c) * r2)                  # (b^2 - c g) d_z^2
+        q = dr.copysign(dr.safe_sqrt(disc), -b) - b         # Q d_z
+        inv = dr.rcp(dz * q)
+        t = (c * r2) * inv                                  # g / Q
+        inv_dz = q * inv                                    # 1 / d_z
+        tz = t * dz
+        ok = (disc >= 0) & (c * tz < 1.0) & (dr.fma(n0, inv_dz, t) > -RAY_TOLERANCE)
+        return (dr.fma(qx, inv_dz, t * dx), dr.fma(qy, inv_dz, t * dy), self.vertex_z + tz), ok
 
 
 @dataclass(frozen=True)
@@ -132,10 +140,10 @@ def refract(direction, normal, eta):
     (``cos_i <= 0``, not a ray of the system).
     """
     cos_i = -_dot(normal, direction)
-    cos_t2 = 1.0 - eta * eta * (1.0 - cos_i * cos_i)
+    cos_t2 = 1.0 - eta * eta * dr.fma(-cos_i, cos_i, 1.0)
     cos_t = dr.safe_sqrt(cos_t2)
-    k = eta * cos_i - cos_t
-    out = tuple(eta * direction[i] + k * normal[i] for i in range(3))
+    k = dr.fma(eta, cos_i, -cos_t)
+    out = tuple(dr.fma(k, normal[i], eta * direction[i]) for i in range(3))
     return out, cos_i, cos_t, (cos_i > 0) & (cos_t2 >= 0)
 
 

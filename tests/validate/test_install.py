@@ -186,7 +186,8 @@ def test_the_wheel_without_extras_validates(wheel, tmp_path):
     ``imageform lens`` on a shipped lens and ``imageform validate --quick``: nothing fails, and the rows that
     need a test extra are skipped with the reason."""
     names = link_core_site(tmp_path / "core-site")
-    assert not {n.lower() for n in names} & {"optiland", "opencv-python-headless", "prysm", "pytest", "imageform"}
+    assert not {n.lower() for n in names} & {"optiland", "prysm", "pytest", "imageform"}
+    assert "opencv-python-headless" in {n.lower() for n in names}       # core: raw files
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
     python = venv / "bin" / "python"

@@ -34,6 +34,13 @@ def render(scene, spp=None, seed=None, **kwargs):
     return _render(scene, spp, seed, **kwargs)
 
 
+def simulate(picture, camera, **kwargs):
+    """Render a picture (or RGB-D) through a camera (see :func:`imageform.scene.simulate.simulate`)."""
+    from .scene.simulate import simulate as _simulate  # noqa: PLC0415
+
+    return _simulate(picture, camera, **kwargs)
+
+
 def sweep(source, output=None, **kwargs):
     """Run a parameter sweep on Dask; returns a pandas DataFrame (see :func:`imageform.sweeps.sweep`)."""
     from .sweeps import sweep as _sweep  # noqa: PLC0415
@@ -41,4 +48,4 @@ def sweep(source, output=None, **kwargs):
     return _sweep(source, output, **kwargs)
 
 
-__all__ = ["__version__", "Image", "SceneError", "load_scene", "read_exr", "render", "sweep"]
+__all__ = ["__version__", "Image", "SceneError", "load_scene", "read_exr", "render", "simulate", "sweep"]

@@ -235,6 +235,9 @@ def _plane_entries(mi, key, spec: ObjectSpec):
 
 def object_entries(mi, key: str, spec: ObjectSpec, camera_position) -> dict:
     """Mitsuba scene-dict entries for one object."""
+    own_entries = getattr(spec, "mitsuba_entries", None)   # objects that build their own (imageform.simulate)
+    if own_entries is not None:
+        return own_entries(mi, key)
     if spec.pattern is not None and spec.type != "plane":
         raise ValueError(f"{key}: patterns are supported on planes only (got type {spec.type!r})")
     if spec.type == "plane":

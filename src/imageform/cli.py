@@ -7,6 +7,8 @@ Subcommands:
 - ``imageform example N``: worked example N of the notes (1-6), computed by
   the analytic model, beside the values the notes print;
 - ``imageform render SCENE.toml [-o OUT.exr] [--spp N] [--seed S] [--variant V] [--force] [--preview]``;
+- ``imageform simulate PICTURE --camera CAMERA.toml [-o OUT.exr] [--distance MM] [--width MM] [--depth DEPTH]
+  ...``: a picture (or RGB-D) through a camera;
 - ``imageform lens PRESCRIPTION [-o DIR] [--f-number N | --stop-diameter MM] [--focus-distance MM]``: a real
   lens's first-order table and analysis figures;
 - ``imageform show FILE.exr``: header, units and statistics of an EXR;
@@ -111,6 +113,52 @@ def _cmd_render(args) -> int:
         planes = image.channel(names[0]) if len(names) == 1 else np.stack([image.channel(n) for n in names], -1)
         print(write_raw(args.raw, planes))
     return 0
+
+
+def _cmd_simulate(args) -> int:
+    from pathlib import Path  # noqa: PLC0415
+
+    from .scene.output import render_to_files  # noqa: PLC0415
+    from .scene.simulate import simulate_scene, simulate_variant  # noqa: PLC0415
+
+    if args.isp is not None:
+        raise ValueError(f"--isp {args.isp!r} needs the colour pipeline ([isp]), which this version of imageform "
+                         "does not have yet; leave --isp out (the EXR, --raw and --preview are written)")
+    output = args.output or f"renders/{Path(args.picture).stem}.exr"
+    inputs = [Path(args.picture), *([Path(args.depth)] if args.depth else [])]
+    _check_render_outputs(output, args.force, scene_path=args.camera, raw=args.raw, inputs=inputs,
+                          preview=args.preview)
+    scene, colour = simulate_scene(args.picture, args.camera, distance=args.distance, width=args.width,
+                                   luminance=args.luminance, depth=args.depth, depth_scale=args.depth_scale)
+    variant = simulate_variant(scene, colour)
+    if args.raw:
+        _check_raw(args.raw, scene, args.force, variant or scene.render.variant, output=output,
+                   scene_path=args.camera, preview=_preview_path(output) if args.preview else None)
+    print(f"imageform: simulating {args.picture} through {args.camera} -> {output}", file=sys.stderr, flush=True)
+    exr, side, image, _ = render_to_files(scene, output, spp=args.spp, seed=args.seed, variant=variant,
+                                          force=args.force, scene_path=args.camera)
+    _print_written(args, exr, side, image)
+    return 0
+
+
+def _print_written(args, exr, side, image):
+    """What ``simulate`` wrote (the EXR, sidecar, and the --preview and --raw files), as ``render`` prints it."""
+    meta = image.metadata
+    print(f"{exr}  ({image.data.shape[1]}x{image.data.shape[0]}, {meta['imageform:spp']} spp, "
+          f"{meta['imageform:variant']}, {meta['imageform:integrator']}, {image.info['seconds']:.1f} s)")
+    print(f"{side}")
+    if args.preview:
+        from .preview import write_preview  # noqa: PLC0415
+
+        print(write_preview(image, _preview_path(exr)))
+    if args.raw:
+        import numpy as np  # noqa: PLC0415
+
+        from .sensor.rawfile import write_raw  # noqa: PLC0415
+
+        names = [c for c in image.channels if c.startswith("DN")]
+        planes = image.channel(names[0]) if len(names) == 1 else np.stack([image.channel(n) for n in names], -1)
+        print(write_raw(args.raw, planes))
 
 
 def _check_raw(path, scene, force, variant, output=None, scene_path=None, preview=None):
@@ -272,6 +320,35 @@ def build_parser() -> argparse.ArgumentParser:
 
     p.add_argument("--raw", default=None, help="also write the sensor's DN as a 16-bit file (.tiff or .png; "
                                               "needs a [sensor] table)")
+
+    p = sub.add_parser("simulate", help="render a picture (or RGB-D) through a scene file's camera",
+                       description="PICTURE (PNG, JPEG or TIFF of 8 or 16 bits, sRGB-decoded; or EXR, linear) "
+                                   "becomes a self-luminous Lambertian plane facing the camera of CAMERA.toml, "
+                                   "centred on its axis; with --depth, a mesh at each pixel's depth. Written as "
+                                   "by 'imageform render': OUT.exr, OUT.json, --raw, --preview, every output "
+                                   "checked before any work.")
+    p.add_argument("picture", help="picture file (.png, .jpg, .jpeg, .tif, .tiff, .exr)")
+    p.add_argument("--camera", required=True, help="scene file (TOML) whose [render], [camera] and [sensor] "
+                                                   "are used (its objects are rendered too)")
+    p.add_argument("-o", "--output", default=None, help="output EXR (default renders/<picture-name>.exr)")
+    p.add_argument("--distance", type=float, default=None, help="mm from the camera's position along its axis "
+                                                                "(default: the focus distance; required for "
+                                                                "a pinhole)")
+    p.add_argument("--width", type=float, default=None, help="mm (default: the width whose image fills the "
+                                                             "film's width)")
+    p.add_argument("--luminance", type=float, default=100.0, help="cd/m^2 of a linear value 1 (W m^-2 sr^-1 in "
+                                                                  "irradiance scenes; default 100)")
+    p.add_argument("--depth", default=None, help="depth map, mm along the axis from the camera's position "
+                                                 "(EXR, or 16-bit PNG times --depth-scale)")
+    p.add_argument("--depth-scale", type=float, default=None, help="mm per count of a 16-bit PNG depth map")
+    p.add_argument("--spp", type=int, default=None, help="samples per pixel, 1 to 2^24 (overrides the file)")
+    p.add_argument("--seed", type=int, default=None, help="random seed, 0 to 2^31-1 (overrides the file)")
+    p.add_argument("--raw", default=None, help="also write the sensor's DN (.tiff or .png; needs a [sensor])")
+    p.add_argument("--isp", default=None, help="the processed picture: needs the colour pipeline, which is "
+                                               "not there yet (refused)")
+    p.add_argument("--preview", action="store_true", help="also write OUT.png, a tone-mapped 8-bit view")
+    p.add_argument("--force", action="store_true", help="replace existing output files that imageform did not write")
+    p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser("emva1288", help="the EMVA 1288 photon transfer series of the scene's camera and sensor",
                        description="Render the scene's film once, expose a uniform film at its mean level through "

@@ -48,10 +48,11 @@ from pathlib import Path
 import numpy as np
 
 from ..units import MM
-from .schema import ObjectSpec, Scene, SceneError, load_scene
+from .schema import ObjectSpec, Scene, load_scene
 
-__all__ = ["simulate", "simulate_scene", "simulate_to_files", "srgb_decode", "read_picture", "read_depth",
-           "PictureSpec", "PICTURE_SUFFIXES", "DEPTH_SUFFIXES", "PICTURE_BYTES_PER_PIXEL", "MESH_BYTES_PER_PIXEL"]
+__all__ = ["simulate", "simulate_scene", "simulate_variant", "simulate_to_files", "srgb_decode", "read_picture",
+           "read_depth", "PictureSpec", "PICTURE_SUFFIXES", "DEPTH_SUFFIXES", "PICTURE_BYTES_PER_PIXEL",
+           "MESH_BYTES_PER_PIXEL"]
 
 PICTURE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".exr")
 """Picture formats: PNG, JPEG, TIFF (8 or 16 bit, sRGB-encoded) and OpenEXR (linear)."""
@@ -205,7 +206,8 @@ def read_depth(path, shape, depth_scale=None) -> np.ndarray:
     if bad.any():
         row, col = (int(i[0]) for i in np.nonzero(bad))
         raise ValueError(f"depth = {str(path)!r} is invalid: pixel (row {row}, column {col}) has depth "
-                         f"{depth_mm[row, col]!r} mm; depths must be finite and > 0 ({int(bad.sum())} such pixels)")
+                         f"{float(depth_mm[row, col])!r} mm; depths must be finite and > 0 ({int(bad.sum())} pixels "
+                         "so)")
     return depth_mm * MM
 
 
@@ -299,7 +301,7 @@ def _camera_scene(camera) -> Scene:
         return load_scene(data)
     path = Path(camera)
     if not path.is_file():
-        raise SceneError(f"camera = {str(camera)!r} is invalid: not a scene file")
+        return load_scene(path)            # the loader's one-line error (missing, a directory, ...)
     import tomllib  # noqa: PLC0415
 
     try:
@@ -373,7 +375,7 @@ def simulate_scene(picture, camera, *, distance=None, width=None, luminance=100,
     return dataclasses.replace(scene, objects=(*scene.objects, spec), input_files=inputs), colour
 
 
-def _variant_for(scene: Scene, colour: bool):
+def simulate_variant(scene: Scene, colour: bool):
     """A colour picture in an ``auto`` scene renders in an rgb variant (else the scene's own choice)."""
     if colour and scene.render.variant == "auto":
         from ..variants import select_variant  # noqa: PLC0415
@@ -409,7 +411,7 @@ def simulate(picture, camera, *, distance=None, width=None, luminance=100, depth
 
     scene, colour = simulate_scene(picture, camera, distance=distance, width=width, luminance=luminance,
                                    depth=depth, depth_scale=depth_scale)
-    return render(scene, spp, seed, variant=_variant_for(scene, colour))
+    return render(scene, spp, seed, variant=simulate_variant(scene, colour))
 
 
 def simulate_to_files(picture, camera, output=None, *, distance=None, width=None, luminance=100, depth=None,
@@ -420,5 +422,5 @@ def simulate_to_files(picture, camera, output=None, *, distance=None, width=None
 
     scene, colour = simulate_scene(picture, camera, distance=distance, width=width, luminance=luminance,
                                    depth=depth, depth_scale=depth_scale)
-    return render_to_files(scene, output, spp=spp, seed=seed, variant=_variant_for(scene, colour), force=force,
+    return render_to_files(scene, output, spp=spp, seed=seed, variant=simulate_variant(scene, colour), force=force,
                            scene_path=camera_path)

@@ -230,6 +230,49 @@ def scaling(variant):
     return rows
 
 
+_SIMULATE_CHILD = r"""
+import json, resource, sys, time
+sys.path.insert(0, sys.argv[1])
+from imageform.scene.simulate import simulate_to_files
+camera = {"render": {"spp": 16, "variant": sys.argv[2]},
+          "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 4, "focus_distance": 2000,
+                     "film": {"width": 36, "height": 24, "pixels": [1200, 800]}}}
+start = time.perf_counter()
+simulate_to_files(sys.argv[3], camera, sys.argv[5], depth=sys.argv[4] if sys.argv[4] != "-" else None, force=True)
+print(json.dumps({"seconds": time.perf_counter() - start,
+                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+
+
+def simulate_cost(variant):
+    """``simulate`` of a 12-megapixel picture (4000 x 3000, colour PNG) through the thin lens onto a 1200 x 800
+    film at 16 spp, flat and as an RGB-D mesh (two depths), each in its own process: time and peak RSS."""
+    import subprocess  # noqa: PLC0415
+    import tempfile  # noqa: PLC0415
+
+    import cv2  # noqa: PLC0415
+    import numpy as np  # noqa: PLC0415
+    import OpenEXR  # noqa: PLC0415
+
+    rows = []
+    with tempfile.TemporaryDirectory() as folder:
+        w, h = 4000, 3000
+        y, x = np.mgrid[0:h, 0:w]
+        grey = ((np.sin(x / 37.0) * np.cos(y / 23.0) * 0.5 + 0.5) * 255).astype(np.uint8)
+        picture, depth = f"{folder}/picture.png", f"{folder}/depth.exr"
+        cv2.imwrite(picture, np.stack([grey, grey[::-1], 255 - grey], -1))
+        OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage},
+                     {"Z": (1500 + 500 * (x > w // 2)).astype(np.float32)}).write(depth)
+        del x, y, grey
+        for name, depth_arg in (("flat", "-"), ("rgbd", depth)):
+            done = subprocess.run([sys.executable, "-c", _SIMULATE_CHILD, str(HERE.parent / "src"), variant,
+                                   picture, depth_arg, f"{folder}/{name}.exr"], capture_output=True, text=True,
+                                  timeout=1800)
+            result = json.loads(done.stdout.strip().splitlines()[-1])
+            rows.append({"case": name, "picture_pixels": w * h, **result})
+    return rows
+
+
 def validation_time(full):
     import subprocess  # noqa: PLC0415
 
@@ -599,7 +642,7 @@ def main(argv=None):
     parser.add_argument("--full", action="store_true", help="also time the full validation suite")
     parser.add_argument("--only", nargs="*", default=None,
                         help="sections: overhead lens process sensor sweep diffraction accuracy samplers scaling "
-                             "validation")
+                             "simulate validation")
     args = parser.parse_args(argv)
 
     import drjit as dr  # noqa: PLC0415
@@ -621,7 +664,7 @@ def main(argv=None):
             pass
     sections = set(args.only or ["overhead", "lens", "process", "sensor", "sweep", "diffraction", "accuracy",
                                  "samplers",
-                                 "scaling", "validation"])
+                                 "scaling", "simulate", "validation"])
     results = {"machine": machine, "settings": {"size": args.size, "spp": args.spp, "repeats": args.repeats}}
     previous = Path(args.out) / "results.json"
     if args.only and previous.is_file():  # a partial run keeps the other sections of the last full one
@@ -650,6 +693,8 @@ def main(argv=None):
         results["samplers"] = sampler_convergence(mi, dr)
     if "scaling" in sections:
         results["scaling"] = scaling(variant)
+    if "simulate" in sections:
+        results["simulate"] = simulate_cost(variant)
     if "validation" in sections:
         results["validation_seconds"] = validation_time(args.full)
     out = Path(args.out)
@@ -792,6 +837,16 @@ def main(argv=None):
         for r in results["scaling"]:
             lines.append(f"| {r['size']}x{r['size']} | {r['spp']} | {r['passes']} | {r['seconds']:.2f} | "
                          f"{r['msamples_per_s']:.1f} | {r['peak_rss_mb']:.0f} |")
+    if "simulate" in results:
+        lines += ["", "## simulate: a 12-megapixel picture through the thin lens", "",
+                  "`simulate_to_files` of a 4000 x 3000 colour PNG onto a 1200 x 800 film at 16 spp, f/4 thin lens, "
+                  "each case in its own process (whole call: decoding, mesh, render, EXR). The memory "
+                  "estimate that refuses what cannot fit is 80 bytes per picture pixel (flat) and 480 (RGB-D "
+                  "mesh) beside the film's (imageform.scene.simulate).", "",
+                  "| case | s | peak RSS (MB) | MB per megapixel |", "|---|---|---|---|"]
+        for r in results["simulate"]:
+            lines.append(f"| {r['case']} | {r['seconds']:.1f} | {r['peak_rss_mb']:.0f} | "
+                         f"{r['peak_rss_mb'] / (r['picture_pixels'] / 1e6):.0f} |")
     if "validation_seconds" in results:
         lines += ["", "## Validation time", ""] + [f"- `validate {'--quick' if k == 'quick' else '(full)'}`: "
                                                   f"{v:.0f} s" for k, v in results["validation_seconds"].items()]

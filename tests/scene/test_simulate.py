@@ -281,3 +281,37 @@ def test_rgbd_step_blurs_each_side_by_its_own_depth(tmp_path):
         disk = (c_mm / pitch) ** 2 / 16
         print(f"C = {c_mm:.4f} mm: line-spread variance {measured:.4f} px^2 (SE {se:.4f}), disk {disk:.4f}")
         assert disk - k * se <= measured <= disk + 1 / 4 + k * se, (columns, measured, disk, se)
+
+
+def test_raw_with_a_sensor(tmp_path, picture):
+    camera = tmp_path / "sensor.toml"
+    camera.write_text(CAMERA + "[sensor]\nexposure_time = 2\nquantum_efficiency = 0.6\ngain = 0.25\n"
+                      "dark_noise = 6.0\nfull_well = 10000\nbits = 12\n")
+    raw = tmp_path / "s.tiff"
+    assert main(["simulate", str(picture), "--camera", str(camera), "-o", str(tmp_path / "s.exr"), "--spp", "2",
+                 "--raw", str(raw)]) == 0
+    import tifffile
+
+    dn = tifffile.imread(raw)
+    assert dn.shape == (16, 24) and dn.dtype == np.uint16 and dn.max() > 0
+
+
+def test_rgbd_vertices_lie_on_each_pixels_line_at_its_depth(tmp_path, camera):
+    """Vertex (r, c) = the pixel centre's place on the flat plane (world x = -right: the camera looks along +z
+    with up +y) scaled along the line from the camera's position to the pixel's depth."""
+    import mitsuba as mi
+
+    from imageform.variants import select_variant
+
+    pic = _png(tmp_path / "p.png", np.full((3, 4), 200, np.uint8))
+    depth = np.array([[800.0, 900, 1000, 1100], [1200, 1300, 1400, 1500], [500, 600, 700, 2000]])
+    scene, _ = sim.simulate_scene(pic, camera, distance=1000, width=40, depth=_exr(tmp_path / "d.exr", {"Z": depth}))
+    mi.set_variant(select_variant("mono"))
+    (mesh,) = scene.objects[-1].mitsuba_entries(mi, "picture").values()
+    vertices = np.array(mi.traverse(mesh)["vertex_positions"]).reshape(-1, 3) / 1e-3      # mm
+    texel = 40 / 4
+    rows, cols = np.mgrid[0:3, 0:4]
+    plane = np.stack([-(cols + 0.5 - 2) * texel, (1.5 - rows - 0.5) * texel, np.full((3, 4), 1000.0)], -1)
+    expected = plane * (depth / 1000.0)[..., None]
+    assert vertices == pytest.approx(expected.reshape(-1, 3), abs=1e-3)
+    assert mesh.face_count() == 2 * 2 * 3

@@ -64,7 +64,7 @@ PICTURE_BYTES_PER_PIXEL = 80
 """Peak bytes per picture pixel of a flat picture: the decoded float32 picture, the texture Mitsuba copies
 from it, and the decoding's temporaries (measured: ``benchmarks/results.md``, section simulate)."""
 
-MESH_BYTES_PER_PIXEL = 450
+MESH_BYTES_PER_PIXEL = 480
 """Peak bytes per picture pixel of an RGB-D mesh: vertices, texture coordinates, two triangles and their
 acceleration structure per pixel, beside the texture (measured: ``benchmarks/results.md``, section simulate)."""
 

@@ -38,6 +38,7 @@ from .real_lens import (
     lens_thick_equivalent,
 )
 from .sensor import sensor_example6
+from .simulate import simulate_picture, simulate_rgbd
 from .thin_lens import lens_focal_plane, lens_magnification
 from .tilted_planes import scheimpflug
 
@@ -49,6 +50,7 @@ EXPERIMENTS = [pinhole_spots, pinhole_blur_slow, pinhole_illuminance, pinhole_fa
                airy_pattern, pinhole_optimum, dof_f22, edge_mtf_f16, lens_first_order, lens_focus_height,
                lens_spot_rms, lens_flux, lens_relative_illumination, lens_distortion, lens_longitudinal_colour,
                lens_thick_equivalent, lens_calibration]
+EXPERIMENTS += [simulate_picture, simulate_rgbd]   # issue 19: pictures and RGB-D (imageform simulate)
 
 
 def run_claims(settings: Settings, only=None, progress=print, skipped=None):

@@ -315,3 +315,18 @@ def test_rgbd_vertices_lie_on_each_pixels_line_at_its_depth(tmp_path, camera):
     expected = plane * (depth / 1000.0)[..., None]
     assert vertices == pytest.approx(expected.reshape(-1, 3), abs=1e-3)
     assert mesh.face_count() == 2 * 2 * 3
+
+
+def test_a_camera_file_without_objects_resolves_its_prescription_beside_it(tmp_path, picture):
+    import shutil
+
+    from imageform import resources
+
+    folder = tmp_path / "cameras"
+    folder.mkdir()
+    shutil.copy(resources.lens_path("dgauss.50mm.dat"), folder / "lens.dat")
+    camera = folder / "lens.toml"
+    camera.write_text('[camera]\ntype = "lens"\nprescription = "lens.dat"\nf_number = 4\nfocus_distance = 2000\n'
+                      '[camera.film]\nwidth = 12\nheight = 8\npixels = [24, 16]\n')
+    scene, _ = sim.simulate_scene(picture, camera)
+    assert scene.input_files[:2] == (camera, folder / "lens.dat") and scene.input_files[-1] == picture

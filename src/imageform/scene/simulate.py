@@ -313,8 +313,13 @@ def _camera_scene(camera) -> Scene:
     # a camera file need not hold objects: a placeholder object satisfies the loader and is removed
     text = path.read_text(encoding="utf-8-sig")
     data["objects"] = [{"type": "point", "center": [0, 0, -1e9], "radius": 1, "luminance": 0}]
+    table = data.get("camera")
+    if isinstance(table, dict) and isinstance(table.get("prescription"), str) and table["prescription"]:
+        # relative to the camera file, as the loader resolves it for a file
+        if not Path(table["prescription"]).is_absolute():
+            table["prescription"] = str(path.resolve().parent / table["prescription"])
     scene = load_scene(data, name=path.stem)
-    return dataclasses.replace(scene, objects=(), source=text, input_files=(path,))
+    return dataclasses.replace(scene, objects=(), source=text, input_files=(path, *scene.input_files))
 
 
 def simulate_scene(picture, camera, *, distance=None, width=None, luminance=100, depth=None,

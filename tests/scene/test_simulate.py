@@ -90,6 +90,25 @@ def test_colour_png_keeps_rgb_order(tmp_path):
     assert colour and values[0, 0].tolist() == [1, 0, 0] and values[0, 1].tolist() == [0, 0, 1]
 
 
+def test_16_bit_tiff_and_jpeg_decode(tmp_path):
+    import cv2
+    import tifffile
+
+    tiff = tmp_path / "t.tiff"
+    tifffile.imwrite(tiff, np.array([[0, 32896, 65535]], np.uint16))
+    assert sim.read_picture(tiff)[0][0, :, 0] == pytest.approx([0, 0.2158605, 1], abs=1e-5)
+    jpeg = tmp_path / "j.jpg"
+    assert cv2.imwrite(str(jpeg), np.full((8, 8), 128, np.uint8))
+    assert sim.read_picture(jpeg)[0] == pytest.approx(0.2158605, abs=1e-6)   # a flat JPEG decodes exactly
+
+
+def test_exr_picture_with_nan_is_refused(tmp_path):
+    y = np.array([[0.5, np.nan]])
+    with pytest.raises(ValueError, match=r"^picture = .* is invalid: pixel \(row 0, column 1\) is \[nan, nan, nan\]; "
+                                         "values must be finite and >= 0$"):
+        sim.read_picture(_exr(tmp_path / "n.exr", {"Y": y}))
+
+
 def test_exr_picture_is_linear(tmp_path):
     r = np.array([[0.5, 2.0]])
     path = _exr(tmp_path / "p.exr", {"R": r, "G": r / 2, "B": r / 4})
@@ -207,11 +226,19 @@ def test_picture_lands_upright_at_the_predicted_illuminance(tmp_path, camera):
     scene, colour = sim.simulate_scene(path, camera)
     scene = dataclasses.replace(scene, render=dataclasses.replace(scene.render, batches=4))
     image = imf.render(scene, spp=16, seed=3, variant=sim.simulate_variant(scene, colour), keep_batches=True)
-    y, r = image.channel("Y"), image.channel("R")
+    y = image.channel("Y")
     assert colour and image.channels[:3] == ("R", "G", "B")
-    inner = (slice(1, 7), slice(1, 11))             # one film pixel from the quadrant's edges
-    assert y[8 + 1:15, 12 + 1:23].mean() == pytest.approx(0.2126 * y[inner].mean(), rel=2e-3)   # Rec. 709 Y of red
-    assert r[8 + 1:15, 12 + 1:23].mean() == pytest.approx(y[inner].mean(), rel=2e-3)
+    # red (bottom right) and white (top left) lie point-symmetric about the axis: the same falloff, so per
+    # batch the red's Y over the white's is Rec. 709's red coefficient (0.2126, printed to 4 digits: +-5e-5)
+    # and the red's R over the white's Y is 1
+    white, red = (slice(1, 7), slice(1, 11)), (slice(9, 15), slice(13, 23))   # one pixel in from the edges
+    batches = image.info["batches"]
+    k = k_factor(len(batches), checks=2)
+    for channel, expected, model_error in ((3, 0.2126, 5e-5), (0, 1.0, 0.0)):
+        ratios = [b[..., channel][red].mean() / b[..., 3][white].mean() for b in batches]
+        se = float(np.std(ratios, ddof=1) / math.sqrt(len(ratios)))
+        # 1e-6: the float32 film's rounding of a ratio
+        assert abs(np.mean(ratios) - expected) <= model_error + k * se + 1e-6, (channel, np.mean(ratios), se)
     assert y[1:7, 13:23].max() == 0 and y[9:15, 1:11].max() == 0
     # the quadrant's pixel nearest the axis (its corner on the axis): the thin lens's exact on-axis illuminance
     # (model.on_axis_illuminance) less the falloff to its far corner, 0.71 mm off axis, at most (cos^4 there)

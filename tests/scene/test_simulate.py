@@ -252,12 +252,17 @@ def test_picture_lands_upright_at_the_predicted_illuminance(tmp_path, camera):
 
 def test_cli_writes_the_render_outputs(tmp_path, camera, picture, capsys):
     out = tmp_path / "out" / "s.exr"
-    assert main(["simulate", str(picture), "--camera", str(camera), "-o", str(out), "--spp", "4",
-                 "--preview"]) == 0
+    out.parent.mkdir()
+    out.write_bytes(b"someone else's file")
+    line = _error(capsys, ["simulate", str(picture), "--camera", str(camera), "-o", str(out)])
+    assert "--force" in line and out.read_bytes() == b"someone else's file"
+    assert main(["simulate", str(picture), "--camera", str(camera), "-o", str(out), "--spp", "4", "--seed", "7",
+                 "--preview", "--force"]) == 0
     assert out.exists() and out.with_suffix(".json").exists() and out.with_suffix(".png").exists()
     import json
 
     side = json.loads(out.with_suffix(".json").read_text())
+    assert side["render"]["spp"] == 4 and side["render"]["seed"] == 7
     plane = side["resolved_scene"]["objects"][-1]
     assert plane["picture"] == str(picture) and plane["size"] == pytest.approx([228, 152])
     capsys.readouterr()

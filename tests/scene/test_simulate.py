@@ -148,6 +148,7 @@ def test_missing_picture_is_refused(tmp_path, camera, capsys):
     ("--width", "0", "width = 0.0 is out of range: must be finite and > 0 (mm)"),
     ("--luminance", "nan", "luminance = nan is out of range"),
     ("--luminance", "-1", "luminance = -1.0 is out of range"),
+    ("--depth-scale", "-2", "depth_scale = -2.0 is out of range: must be finite and > 0 (mm per count)"),
 ])
 def test_bad_numbers_are_refused(tmp_path, camera, picture, capsys, option, value, expected):
     line = _error(capsys, ["simulate", str(picture), "--camera", str(camera), option, value,

@@ -199,7 +199,7 @@ def test_png_depth_needs_16_bits_and_a_scale(tmp_path, camera, picture):
     with pytest.raises(ValueError, match="^depth_scale is missing"):
         sim.simulate_scene(picture, camera, depth=sixteen)
     scene, _ = sim.simulate_scene(picture, camera, depth=sixteen, depth_scale=2.0)
-    assert scene.objects[-1]._depth == pytest.approx(np.full((16, 24), 1.0))       # 500 counts x 2 mm
+    assert scene.objects[-1].depths == pytest.approx(np.full((16, 24), 1.0))       # 500 counts x 2 mm
 
 
 def test_memory_is_estimated_before_work(monkeypatch, camera, picture):

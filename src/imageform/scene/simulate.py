@@ -235,6 +235,16 @@ class PictureSpec(ObjectSpec):
         object.__setattr__(self, "_camera_position", np.asarray(camera_position, float))
         return self
 
+    @property
+    def values(self) -> np.ndarray:
+        """The linear picture, H x W x 3 float32 (rows top first)."""
+        return self._values
+
+    @property
+    def depths(self) -> np.ndarray | None:
+        """Each pixel's depth along the axis (m), H x W; None for a flat picture."""
+        return self._depth
+
     def mitsuba_entries(self, mi, key: str) -> dict:
         """The Mitsuba shape of the picture: a mesh with texture coordinates and an area emitter whose radiance is
         the picture times ``picture_luminance`` (rgb variants: R, G, B; others: the Rec. 709 luminance)."""

@@ -21,6 +21,7 @@ Python API (contract)::
 from ._version import __version__
 from .image import Image, read_exr
 from .scene.schema import SceneError, load_scene
+from .scene.simulate import simulate  # pictures and RGB-D through the camera (issue 19)
 
 
 def render(scene, spp=None, seed=None, **kwargs):
@@ -32,13 +33,6 @@ def render(scene, spp=None, seed=None, **kwargs):
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     return _render(scene, spp, seed, **kwargs)
-
-
-def simulate(picture, camera, **kwargs):
-    """Render a picture (or RGB-D) through a camera (see :func:`imageform.scene.simulate.simulate`)."""
-    from .scene.simulate import simulate as _simulate  # noqa: PLC0415
-
-    return _simulate(picture, camera, **kwargs)
 
 
 def sweep(source, output=None, **kwargs):

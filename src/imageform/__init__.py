@@ -22,7 +22,8 @@ from ._version import __version__
 
 # imported on first use (PEP 562): ``imageform render`` and ``--help`` do not pay for the scene schema, the
 # camera model and the image module before they need them; ``imf.load_scene`` and the rest work as before
-_LAZY = {"Image": ".image", "read_exr": ".image", "SceneError": ".scene.schema", "load_scene": ".scene.schema"}
+_LAZY = {"Image": ".image", "read_exr": ".image", "SceneError": ".scene.schema", "load_scene": ".scene.schema",
+         "simulate": ".scene.simulate"}       # simulate: pictures and RGB-D through the camera
 
 
 def __getattr__(name):
@@ -57,4 +58,4 @@ def sweep(source, output=None, **kwargs):
     return _sweep(source, output, **kwargs)
 
 
-__all__ = ["__version__", "Image", "SceneError", "load_scene", "read_exr", "render", "sweep"]
+__all__ = ["__version__", "Image", "SceneError", "load_scene", "read_exr", "render", "simulate", "sweep"]

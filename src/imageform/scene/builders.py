@@ -235,10 +235,12 @@ def _plane_entries(mi, key, spec: ObjectSpec):
 
 def object_entries(mi, key: str, spec: ObjectSpec, camera_position) -> dict:
     """Mitsuba scene-dict entries for one object."""
-    if spec.pattern is not None and spec.type != "plane":
-        raise ValueError(f"{key}: patterns are supported on planes only (got type {spec.type!r})")
+    if spec.pattern is not None and spec.type not in ("plane", "mesh"):
+        raise ValueError(f"{key}: patterns are supported on planes and meshes only (got type {spec.type!r})")
     if spec.type == "plane":
         return _plane_entries(mi, key, spec)
+    if spec.type == "mesh":
+        return {key: _mesh_entry(mi, spec)}
     center = np.asarray(spec.center)
     if spec.type == "disk":
         right, up, normal = plane_frame(spec.normal, _any_up(spec.normal))
@@ -257,6 +259,22 @@ def object_entries(mi, key: str, spec: ObjectSpec, camera_position) -> dict:
         half = [s / 2 for s in spec.size]
         return {key: {"type": "cube", "to_world": _to_world(mi, center, right, up, normal, half), **_surface(spec)}}
     raise ValueError(f"object type {spec.type!r} is unknown")
+
+
+def _mesh_entry(mi, spec: ObjectSpec):
+    """A mesh file (:mod:`imageform.scene.mesh`) with its surface; an image pattern is looked up at the mesh's
+    texture coordinates (bitmap row 0 at v = 0, as Mitsuba's loaders give v)."""
+    from .mesh import mesh_shape  # noqa: PLC0415
+
+    if spec.pattern is None:
+        surface = _surface(spec)
+    else:
+        texels = _texture_array(spec.pattern, 1.0, 1.0).astype(np.float32)
+        texture = {"type": "bitmap", "bitmap": mi.Bitmap(np.ascontiguousarray(texels[:, :, None])),
+                   "filter_type": "nearest", "raw": True, "wrap_mode": "clamp"}
+        surface = ({"bsdf": BLACK, "emitter": {"type": "area", "radiance": texture}} if spec.emissive
+                   else {"bsdf": {"type": "diffuse", "reflectance": texture}})
+    return mesh_shape(mi, spec.mesh, spec.center, surface)
 
 
 def _any_up(normal):

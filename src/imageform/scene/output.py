@@ -43,6 +43,10 @@ def resolved_scene(scene: Scene) -> dict:
             entry.pop("up", None)
         if spec.pattern is None:
             entry.pop("emissive", None)
+        if spec.mesh is not None:          # the mesh's keys in the file's terms (mm per unit, degrees)
+            entry["mesh"] = spec.mesh.table()
+            entry.pop("normal", None)
+            entry.pop("up", None)
         entry["center"] = mm(spec.center)
         if spec.size is not None:
             entry["size"] = mm(spec.size)

@@ -302,6 +302,9 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     kind = ("rgb" if needs_colour else "mono") if requested == "auto" else channel_kind(requested)
     need = memory_estimate(w * h, kind)
     have = available_memory()
+    from .mesh import check_mesh_memory  # noqa: PLC0415
+
+    check_mesh_memory(scene, need, MEMORY_FRACTION * have)
     if need > MEMORY_FRACTION * have:
         raise ValueError(f"camera.film.pixels = [{w}, {h}] is out of range: the render needs about "
                          f"{need / 1e9:.3g} GB ({MEMORY_BASE / 1e6:.0f} MB + {MEMORY_PER_PIXEL[kind]} bytes per "

@@ -34,7 +34,7 @@ __all__ = ["SceneError", "Scene", "RenderSettings", "CameraSpec", "ObjectSpec", 
 QUANTITIES = ("illuminance", "irradiance")
 INTEGRATORS = ("auto", "path", "ptracer", "direct", "volpath")
 SAMPLERS = ("multijitter", "independent", "stratified", "orthogonal", "ldsampler")
-OBJECT_TYPES = ("plane", "disk", "sphere", "box", "point")
+OBJECT_TYPES = ("plane", "disk", "sphere", "box", "point", "mesh")
 LIGHT_TYPES = ("uniform", "directional", "point")
 PATTERN_TYPES = ("checker", "slanted_edge", "siemens_star", "grid", "dots", "image")
 
@@ -173,6 +173,8 @@ class ObjectSpec:
     reflectance: float | None = None
     pattern: dict | None = None
     emissive: bool = False
+    mesh: object = None
+    """A ``mesh`` object's file and placement (:class:`~imageform.scene.mesh.MeshSpec`)."""
 
 
 @dataclass(frozen=True)
@@ -501,7 +503,7 @@ def _object(table, index) -> ObjectSpec:
         raise SceneError(f"{where} = {_fmt(table)} is invalid: must be a table")
     kind = _choice(table, "type", where, OBJECT_TYPES)
     geometry = {"plane": {"size", "normal", "up"}, "disk": {"radius", "normal"}, "sphere": {"radius"},
-                "box": {"size", "normal", "up"}, "point": {"radius"}}[kind]
+                "box": {"size", "normal", "up"}, "point": {"radius"}, "mesh": {"path", "unit", "rotate"}}[kind]
     surface = {"luminance", "reflectance", "pattern", "emissive"} if kind != "point" else {"luminance"}
     _check_keys(table, where, {"type", "center"} | geometry | surface, {"center"})
     center = _vector(table, "center", where, 3)
@@ -518,6 +520,8 @@ def _object(table, index) -> ObjectSpec:
         spec["size"] = tuple(x * MM for x in size)
     if kind in ("disk", "sphere", "point"):
         spec["radius"] = _number(table, "radius", where, positive=True, unit="mm") * MM
+    if kind == "mesh":
+        spec["mesh"] = _mesh_keys(table, where)
     if "normal" in geometry:
         normal = _unit(_vector(table, "normal", where, 3, default=(0.0, 0.0, -1.0), unit="direction"),
                        f"{where}.normal")
@@ -544,7 +548,46 @@ def _object(table, index) -> ObjectSpec:
                              "must be <= 1 (set emissive = true for a luminance pattern)")
     if which != "pattern" and "emissive" in table:
         raise SceneError(f"{where}.emissive is only valid with pattern")
+    if kind == "mesh" and which == "pattern" and spec["pattern"]["type"] != "image":
+        raise SceneError(f"{where}.pattern.type = {_fmt(spec['pattern']['type'])} is invalid on a mesh: must be "
+                         "\"image\" (it uses the mesh's texture coordinates)")
     return ObjectSpec(**spec)
+
+
+def _mesh_keys(table, where):
+    """A mesh's path, unit and rotate as given (checked against the file by :func:`_resolve_meshes`)."""
+    path = table.get("path")
+    if not isinstance(path, str) or not path:
+        raise SceneError(f"{where}.path = {_fmt(path)} is invalid: must be a file path (PLY, OBJ or STL)"
+                         if "path" in table else f"{where}.path is missing: it is required")
+    unit = _number(table, "unit", where, default=1.0, positive=True, unit="mm per unit of the mesh file")
+    rotate = _vector(table, "rotate", where, 3, default=(0.0, 0.0, 0.0), unit="degrees")
+    return {"path": path, "unit": float(unit), "rotate": rotate}
+
+
+def _resolve_meshes(specs, base_folder):
+    """Mesh paths relative to the scene file's folder (or the working folder for a dict scene), each file
+    checked (:func:`~imageform.scene.mesh.inspect_mesh`)."""
+    from dataclasses import replace  # noqa: PLC0415
+
+    from .mesh import inspect_mesh  # noqa: PLC0415
+
+    out = []
+    for index, spec in enumerate(specs):
+        if spec.type == "mesh":
+            keys = spec.mesh
+            path = Path(keys["path"])
+            if not path.is_absolute() and base_folder is not None:
+                path = base_folder / path
+            where = f"objects[{index}]"
+            mesh = inspect_mesh(keys["path"], path, where, keys["unit"] * MM,
+                                tuple(math.radians(a) for a in keys["rotate"]))
+            if spec.pattern is not None and not mesh.has_texcoords:
+                raise SceneError(f"{where}.pattern = {{ type = \"image\" }} is invalid here: {keys['path']!r} "
+                                 "has no texture coordinates")
+            spec = replace(spec, mesh=mesh)
+        out.append(spec)
+    return tuple(out)
 
 
 def _light(table, index) -> LightSpec:
@@ -680,6 +723,7 @@ def load_scene(source, *, name: str | None = None) -> Scene:
     object_specs = tuple(_object(o, i) for i, o in enumerate(objects))
     _check_checker_size(object_specs)
     _resolve_image_paths(object_specs, base_folder)
+    object_specs = _resolve_meshes(object_specs, base_folder)
     light_specs = tuple(_light(x, i) for i, x in enumerate(lights))
     if not object_specs:
         raise SceneError("objects is empty: a scene needs at least one [[objects]] entry")
@@ -688,5 +732,6 @@ def load_scene(source, *, name: str | None = None) -> Scene:
     if camera.table["type"] == "lens" and label != "inline":
         inputs.append(Path(label) if Path(label).is_absolute() or base_folder is None else base_folder / label)
     inputs += [Path(o.pattern["path"]) for o in object_specs if o.pattern is not None and o.pattern["type"] == "image"]
+    inputs += [Path(o.mesh.path) for o in object_specs if o.mesh is not None]
     return Scene(render=settings, camera=camera, objects=object_specs, lights=light_specs, name=scene_name,
                  source=text, raw=data, sensor=sensor, input_files=tuple(inputs))

@@ -1,0 +1,287 @@
+"""
+Mesh objects: PLY, OBJ and STL files in a scene
+================================================
+
+``[[objects]] type = "mesh"`` places a triangle mesh from a file in the
+scene (contract section "Your own scenes"). The file's vertices are scaled by
+``unit`` (mm per unit of the file), rotated about the world x, then y, then z
+axis by ``rotate`` (degrees), then moved to ``center``: the mesh's
+``to_world`` is ``T(center) R_z R_y R_x S(unit)``.
+
+Loading: PLY and OBJ are read by Mitsuba's own ``ply`` and ``obj`` shape
+plugins. Mitsuba 3.9.1 has no STL plugin, so binary and ASCII STL files are
+read with numpy here (:func:`read_stl`) and handed to Mitsuba as an
+``mi.Mesh`` built from the transformed vertices (three vertices per facet,
+flat shading, no texture coordinates).
+
+Checks, all when the scene is loaded (before anything renders), each a
+one-line :class:`~imageform.scene.schema.SceneError`: a missing file, a file
+that no loader reads as a mesh, an empty mesh (no triangle), non-finite
+vertex positions, more than :data:`MAX_MESH_TRIANGLES` triangles, and a
+``pattern = { type = "image" }`` on a mesh without texture coordinates. The
+render's pre-flight memory check adds :func:`memory_estimate`.
+
+References
+----------
+.. [1] Mitsuba 3 documentation, "Shapes: PLY (Stanford Triangle Format) mesh loader" and "Wavefront OBJ
+   mesh loader" (``ply``, ``obj``; ``to_world``, ``face_normals``).
+.. [2] 3D Systems, "StereoLithography Interface Specification" (1989): the binary layout (80-byte header,
+   uint32 count, 50 bytes per facet) and the ASCII ``facet normal ... vertex ...`` layout.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..units import MM
+
+__all__ = ["MESH_FORMATS", "MAX_MESH_TRIANGLES", "MESH_BYTES_PER_TRIANGLE", "MeshSpec", "rotation_matrix",
+           "mesh_to_world", "read_stl", "inspect_mesh", "mesh_shape", "memory_estimate", "check_mesh_memory",
+           "file_digest"]
+
+MESH_FORMATS = ("ply", "obj", "stl")
+"""File name endings of the mesh files read (case-insensitive)."""
+
+MAX_MESH_TRIANGLES = 50_000_000
+"""Triangles in one mesh at most (about 5 GB of Mitsuba's mesh and acceleration structure at
+:data:`MESH_BYTES_PER_TRIANGLE`)."""
+
+MESH_BYTES_PER_TRIANGLE = 100
+"""Peak bytes a mesh adds to a render per triangle (Mitsuba's vertex and index buffers and the LLVM
+backend's acceleration structure); measured on a 1.0e6-triangle PLY: see ``benchmarks/results.md``,
+"meshes"."""
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    """A checked mesh file and its placement (SI): ``scale`` is metres per unit of the file."""
+
+    path: str
+    format: str
+    scale: float
+    rotate: tuple
+    triangles: int
+    vertices: int
+    has_texcoords: bool
+    digest: str
+
+    def table(self) -> dict:
+        """The resolved keys in the file's terms (mm per unit, degrees) for the sidecar."""
+        return {"path": self.path, "format": self.format, "unit": self.scale / MM,
+                "rotate": [math.degrees(a) for a in self.rotate], "triangles": self.triangles,
+                "vertices": self.vertices, "texture_coordinates": self.has_texcoords, "sha256": self.digest}
+
+
+def rotation_matrix(rotate) -> np.ndarray:
+    """The 3 x 3 rotation about the world x, then y, then z axis by ``rotate`` (radians): ``R_z R_y R_x``.
+
+    Examples
+    --------
+    >>> import math
+    >>> R = rotation_matrix((0.0, math.pi / 2, 0.0))     # +x turns to -z about y (right-handed)
+    >>> [round(float(c), 12) + 0.0 for c in R @ [1.0, 0.0, 0.0]]
+    [0.0, 0.0, -1.0]
+    """
+    ax, ay, az = (float(a) for a in rotate)
+    cx, sx, cy, sy, cz, sz = math.cos(ax), math.sin(ax), math.cos(ay), math.sin(ay), math.cos(az), math.sin(az)
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def mesh_to_world(mesh: MeshSpec, center) -> np.ndarray:
+    """The 4 x 4 ``to_world`` of a mesh (metres): scale, rotate, then move to ``center``.
+
+    Examples
+    --------
+    >>> spec = MeshSpec("m.ply", "ply", 1e-3, (0.0, 0.0, 0.0), 2, 4, False, "")
+    >>> (mesh_to_world(spec, (0.0, 0.0, 1.0)) @ [10.0, 0.0, 0.0, 1.0]).tolist()   # 10 mm to the right
+    [0.01, 0.0, 1.0, 1.0]
+    """
+    m = np.eye(4)
+    m[:3, :3] = rotation_matrix(mesh.rotate) * mesh.scale
+    m[:3, 3] = np.asarray(center, float)
+    return m
+
+
+def file_digest(path) -> str:
+    """SHA-256 (hex) of a file's bytes, read in 1 MiB blocks."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def read_stl(path) -> tuple[np.ndarray, np.ndarray]:
+    """Facets of a binary or ASCII STL file [2]: ``(vertices (n, 3, 3), normals (n, 3))`` in file units.
+
+    A binary file is one whose size is ``84 + 50 n`` for the count ``n`` in its header; anything else must be
+    ASCII (``solid ... facet normal ... outer loop vertex ... endloop endfacet ... endsolid``).
+
+    Raises
+    ------
+    ValueError
+        The file is neither (one line saying why).
+    """
+    data = Path(path).read_bytes()
+    if len(data) >= 84:
+        count = int(np.frombuffer(data, "<u4", 1, 80)[0])
+        if len(data) == 84 + 50 * count:
+            record = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attribute", "<u2")])
+            facets = np.frombuffer(data, record, count, 84)
+            return facets["vertices"].astype(np.float64), facets["normal"].astype(np.float64)
+    head = data[:512].lstrip().lower()
+    if not head.startswith(b"solid"):
+        raise ValueError(f"neither binary STL (size {len(data)} B is not 84 + 50 x {len(data) >= 84 and count}) "
+                         "nor ASCII STL (no 'solid' at the start)")
+    words = data.split()
+    vertex_at = [i for i, w in enumerate(words) if w.lower() == b"vertex"]
+    normal_at = [i for i, w in enumerate(words) if w.lower() == b"normal"]
+    try:
+        vertices = np.array([[float(words[i + k]) for k in (1, 2, 3)] for i in vertex_at], float)
+        normals = np.array([[float(words[i + k]) for k in (1, 2, 3)] for i in normal_at], float)
+    except (ValueError, IndexError):
+        raise ValueError("ASCII STL with a vertex or normal that is not three numbers") from None
+    if len(vertices) != 3 * len(normals):
+        raise ValueError(f"ASCII STL with {len(vertices)} vertices for {len(normals)} facets (3 each)")
+    return vertices.reshape(-1, 3, 3), normals.reshape(-1, 3)
+
+
+def _ply_counts(path) -> tuple[int, int] | None:
+    """``(vertices, faces)`` from a PLY header, or None when the file has no PLY header."""
+    with open(path, "rb") as handle:
+        head = handle.read(65536)
+    if not head.startswith(b"ply"):
+        return None
+    counts = {}
+    for line in head.split(b"end_header")[0].splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[0] == b"element" and parts[2].isdigit():
+            counts[parts[1].decode(errors="replace")] = int(parts[2])
+    return counts.get("vertex", 0), counts.get("face", 0)
+
+
+def _too_many(where, source, count):
+    from .schema import SceneError  # noqa: PLC0415 - schema imports this module lazily
+
+    return SceneError(f"{where}.path = {source!r} is out of range: the mesh has {count} triangles, at most "
+                      f"{MAX_MESH_TRIANGLES} (MAX_MESH_TRIANGLES)")
+
+
+def _mitsuba():
+    """Mitsuba with a variant set (the current one, else ``scalar_rgb``) for loading files at scene load."""
+    from .._signals import sigint_deferred  # noqa: PLC0415
+
+    with sigint_deferred():
+        import mitsuba as mi  # noqa: PLC0415
+
+        if mi.variant() is None:
+            mi.set_variant("scalar_rgb")
+    return mi
+
+
+def inspect_mesh(source: str, path: Path, where: str, scale: float, rotate: tuple) -> MeshSpec:
+    """Check a mesh file (every refusal of the module docstring) and return its :class:`MeshSpec`.
+
+    ``source`` is the path as the scene file gives it (for messages), ``path`` where it is; ``scale`` in m per
+    file unit, ``rotate`` in radians.
+    """
+    from .schema import SceneError  # noqa: PLC0415 - schema imports this module lazily
+
+    head = f"{where}.path = {source!r} is invalid"
+    if not path.exists():
+        raise SceneError(f"{head}: {str(path)!r} does not exist")
+    if not path.is_file():
+        raise SceneError(f"{head}: {str(path)!r} is not a regular file")
+    kind = path.suffix.lower().lstrip(".")
+    if kind not in MESH_FORMATS:
+        raise SceneError(f"{head}: the file name must end in {', '.join('.' + f for f in MESH_FORMATS)} "
+                         "(PLY, OBJ or STL)")
+    has_texcoords = False
+    if kind == "stl":
+        try:
+            facets, _ = read_stl(path)
+        except ValueError as error:
+            raise SceneError(f"{head}: not a mesh ({error})") from None
+        triangles, vertices = len(facets), 3 * len(facets)
+        if triangles > MAX_MESH_TRIANGLES:
+            raise _too_many(where, source, triangles)
+        positions = facets
+    else:
+        if kind == "ply":
+            counts = _ply_counts(path)
+            if counts is None:
+                raise SceneError(f"{head}: not a mesh (no PLY header)")
+            if counts[1] > MAX_MESH_TRIANGLES:     # before loading: a polygon is at least one triangle
+                raise _too_many(where, source, counts[1])
+        mi = _mitsuba()
+        try:
+            loaded = mi.load_dict({"type": kind, "filename": str(path)})
+        except Exception as error:  # noqa: BLE001 - Mitsuba's loader says why
+            first = next((line for line in str(error).splitlines() if line.strip()), type(error).__name__)
+            reason = first.split("]")[-1].strip() or first
+            raise SceneError(f"{head}: not a mesh that Mitsuba's {kind} loader reads ({reason})") from None
+        triangles, vertices = int(loaded.face_count()), int(loaded.vertex_count())
+        if triangles > MAX_MESH_TRIANGLES:
+            raise _too_many(where, source, triangles)
+        has_texcoords = bool(loaded.has_vertex_texcoords())
+        positions = np.asarray(mi.traverse(loaded)["vertex_positions"], float) if vertices else np.zeros(0)
+    if triangles == 0 or vertices == 0:
+        raise SceneError(f"{head}: the mesh is empty ({triangles} triangles, {vertices} vertices)")
+    finite = np.isfinite(positions)
+    if not finite.all():
+        bad = int((~finite).reshape(-1, 3).any(axis=1).sum()) if positions.size % 3 == 0 else int((~finite).sum())
+        raise SceneError(f"{head}: {bad} vertex positions are not finite (NaN or inf); all must be finite numbers")
+    return MeshSpec(path=str(path), format=kind, scale=float(scale), rotate=tuple(float(a) for a in rotate),
+                    triangles=triangles, vertices=vertices, has_texcoords=has_texcoords, digest=file_digest(path))
+
+
+def mesh_shape(mi, mesh: MeshSpec, center, surface: dict):
+    """The Mitsuba shape of a mesh: a ``ply``/``obj`` dict entry, or an ``mi.Mesh`` for STL.
+
+    ``surface`` holds the ``bsdf`` (and ``emitter``) dict entries of the object's surface description.
+    """
+    to_world = mesh_to_world(mesh, center)
+    if mesh.format != "stl":
+        return {"type": mesh.format, "filename": mesh.path, "to_world": mi.ScalarTransform4f(to_world), **surface}
+    import drjit as dr  # noqa: PLC0415
+
+    facets, _ = read_stl(mesh.path)
+    points = facets.reshape(-1, 3) @ to_world[:3, :3].T + to_world[:3, 3]
+    props = mi.Properties()
+    for key, value in surface.items():
+        props[key] = mi.load_dict(value)
+    shape = mi.Mesh(Path(mesh.path).name, len(points), len(facets), props=props, has_vertex_normals=False,
+                    has_vertex_texcoords=False)
+    params = mi.traverse(shape)
+    params["vertex_positions"] = dr.ravel(mi.Point3f(np.ascontiguousarray(points.T, np.float32)))
+    params["faces"] = dr.ravel(mi.Vector3u(np.arange(len(points), dtype=np.uint32).reshape(-1, 3).T.copy()))
+    params.update()
+    return shape
+
+
+def memory_estimate(scene) -> float:
+    """Peak bytes the scene's meshes add to a render (:data:`MESH_BYTES_PER_TRIANGLE` per triangle)."""
+    return float(sum(MESH_BYTES_PER_TRIANGLE * o.mesh.triangles for o in scene.objects
+                     if getattr(o, "mesh", None) is not None))
+
+
+def check_mesh_memory(scene, film_bytes: float, usable_bytes: float) -> None:
+    """Refuse a scene whose meshes and film together need more than ``usable_bytes`` (the render's pre-flight
+    check): one line naming the largest mesh, the triangle count and the estimate."""
+    meshes = [(o.mesh.triangles, i, o.mesh) for i, o in enumerate(scene.objects) if getattr(o, "mesh", None)]
+    if not meshes:
+        return
+    need = film_bytes + memory_estimate(scene)
+    if need > usable_bytes:
+        triangles, index, mesh = max(meshes, key=lambda m: m[0])
+        raise ValueError(f"objects[{index}].path = {mesh.path!r} is out of range: its {triangles} triangles "
+                         f"({MESH_BYTES_PER_TRIANGLE} bytes each) and the film need about {need / 1e9:.3g} GB, "
+                         f"{usable_bytes / 1e9:.3g} GB can be used here")

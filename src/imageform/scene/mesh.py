@@ -227,6 +227,9 @@ def inspect_mesh(source: str, path: Path, where: str, scale: float, rotate: tupl
         except Exception as error:  # noqa: BLE001 - Mitsuba's loader says why
             first = next((line for line in str(error).splitlines() if line.strip()), type(error).__name__)
             reason = first.split("]")[-1].strip() or first
+            if "invalid vertex position" in reason:     # Mitsuba's own finiteness check
+                raise SceneError(f"{head}: vertex positions are not finite (NaN or inf; {reason}); all must be "
+                                 "finite numbers") from None
             raise SceneError(f"{head}: not a mesh that Mitsuba's {kind} loader reads ({reason})") from None
         triangles, vertices = int(loaded.face_count()), int(loaded.vertex_count())
         if triangles > MAX_MESH_TRIANGLES:
@@ -251,8 +254,6 @@ def mesh_shape(mi, mesh: MeshSpec, center, surface: dict):
     to_world = mesh_to_world(mesh, center)
     if mesh.format != "stl":
         return {"type": mesh.format, "filename": mesh.path, "to_world": mi.ScalarTransform4f(to_world), **surface}
-    import drjit as dr  # noqa: PLC0415
-
     facets, _ = read_stl(mesh.path)
     points = facets.reshape(-1, 3) @ to_world[:3, :3].T + to_world[:3, 3]
     props = mi.Properties()
@@ -261,8 +262,9 @@ def mesh_shape(mi, mesh: MeshSpec, center, surface: dict):
     shape = mi.Mesh(Path(mesh.path).name, len(points), len(facets), props=props, has_vertex_normals=False,
                     has_vertex_texcoords=False)
     params = mi.traverse(shape)
-    params["vertex_positions"] = dr.ravel(mi.Point3f(np.ascontiguousarray(points.T, np.float32)))
-    params["faces"] = dr.ravel(mi.Vector3u(np.arange(len(points), dtype=np.uint32).reshape(-1, 3).T.copy()))
+    positions, faces = params["vertex_positions"], params["faces"]    # flat buffers of the variant's types
+    params["vertex_positions"] = type(positions)(np.ascontiguousarray(points, np.float32).ravel())
+    params["faces"] = type(faces)(np.arange(len(points), dtype=np.uint32))
     params.update()
     return shape
 

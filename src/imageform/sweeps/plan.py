@@ -161,10 +161,14 @@ def case_seed(resolved: dict) -> int:
     return int.from_bytes(_digest(scene)[:4], "big") % (2**31)
 
 
-def case_id(index: int, resolved: dict) -> str:
+def case_id(index: int, resolved: dict, file_digests=()) -> str:
     """The case's name: its index in the sweep and a hash of its whole resolved scene (seed and batches
-    included), so that a case whose scene changed is a new case."""
-    return f"{index:05d}-{_digest(resolved)[:4].hex()}"
+    included) and of the contents of the files it reads (``file_digests``: the SHA-256 of each mesh file), so
+    that a case whose scene or mesh file changed is a new case."""
+    digest = _digest(resolved)
+    if file_digests:
+        digest = hashlib.sha256(digest + "".join(file_digests).encode()).digest()
+    return f"{index:05d}-{digest[:4].hex()}"
 
 
 def load_sweep(source, *, batches: int | None = None) -> Sweep:
@@ -246,7 +250,8 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
         except SceneError as error:
             raise SweepError(f"case {index} ({text}): {error}") from None
         sweep.max_pixels = max(sweep.max_pixels, int(np.prod(scene.raw["camera"]["film"]["pixels"])))
-        sweep.resolved.append((case_id(index, raw), raw))
+        meshes = tuple(o.mesh.digest for o in scene.objects if o.mesh is not None)   # issue 19: mesh files
+        sweep.resolved.append((case_id(index, raw, meshes), raw))
     return sweep
 
 
@@ -263,6 +268,9 @@ def absolute_paths(raw: dict, folder: Path) -> dict:
         if isinstance(pattern, dict) and pattern.get("type") == "image" and isinstance(pattern.get("path"), str):
             if not Path(pattern["path"]).is_absolute():
                 pattern["path"] = str((folder / pattern["path"]).resolve())
+        if isinstance(obj, dict) and obj.get("type") == "mesh" and isinstance(obj.get("path"), str):
+            if not Path(obj["path"]).is_absolute():        # mesh files (issue 19)
+                obj["path"] = str((folder / obj["path"]).resolve())
     return out
 
 
@@ -278,4 +286,6 @@ def input_files(plan: Sweep) -> list[Path]:
             pattern = obj.get("pattern") if isinstance(obj, dict) else None
             if isinstance(pattern, dict) and pattern.get("type") == "image":
                 files.append(Path(pattern["path"]))
+            if isinstance(obj, dict) and obj.get("type") == "mesh":
+                files.append(Path(obj["path"]))
     return list(dict.fromkeys(files))

@@ -210,6 +210,26 @@ class TestRenders:
             image = imf.render(imf.load_scene(data), spp=2, progress=False)
             assert image.data[6, 6].max() > 0
 
+    @pytest.mark.parametrize("name", ["square.ply", "square.obj"])
+    def test_image_pattern_is_upright_through_the_texture_coordinates(self, tmp_path, name):
+        """A picture bright in its top-left quadrant, on a square whose u runs right and v up seen from its front
+        (the files' convention), is bright in the top-left quadrant of the upright image: Mitsuba's obj loader
+        turns v over, its ply loader does not (before the fix the PLY picture stood on its head)."""
+        import matplotlib.image
+
+        picture = np.zeros((8, 8))
+        picture[:4, :4] = 1.0
+        matplotlib.image.imsave(tmp_path / "q.png", picture, cmap="gray", vmin=0, vmax=1)
+        obj = mesh_obj(DATA / name, unit=80, pattern={"type": "image", "path": str(tmp_path / "q.png"), "low": 0,
+                                                      "high": 1}, emissive=True)
+        del obj["luminance"]
+        data = scene_dict(obj) | {"camera": {"type": "pinhole", "aperture_diameter": 0.01, "image_distance": 50,
+                                             "film": {"width": 4, "height": 4, "pixels": [8, 8]}}}
+        film = np.asarray(imf.render(imf.load_scene(data), spp=4, progress=False).data, float)
+        film = film if film.ndim == 2 else film[..., -1]
+        quadrants = [film[:4, :4].mean(), film[:4, 4:].mean(), film[4:, :4].mean(), film[4:, 4:].mean()]
+        assert quadrants[0] > 0 and quadrants[1:] == [0.0, 0.0, 0.0]
+
     def test_stl_renders_as_the_ply(self):
         films = []
         for name in ("square.ply", "square_binary.stl"):

@@ -263,13 +263,17 @@ def object_entries(mi, key: str, spec: ObjectSpec, camera_position) -> dict:
 
 def _mesh_entry(mi, spec: ObjectSpec):
     """A mesh file (:mod:`imageform.scene.mesh`) with its surface; an image pattern is looked up at the mesh's
-    texture coordinates (bitmap row 0 at v = 0, as Mitsuba's loaders give v)."""
+    texture coordinates in the files' convention: (0, 0) the picture's bottom left, v up. Mitsuba's obj loader
+    turns v over itself (bitmap row 0, the picture's top, at the file's v = 1); its ply loader keeps the file's
+    v, so the rows are turned over here."""
     from .mesh import mesh_shape  # noqa: PLC0415
 
     if spec.pattern is None:
         surface = _surface(spec)
     else:
         texels = _texture_array(spec.pattern, 1.0, 1.0).astype(np.float32)
+        if spec.mesh.format == "ply":
+            texels = texels[::-1]
         texture = {"type": "bitmap", "bitmap": mi.Bitmap(np.ascontiguousarray(texels[:, :, None])),
                    "filter_type": "nearest", "raw": True, "wrap_mode": "clamp"}
         surface = ({"bsdf": BLACK, "emitter": {"type": "area", "radiance": texture}} if spec.emissive

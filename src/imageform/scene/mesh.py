@@ -48,13 +48,14 @@ MESH_FORMATS = ("ply", "obj", "stl")
 """File name endings of the mesh files read (case-insensitive)."""
 
 MAX_MESH_TRIANGLES = 50_000_000
-"""Triangles in one mesh at most (about 5 GB of Mitsuba's mesh and acceleration structure at
+"""Triangles in one mesh at most (about 8 GB of Mitsuba's mesh and acceleration structure at
 :data:`MESH_BYTES_PER_TRIANGLE`)."""
 
-MESH_BYTES_PER_TRIANGLE = 100
-"""Peak bytes a mesh adds to a render per triangle (Mitsuba's vertex and index buffers and the LLVM
-backend's acceleration structure); measured on a 1.0e6-triangle PLY: see ``benchmarks/results.md``,
-"meshes"."""
+MESH_BYTES_PER_TRIANGLE = 160
+"""Peak bytes a mesh adds to a render per triangle (the check at scene load, Mitsuba's vertex and index
+buffers and the LLVM backend's acceleration structure): measured as the peak RSS of a whole render with a
+binary PLY sheet less that with a plane, 147 B at 1.0e6 and 155 B at 2.0e6 triangles (llvm_ad_mono, 64^2 px;
+``benchmarks/results.md``, "Meshes")."""
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,6 @@
 """Mesh objects (issue 19): every key, every refusal (one line, before any render), placement, rows."""
 
+import hashlib
 import math
 import shutil
 import struct
@@ -90,6 +91,14 @@ class TestKeys:
         assert Path(scene.objects[0].mesh.path) == tmp_path / "models" / "sq.ply"
         assert tmp_path / "models" / "sq.ply" in scene.input_files
 
+    def test_resolved_scene_lists_the_mesh(self):
+        from imageform.scene.output import resolved_scene
+
+        (entry,) = resolved_scene(imf.load_scene(scene_dict(mesh_obj(unit=40, rotate=[0, 30, 0]))))["objects"]
+        assert entry["type"] == "mesh" and entry["center"] == pytest.approx([0, 0, 1000])
+        assert entry["mesh"]["unit"] == pytest.approx(40) and entry["mesh"]["rotate"] == pytest.approx([0, 30, 0])
+        assert entry["mesh"]["sha256"] == hashlib.sha256(SQUARE.read_bytes()).hexdigest() and "normal" not in entry
+
     def test_sidecar_table_is_in_the_files_terms(self):
         spec = imf.load_scene(scene_dict(mesh_obj(unit=40, rotate=[0, 30, 0]))).objects[0]
         table = spec.mesh.table()
@@ -143,6 +152,15 @@ class TestRefusals:
     def test_more_triangles_than_the_limit(self, monkeypatch):
         monkeypatch.setattr(mesh_module, "MAX_MESH_TRIANGLES", 1)
         refused(mesh_obj(), "objects[0].path", "2 triangles", "at most 1")
+
+    def test_ply_header_over_the_limit_is_refused_before_loading(self, tmp_path):
+        """The count in a PLY header is refused before Mitsuba reads the body (here there is none)."""
+        path = tmp_path / "huge.ply"
+        count = mesh_module.MAX_MESH_TRIANGLES + 1
+        path.write_text(f"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+                        f"property float y\nproperty float z\nelement face {count}\n"
+                        "property list uchar int vertex_indices\nend_header\n")
+        refused(mesh_obj(path), "objects[0].path", f"{count} triangles", f"at most {count - 1}")
 
     def test_obj_over_the_limit(self, monkeypatch):
         monkeypatch.setattr(mesh_module, "MAX_MESH_TRIANGLES", 1)

@@ -31,6 +31,7 @@ References
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 from dataclasses import dataclass
@@ -169,11 +170,11 @@ def _ply_counts(path) -> tuple[int, int] | None:
     return counts.get("vertex", 0), counts.get("face", 0)
 
 
-def _too_many(where, source, count):
+def _too_many(where, source, count, limit):
     from .schema import SceneError  # noqa: PLC0415 - schema imports this module lazily
 
     return SceneError(f"{where}.path = {source!r} is out of range: the mesh has {count} triangles, at most "
-                      f"{MAX_MESH_TRIANGLES} (MAX_MESH_TRIANGLES)")
+                      f"{limit} (MAX_MESH_TRIANGLES)")
 
 
 def _mitsuba():
@@ -201,6 +202,22 @@ def inspect_mesh(source: str, path: Path, where: str, scale: float, rotate: tupl
         raise SceneError(f"{head}: {str(path)!r} does not exist")
     if not path.is_file():
         raise SceneError(f"{head}: {str(path)!r} is not a regular file")
+    stat = path.stat()
+    kind, triangles, vertices, has_texcoords, digest = _checked_file(
+        source, str(path), where, (stat.st_size, stat.st_mtime_ns, stat.st_ctime_ns, stat.st_ino), MAX_MESH_TRIANGLES)
+    return MeshSpec(path=str(path), format=kind, scale=float(scale), rotate=tuple(float(a) for a in rotate),
+                    triangles=triangles, vertices=vertices, has_texcoords=has_texcoords, digest=digest)
+
+
+@functools.lru_cache(maxsize=16)
+def _checked_file(source: str, name: str, where: str, identity: tuple, limit: int):
+    """The checks of :func:`inspect_mesh` on one file version (``identity``: size, times, inode), kept for the
+    process: a sweep's cases share one mesh file. Returns ``(format, triangles, vertices, has_texcoords,
+    sha256)``; a refusal is raised (and not kept)."""
+    from .schema import SceneError  # noqa: PLC0415 - schema imports this module lazily
+
+    path = Path(name)
+    head = f"{where}.path = {source!r} is invalid"
     kind = path.suffix.lower().lstrip(".")
     if kind not in MESH_FORMATS:
         raise SceneError(f"{head}: the file name must end in {', '.join('.' + f for f in MESH_FORMATS)} "
@@ -212,16 +229,16 @@ def inspect_mesh(source: str, path: Path, where: str, scale: float, rotate: tupl
         except ValueError as error:
             raise SceneError(f"{head}: not a mesh ({error})") from None
         triangles, vertices = len(facets), 3 * len(facets)
-        if triangles > MAX_MESH_TRIANGLES:
-            raise _too_many(where, source, triangles)
+        if triangles > limit:
+            raise _too_many(where, source, triangles, limit)
         positions = facets
     else:
         if kind == "ply":
             counts = _ply_counts(path)
             if counts is None:
                 raise SceneError(f"{head}: not a mesh (no PLY header)")
-            if counts[1] > MAX_MESH_TRIANGLES:     # before loading: a polygon is at least one triangle
-                raise _too_many(where, source, counts[1])
+            if counts[1] > limit:     # before loading: a polygon is at least one triangle
+                raise _too_many(where, source, counts[1], limit)
         mi = _mitsuba()
         try:
             loaded = mi.load_dict({"type": kind, "filename": str(path)})
@@ -233,8 +250,8 @@ def inspect_mesh(source: str, path: Path, where: str, scale: float, rotate: tupl
                                  "finite numbers") from None
             raise SceneError(f"{head}: not a mesh that Mitsuba's {kind} loader reads ({reason})") from None
         triangles, vertices = int(loaded.face_count()), int(loaded.vertex_count())
-        if triangles > MAX_MESH_TRIANGLES:
-            raise _too_many(where, source, triangles)
+        if triangles > limit:
+            raise _too_many(where, source, triangles, limit)
         has_texcoords = bool(loaded.has_vertex_texcoords())
         positions = np.asarray(mi.traverse(loaded)["vertex_positions"], float) if vertices else np.zeros(0)
     if triangles == 0 or vertices == 0:
@@ -243,8 +260,7 @@ def inspect_mesh(source: str, path: Path, where: str, scale: float, rotate: tupl
     if not finite.all():
         bad = int((~finite).reshape(-1, 3).any(axis=1).sum()) if positions.size % 3 == 0 else int((~finite).sum())
         raise SceneError(f"{head}: {bad} vertex positions are not finite (NaN or inf); all must be finite numbers")
-    return MeshSpec(path=str(path), format=kind, scale=float(scale), rotate=tuple(float(a) for a in rotate),
-                    triangles=triangles, vertices=vertices, has_texcoords=has_texcoords, digest=file_digest(path))
+    return kind, triangles, vertices, has_texcoords, file_digest(path)
 
 
 def mesh_shape(mi, mesh: MeshSpec, center, surface: dict):

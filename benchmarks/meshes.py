@@ -4,8 +4,9 @@
    wide, 1 m away) against the same scene with a plane of the same extent (64 x 64 px, 4 spp, thin lens): the
    difference is what loading the mesh adds (imageform's checks at scene load and Mitsuba's load in the render).
 2. The same mesh scene through the ``lens`` camera (the double Gauss at f/4, focused at 1 m, 256 x 256 px,
-   16 spp) against a plain Mitsuba script with the built-in ``thinlens`` (the same focal length, entrance
-   pupil, focus, film, spp, integrator and mesh), both in llvm_ad_mono.
+   16 spp), and through the ``thin_lens`` camera, against a plain Mitsuba script with the built-in
+   ``thinlens`` (the same focal length, entrance pupil, focus, film, spp, integrator and mesh), all in
+   llvm_ad_mono.
 
 The PLY is generated in a temporary folder. Prints one JSON line.
 """
@@ -106,7 +107,7 @@ def main(repeats=3):
         files = {}
         for name, camera, obj, spp, pixels in (
                 ("plane", THIN, PLANE, 4, 64), ("mesh", THIN, MESH.format(path=ply), 4, 64),
-                ("lens", LENS_CAMERA, MESH.format(path=ply), 16, 256)):
+                ("lens", LENS_CAMERA, MESH.format(path=ply), 16, 256), ("thin", THIN, MESH.format(path=ply), 16, 256)):
             files[name] = folder / f"{name}.toml"
             files[name].write_text(SCENE.format(spp=spp, pixels=pixels, camera=camera, object=obj))
         start = time.perf_counter()
@@ -132,6 +133,7 @@ def main(repeats=3):
         out |= {f"{name}_s": value for name, value in med.items()}
         out["load_adds_s"] = med["mesh"] - med["plane"]
         out["lens_over_builtin"] = med["lens"] / med["builtin"]
+        out["thin_over_builtin"] = med["thin"] / med["builtin"]
         out["spread_lens_over_builtin"] = [min(a / b for a, b in zip(times["lens"], times["builtin"], strict=True)),
                                            max(a / b for a, b in zip(times["lens"], times["builtin"], strict=True))]
         out["repeats"] = repeats

@@ -238,10 +238,12 @@ def object_entries(mi, key: str, spec: ObjectSpec, camera_position) -> dict:
     own_entries = getattr(spec, "mitsuba_entries", None)   # objects that build their own (imageform.simulate)
     if own_entries is not None:
         return own_entries(mi, key)
-    if spec.pattern is not None and spec.type != "plane":
-        raise ValueError(f"{key}: patterns are supported on planes only (got type {spec.type!r})")
+    if spec.pattern is not None and spec.type not in ("plane", "mesh"):
+        raise ValueError(f"{key}: patterns are supported on planes and meshes only (got type {spec.type!r})")
     if spec.type == "plane":
         return _plane_entries(mi, key, spec)
+    if spec.type == "mesh":
+        return {key: _mesh_entry(mi, spec)}
     center = np.asarray(spec.center)
     if spec.type == "disk":
         right, up, normal = plane_frame(spec.normal, _any_up(spec.normal))
@@ -260,6 +262,26 @@ def object_entries(mi, key: str, spec: ObjectSpec, camera_position) -> dict:
         half = [s / 2 for s in spec.size]
         return {key: {"type": "cube", "to_world": _to_world(mi, center, right, up, normal, half), **_surface(spec)}}
     raise ValueError(f"object type {spec.type!r} is unknown")
+
+
+def _mesh_entry(mi, spec: ObjectSpec):
+    """A mesh file (:mod:`imageform.scene.mesh`) with its surface; an image pattern is looked up at the mesh's
+    texture coordinates in the files' convention: (0, 0) the picture's bottom left, v up. Mitsuba's obj loader
+    turns v over itself (bitmap row 0, the picture's top, at the file's v = 1); its ply loader keeps the file's
+    v, so the rows are turned over here."""
+    from .mesh import mesh_shape  # noqa: PLC0415
+
+    if spec.pattern is None:
+        surface = _surface(spec)
+    else:
+        texels = _texture_array(spec.pattern, 1.0, 1.0).astype(np.float32)
+        if spec.mesh.format == "ply":
+            texels = texels[::-1]
+        texture = {"type": "bitmap", "bitmap": mi.Bitmap(np.ascontiguousarray(texels[:, :, None])),
+                   "filter_type": "nearest", "raw": True, "wrap_mode": "clamp"}
+        surface = ({"bsdf": BLACK, "emitter": {"type": "area", "radiance": texture}} if spec.emissive
+                   else {"bsdf": {"type": "diffuse", "reflectance": texture}})
+    return mesh_shape(mi, spec.mesh, spec.center, surface)
 
 
 def _any_up(normal):

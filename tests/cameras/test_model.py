@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from imageform.cameras import PLUGINS
 from imageform.cameras.model import CameraModel, Film
 from imageform.optics import compound, thin_lens
 
@@ -120,13 +121,13 @@ class TestPluginValidation:
 
     def test_negative_diameter(self, mi):
         with pytest.raises(Exception, match=r"aperture_diameter = -1.0 is out of range"):
-            mi.load_dict({"type": "imageform_pinhole", "aperture_diameter": -1.0, "image_distance": 0.05,
+            mi.load_dict({"type": PLUGINS["pinhole"], "aperture_diameter": -1.0, "image_distance": 0.05,
                           "film_width": 0.01, "film_height": 0.01,
                           "film": {"type": "hdrfilm", "width": 4, "height": 4, "pixel_format": "luminance"}})
 
     def test_missing_parameter(self, mi):
         with pytest.raises(Exception, match=r"required parameter 'focal_length' is missing"):
-            mi.load_dict({"type": "imageform_thin_lens", "aperture_diameter": 0.01, "image_distance": 0.05,
+            mi.load_dict({"type": PLUGINS["thin_lens"], "aperture_diameter": 0.01, "image_distance": 0.05,
                           "film_width": 0.01, "film_height": 0.01,
                           "film": {"type": "hdrfilm", "width": 4, "height": 4, "pixel_format": "luminance"}})
 

@@ -2,14 +2,14 @@
 The ``lens`` camera: real refracting surfaces in Dr.Jit
 =======================================================
 
-=========================  =======================================================================
-plugin ``imageform_lens``  parameters (SI: metres, radians)
-=========================  =======================================================================
-``prescription``           the lens as JSON (:meth:`imageform.optics.lens.Prescription.to_json`:
-                           surfaces front first, media tabulated 360-830 nm, ``stop_blades``, ``fresnel``)
-``image_distance``         film distance behind the last vertex
-film and pose              as every imageform camera (``film_width``, ``film_height``, ``shift_u``, ...)
-=========================  =======================================================================
+============================  =======================================================================
+plugin ``imageform_si_lens``  parameters (SI: metres, radians)
+============================  =======================================================================
+``prescription``              the lens as JSON (:meth:`imageform.optics.lens.Prescription.to_json`:
+                              surfaces front first, media tabulated 360-830 nm, ``stop_blades``, ``fresnel``)
+``image_distance``            film distance behind the last vertex
+film and pose                 as every imageform camera (``film_width``, ``film_height``, ``shift_u``, ...)
+============================  =======================================================================
 
 The surfaces are traced by the one ray-surface kernel of :mod:`imageform.optics.lens.surfaces` (sphere
 intersection from the vertex's tangent plane, Snell's law in vector form, the rim and stop tests), the routine
@@ -230,7 +230,7 @@ def sampling_efficiency(model, rays: int = 200_000, seed: int = 1) -> float:
 
 
 def make_lens_sensor_class(mi, base):
-    """The ``imageform_lens`` sensor class, derived from the shared film sensor ``base``."""
+    """The ``imageform_si_lens`` sensor class, derived from the shared film sensor ``base``."""
     import drjit as dr  # noqa: PLC0415
 
     # the camera's index table: glass.Medium.index (the catalogue table's cubic spline, the analysis's index)

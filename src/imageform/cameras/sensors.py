@@ -4,20 +4,22 @@ Film-plane irradiance sensors for Mitsuba 3
 
 One sensor class traces every physical camera of :mod:`imageform.cameras.model`
 (pinhole, thin lens, thick lens, compound lens) in both directions of
-transport. It is registered under four plugin names (and the real ``lens``
-camera, :mod:`imageform.cameras.lens_sensor`, under a fifth):
+transport. It is registered under four internal plugin names (and the real ``lens``
+camera, :mod:`imageform.cameras.lens_sensor`, under a fifth), which take SI properties
+from :func:`imageform.cameras.sensor_dict`; the plain Mitsuba plugins of the contract
+(``imageform_pinhole`` ..., in mm with ``unit``) are :mod:`imageform.mitsuba`, built on these:
 
-=======================  ===========================================================
-plugin                    parameters (SI: metres, radians)
-=======================  ===========================================================
-``imageform_pinhole``     ``aperture_diameter`` (0: the ideal pinhole limit), ``image_distance``
-``imageform_thin_lens``   ``focal_length``, ``aperture_diameter``, ``image_distance``
-``imageform_thick_lens``  as thin lens, plus ``principal_plane_separation``
-``imageform_compound``    ``elements`` ("f,behind,diameter; ..." front first), ``image_distance``
-all                       ``film_width``, ``film_height``, ``shift_u``, ``shift_v``,
-                          ``tilt_0``, ``tilt_1``, ``readout`` ("upright" | "as_formed"),
-                          ``to_world`` (columns: right, up, forward, position), ``film``, ``sampler``
-=======================  ===========================================================
+==========================  ========================================================
+plugin                       parameters (SI: metres, radians)
+==========================  ========================================================
+``imageform_si_pinhole``     ``aperture_diameter`` (0: the ideal pinhole limit), ``image_distance``
+``imageform_si_thin_lens``   ``focal_length``, ``aperture_diameter``, ``image_distance``
+``imageform_si_thick_lens``  as thin lens, plus ``principal_plane_separation``
+``imageform_si_compound``    ``elements`` ("f,behind,diameter; ..." front first), ``image_distance``
+all                          ``film_width``, ``film_height``, ``shift_u``, ``shift_v``,
+                             ``tilt_0``, ``tilt_1``, ``readout`` ("upright" | "as_formed"),
+                             ``to_world`` (columns: right, up, forward, position), ``film``, ``sampler``
+==========================  ========================================================
 
 The film (``hdrfilm``) must have ``W x H`` pixels matching the camera; use
 float32 and a box filter (:func:`imageform.cameras.film_dict`).
@@ -79,12 +81,14 @@ from .model import CameraModel, Film
 
 __all__ = ["register", "PLUGINS", "model_from_properties", "properties_from_model"]
 
+# the internal plugins (SI properties, written by ``sensor_dict``); the user-facing names
+# ``imageform_pinhole`` ... (mm, degrees, ``unit``) are those of :mod:`imageform.mitsuba`
 PLUGINS = {
-    "pinhole": "imageform_pinhole",
-    "thin_lens": "imageform_thin_lens",
-    "thick_lens": "imageform_thick_lens",
-    "compound": "imageform_compound",
-    "lens": "imageform_lens",
+    "pinhole": "imageform_si_pinhole",
+    "thin_lens": "imageform_si_thin_lens",
+    "thick_lens": "imageform_si_thick_lens",
+    "compound": "imageform_si_compound",
+    "lens": "imageform_si_lens",
 }
 
 _REGISTERED: dict[str, type] = {}
@@ -199,14 +203,18 @@ def _make_sensor_class(mi, kind: str):
             mi.Sensor.__init__(self, props)
             self.m_needs_sample_3 = True  # the aperture sample
             size = self.m_film.size()
+            self.model = self._model_from(props, (size[0], size[1]))
+            self.update()
+
+        def _model_from(self, props, pixels):
+            """The camera model from the plugin's SI properties (:mod:`imageform.mitsuba` overrides it)."""
             self._props = {}
             for name in ("aperture_diameter", "image_distance", "focal_length", "principal_plane_separation",
                          "film_width", "film_height", "shift_u", "shift_v", "tilt_0", "tilt_1", "readout",
                          "elements", "diffraction", "wavelength", "prescription"):
                 if name in props:
                     self._props[name] = props[name]
-            self.model = model_from_properties(kind, self._props.get, (size[0], size[1]))
-            self.update()
+            return model_from_properties(kind, self._props.get, pixels)
 
         # ---------------------------------------------------------------- Mitsuba interface
         def traverse(self, callback):

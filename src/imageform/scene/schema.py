@@ -29,7 +29,7 @@ from ..optics import compound, thin_lens
 from ..units import MM
 
 __all__ = ["SceneError", "Scene", "RenderSettings", "CameraSpec", "ObjectSpec", "LightSpec", "load_scene",
-           "OBJECT_TYPES", "LIGHT_TYPES", "PATTERN_TYPES", "QUANTITIES"]
+           "OBJECT_TYPES", "LIGHT_TYPES", "PATTERN_TYPES", "QUANTITIES", "camera_from_table"]
 
 QUANTITIES = ("illuminance", "irradiance")
 INTEGRATORS = ("auto", "path", "ptracer", "direct", "volpath")
@@ -452,6 +452,16 @@ def _camera(table, base_folder=None) -> CameraSpec:
                           "readout": film.readout}}
     return CameraSpec(model=model, position=tuple(x * MM for x in position), look_at=tuple(x * MM for x in look_at),
                       up=up, table=resolved)
+
+
+def camera_from_table(table: dict, base_folder=None) -> CameraSpec:
+    """Validate a ``[camera]`` table (mm, degrees) and build its :class:`CameraSpec` (SI).
+
+    The one camera validation of the contract, also used by the plain Mitsuba plugins
+    (:mod:`imageform.mitsuba`). ``base_folder`` resolves a relative ``prescription`` path.
+    Raises :class:`SceneError` with one line naming the key (``camera.<key>``).
+    """
+    return _camera(table, base_folder)
 
 
 _PATTERN_KEYS = {

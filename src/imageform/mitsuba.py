@@ -1,0 +1,281 @@
+"""
+imageform's physical cameras as plain Mitsuba 3 plugins
+=======================================================
+
+``import imageform.mitsuba`` registers, for the current Mitsuba variant,
+
+=========================  =====================================================
+plugin                      keys (as the ``[camera]`` table of that type)
+=========================  =====================================================
+``imageform_pinhole``       ``aperture_diameter``, ``image_distance``
+``imageform_thin_lens``     ``focal_length``, ``aperture_diameter`` | ``f_number``,
+                            ``image_distance`` | ``focus_distance``
+``imageform_thick_lens``    as thin lens, plus ``principal_plane_separation``
+``imageform_compound``      ``elements`` ("focal_length, behind, diameter; ..."),
+                            ``image_distance`` | ``focus_distance``
+``imageform_lens``          ``prescription`` (a file path), ``f_number`` |
+                            ``stop_diameter``, ``stop_blades``, ``image_distance`` |
+                            ``focus_distance``
+all                         ``unit`` (mm per scene unit, required), ``film_width``,
+                            ``film_height`` (mm), ``film_shift`` ("a, b" mm),
+                            ``film_tilt`` ("a, b" degrees), ``film_readout``,
+                            ``diffraction``, ``wavelength`` (nm); ``to_world``
+=========================  =====================================================
+
+so that any Mitsuba scene, XML or dict, can use them; call :func:`register` again after
+``mi.set_variant``. Lengths are in millimetres and angles in degrees, as in the scene file;
+the keys are validated by the scene file's own camera validation
+(:func:`imageform.scene.schema.camera_from_table`), and a bad key fails with one line naming
+it, its value and the valid range. The pixel count is the Mitsuba film's; the pose is the
+sensor's ``to_world`` in scene units, read as Mitsuba's own cameras read it (a ``lookat``
+gives the same framing as ``perspective`` and ``thinlens``). A pixel holds the film
+irradiance in W/m² for emitters in W·m⁻²·sr⁻¹.
+
+How it works
+------------
+Each plugin is the internal sensor of :mod:`imageform.cameras.sensors` (SI properties), with
+its camera model built from these keys. The model stays in metres; the camera frame is mapped
+to the world by ``to_world · diag(-1, 1, 1) · (1000/unit)``: the reflection turns Mitsuba's
+camera frame (``x`` to the image's left) into the contract's (``x`` to the right), the scale
+turns metres into scene units. Camera tracing weights are projected solid angles (unitless),
+so camera-traced pixels need no further factor; light tracing's importance is per unit area,
+so its weights and area densities are converted from m⁻² to scene units⁻² (× (unit/1000)²).
+
+References
+----------
+:cite:`Jakob2022` W. Jakob et al., *Mitsuba 3 renderer*, https://mitsuba-renderer.org (2022):
+plugin registration (``mi.register_sensor``) and the ``lookat`` camera frame.
+
+Examples
+--------
+>>> import imageform.mitsuba as imf_mitsuba
+>>> sorted(imf_mitsuba.PLAIN_PLUGINS)
+['compound', 'lens', 'pinhole', 'thick_lens', 'thin_lens']
+>>> imf_mitsuba.PLAIN_PLUGINS["thin_lens"]
+'imageform_thin_lens'
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from .cameras import sensors as _sensors
+from .scene.schema import SceneError, camera_from_table
+
+__all__ = ["PLAIN_PLUGINS", "register", "camera_table_from_properties"]
+
+PLAIN_PLUGINS = {kind: f"imageform_{kind}" for kind in _sensors.PLUGINS}
+
+# the [camera] keys of each type that a plugin takes (position, look_at and up: the pose is to_world)
+_COMMON = {"diffraction", "wavelength"}
+_KEYS = {
+    "pinhole": _COMMON | {"aperture_diameter", "image_distance"},
+    "thin_lens": _COMMON | {"aperture_diameter", "f_number", "focal_length", "image_distance", "focus_distance"},
+    "thick_lens": _COMMON | {"aperture_diameter", "f_number", "focal_length", "image_distance", "focus_distance",
+                             "principal_plane_separation"},
+    "compound": _COMMON | {"elements", "image_distance", "focus_distance"},
+    "lens": _COMMON | {"prescription", "f_number", "stop_diameter", "stop_blades", "focus_distance",
+                       "image_distance"},
+}
+_FILM_KEYS = {"film_width": "width", "film_height": "height", "film_shift": "shift", "film_tilt": "tilt",
+              "film_readout": "readout"}
+_MITSUBA_KEYS = {"to_world", "shutter_open", "shutter_close"}   # read by Mitsuba's Sensor itself
+_POSE_KEYS = {"position", "look_at", "up"}
+
+_REGISTERED: dict[str, dict] = {}
+
+
+def _pair(plugin, key, value):
+    """``"a, b"`` (commas and/or spaces) -> [a, b]."""
+    if isinstance(value, str):
+        parts = [p for p in re.split(r"[,\s]+", value.strip()) if p]
+        try:
+            numbers = [float(p) for p in parts]
+        except ValueError:
+            numbers = []
+        if len(numbers) == 2:
+            return numbers
+    raise ValueError(f"{plugin}: {key} = {value!r} is invalid: must be two numbers as a string \"a, b\"")
+
+
+def _elements(plugin, value):
+    """``"f, behind, diameter; ..."`` (mm) -> the ``[camera]`` list of tables."""
+    out = []
+    if isinstance(value, str):
+        for part in value.split(";"):
+            if not part.strip():
+                continue
+            numbers = [p for p in re.split(r"[,\s]+", part.strip()) if p]
+            try:
+                f, behind, diameter = (float(x) for x in numbers)
+            except ValueError:
+                out = []
+                break
+            out.append({"focal_length": f, "behind": behind, "diameter": diameter})
+    if not out:
+        raise ValueError(f"{plugin}: elements = {value!r} is invalid: must be \"focal_length, behind, diameter; "
+                         "...\" (mm, front element first)")
+    return out
+
+
+def camera_table_from_properties(kind: str, values: dict, pixels) -> tuple[dict, float]:
+    """The ``[camera]`` table (mm, degrees) and ``unit`` (mm per scene unit) of a plain plugin's keys.
+
+    ``values`` maps the plugin's scalar keys to their values (Mitsuba's objects and ``to_world``
+    left out); ``pixels`` is the Mitsuba film's ``(W, H)``. Raises ``ValueError`` with one line
+    naming a key that is unknown, missing or of the wrong kind.
+
+    Examples
+    --------
+    >>> table, unit = camera_table_from_properties(
+    ...     "thin_lens", {"unit": 1000.0, "focal_length": 50.0, "f_number": 2.8, "focus_distance": 1000.0,
+    ...                   "film_width": 36.0, "film_height": 24.0, "film_shift": "1, 0"}, (36, 24))
+    >>> unit, table["film"]["shift"], table["film"]["pixels"]
+    (1000.0, [1.0, 0.0], [36, 24])
+    >>> camera_table_from_properties("pinhole", {"unit": 1, "aperture": 1.0}, (4, 4))
+    Traceback (most recent call last):
+    ...
+    ValueError: imageform_pinhole: aperture is not a valid key; allowed keys: aperture_diameter, diffraction, \
+film_height, film_readout, film_shift, film_tilt, film_width, image_distance, unit, wavelength
+    """
+    plugin = PLAIN_PLUGINS[kind]
+    allowed = _KEYS[kind] | set(_FILM_KEYS) | {"unit"}
+    for key in values:
+        if key in _POSE_KEYS:
+            raise ValueError(f"{plugin}: {key} is not taken: the pose is the sensor's to_world (scene units)")
+        if key not in allowed:
+            raise ValueError(f"{plugin}: {key} is not a valid key; allowed keys: {', '.join(sorted(allowed))}")
+    if "unit" not in values:
+        raise ValueError(f"{plugin}: unit is missing: it is required (mm per scene unit, e.g. 1000 for a scene "
+                         "in metres)")
+    unit = values["unit"]
+    if isinstance(unit, bool) or not isinstance(unit, int | float) or not (math.isfinite(unit) and unit > 0):
+        raise ValueError(f"{plugin}: unit = {unit!r} is out of range: must be a number > 0 (mm per scene unit)")
+    table: dict = {"type": kind}
+    film: dict = {"pixels": [int(pixels[0]), int(pixels[1])]}
+    for key, value in values.items():
+        if key == "unit":
+            continue
+        if key in _FILM_KEYS:
+            name = _FILM_KEYS[key]
+            film[name] = _pair(plugin, key, value) if name in ("shift", "tilt") else value
+        elif key == "elements":
+            table[key] = _elements(plugin, value)
+        else:
+            table[key] = value
+    for key in ("film_width", "film_height"):
+        if key not in values:
+            raise ValueError(f"{plugin}: {key} is missing: it is required (mm)")
+    table["film"] = film
+    return table, float(unit)
+
+
+def _plugin_message(plugin: str, error: Exception) -> str:
+    """A schema message in the plugin's key names: ``camera.film.width`` -> ``film_width``."""
+    text = str(error)
+    text = re.sub(r"\bcamera\.film\.(\w+)", r"film_\1", text)
+    text = re.sub(r"\bcamera\.(?=\w)", "", text)
+    text = re.sub(r"^camera: ", "", text)
+    return f"{plugin}: {text}"
+
+
+def _make_plain_class(mi, kind: str, base: type) -> type:
+    import drjit as dr  # noqa: PLC0415
+
+    plugin = PLAIN_PLUGINS[kind]
+
+    class PlainSensor(base):
+        """``imageform_<type>``: the internal sensor with user-facing keys (see the module docstring)."""
+
+        def _model_from(self, props, pixels):
+            values = {}
+            for key in props.keys():
+                value = props[key]
+                if key in _MITSUBA_KEYS or isinstance(value, mi.Object):
+                    continue
+                values[key] = value
+            table, unit = camera_table_from_properties(kind, values, pixels)
+            self._unit = unit
+            self._plain_table = table
+            try:
+                spec = camera_from_table(table, base_folder=Path.cwd())
+            except SceneError as error:
+                raise ValueError(_plugin_message(plugin, error)) from None
+            self._props = {k: v for k, v in values.items()}
+            return spec.model
+
+        def _update_film(self):
+            frame = super()._update_film()
+            scale = 1000.0 / self._unit                 # scene units per metre
+            self._inverse_area_scale = (self._unit / 1000.0) ** 2   # m^-2 -> scene unit^-2
+            matrix = np.array(self.m_to_world.matrix, dtype=np.float64).reshape(4, 4)
+            matrix = matrix @ np.diag([-scale, scale, scale, 1.0])
+            self._world_from_camera = type(self.m_to_world)(matrix)
+            return frame
+
+        def sample_ray(self, time, sample1, sample2, sample3, active=True):
+            ray, weight = super().sample_ray(time, sample1, sample2, sample3, active)
+            ray.d = dr.normalize(ray.d)
+            return ray, weight
+
+        def sample_ray_differential(self, time, sample1, sample2, sample3, active=True):
+            ray, weight = self.sample_ray(time, sample1, sample2, sample3, active)
+            return mi.RayDifferential3f(ray), weight
+
+        def sample_direction(self, it, sample, active=True):
+            ds, weight = super().sample_direction(it, sample, active)
+            return ds, weight * self._inverse_area_scale
+
+        def pdf_direction(self, it, ds, active=True):
+            return super().pdf_direction(it, ds, active) * self._inverse_area_scale
+
+        def eval_direction(self, it, ds, active=True):
+            return super().eval_direction(it, ds, active) * self._inverse_area_scale
+
+        def sample_position(self, time, sample, active=True):
+            ps, weight = super().sample_position(time, sample, active)
+            ps.pdf = ps.pdf * self._inverse_area_scale
+            return ps, weight
+
+        def pdf_position(self, ps, active=True):
+            return super().pdf_position(ps, active) * self._inverse_area_scale
+
+        def to_string(self):
+            return f"{plugin}[unit={self._unit!r}, {self._plain_table!r}]"
+
+    PlainSensor.__name__ = f"PlainSensor_{kind}"
+    return PlainSensor
+
+
+def register(variant: str | None = None) -> dict[str, type]:
+    """Register the five plain plugins (and imageform's internal ones) for the current Mitsuba variant.
+
+    Call it again after ``mi.set_variant``; idempotent per variant. ``variant``, if given, is set
+    first. Returns ``{camera type: sensor class}``.
+    """
+    import mitsuba as mi  # noqa: PLC0415
+
+    internal = _sensors.register(variant)
+    current = mi.variant()
+    if current in _REGISTERED:
+        return _REGISTERED[current]
+    classes = {kind: _make_plain_class(mi, kind, internal[kind]) for kind in PLAIN_PLUGINS}
+    for kind, cls in classes.items():
+        mi.register_sensor(PLAIN_PLUGINS[kind], lambda props, cls=cls: cls(props))
+    _REGISTERED[current] = classes
+    return classes
+
+
+def _register_on_import():
+    import mitsuba as mi  # noqa: PLC0415
+
+    if mi.variant() is None:   # no variant yet: register() after mi.set_variant
+        return
+    register()
+
+
+_register_on_import()

@@ -6,6 +6,7 @@ import sys
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import imageform as imf
@@ -118,3 +119,31 @@ def test_ci_runs_ruff_and_the_fast_tier():
         assert not line.startswith("-") and "|| true" not in line and "; true" not in line, line
     extra = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]["test"]
     assert any(r.startswith("ruff") for r in extra)
+
+
+def xml_sensor_blocks():
+    """The XML examples of imageform's plain Mitsuba plugins (``<sensor type="imageform_...">``)."""
+    return [b for b in blocks("xml") if re.search(r'<sensor type="imageform_', b)]
+
+
+@pytest.mark.parametrize("index", range(len(xml_sensor_blocks())))
+def test_xml_sensor_examples_render(index):
+    """Each plain-plugin XML example loads in a Mitsuba scene (a uniform sky of radiance 1 W m^-2 sr^-1 around
+    it) and renders: the central pixel holds the on-axis film irradiance pi L sin^2(alpha) of the camera
+    (within 5 %: one sample per pixel, the aperture weight varies by less than 2 % at f/2.8)."""
+    import mitsuba as mi
+
+    from imageform.variants import select_variant
+
+    mi.set_variant(select_variant("mono"))
+    import imageform.mitsuba as plain_mitsuba
+
+    plain_mitsuba.register()
+    block = xml_sensor_blocks()[index]
+    scene = mi.load_string('<scene version="3.0.0"><integrator type="path"/>' + block +
+                           '<emitter type="constant"><float name="radiance" value="1"/></emitter></scene>')
+    image = np.array(mi.render(scene, spp=1), dtype=np.float64)[..., 0]
+    sensor = scene.sensors()[0]
+    h, w = image.shape
+    centre = image[h // 2 - 1:h // 2 + 1, w // 2 - 1:w // 2 + 1].mean()
+    assert centre == pytest.approx(sensor.model.on_axis_illuminance(1.0), rel=0.05)

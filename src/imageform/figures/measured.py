@@ -276,6 +276,15 @@ PLOTS = {"falloff": lambda data, folder: falloff(data.get("falloff", {}), folder
          "mtf_f16": mtf_f16, "lens_relative_illumination": lens_relative_illumination}
 
 
+def _mitsuba_cameras(data, folder):
+    from .mitsuba_cameras import mitsuba_cameras  # noqa: PLC0415
+
+    return mitsuba_cameras(data, folder)
+
+
+PLOTS["mitsuba_cameras"] = _mitsuba_cameras       # issue 19: built-in against physical camera, and the ratio map
+
+
 def draw_all(data: dict, folder) -> dict[str, list[str]]:
     """Draw every measured-against-predicted figure the data allows; returns name -> files."""
     import matplotlib  # noqa: PLC0415

@@ -193,3 +193,37 @@ def test_bit_identical_to_the_scene_file_path(plain):
     ours = render(mi, sensor, shapes)
     theirs = render(mi, {k: v for k, v in internal.items() if k != "sampler"}, shapes)
     assert ours.max() > 0 and np.array_equal(ours, theirs)
+
+
+def test_the_figure_draws_both_pairs(tmp_path):
+    """The validation figure: built-in, imageform and the ratio map for each pair (synthetic data, no render)."""
+    from imageform.figures.mitsuba_cameras import mitsuba_cameras
+
+    fine, coarse = np.ones((16, 24)), np.full((2, 3), 2.0)
+    data = {"mitsuba_cameras": {"perspective": {"builtin": fine.tolist(), "imageform": coarse.tolist(),
+                                                "ratio": coarse.tolist(), "predicted": 2.0, "unit": "sr"},
+                                "thinlens": {"builtin": fine.tolist(), "imageform": coarse.tolist(),
+                                             "ratio": coarse.tolist(), "predicted_axis": 2.0, "unit": "sr"}}}
+    paths = mitsuba_cameras(data, tmp_path)
+    assert sorted(Path(p).name for p in paths) == ["mitsuba_cameras.pdf", "mitsuba_cameras.png"]
+    assert all(Path(p).stat().st_size > 0 for p in paths)
+    assert mitsuba_cameras({}, tmp_path / "none") == []
+
+
+@pytest.mark.slow
+def test_the_validation_rows_hold():
+    """The three mitsuba_* experiments at quick settings: every row within its bound (k for 5 claims)."""
+    from imageform.validate.claims import judge_all
+    from imageform.validate.experiments import mitsuba_cameras
+    from imageform.validate.harness import Settings
+
+    settings = Settings.make(True)
+    claims = []
+    for experiment in (mitsuba_cameras.mitsuba_perspective, mitsuba_cameras.mitsuba_thinlens,
+                       mitsuba_cameras.mitsuba_plugin_same_exr):
+        claims += experiment(settings).claims
+    checks = judge_all(claims, settings.batches)
+    assert {c.status for c in checks} <= {"confirmed", "approximation"}, [(c.id, c.status) for c in checks]
+    by_id = {c.id: c for c in checks}
+    assert by_id["mitsuba_thinlens_view_factor"].status == "approximation"    # not cos^4: the view factor
+    assert by_id["mitsuba_plugin_same_exr"].measured == 0.0                   # bit-identical

@@ -78,11 +78,28 @@ class TestKeys:
                                   "focus_distance": 1000.0, "film_width": 10.0, "film_height": 10.0, "film": film()})
         assert sensor.model.kind == "lens" and len(sensor.model.prescription.surfaces) == 4
 
-    def test_register_after_set_variant(self, plain):
-        import imageform.mitsuba as plain_mitsuba
+    def test_diffraction_and_wavelength(self, plain):
+        sensor = plain.load_dict(thin_lens(diffraction=True, wavelength=600.0))
+        assert sensor.model.diffraction and sensor.model.wavelength == pytest.approx(600e-9)
 
-        classes = plain_mitsuba.register()
-        assert set(classes) == set(plain_mitsuba.PLAIN_PLUGINS)
+    def test_wavelength_needs_diffraction(self, plain):
+        with pytest.raises(Exception, match=r"imageform_thin_lens: wavelength is only valid with diffraction = true"):
+            plain.load_dict(thin_lens(wavelength=600.0))
+
+    def test_register_after_set_variant(self, plain):
+        """A plugin is registered per variant: after ``mi.set_variant``, ``register()`` makes it loadable there."""
+        import imageform.mitsuba as plain_mitsuba
+        from imageform.variants import select_variant
+
+        mono = plain.variant()
+        rgb = select_variant("rgb")
+        try:
+            plain.set_variant(rgb)
+            classes = plain_mitsuba.register()
+            assert set(classes) == set(plain_mitsuba.PLAIN_PLUGINS)
+            assert plain.load_dict(thin_lens(film=film() | {"pixel_format": "rgb"})).model.kind == "thin_lens"
+        finally:
+            plain.set_variant(mono)
 
 
 class TestErrors:

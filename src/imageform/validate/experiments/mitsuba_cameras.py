@@ -179,7 +179,7 @@ def mitsuba_perspective(s: Settings):
     cos^4(phi)."""
     d_mm, s_i_mm = 0.02, 20.0
     fov = 2 * math.degrees(math.atan(FILM_MM[0] / 2 / s_i_mm))
-    spp_ours, spp_theirs = 64, 4
+    spp_ours, spp_theirs = 64, 16
     ours_xml = _sensor_xml("imageform_pinhole", {"unit": 1000.0, "aperture_diameter": d_mm, "image_distance": s_i_mm,
                                                  "film_width": FILM_MM[0], "film_height": FILM_MM[1]},
                            PIXELS, spp_ours)
@@ -237,7 +237,7 @@ def mitsuba_thinlens(s: Settings):
     d_mm = f_mm / f_number
     s_i_mm = f_mm * focus_mm / (focus_mm - f_mm)
     fov = 2 * math.degrees(math.atan(FILM_MM[0] / 2 / s_i_mm))
-    spp_ours, spp_theirs = 64, 4
+    spp_ours, spp_theirs = 64, 16
     ours_xml = _sensor_xml("imageform_thin_lens", {"unit": 1000.0, "focal_length": f_mm, "f_number": f_number,
                                                    "focus_distance": focus_mm, "film_width": FILM_MM[0],
                                                    "film_height": FILM_MM[1]}, PIXELS, spp_ours)

@@ -238,7 +238,8 @@ def _make_plain_class(mi, kind: str, base: type) -> type:
 
         def sample_position(self, time, sample, active=True):
             ps, weight = super().sample_position(time, sample, active)
-            ps.pdf = ps.pdf * self._inverse_area_scale
+            if not self._ideal:                          # a delta position keeps its unit pdf
+                ps.pdf = ps.pdf * self._inverse_area_scale
             return ps, weight
 
         def pdf_position(self, ps, active=True):

@@ -310,7 +310,9 @@ def mitsuba_plugin_same_exr(s: Settings):
     from ...scene.render import render  # noqa: PLC0415
     from ...scene.schema import load_scene  # noqa: PLC0415
 
-    table = {"render": {"quantity": "irradiance", "spp": 16, "seed": s.seed, "sampler": "independent",
+    # seed 0: the scene-file path's first pass is then seeded 0 too (render's pass seeds are affine in the seed
+    # and the pass index), so the plain scene renders with seed 0 and no formula is repeated here
+    table = {"render": {"quantity": "irradiance", "spp": 16, "seed": 0, "sampler": "independent",
                         "integrator": "path", "max_depth": 3},
              "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 2, "focus_distance": 1000,
                         "position": [0, 0, 0], "look_at": [0, 0, 1000], "up": [0, 1, 0],
@@ -332,12 +334,13 @@ def mitsuba_plugin_same_exr(s: Settings):
     plain = {"type": "imageform_thin_lens", "unit": 1000.0, "focal_length": 50.0, "f_number": 2.0,
              "focus_distance": 1000.0, "film_width": 36.0, "film_height": 24.0,
              "to_world": mi.ScalarTransform4f(matrix), "film": cameras.film_dict(model),
-             "sampler": {"type": "independent", "sample_count": 16, "seed": s.seed}}
+             "sampler": {"type": "independent", "sample_count": 16, "seed": 0}}
     mi_scene = mi.load_dict({"type": "scene", "integrator": {"type": "path", "max_depth": 3}, "sensor": plain,
                              **scene_entries(mi, scene)})
-    # the scene-file path renders this small film in one pass, seeded (seed * 1000003) mod 2^32
-    assert image.info["passes"] == 1
-    pass_seed = (s.seed * 1_000_003) % 2**32
+    if image.info["passes"] != 1:
+        raise RuntimeError(f"mitsuba_plugin_same_exr: the scene-file path rendered {image.info['passes']} passes, "
+                           "expected one (the film is 24 x 16 pixels at 16 spp)")
+    pass_seed = 0
     film = np.array(mi.render(mi_scene, seed=pass_seed, spp=16), dtype=np.float64)
     ours = film[..., 0].astype(np.float32)
     identical = bool(np.array_equal(ours, reference))

@@ -182,17 +182,37 @@ class TestPose:
         assert metres.max() == pytest.approx(on_axis, rel=0.05)          # pi L sin^2(alpha), cos^4 falloff
         np.testing.assert_allclose(millimetres, metres, rtol=1e-5)
 
+    def test_lens_camera_in_scene_units(self, plain):
+        """The real-lens plugin (its own ray tracer) in a metre and a millimetre scene: the same film, and
+        light tracing in the millimetre scene agrees with camera tracing."""
+        mi = plain
+        lens = {"type": "imageform_lens", "unit": 1000.0, "prescription": str(LENS), "f_number": 8.0,
+                "focus_distance": 1000.0, "film_width": 10.0, "film_height": 10.0, "film": film(4, 4)}
+        metres = render(mi, lens, {"wall": emitter_wall(mi, 1.0, 5.0)})
+        millimetres = render(mi, lens | {"unit": 1.0}, {"wall": emitter_wall(mi, 1000.0, 5000.0)})
+        assert metres.min() > 0
+        np.testing.assert_allclose(millimetres, metres, rtol=1e-4)
+        # the wall just fills the lens's view (field 2.9 deg, blur included), so that light tracing's particles
+        # mostly reach the film
+        light_and_camera_traced_agree(mi, lens | {"unit": 1.0}, {"wall": emitter_wall(mi, 1000.0, 80.0)},
+                                      spp_light=1024, spp_camera=256)
+
     def test_light_tracing_in_scene_units(self, plain):
         """``ptracer`` (light tracing: importance per unit area, converted to scene units) agrees with camera
-        tracing in a millimetre scene: the mean over the film of 4 independent light-traced renders against the
-        camera-traced film, within 5.84 standard errors (Student t, 3 degrees of freedom, two-sided 1e-2)."""
+        tracing in a millimetre scene (thin lens)."""
         mi = plain
-        sensor = thin_lens(unit=1.0, film=film(4, 4))
-        wall = {"wall": emitter_wall(mi, 1000.0, 3000.0)}
-        reference = render(mi, sensor, wall, spp=64).mean()
-        means = [render(mi, sensor, wall, spp=256, seed=s, integrator="ptracer").mean() for s in range(4)]
-        stderr = np.std(means, ddof=1) / 2
-        assert abs(np.mean(means) - reference) <= 5.84 * stderr + 1e-6 * reference, (means, reference)
+        light_and_camera_traced_agree(mi, thin_lens(unit=1.0, film=film(4, 4)),
+                                      {"wall": emitter_wall(mi, 1000.0, 3000.0)}, spp_light=256, spp_camera=64)
+
+
+def light_and_camera_traced_agree(mi, sensor, shapes, spp_light, spp_camera, seeds=4):
+    """The film means of ``seeds`` light-traced and ``seeds`` camera-traced renders agree within k standard errors
+    of their difference; k = 5.84 (Student t, 3 degrees of freedom: the smaller group's, two-sided 1e-2)."""
+    light = [render(mi, sensor, shapes, spp=spp_light, seed=s, integrator="ptracer").mean() for s in range(seeds)]
+    camera = [render(mi, sensor, shapes, spp=spp_camera, seed=100 + s).mean() for s in range(seeds)]
+    stderr = math.hypot(np.std(light, ddof=1), np.std(camera, ddof=1)) / math.sqrt(seeds)
+    assert min(light) > 0 and stderr > 0
+    assert abs(np.mean(light) - np.mean(camera)) <= 5.84 * stderr, (light, camera)
 
 
 def test_bit_identical_to_the_scene_file_path(plain):

@@ -141,7 +141,8 @@ def test_xml_sensor_examples_render(index):
     plain_mitsuba.register()
     block = xml_sensor_blocks()[index]
     scene = mi.load_string('<scene version="3.0.0"><integrator type="path"/>' + block +
-                           '<emitter type="constant"><float name="radiance" value="1"/></emitter></scene>')
+                           '<emitter type="constant"><float name="radiance" value="1"/></emitter></scene>',
+                           parallel=False)
     image = np.array(mi.render(scene, spp=1), dtype=np.float64)[..., 0]
     sensor = scene.sensors()[0]
     h, w = image.shape

@@ -92,7 +92,9 @@ SKY_XML = """<scene version="3.0.0"><emitter type="constant"><float name="radian
 
 
 def _render(mi, sensor_xml, spp, seed, room=ROOM_XML):
-    scene = mi.load_string(room.replace("{sensor}", sensor_xml))
+    # parallel=False: Mitsuba's parallel XML loading can order the emitters differently from one load to the
+    # next, and the same seed then samples other lights (a different, equally valid picture)
+    scene = mi.load_string(room.replace("{sensor}", sensor_xml), parallel=False)
     integrator = mi.load_dict({"type": "path", "max_depth": 3})
     return np.array(mi.render(scene, integrator=integrator, seed=seed, spp=spp), dtype=np.float64)[..., 0]
 

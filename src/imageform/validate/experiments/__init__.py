@@ -26,6 +26,7 @@ from .diffraction import airy_pattern, dof_f22, edge_mtf_f16, pinhole_optimum
 from .illuminance import lens_falloff, lens_illuminance
 from .imaging_3d import imaging_3d_map, lateral_shift, skew_rays
 from .meshes import mesh_rotation, mesh_square
+from .mitsuba_cameras import mitsuba_perspective, mitsuba_plugin_same_exr, mitsuba_thinlens
 from .pinhole import pinhole_blur_slow, pinhole_falloff, pinhole_illuminance, pinhole_spots
 from .real_lens import (
     lens_calibration,
@@ -53,6 +54,8 @@ EXPERIMENTS = [pinhole_spots, pinhole_blur_slow, pinhole_illuminance, pinhole_fa
                lens_thick_equivalent, lens_calibration]
 EXPERIMENTS += [simulate_picture, simulate_rgbd]   # issue 19: pictures and RGB-D (imageform simulate)
 EXPERIMENTS += [mesh_square, mesh_rotation]   # issue 19: meshes
+# issue 19: the plain Mitsuba plugins against Mitsuba's own cameras, and against the scene-file path
+EXPERIMENTS += [mitsuba_perspective, mitsuba_thinlens, mitsuba_plugin_same_exr]
 
 
 def run_claims(settings: Settings, only=None, progress=print, skipped=None):

@@ -284,4 +284,8 @@ def scene_entries(mi, scene: Scene) -> dict:
         entries |= object_entries(mi, f"object_{i}", spec, scene.camera.position)
     for i, spec in enumerate(scene.lights):
         entries |= light_entries(mi, f"light_{i}", spec)
+    if scene.mitsuba is not None:              # the [mitsuba] file's shapes and emitters (scene/mitsuba_file.py)
+        from .mitsuba_file import mitsuba_entries  # noqa: PLC0415
+
+        entries |= mitsuba_entries(mi, scene.mitsuba, mi.variant())
     return entries

@@ -198,6 +198,8 @@ class Scene:
     sensor: object = None
     input_files: tuple = ()
     """Every file the scene reads (the scene file, a prescription, pattern pictures): never an output."""
+    mitsuba: object = None
+    """The ``[mitsuba]`` table: a :class:`~imageform.scene.mitsuba_file.MitsubaFile`, or ``None``."""
 
     @property
     def units(self) -> str:
@@ -660,7 +662,7 @@ def load_scene(source, *, name: str | None = None) -> Scene:
             raise SceneError(f"{path}: not valid TOML: {error}") from None
         scene_name = name or path.stem
         base_folder = path.resolve().parent
-    _check_keys(data, "scene", {"render", "camera", "objects", "lights", "sensor"}, {"camera"})
+    _check_keys(data, "scene", {"render", "camera", "objects", "lights", "sensor", "mitsuba"}, {"camera"})
     settings = _render(data.get("render", {}))
     sensor = None
     if "sensor" in data:
@@ -681,12 +683,22 @@ def load_scene(source, *, name: str | None = None) -> Scene:
     _check_checker_size(object_specs)
     _resolve_image_paths(object_specs, base_folder)
     light_specs = tuple(_light(x, i) for i, x in enumerate(lights))
-    if not object_specs:
-        raise SceneError("objects is empty: a scene needs at least one [[objects]] entry")
+    mitsuba_file = None
+    if "mitsuba" in data:                      # a Mitsuba 3 XML scene (scene/mitsuba_file.py)
+        from .mitsuba_file import read_mitsuba_table  # noqa: PLC0415
+
+        mitsuba_file = read_mitsuba_table(data["mitsuba"], base_folder)
+        if mitsuba_file.environment and any(light.type == "uniform" for light in light_specs):
+            raise SceneError("lights: a uniform light is invalid beside the environment emitter of "
+                             f"mitsuba.file = {data['mitsuba']['file']!r}: a scene has at most one")
+    if not object_specs and mitsuba_file is None:
+        raise SceneError("objects is empty: a scene needs at least one [[objects]] entry (or a [mitsuba] file)")
     inputs = [] if isinstance(source, dict) else [Path(source)]
     label = camera.table.get("prescription")
     if camera.table["type"] == "lens" and label != "inline":
         inputs.append(Path(label) if Path(label).is_absolute() or base_folder is None else base_folder / label)
     inputs += [Path(o.pattern["path"]) for o in object_specs if o.pattern is not None and o.pattern["type"] == "image"]
+    if mitsuba_file is not None:
+        inputs += [mitsuba_file.path, *mitsuba_file.referenced]
     return Scene(render=settings, camera=camera, objects=object_specs, lights=light_specs, name=scene_name,
-                 source=text, raw=data, sensor=sensor, input_files=tuple(inputs))
+                 source=text, raw=data, sensor=sensor, input_files=tuple(inputs), mitsuba=mitsuba_file)

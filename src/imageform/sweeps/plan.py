@@ -238,16 +238,33 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
                                  f"needs an integer in [{low}, {high}] (for the SE)")
         else:
             render["batches"] = b
+        identity = _with_file_digests(raw, folder)   # a [mitsuba] file's content is part of the case
         if "render.seed" not in case:
             render.pop("seed", None)
-            render["seed"] = case_seed(raw)
+            render["seed"] = case_seed(identity)      # identity shares raw's render table: it has the seed
         try:
             scene = load_scene(absolute_paths(raw, folder))
         except SceneError as error:
             raise SweepError(f"case {index} ({text}): {error}") from None
         sweep.max_pixels = max(sweep.max_pixels, int(np.prod(scene.raw["camera"]["film"]["pixels"])))
-        sweep.resolved.append((case_id(index, raw), raw))
+        sweep.resolved.append((case_id(index, identity), raw))
     return sweep
+
+
+def _with_file_digests(raw: dict, folder: Path) -> dict:
+    """The case as its identity: with a ``[mitsuba]`` file, the SHA-256 of that file and of every file it
+    references is added (``mitsuba.sha256``), so that a changed XML file makes a new case id and seed."""
+    table = raw.get("mitsuba")
+    if not isinstance(table, dict) or not isinstance(table.get("file"), str):
+        return raw
+    from ..scene.mitsuba_file import content_digest, read_mitsuba_table  # noqa: PLC0415
+    from ..scene.schema import SceneError  # noqa: PLC0415
+
+    try:
+        digest = content_digest(read_mitsuba_table(table, folder))
+    except SceneError:
+        return raw                                # load_scene names the error
+    return {**raw, "mitsuba": {**table, "sha256": digest}}
 
 
 def absolute_paths(raw: dict, folder: Path) -> dict:
@@ -263,6 +280,9 @@ def absolute_paths(raw: dict, folder: Path) -> dict:
         if isinstance(pattern, dict) and pattern.get("type") == "image" and isinstance(pattern.get("path"), str):
             if not Path(pattern["path"]).is_absolute():
                 pattern["path"] = str((folder / pattern["path"]).resolve())
+    table = out.get("mitsuba")
+    if isinstance(table, dict) and isinstance(table.get("file"), str) and not Path(table["file"]).is_absolute():
+        table["file"] = str((folder / table["file"]).resolve())
     return out
 
 
@@ -278,4 +298,9 @@ def input_files(plan: Sweep) -> list[Path]:
             pattern = obj.get("pattern") if isinstance(obj, dict) else None
             if isinstance(pattern, dict) and pattern.get("type") == "image":
                 files.append(Path(pattern["path"]))
+        if isinstance(scene.get("mitsuba"), dict) and isinstance(scene["mitsuba"].get("file"), str):
+            from ..scene.mitsuba_file import read_mitsuba_table  # noqa: PLC0415
+
+            spec = read_mitsuba_table(scene["mitsuba"], plan.folder)
+            files += [spec.path, *spec.referenced]
     return list(dict.fromkeys(files))

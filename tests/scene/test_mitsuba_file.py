@@ -1,0 +1,286 @@
+"""The [mitsuba] table: a Mitsuba 3 XML scene in front of imageform's camera.
+
+Every key and every error path (one line naming the key or the XML file and line, before any
+render), the scaling by ``unit`` (geometry, point lights), emitter values in the scene's quantity,
+the dropped sensors and integrator, the input files and the sweep's case identity.
+"""
+
+import math
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import imageform as imf
+from imageform.optics import illuminance
+from imageform.scene.schema import SceneError
+
+ROOT = Path(__file__).resolve().parents[2]
+
+RECTANGLE_FACING_CAMERA = """
+    <shape type="rectangle">
+        <transform name="to_world"><scale value="{half}"/><rotate y="1" angle="180"/>
+            <translate z="{z}"/></transform>
+        {surface}
+    </shape>"""
+
+
+def xml(body: str) -> str:
+    return f'<scene version="3.0.0">\n{body}\n</scene>\n'
+
+
+def write(folder: Path, name: str, text: str) -> Path:
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
+def scene_dict(path, unit=10, camera_z=0.0, **extra):
+    """A pinhole (d = 0.5 mm, S_I = 50 mm, 4 x 4 mm film of 8 x 8 px) at (0, 0, camera_z) mm looking at +z."""
+    return {"render": {"spp": 16, "max_depth": 2, "integrator": "path", **extra.pop("render", {})},
+            "camera": {"type": "pinhole", "aperture_diameter": 0.5, "image_distance": 50,
+                       "position": [0, 0, camera_z], "look_at": [0, 0, camera_z + 1000],
+                       "film": {"width": 4, "height": 4, "pixels": [8, 8]}},
+            "mitsuba": {"file": str(path), "unit": unit, **extra.pop("mitsuba", {})}, **extra}
+
+
+@pytest.fixture(scope="module")
+def mono_variant():
+    from imageform.variants import select_variant
+
+    return select_variant("mono")
+
+
+@pytest.fixture
+def emitting_wall(tmp_path):
+    """A wall of radiance 50 at 100 units (cm with unit = 10), 200 units wide."""
+    surface = '<bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf>' \
+              '<emitter type="area"><rgb name="radiance" value="50"/></emitter>'
+    return write(tmp_path, "wall.xml", xml(RECTANGLE_FACING_CAMERA.format(half=100, z=100, surface=surface)))
+
+
+# ------------------------------------------------------------------------------------------------- keys
+class TestKeys:
+    def test_file_unit_parameters(self, tmp_path):
+        path = write(tmp_path, "p.xml", xml('<default name="rho" value="0.5"/>'
+                                            '<shape type="sphere"><bsdf type="diffuse">'
+                                            '<float name="reflectance" value="$rho"/></bsdf></shape>'))
+        scene = imf.load_scene(scene_dict(path, unit=1000, mitsuba={"parameters": {"rho": 0.25}}))
+        assert scene.mitsuba.path == path.resolve()
+        assert scene.mitsuba.unit == 1000 and scene.mitsuba.scale == 1.0
+        assert scene.mitsuba.parameters == (("rho", "0.25"),)
+        assert scene.objects == ()                 # [mitsuba] stands instead of [[objects]]
+
+    def test_relative_to_scene_file(self, tmp_path, emitting_wall):
+        toml = tmp_path / "s.toml"
+        toml.write_text('[camera]\ntype = "pinhole"\naperture_diameter = 0.5\nimage_distance = 50\n'
+                        '[camera.film]\nwidth = 4\nheight = 4\npixels = [8, 8]\n'
+                        '[mitsuba]\nfile = "wall.xml"\nunit = 10\n')
+        scene = imf.load_scene(toml)
+        assert scene.mitsuba.path == emitting_wall.resolve()
+        assert emitting_wall.resolve() in scene.input_files
+
+    @pytest.mark.parametrize(("table", "message"), [
+        ({"scale": 2}, "mitsuba.scale is not a valid key; allowed keys: file, parameters, unit"),
+        ({"unit": None}, "mitsuba.unit is missing: it is required"),
+        ({"unit": 0}, "mitsuba.unit = 0"),
+        ({"unit": -5}, "mitsuba.unit = -5"),
+        ({"unit": "m"}, 'mitsuba.unit = "m"'),
+        ({"unit": math.inf}, "mitsuba.unit = inf"),
+        ({"file": ""}, 'mitsuba.file = "" is invalid'),
+        ({"file": 3}, "mitsuba.file = 3 is invalid"),
+        ({"file": "nowhere.xml"}, "mitsuba.file = 'nowhere.xml' is invalid"),
+        ({"parameters": 3}, "mitsuba.parameters = 3 is invalid: must be a table"),
+        ({"parameters": {"rho": {"a": 1}}}, "mitsuba.parameters.rho = {'a': 1} is invalid"),
+        ({"parameters": {"rho": math.nan}}, "mitsuba.parameters.rho = nan is invalid"),
+        ({"parameters": {"colour": "1, 0, 0"}}, "mitsuba.parameters = colour is invalid"),
+    ])
+    def test_bad_keys_one_line(self, tmp_path, emitting_wall, table, message):
+        raw = scene_dict(emitting_wall)
+        raw["mitsuba"].update(table)
+        if table.get("unit", 1) is None:
+            del raw["mitsuba"]["unit"]
+        with pytest.raises(SceneError) as caught:
+            imf.load_scene(raw)
+        text = str(caught.value)
+        assert message in text and "\n" not in text
+        assert "out of range" in text or "invalid" in text or "missing" in text or "not a valid key" in text
+
+
+# ------------------------------------------------------------------------------------------ XML errors
+class TestXmlErrors:
+    """Each refused at load (before any render), one line naming the file and, where the XML has one, the line."""
+
+    def check(self, path, *parts):
+        with pytest.raises(SceneError) as caught:
+            imf.load_scene(scene_dict(path))
+        text = str(caught.value)
+        assert "\n" not in text, text
+        for part in parts:
+            assert part in text, text
+
+    def test_syntax_error_names_file_and_line(self, tmp_path):
+        path = write(tmp_path, "broken.xml", '<scene version="3.0.0">\n<shape type="sphere">\n</scene>\n')
+        self.check(path, "broken.xml", "line 3")
+
+    def test_unknown_plugin_names_it(self, tmp_path):
+        path = write(tmp_path, "u.xml", xml('<shape type="sphere"/>\n<shape type="nosuchshape"/>'))
+        self.check(path, "plugin 'nosuchshape' is unknown", "u.xml line 3")
+
+    def test_missing_mesh_names_path(self, tmp_path):
+        path = write(tmp_path, "m.xml", xml('<shape type="ply"><string name="filename" value="gone.ply"/></shape>'))
+        self.check(path, str((tmp_path / "gone.ply").resolve()), "m.xml line 2", "ply filename 'gone.ply'")
+
+    def test_missing_texture_names_path(self, tmp_path):
+        path = write(tmp_path, "t.xml", xml(
+            '<shape type="sphere"><bsdf type="diffuse"><texture type="bitmap" name="reflectance">'
+            '<string name="filename" value="tex/wood.png"/></texture></bsdf></shape>'))
+        self.check(path, str((tmp_path / "tex" / "wood.png").resolve()), "bitmap filename")
+
+    def test_broken_reference(self, tmp_path):
+        path = write(tmp_path, "r.xml", xml('<shape type="sphere"><ref id="nothing"/></shape>'))
+        self.check(path, "r.xml", "nothing")
+
+    def test_uniform_light_beside_environment(self, tmp_path):
+        path = write(tmp_path, "env.xml", xml('<emitter type="constant"/><shape type="sphere"/>'))
+        with pytest.raises(SceneError, match="uniform light is invalid beside the environment emitter"):
+            imf.load_scene(scene_dict(path, lights=[{"type": "uniform", "illuminance": 10}]))
+
+    def test_input_files_cover_includes_and_meshes(self, tmp_path):
+        ply = ("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+               "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 1\n1 0 1\n0 1 1\n3 0 1 2\n")
+        (tmp_path / "meshes").mkdir()
+        write(tmp_path / "meshes", "tri.ply", ply)
+        write(tmp_path, "part.xml", xml('<shape type="ply"><string name="filename" value="meshes/tri.ply"/></shape>'))
+        path = write(tmp_path, "main.xml", xml('<include filename="part.xml"/>'))
+        scene = imf.load_scene(scene_dict(path))
+        names = {p.name for p in scene.input_files}
+        assert {"main.xml", "part.xml", "tri.ply"} <= names
+
+
+# ----------------------------------------------------------------------------------------- scaling
+class TestScaling:
+    def test_shapes_and_point_lights_scale(self, tmp_path, mono_variant):
+        """unit = 10 (cm): every length x 0.01 m. Built by Mitsuba, read back from the objects."""
+        import mitsuba as mi
+
+        from imageform.scene.mitsuba_file import mitsuba_entries
+
+        path = write(tmp_path, "g.xml", xml(
+            '<shape type="sphere"><point name="center" x="0" y="0" z="50"/><float name="radius" value="5"/></shape>'
+            '<shape type="rectangle"><transform name="to_world"><scale value="20"/><translate z="30"/></transform>'
+            '</shape>'
+            '<emitter type="point"><point name="position" x="1" y="2" z="3"/><float name="intensity" value="7"/>'
+            '</emitter>'
+            '<emitter type="spot"><transform name="to_world"><lookat origin="0, 0, 10" target="0, 0, 20"/>'
+            '</transform></emitter>'))
+        scene = imf.load_scene(scene_dict(path, unit=10))
+        mi.set_variant(mono_variant)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")        # nothing dropped: no warning
+            entries = mitsuba_entries(mi, scene.mitsuba, mono_variant)
+        boxes = [(np.array(e.bbox().min).ravel(), np.array(e.bbox().max).ravel()) for k, e in entries.items()
+                 if k.startswith("mitsuba_shape")]
+        rectangle, sphere = sorted(boxes, key=lambda b: float(b[0][2]))
+        np.testing.assert_allclose(sphere[0], [-0.05, -0.05, 0.45], atol=1e-6)
+        np.testing.assert_allclose(sphere[1], [0.05, 0.05, 0.55], atol=1e-6)
+        np.testing.assert_allclose(rectangle[0], [-0.2, -0.2, 0.3], atol=1e-6)
+        np.testing.assert_allclose(rectangle[1], [0.2, 0.2, 0.3], atol=1e-6)
+        lights = [e for k, e in entries.items() if k.startswith("mitsuba_emitter")]
+        params = [mi.traverse(e) for e in lights]
+        point = next(p for p in params if "position" in p.keys())
+        np.testing.assert_allclose(np.array(point["position"]).ravel(), [0.01, 0.02, 0.03], atol=1e-7)
+        assert float(np.array(point["intensity.value"]).ravel()[0]) == 7.0      # not scaled: cd (W/sr)
+
+    def test_point_light_falls_as_inverse_square_in_metres(self, tmp_path, mono_variant):
+        """A point light of I = 10 cd at the pinhole and a Lambertian wall (rho = 0.5) 100 cm away (unit = 10):
+        the wall's luminance on the axis is rho I cos^3(phi) / (pi D^2), D = 1 m / cos(phi), and the film's
+        illuminance pi L F(d/2, S_I, r) (illuminance.film_illuminance_exact). Were the intensity scaled
+        by unit^2 or the distance left in file units, the film would be 10^4 off.
+
+        Bound: direct light only (max_depth 2), a delta light: a sample's value varies only with its point in
+        the pixel and the pinhole, smoothly; the 4 central pixels (r <= 0.35 mm, phi <= 0.4 deg) vary by
+        < 1e-4 relative over a pixel (cos^7 over +-0.25 mm at 50 mm: 7 (0.5/50)^2 / 2 = 3.5e-4 at most, whose
+        pixel mean departs from the centre value by a third of it: 1.2e-4) and the wall's reflectance and
+        the light's intensity are float32 (6e-8): 2e-4 relative."""
+        surface = '<bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf>'
+        path = write(tmp_path, "lit.xml", xml(
+            RECTANGLE_FACING_CAMERA.format(half=300, z=100, surface=surface)
+            + '<emitter type="point"><point name="position" x="0" y="0" z="0"/>'
+              '<float name="intensity" value="10"/></emitter>'))
+        image = imf.render(imf.load_scene(scene_dict(path, unit=10)), spp=16, seed=1)
+        y = image.channel("Y")[3:5, 3:5]
+        uu, vv = np.meshgrid(image.u[3:5], image.v[3:5])
+        r = np.hypot(uu, vv) * 1e-3
+        cos_phi = 50e-3 / np.hypot(50e-3, r)
+        luminance = 0.5 * 10 * cos_phi**3 / (math.pi * 1.0**2)
+        expected = illuminance.film_illuminance_exact(luminance, 0.5e-3, 50e-3, r)
+        np.testing.assert_allclose(y, expected, rtol=2e-4)
+
+
+# ------------------------------------------------------------------------------------------- photometry
+class TestEmitters:
+    def test_area_radiance_is_luminance_unscaled(self, emitting_wall, mono_variant):
+        """radiance 50 in an illuminance scene is 50 cd/m^2: every film pixel sees it through the whole pinhole,
+        E = pi L F(d/2, S_I, r) at the pixel centre; the pixel mean departs from it by < 1.2e-4 relative
+        (see the point-light test: F varies as cos^4 here, less than cos^7) and the value is float32:
+        2e-4 relative over the whole 8 x 8 film (r <= 2.9 mm: F's curvature over a pixel, 4 (0.5/50)^2 / 2
+        = 2e-4 at most, a third of it in the mean)."""
+        scene = imf.load_scene(scene_dict(emitting_wall, unit=10))
+        image = imf.render(scene, spp=16, seed=2)
+        uu, vv = np.meshgrid(image.u, image.v)
+        r = np.hypot(uu, vv) * 1e-3
+        expected = illuminance.film_illuminance_exact(50.0, 0.5e-3, 50e-3, r)
+        np.testing.assert_allclose(image.channel("Y"), expected, rtol=2e-4)
+        assert image.metadata["imageform:units"] == "lux"
+
+    def test_objects_and_lights_beside_the_file(self, emitting_wall, mono_variant):
+        """An imageform plane of 0 cd/m^2 in front of half the wall (the camera's world, in mm) blacks out
+        that half: the file's coordinates x unit are the scene file's millimetres."""
+        raw = scene_dict(emitting_wall, unit=10, objects=[
+            {"type": "plane", "center": [-500, 0, 900], "size": [1000, 3000], "luminance": 0}])
+        image = imf.render(imf.load_scene(raw), spp=4, seed=3)
+        y = image.channel("Y")
+        # Mitsuba's look-at frame: world -x is on the film's right half (u > 0). The pinhole's blur of the
+        # plane's edge is d (S_I + D) / D = 0.53 mm wide on the film: pixels (0.5 mm) whose centre is more
+        # than 0.27 + 0.25 mm from u = 0 are wholly in or out of the shadow
+        right, left = y[:, image.u > 0.55], y[:, image.u < -0.55]
+        assert right.max() == 0.0 and left.min() > 0.9 * illuminance.film_illuminance_exact(
+            50.0, 0.5e-3, 50e-3, 3e-3)
+
+    def test_dropped_sensor_and_integrator_one_warning(self, tmp_path, mono_variant):
+        from imageform.scene.render import SceneWarning
+
+        body = ('<integrator type="path"/><sensor type="perspective"><film type="hdrfilm">'
+                '<integer name="width" value="4"/><integer name="height" value="4"/></film></sensor>'
+                + RECTANGLE_FACING_CAMERA.format(half=100, z=100, surface='<emitter type="area"/>'))
+        path = write(tmp_path, "cam.xml", xml(body))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            imf.render(imf.load_scene(scene_dict(path)), spp=1)
+        ours = [str(w.message) for w in caught if issubclass(w.category, SceneWarning) and "dropped" in
+                str(w.message)]
+        assert len(ours) == 1 and "\n" not in ours[0]
+        assert "sensor 'perspective' (cam.xml line 2)" in ours[0] and "integrator 'path' (cam.xml line 2)" in ours[0]
+
+
+# ------------------------------------------------------------------------------------------- sweeps
+class TestSweepIdentity:
+    def test_changed_xml_changes_case_id_and_seed(self, tmp_path, emitting_wall):
+        from imageform.sweeps.plan import load_sweep
+
+        sweep = {"scene": scene_dict(emitting_wall), "grid": {"render.spp": [1]}}
+        before = load_sweep(sweep).resolved[0]
+        emitting_wall.write_text(emitting_wall.read_text().replace('value="50"', 'value="60"'))
+        after = load_sweep(sweep).resolved[0]
+        assert before[0] != after[0]
+        assert before[1]["render"]["seed"] != after[1]["render"]["seed"]
+        assert "sha256" not in after[1]["mitsuba"]          # the scene itself is unchanged
+
+
+# ------------------------------------------------------------------------------------------- example
+def test_shipped_example_room(mono_variant):
+    scene = imf.load_scene(ROOT / "scenes" / "mitsuba_room.toml")
+    assert scene.camera.table["prescription"].endswith("dgauss.50mm.dat") and scene.sensor is not None
+    assert (ROOT / "scenes" / "room.xml").resolve() in scene.input_files

@@ -29,6 +29,7 @@ def test_the_reference_has_examples():
 @pytest.mark.parametrize("index", range(len(scene_blocks())))
 def test_scene_examples_render(index, tmp_path):
     text = scene_blocks()[index]
+    (tmp_path / "scenes").symlink_to(ROOT / "scenes")      # examples may name the shipped files (scenes/room.xml)
     path = tmp_path / "doc.toml"
     path.write_text(text)
     scene = imf.load_scene(path)

@@ -219,16 +219,45 @@ class TestScaling:
         np.testing.assert_allclose(y, expected, rtol=2e-4)
 
 
+    def test_medium_extinction_per_file_unit(self, tmp_path, mono_variant):
+        """A purely absorbing cube (sigma_t = 0.1 per cm, unit = 10) 10 cm thick in front of the emitting wall:
+        transmittance exp(-0.1 x 10 / cos(phi)) = e^-1 on the axis. Unconverted (0.1 per metre) it would be
+        e^-0.01. volpath with albedo 0 scores L or 0 per sample (a free flight past the cube or not), so with
+        independent samples the film mean's standard error is at most E sqrt(T (1 - T) / N), N = spp x 64;
+        k = 3.29 (two-sided, family-wise rate 1e-3; N = 8192, the t distribution is the normal here) plus the
+        pixel-averaging error of the wall's F (2e-4 relative, see test_area_radiance_is_luminance_unscaled)."""
+        surface = '<bsdf type="diffuse"><rgb name="reflectance" value="0"/></bsdf>' \
+                  '<emitter type="area"><rgb name="radiance" value="50"/></emitter>'
+        cube = ('<shape type="cube"><transform name="to_world"><scale value="5"/><translate z="50"/></transform>'
+                '<bsdf type="null"/><medium type="homogeneous" name="interior">'
+                '<rgb name="albedo" value="0"/><float name="sigma_t" value="0.1"/></medium></shape>')
+        path = write(tmp_path, "fog.xml", xml(RECTANGLE_FACING_CAMERA.format(half=100, z=100, surface=surface)
+                                              + cube))
+        raw = scene_dict(path, unit=10, render={"integrator": "volpath", "max_depth": 4, "sampler": "independent"})
+        image = imf.render(imf.load_scene(raw), spp=128, seed=4)
+        uu, vv = np.meshgrid(image.u, image.v)
+        r = np.hypot(uu, vv) * 1e-3
+        cos_phi = 50e-3 / np.hypot(50e-3, r)
+        transmittance = np.exp(-0.1 * 10 / cos_phi)
+        clear = illuminance.film_illuminance_exact(50.0, 0.5e-3, 50e-3, r)
+        expected = float(np.mean(clear * transmittance))
+        se = float(np.mean(clear)) * math.sqrt(math.exp(-1) * (1 - math.exp(-1)) / (128 * 64))
+        assert abs(float(np.mean(image.channel("Y"))) - expected) <= 3.29 * se + 2e-4 * expected
+
+
 # ------------------------------------------------------------------------------------------- photometry
 class TestEmitters:
-    def test_area_radiance_is_luminance_unscaled(self, emitting_wall, mono_variant):
+    @pytest.mark.parametrize("kind", ["mono", "rgb"])
+    def test_area_radiance_is_luminance_unscaled(self, emitting_wall, kind):
         """radiance 50 in an illuminance scene is 50 cd/m^2: every film pixel sees it through the whole pinhole,
         E = pi L F(d/2, S_I, r) at the pixel centre; the pixel mean departs from it by < 1.2e-4 relative
         (see the point-light test: F varies as cos^4 here, less than cos^7) and the value is float32:
         2e-4 relative over the whole 8 x 8 film (r <= 2.9 mm: F's curvature over a pixel, 4 (0.5/50)^2 / 2
         = 2e-4 at most, a third of it in the mean)."""
+        from imageform.variants import select_variant
+
         scene = imf.load_scene(scene_dict(emitting_wall, unit=10))
-        image = imf.render(scene, spp=16, seed=2)
+        image = imf.render(scene, spp=16, seed=2, variant=select_variant(kind))
         uu, vv = np.meshgrid(image.u, image.v)
         r = np.hypot(uu, vv) * 1e-3
         expected = illuminance.film_illuminance_exact(50.0, 0.5e-3, 50e-3, r)

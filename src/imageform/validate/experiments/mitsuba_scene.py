@@ -1,0 +1,104 @@
+"""
+A Mitsuba 3 scene file through imageform's pinhole and Mitsuba's own camera
+===========================================================================
+
+The shipped XML room (``scenes/room.xml``, loaded through ``[mitsuba]``) seen
+from the same pose by Mitsuba's ``perspective`` camera (pixel values:
+radiance, box-filtered over the pixel) and by imageform's pinhole of the same
+field of view (pixel values: film illuminance). A pinhole of diameter ``d`` at
+``S_I`` from the film gives ``E = pi L F(d/2, S_I, r)`` (the view factor of the
+hole, :func:`imageform.optics.illuminance.film_illuminance_exact`), which tends
+to ``L cos^4(phi) pi (d/2)^2 / S_I^2`` for a small hole, so
+
+    sum(E) / sum(L cos^4 phi) = pi (d/2)^2 / S_I^2,
+
+for any scene and any BSDF. Two departures bound the model error: the exact
+view factor against its small-hole limit (computed), and the hole's blur: a
+film point sees the scene through a disk of radius ``rho = (d/2)(1 + S_I/D)``
+(``D`` the nearest surface), which moves flux across the film's border; the
+net change of the film's sum is at most ``P * (4 rho / 3 pi) * E_border``
+(``P`` the perimeter, ``4 rho / 3 pi`` a uniform disk's mean offset along a
+direction, ``E_border`` the largest border pixel).
+
+References
+----------
+Mitsuba 3 plugin reference, ``perspective``; notes, "Pinhole camera"
+(the cos^4 law and ``E = pi L (d/2)^2 / S_I^2``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ... import resources
+from ...optics import illuminance
+from ..claims import Outcome, claim
+from ..harness import Settings, mitsuba_variant, render_batches
+
+__all__ = ["mitsuba_perspective_pinhole"]
+
+FILM = (36.0, 24.0, 72, 48)          # mm, mm, pixels
+IMAGE_DISTANCE = 50.0                # mm
+HOLE = 0.02                          # mm
+NEAREST_SURFACE = 2000.0             # mm: the room's walls from (0, 1000, -2000) mm (front of the room at z = 0)
+
+
+def mitsuba_perspective_pinhole(s: Settings):
+    """A Mitsuba XML scene through imageform's pinhole and Mitsuba's perspective camera: the ratio of film
+    illuminance to radiance x cos^4 is pi (d/2)^2 / S_I^2."""
+    width, height, nx, ny = FILM
+    xml = resources.scenes_folder() / "room.xml"
+    scene = {"render": {"integrator": "path", "max_depth": 3},
+             "camera": {"type": "pinhole", "aperture_diameter": HOLE, "image_distance": IMAGE_DISTANCE,
+                        "position": [0, 1000, -2000], "look_at": [0, 1000, 0], "up": [0, 1, 0],
+                        "film": {"width": width, "height": height, "pixels": [nx, ny]}},
+             "mitsuba": {"file": str(xml), "unit": 1000}}
+    spp = 16
+    films, u, v, resolved = render_batches(s, scene, spp, "path", salt=510)
+    with mitsuba_variant("mono") as variant:
+        import mitsuba as mi  # noqa: PLC0415
+
+        from ...scene.mitsuba_file import mitsuba_entries  # noqa: PLC0415
+
+        fov = math.degrees(2 * math.atan(width / 2 / IMAGE_DISTANCE))
+        sensor = {"type": "perspective", "fov": fov, "fov_axis": "x",
+                  "to_world": mi.ScalarTransform4f().look_at(origin=[0, 1, -2], target=[0, 1, 0], up=[0, 1, 0]),
+                  "sampler": {"type": "multijitter", "sample_count": spp * s.spp_scale},
+                  "film": {"type": "hdrfilm", "width": nx, "height": ny, "rfilter": {"type": "box"},
+                           "pixel_format": "luminance"}}
+        builtin = mi.load_dict({"type": "scene", "integrator": {"type": "path", "max_depth": 3}, "sensor": sensor,
+                                **mitsuba_entries(mi, resolved.mitsuba, variant)})
+        radiance = np.stack([np.array(mi.render(builtin, seed=s.seed + 7919 + b), dtype=np.float64)[..., 0]
+                             for b in range(s.batches)])
+    uu, vv = np.meshgrid(u, v)
+    r = np.hypot(uu, vv)
+    cos4 = (IMAGE_DISTANCE / np.hypot(IMAGE_DISTANCE, r)) ** 4
+    constant = math.pi * (HOLE / 2) ** 2 / IMAGE_DISTANCE ** 2
+    ratios = films.sum(axis=(1, 2)) / (radiance * cos4).sum(axis=(1, 2))
+    value = float(ratios.mean())
+    stderr = float(ratios.std(ddof=1) / math.sqrt(len(ratios)))
+    # model error: the exact view factor against its small-hole limit, and the blur's flux across the border
+    exact = illuminance.film_illuminance_exact(1.0, HOLE * 1e-3, IMAGE_DISTANCE * 1e-3, r * 1e-3)
+    hole_error = float(np.max(np.abs(exact / cos4 - constant)))
+    rho = HOLE / 2 * (1 + IMAGE_DISTANCE / NEAREST_SURFACE)
+    mean_film = films.mean(axis=0)
+    border = max(mean_film[0].max(), mean_film[-1].max(), mean_film[:, 0].max(), mean_film[:, -1].max())
+    pixel_area = (width / nx) * (height / ny)
+    leak = 2 * (width + height) * (4 * rho / (3 * math.pi)) * border / (mean_film.sum() * pixel_area)
+    model_error = hole_error + leak * value
+    pixel_ratio = mean_film / (radiance.mean(axis=0) * cos4) / constant
+    micro = 1e6
+    return Outcome([claim(
+        "mitsuba_perspective_pinhole",
+        "a Mitsuba XML scene through the pinhole and Mitsuba's perspective camera: E / (L cos^4) = pi (d/2)^2 / S_I^2",
+        measured=value * micro, stderr=stderr * micro, predicted=constant * micro, unit="usr",
+        model_error=float(model_error) * micro, as_printed="E = pi L (d/2)^2 cos^4(phi) / S_I^2",
+        evidence_note=f"scenes/room.xml ([mitsuba], unit 1000: diffuse walls, a rough metal sphere, a box, an area "
+                      f"light) from (0, 1000, -2000) mm, d = {HOLE} mm, S_I = {IMAGE_DISTANCE} mm, {nx} x {ny} px, "
+                      f"{spp * s.spp_scale} spp x {s.batches} batches per camera; ratio of the film sums per batch "
+                      f"pair; model error: exact view factor {hole_error / constant:.1e} and the hole's blur across "
+                      f"the border {leak:.1e} (relative); per-pixel ratio / constant: median "
+                      f"{float(np.median(pixel_ratio)):.4f}, 5-95 % {float(np.percentile(pixel_ratio, 5)):.3f} to "
+                      f"{float(np.percentile(pixel_ratio, 95)):.3f} (Monte Carlo noise of both cameras)")])

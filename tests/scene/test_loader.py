@@ -37,7 +37,7 @@ class TestValidScenes:
     @pytest.mark.parametrize("path", SCENES, ids=[p.stem for p in SCENES])
     def test_loads(self, path):
         scene = imf.load_scene(path)
-        assert scene.objects and scene.camera.model.film.pixels[0] >= 1
+        assert (scene.objects or scene.mitsuba is not None) and scene.camera.model.film.pixels[0] >= 1
 
     def test_si_units(self):
         scene = imf.load_scene(ROOT / "scenes" / "example3.toml")

@@ -313,3 +313,15 @@ def test_shipped_example_room(mono_variant):
     scene = imf.load_scene(ROOT / "scenes" / "mitsuba_room.toml")
     assert scene.camera.table["prescription"].endswith("dgauss.50mm.dat") and scene.sensor is not None
     assert (ROOT / "scenes" / "room.xml").resolve() in scene.input_files
+
+
+def test_sidecar_records_the_file(tmp_path, emitting_wall):
+    from imageform.scene.mitsuba_file import content_digest
+    from imageform.scene.output import resolved_scene
+
+    scene = imf.load_scene(scene_dict(emitting_wall, mitsuba={"parameters": {}}))
+    table = resolved_scene(scene)["mitsuba"]
+    assert table["file"] == str(emitting_wall.resolve()) and table["unit"] == 10
+    before = table["sha256"]
+    emitting_wall.write_text(emitting_wall.read_text() + " ")
+    assert content_digest(scene.mitsuba) != before

@@ -63,7 +63,15 @@ def resolved_scene(scene: Scene) -> dict:
         if spec.position is not None:
             entry["position"] = mm(spec.position)
         lights.append(entry)
-    return {"render": asdict(scene.render), "camera": scene.camera.table, "objects": objects, "lights": lights}
+    resolved = {"render": asdict(scene.render), "camera": scene.camera.table, "objects": objects, "lights": lights}
+    if scene.mitsuba is not None:              # the [mitsuba] file, with the hash of what it read
+        from .mitsuba_file import content_digest  # noqa: PLC0415
+
+        resolved["mitsuba"] = {"file": str(scene.mitsuba.path), "unit": scene.mitsuba.unit,
+                               "parameters": dict(scene.mitsuba.parameters),
+                               "files": [str(p) for p in scene.mitsuba.referenced],
+                               "sha256": content_digest(scene.mitsuba)}
+    return resolved
 
 
 

@@ -263,6 +263,7 @@ def scene_warnings(scene: Scene, integrator: str) -> list[str]:
     """Degenerate scenes that render but record nothing useful: each a one-line warning."""
     out = []
     emissive = any(o.luminance is not None or (o.pattern is not None and o.emissive) for o in scene.objects)
+    emissive |= scene.mitsuba is not None      # a [mitsuba] file may hold area lights (not looked into)
     if scene.render.max_depth == 0:
         out.append("render.max_depth = 0: no light reaches the film, every pixel will be 0 (use >= 1; 2 for "
                    "reflectors lit by [[lights]])")

@@ -25,7 +25,7 @@ from .depth_of_field import dof_through_depth, lens_defocus, lens_edge_blur
 from .diffraction import airy_pattern, dof_f22, edge_mtf_f16, pinhole_optimum
 from .illuminance import lens_falloff, lens_illuminance
 from .imaging_3d import imaging_3d_map, lateral_shift, skew_rays
-from .mitsuba_scene import mitsuba_perspective_pinhole
+from .mitsuba_scene import mitsuba_perspective_pinhole, mitsuba_thinlens
 from .pinhole import pinhole_blur_slow, pinhole_falloff, pinhole_illuminance, pinhole_spots
 from .real_lens import (
     lens_calibration,
@@ -50,7 +50,7 @@ EXPERIMENTS = [pinhole_spots, pinhole_blur_slow, pinhole_illuminance, pinhole_fa
                airy_pattern, pinhole_optimum, dof_f22, edge_mtf_f16, lens_first_order, lens_focus_height,
                lens_spot_rms, lens_flux, lens_relative_illumination, lens_distortion, lens_longitudinal_colour,
                lens_thick_equivalent, lens_calibration]
-EXPERIMENTS += [mitsuba_perspective_pinhole]     # issue 19: a Mitsuba XML scene ([mitsuba])
+EXPERIMENTS += [mitsuba_perspective_pinhole, mitsuba_thinlens]     # issue 19: a Mitsuba XML scene ([mitsuba])
 
 
 def run_claims(settings: Settings, only=None, progress=print, skipped=None):

@@ -37,12 +37,32 @@ from ...optics import illuminance
 from ..claims import Outcome, claim
 from ..harness import Settings, mitsuba_variant, render_batches
 
-__all__ = ["mitsuba_perspective_pinhole"]
+__all__ = ["mitsuba_perspective_pinhole", "mitsuba_thinlens"]
 
 FILM = (36.0, 24.0, 72, 48)          # mm, mm, pixels
 IMAGE_DISTANCE = 50.0                # mm
 HOLE = 0.02                          # mm
 NEAREST_SURFACE = 2000.0             # mm: the room's walls from (0, 1000, -2000) mm (front of the room at z = 0)
+
+
+def _builtin_films(s: Settings, resolved, sensor: dict, image_distance: float, spp: int):
+    """Batches of Mitsuba's own camera (``sensor``'s type and keys) on the film and pose of FILM, radiance."""
+    width, _, nx, ny = FILM
+    with mitsuba_variant("mono") as variant:
+        import mitsuba as mi  # noqa: PLC0415
+
+        from ...scene.mitsuba_file import mitsuba_entries  # noqa: PLC0415
+
+        fov = math.degrees(2 * math.atan(width / 2 / image_distance))
+        sensor = {**sensor, "fov": fov, "fov_axis": "x",
+                  "to_world": mi.ScalarTransform4f().look_at(origin=[0, 1, -2], target=[0, 1, 0], up=[0, 1, 0]),
+                  "sampler": {"type": "multijitter", "sample_count": spp * s.spp_scale},
+                  "film": {"type": "hdrfilm", "width": nx, "height": ny, "rfilter": {"type": "box"},
+                           "pixel_format": "luminance"}}
+        builtin = mi.load_dict({"type": "scene", "integrator": {"type": "path", "max_depth": 3}, "sensor": sensor,
+                                **mitsuba_entries(mi, resolved.mitsuba, variant)})
+        return np.stack([np.array(mi.render(builtin, seed=s.seed + 7919 + b), dtype=np.float64)[..., 0]
+                         for b in range(s.batches)])
 
 
 def mitsuba_perspective_pinhole(s: Settings):
@@ -57,21 +77,7 @@ def mitsuba_perspective_pinhole(s: Settings):
              "mitsuba": {"file": str(xml), "unit": 1000}}
     spp = 16
     films, u, v, resolved = render_batches(s, scene, spp, "path", salt=510)
-    with mitsuba_variant("mono") as variant:
-        import mitsuba as mi  # noqa: PLC0415
-
-        from ...scene.mitsuba_file import mitsuba_entries  # noqa: PLC0415
-
-        fov = math.degrees(2 * math.atan(width / 2 / IMAGE_DISTANCE))
-        sensor = {"type": "perspective", "fov": fov, "fov_axis": "x",
-                  "to_world": mi.ScalarTransform4f().look_at(origin=[0, 1, -2], target=[0, 1, 0], up=[0, 1, 0]),
-                  "sampler": {"type": "multijitter", "sample_count": spp * s.spp_scale},
-                  "film": {"type": "hdrfilm", "width": nx, "height": ny, "rfilter": {"type": "box"},
-                           "pixel_format": "luminance"}}
-        builtin = mi.load_dict({"type": "scene", "integrator": {"type": "path", "max_depth": 3}, "sensor": sensor,
-                                **mitsuba_entries(mi, resolved.mitsuba, variant)})
-        radiance = np.stack([np.array(mi.render(builtin, seed=s.seed + 7919 + b), dtype=np.float64)[..., 0]
-                             for b in range(s.batches)])
+    radiance = _builtin_films(s, resolved, {"type": "perspective"}, IMAGE_DISTANCE, spp)
     uu, vv = np.meshgrid(u, v)
     r = np.hypot(uu, vv)
     cos4 = (IMAGE_DISTANCE / np.hypot(IMAGE_DISTANCE, r)) ** 4
@@ -102,3 +108,58 @@ def mitsuba_perspective_pinhole(s: Settings):
                       f"the border {leak:.1e} (relative); per-pixel ratio / constant: median "
                       f"{float(np.median(pixel_ratio)):.4f}, 5-95 % {float(np.percentile(pixel_ratio, 5)):.3f} to "
                       f"{float(np.percentile(pixel_ratio, 95)):.3f} (Monte Carlo noise of both cameras)")])
+
+
+FOCAL_LENGTH, F_NUMBER, FOCUS = 50.0, 4.0, 3800.0          # mm; focus on the sphere
+
+
+def mitsuba_thinlens(s: Settings):
+    """A Mitsuba XML scene through imageform's thin lens and Mitsuba's thinlens camera (same focus and
+    aperture): the same picture, defocus included, up to the exact view factor of the aperture."""
+    from ...optics import thin_lens  # noqa: PLC0415
+
+    width, height, nx, ny = FILM
+    xml = resources.scenes_folder() / "room.xml"
+    scene = {"render": {"integrator": "path", "max_depth": 3},
+             "camera": {"type": "thin_lens", "focal_length": FOCAL_LENGTH, "f_number": F_NUMBER,
+                        "focus_distance": FOCUS, "position": [0, 1000, -2000], "look_at": [0, 1000, 0],
+                        "up": [0, 1, 0], "film": {"width": width, "height": height, "pixels": [nx, ny]}},
+             "mitsuba": {"file": str(xml), "unit": 1000}}
+    spp = 16
+    films, u, v, resolved = render_batches(s, scene, spp, "path", salt=520)
+    image_distance = float(thin_lens.image_distance(FOCAL_LENGTH * 1e-3, FOCUS * 1e-3)) * 1e3
+    aperture = FOCAL_LENGTH / F_NUMBER
+    radiance = _builtin_films(s, resolved, {"type": "thinlens", "aperture_radius": aperture / 2e3,
+                                            "focus_distance": FOCUS * 1e-3}, image_distance, spp)
+    uu, vv = np.meshgrid(u, v)
+    r = np.hypot(uu, vv)
+    factor = illuminance.film_illuminance_exact(1.0, aperture * 1e-3, image_distance * 1e-3, r * 1e-3)
+    ratios = films.sum(axis=(1, 2)) / (radiance * factor).sum(axis=(1, 2))
+    value = float(ratios.mean())
+    stderr = float(ratios.std(ddof=1) / math.sqrt(len(ratios)))
+    # the blur moves flux across the film's border: blur circle C = D |S_I - S_I'| / S_I' of the nearest
+    # and farthest surfaces (2 m and the back wall, 5 m), radius C / 2, mean offset 4 rho / 3 pi
+    blur = max(aperture * abs(image_distance - float(thin_lens.image_distance(FOCAL_LENGTH * 1e-3, z * 1e-3)) * 1e3)
+               / (float(thin_lens.image_distance(FOCAL_LENGTH * 1e-3, z * 1e-3)) * 1e3) for z in (2000.0, 5000.0))
+    rho = blur / 2
+    mean_film = films.mean(axis=0)
+    border = max(mean_film[0].max(), mean_film[-1].max(), mean_film[:, 0].max(), mean_film[:, -1].max())
+    pixel_area = (width / nx) * (height / ny)
+    leak = 2 * (width + height) * (4 * rho / (3 * math.pi)) * border / (mean_film.sum() * pixel_area)
+    cos4 = (image_distance / np.hypot(image_distance, r)) ** 4
+    constant = math.pi / (4 * F_NUMBER ** 2) * (FOCAL_LENGTH / image_distance) ** 2
+    spread = float(np.max(np.abs(factor / (constant * cos4) - 1)))
+    pixel_ratio = mean_film / (radiance.mean(axis=0) * factor)
+    return Outcome([claim(
+        "mitsuba_thinlens",
+        "a Mitsuba XML scene through the thin lens and Mitsuba's thinlens: E / (L pi F) = 1 (F the aperture's "
+        "exact view factor)",
+        measured=value, stderr=stderr, predicted=1.0, unit="1", model_error=float(leak),
+        as_printed="E = pi L F(D/2, S_I, r)",
+        evidence_note=f"scenes/room.xml from (0, 1000, -2000) mm, f = {FOCAL_LENGTH} mm, N = {F_NUMBER}, focus "
+                      f"{FOCUS} mm (S_I = {image_distance:.3f} mm), {nx} x {ny} px, {spp * s.spp_scale} spp x "
+                      f"{s.batches} batches per camera; the factor pi F is not the constant pi/(4 N^2) (f/S_I)^2 "
+                      f"cos^4: it departs from it by up to {spread:.1e} on this film; model error: the blur "
+                      f"({blur:.3f} mm at most) across the border {leak:.1e}; per-pixel ratio: median "
+                      f"{float(np.median(pixel_ratio)):.4f}, 5-95 % {float(np.percentile(pixel_ratio, 5)):.3f} to "
+                      f"{float(np.percentile(pixel_ratio, 95)):.3f}")])

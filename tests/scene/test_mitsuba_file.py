@@ -247,22 +247,25 @@ class TestScaling:
 
 # ------------------------------------------------------------------------------------------- photometry
 class TestEmitters:
-    @pytest.mark.parametrize("kind", ["mono", "rgb"])
-    def test_area_radiance_is_luminance_unscaled(self, emitting_wall, kind):
-        """radiance 50 in an illuminance scene is 50 cd/m^2: every film pixel sees it through the whole pinhole,
+    @pytest.mark.parametrize(("kind", "quantity", "units"), [("mono", "illuminance", "lux"),
+                                                             ("rgb", "illuminance", "lux"),
+                                                             ("mono", "irradiance", "W/m^2")])
+    def test_area_radiance_is_luminance_unscaled(self, emitting_wall, kind, quantity, units):
+        """radiance 50 in an illuminance scene is 50 cd/m^2 (in an irradiance scene 50 W m^-2 sr^-1): every film
+        pixel sees it through the whole pinhole,
         E = pi L F(d/2, S_I, r) at the pixel centre; the pixel mean departs from it by < 1.2e-4 relative
         (see the point-light test: F varies as cos^4 here, less than cos^7) and the value is float32:
         2e-4 relative over the whole 8 x 8 film (r <= 2.9 mm: F's curvature over a pixel, 4 (0.5/50)^2 / 2
         = 2e-4 at most, a third of it in the mean)."""
         from imageform.variants import select_variant
 
-        scene = imf.load_scene(scene_dict(emitting_wall, unit=10))
+        scene = imf.load_scene(scene_dict(emitting_wall, unit=10, render={"quantity": quantity}))
         image = imf.render(scene, spp=16, seed=2, variant=select_variant(kind))
         uu, vv = np.meshgrid(image.u, image.v)
         r = np.hypot(uu, vv) * 1e-3
         expected = illuminance.film_illuminance_exact(50.0, 0.5e-3, 50e-3, r)
         np.testing.assert_allclose(image.channel("Y"), expected, rtol=2e-4)
-        assert image.metadata["imageform:units"] == "lux"
+        assert image.metadata["imageform:units"] == units
 
     def test_objects_and_lights_beside_the_file(self, emitting_wall, mono_variant):
         """An imageform plane of 0 cd/m^2 in front of half the wall (the camera's world, in mm) blacks out

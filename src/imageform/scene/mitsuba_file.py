@@ -91,7 +91,13 @@ class MitsubaFile:
 
     @property
     def scale(self) -> float:
-        """Metres per unit of the file."""
+        """Metres per unit of the file.
+
+        Examples
+        --------
+        >>> MitsubaFile(Path("room.xml"), unit=1000).scale    # a file in metres
+        1.0
+        """
         return self.unit * 1e-3
 
 

@@ -124,9 +124,27 @@ class TestXmlErrors:
         path = write(tmp_path, "broken.xml", '<scene version="3.0.0">\n<shape type="sphere">\n</scene>\n')
         self.check(path, "broken.xml", "line 3")
 
-    def test_unknown_plugin_names_it(self, tmp_path):
+    @pytest.mark.parametrize("variant_set", [False, True])
+    def test_unknown_plugin_names_it(self, tmp_path, variant_set, mono_variant):
+        if variant_set:                       # then a Python-registered plugin of that name is looked for
+            import mitsuba as mi
+
+            mi.set_variant(mono_variant)
         path = write(tmp_path, "u.xml", xml('<shape type="sphere"/>\n<shape type="nosuchshape"/>'))
         self.check(path, "plugin 'nosuchshape' is unknown", "u.xml line 3")
+
+    def test_python_plugin_is_known(self, tmp_path, mono_variant):
+        """A BSDF registered from Python (absent from Mitsuba's plugin list) is not refused."""
+        import mitsuba as mi
+
+        mi.set_variant(mono_variant)
+
+        class Grey(mi.BSDF):
+            pass
+
+        mi.register_bsdf("imageform_test_grey", lambda props: Grey(props))
+        path = write(tmp_path, "py.xml", xml('<shape type="sphere"><bsdf type="imageform_test_grey"/></shape>'))
+        assert imf.load_scene(scene_dict(path)).mitsuba is not None
 
     def test_missing_mesh_names_path(self, tmp_path):
         path = write(tmp_path, "m.xml", xml('<shape type="ply"><string name="filename" value="gone.ply"/></shape>'))

@@ -209,6 +209,18 @@ def _referenced_files(parser, state, order, base: Path) -> list[Path]:
     return files
 
 
+def _python_plugin(mi, name: str) -> bool:
+    """Whether ``name`` is a plugin registered from Python for the variant in force (Mitsuba's plugin manager
+    lists only its own): building it bare fails for want of properties, not for want of the plugin."""
+    if not mi.variant():
+        return False
+    try:
+        mi.load_dict({"type": name})
+    except Exception as error:  # noqa: BLE001 - only the "not found" answer matters
+        return "not found" not in str(error)
+    return True
+
+
 def read_mitsuba_table(table, base_folder) -> MitsubaFile:
     """Validate a ``[mitsuba]`` table and its XML file (parsed, not built: no variant is set).
 
@@ -253,7 +265,7 @@ def read_mitsuba_table(table, base_folder) -> MitsubaFile:
             kind = "sensor" if node.type == mi.ObjectType.Sensor else "integrator"
             dropped.append(f"{kind} {plugin!r} ({_location(parser, state, node)})")
             continue
-        if plugins.plugin_type(plugin) == mi.ObjectType.Unknown:
+        if plugins.plugin_type(plugin) == mi.ObjectType.Unknown and not _python_plugin(mi, plugin):
             raise _error(f"mitsuba.file = {name!r} is invalid: {_location(parser, state, node)}: plugin "
                          f"{plugin!r} is unknown to Mitsuba {mi.__version__}")
         environment |= node.type == mi.ObjectType.Emitter and plugin in ENVIRONMENT_EMITTERS

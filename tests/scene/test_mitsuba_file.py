@@ -346,3 +346,19 @@ def test_sidecar_records_the_file(tmp_path, emitting_wall):
     before = table["sha256"]
     emitting_wall.write_text(emitting_wall.read_text() + " ")
     assert content_digest(scene.mitsuba) != before
+
+
+def test_render_refuses_to_overwrite_the_xml(tmp_path, emitting_wall, capsys):
+    """The XML is an input: an output of the same path is refused before any work, even with --force."""
+    from imageform.cli import main
+
+    named = tmp_path / "wall.exr"                  # an XML file may have any name
+    named.write_text(emitting_wall.read_text())
+    scene = tmp_path / "s.toml"
+    scene.write_text('[camera]\ntype = "pinhole"\naperture_diameter = 0.5\nimage_distance = 50\n'
+                     '[camera.film]\nwidth = 4\nheight = 4\npixels = [8, 8]\n'
+                     '[mitsuba]\nfile = "wall.exr"\nunit = 10\n')
+    before = named.read_bytes()
+    assert main(["render", str(scene), "-o", str(named), "--force"]) == 2
+    assert "is an input of this command" in capsys.readouterr().err
+    assert named.read_bytes() == before

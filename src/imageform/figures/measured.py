@@ -274,6 +274,13 @@ PLOTS = {"falloff": lambda data, folder: falloff(data.get("falloff", {}), folder
          "illuminance_f_number": illuminance_f_number, "scheimpflug": scheimpflug_map,
          "compound_focal_length": compound_focal_length, "optimal_pinhole": optimal_pinhole, "airy_psf": airy_psf,
          "mtf_f16": mtf_f16, "lens_relative_illumination": lens_relative_illumination}
+PLOTS["mitsuba_cameras"] = lambda data, folder: _mitsuba_cameras(data, folder)     # issue 19 ([mitsuba])
+
+
+def _mitsuba_cameras(data, folder):
+    from .mitsuba_scene import camera_comparison  # noqa: PLC0415
+
+    return camera_comparison(data, folder)
 
 
 def draw_all(data: dict, folder) -> dict[str, list[str]]:

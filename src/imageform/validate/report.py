@@ -36,6 +36,7 @@ FIGURE_FOR = {
               "pinhole_optimum": "optimal_pinhole",
     "diffraction_mtf": "mtf_f16", "lens_relative_illumination": "lens_relative_illumination",
 }
+FIGURE_FOR["mitsuba_"] = "mitsuba_cameras"          # issue 19: the [mitsuba] rows (figures/mitsuba_scene.py)
 
 
 def _figure(check_id: str) -> str:

@@ -45,6 +45,14 @@ HOLE = 0.02                          # mm
 NEAREST_SURFACE = 2000.0             # mm: the room's walls from (0, 1000, -2000) mm (front of the room at z = 0)
 
 
+def _figure_data(builtin, physical, u, v, builtin_name, ratio, stderr) -> dict:
+    """The figure's series (JSON lists): Mitsuba's picture x factor and imageform's, both in lux."""
+    return {"builtin": [[float(f"{x:.5g}") for x in row] for row in np.asarray(builtin, float)],
+            "physical": [[float(f"{x:.5g}") for x in row] for row in np.asarray(physical, float)],
+            "u": [float(x) for x in u], "v": [float(x) for x in v],
+            "builtin_name": builtin_name, "ratio": float(ratio), "stderr": float(stderr)}
+
+
 def _builtin_films(s: Settings, resolved, sensor: dict, image_distance: float, spp: int):
     """Batches of Mitsuba's own camera (``sensor``'s type and keys) on the film and pose of FILM, radiance."""
     width, _, nx, ny = FILM
@@ -96,18 +104,22 @@ def mitsuba_perspective_pinhole(s: Settings):
     model_error = hole_error + leak * value
     pixel_ratio = mean_film / (radiance.mean(axis=0) * cos4) / constant
     micro = 1e6
+    figure = _figure_data(radiance.mean(axis=0) * cos4 * constant, mean_film, u, v, "perspective",
+                          value / constant, stderr / constant)
     return Outcome([claim(
         "mitsuba_perspective_pinhole",
         "a Mitsuba XML scene through the pinhole and Mitsuba's perspective camera: E / (L cos^4) = pi (d/2)^2 / S_I^2",
         measured=value * micro, stderr=stderr * micro, predicted=constant * micro, unit="usr",
         model_error=float(model_error) * micro, as_printed="E = pi L (d/2)^2 cos^4(phi) / S_I^2",
+        figure="mitsuba_cameras",
         evidence_note=f"scenes/room.xml ([mitsuba], unit 1000: diffuse walls, a rough metal sphere, a box, an area "
                       f"light) from (0, 1000, -2000) mm, d = {HOLE} mm, S_I = {IMAGE_DISTANCE} mm, {nx} x {ny} px, "
                       f"{spp * s.spp_scale} spp x {s.batches} batches per camera; ratio of the film sums per batch "
                       f"pair; model error: exact view factor {hole_error / constant:.1e} and the hole's blur across "
                       f"the border {leak:.1e} (relative); per-pixel ratio / constant: median "
                       f"{float(np.median(pixel_ratio)):.4f}, 5-95 % {float(np.percentile(pixel_ratio, 5)):.3f} to "
-                      f"{float(np.percentile(pixel_ratio, 95)):.3f} (Monte Carlo noise of both cameras)")])
+                      f"{float(np.percentile(pixel_ratio, 95)):.3f} (Monte Carlo noise of both cameras)")],
+                   {"mitsuba_cameras": {"pinhole": figure}})
 
 
 FOCAL_LENGTH, F_NUMBER, FOCUS = 50.0, 4.0, 3800.0          # mm; focus on the sphere
@@ -150,11 +162,12 @@ def mitsuba_thinlens(s: Settings):
     constant = math.pi / (4 * F_NUMBER ** 2) * (FOCAL_LENGTH / image_distance) ** 2
     spread = float(np.max(np.abs(factor / (constant * cos4) - 1)))
     pixel_ratio = mean_film / (radiance.mean(axis=0) * factor)
+    figure = _figure_data(radiance.mean(axis=0) * factor, mean_film, u, v, "thinlens", value, stderr)
     return Outcome([claim(
         "mitsuba_thinlens",
         "a Mitsuba XML scene through the thin lens and Mitsuba's thinlens: E / (L pi F) = 1 (F the aperture's "
         "exact view factor)",
-        measured=value, stderr=stderr, predicted=1.0, unit="1", model_error=float(leak),
+        measured=value, stderr=stderr, predicted=1.0, unit="1", model_error=float(leak), figure="mitsuba_cameras",
         as_printed="E = pi L F(D/2, S_I, r)",
         evidence_note=f"scenes/room.xml from (0, 1000, -2000) mm, f = {FOCAL_LENGTH} mm, N = {F_NUMBER}, focus "
                       f"{FOCUS} mm (S_I = {image_distance:.3f} mm), {nx} x {ny} px, {spp * s.spp_scale} spp x "
@@ -162,4 +175,5 @@ def mitsuba_thinlens(s: Settings):
                       f"cos^4: it departs from it by up to {spread:.1e} on this film; model error: the blur "
                       f"({blur:.3f} mm at most) across the border {leak:.1e}; per-pixel ratio: median "
                       f"{float(np.median(pixel_ratio)):.4f}, 5-95 % {float(np.percentile(pixel_ratio, 5)):.3f} to "
-                      f"{float(np.percentile(pixel_ratio, 95)):.3f}")])
+                      f"{float(np.percentile(pixel_ratio, 95)):.3f}")],
+                   {"mitsuba_cameras": {"thin_lens": figure}})

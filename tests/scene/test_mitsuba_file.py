@@ -362,3 +362,15 @@ def test_render_refuses_to_overwrite_the_xml(tmp_path, emitting_wall, capsys):
     assert main(["render", str(scene), "-o", str(named), "--force"]) == 2
     assert "is an input of this command" in capsys.readouterr().err
     assert named.read_bytes() == before
+
+
+def test_camera_comparison_figure(tmp_path):
+    """The figure of the two validation rows: nothing without their data, a PNG and a PDF with it."""
+    from imageform.figures.mitsuba_scene import camera_comparison
+
+    assert camera_comparison({}, tmp_path) == []
+    picture = np.outer(np.arange(1.0, 5.0), np.ones(6)).tolist()
+    series = {"builtin": picture, "physical": picture, "u": list(np.linspace(-2.5, 2.5, 6)),
+              "v": list(np.linspace(1.5, -1.5, 4)), "builtin_name": "perspective", "ratio": 1.0, "stderr": 0.001}
+    paths = camera_comparison({"mitsuba_cameras": {"pinhole": series}}, tmp_path)
+    assert [Path(p).suffix for p in paths] == [".png", ".pdf"] and all(Path(p).stat().st_size > 0 for p in paths)

@@ -210,6 +210,10 @@ class TestScaling:
         point = next(p for p in params if "position" in p.keys())
         np.testing.assert_allclose(np.array(point["position"]).ravel(), [0.01, 0.02, 0.03], atol=1e-7)
         assert float(np.array(point["intensity.value"]).ravel()[0]) == 7.0      # not scaled: cd (W/sr)
+        spot = next(p for p in params if "cutoff_angle" in p.keys())
+        matrix = np.array(spot["to_world"].matrix).reshape(4, 4)
+        np.testing.assert_allclose(matrix[:3, 3], [0, 0, 0.1], atol=1e-7)     # its position scales,
+        np.testing.assert_allclose(matrix[:3, :3] @ matrix[:3, :3].T, np.eye(3), atol=1e-6)   # its frame does not
 
     def test_point_light_falls_as_inverse_square_in_metres(self, tmp_path, mono_variant):
         """A point light of I = 10 cd at the pinhole and a Lambertian wall (rho = 0.5) 100 cm away (unit = 10):

@@ -378,3 +378,21 @@ def test_camera_comparison_figure(tmp_path):
               "v": list(np.linspace(1.5, -1.5, 4)), "builtin_name": "perspective", "ratio": 1.0, "stderr": 0.001}
     paths = camera_comparison({"mitsuba_cameras": {"pinhole": series}}, tmp_path)
     assert [Path(p).suffix for p in paths] == [".png", ".pdf"] and all(Path(p).stat().st_size > 0 for p in paths)
+
+
+def test_instances_scale_once(tmp_path, mono_variant):
+    """A shapegroup's members are in the group's frame: only the instance is scaled (unit = 10: x 0.01 m)."""
+    import mitsuba as mi
+
+    from imageform.scene.mitsuba_file import mitsuba_entries
+
+    path = write(tmp_path, "inst.xml", xml(
+        '<shape type="shapegroup" id="ball"><shape type="sphere"><float name="radius" value="5"/></shape></shape>'
+        '<shape type="instance"><ref id="ball"/><transform name="to_world"><translate z="100"/></transform>'
+        '</shape>'))
+    scene = imf.load_scene(scene_dict(path, unit=10))
+    mi.set_variant(mono_variant)
+    (shape,) = [e for k, e in mitsuba_entries(mi, scene.mitsuba, mono_variant).items() if k.startswith("mitsuba_shape")]
+    box = shape.bbox()
+    np.testing.assert_allclose(np.array(box.min).ravel(), [-0.05, -0.05, 0.95], atol=1e-6)
+    np.testing.assert_allclose(np.array(box.max).ravel(), [0.05, 0.05, 1.05], atol=1e-6)

@@ -303,6 +303,20 @@ class TestEmitters:
         assert right.max() == 0.0 and left.min() > 0.9 * illuminance.film_illuminance_exact(
             50.0, 0.5e-3, 50e-3, 3e-3)
 
+    def test_sensor_attached_to_a_shape_is_dropped(self, tmp_path, mono_variant):
+        """An irradiance meter on a shape is a sensor too: dropped, so imageform's camera is the scene's only one."""
+        body = ('<shape type="sphere"><float name="radius" value="1"/><point name="center" x="0" y="0" z="500"/>'
+                '<sensor type="irradiancemeter"><film type="hdrfilm"><integer name="width" value="1"/>'
+                '<integer name="height" value="1"/></film></sensor></shape>'
+                + RECTANGLE_FACING_CAMERA.format(half=100, z=100, surface='<emitter type="area"/>'))
+        path = write(tmp_path, "meter.xml", xml(body))
+        scene = imf.load_scene(scene_dict(path))
+        assert any("irradiancemeter" in text for text in scene.mitsuba.dropped)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            image = imf.render(scene, spp=1)
+        assert image.data.shape[:2] == (8, 8) and image.channel("Y").min() > 0
+
     def test_dropped_sensor_and_integrator_one_warning(self, tmp_path, mono_variant):
         from imageform.scene.render import SceneWarning
 

@@ -12,9 +12,9 @@ anything, this module
   integrators: the scene file's ``[camera]`` and ``[render]`` rule (one
   warning line names what was dropped);
 - scales the file into imageform's world: ``unit`` is mm per unit of the file,
-  so every length is multiplied by ``s = unit`` mm. Shapes get ``S(s)`` before
-  their ``to_world`` (spheres, cylinders and meshes alike; a ``shapegroup``'s
-  members are scaled through their ``instance``); point-like emitters (``point``,
+  so every length is multiplied by ``s = unit`` mm. A shape's ``to_world``
+  becomes ``S(s) to_world`` (spheres, cylinders and meshes alike; a
+  ``shapegroup``'s members are scaled through their ``instance``); point-like emitters (``point``,
   ``spot``, ``projector``) have their position scaled but not their frame;
   environment and directional emitters are left as they are; a medium's
   extinction is per unit length of the file, so its ``scale`` is divided by
@@ -290,9 +290,11 @@ def content_digest(spec: MitsubaFile) -> str:
 def _scale_state(mi, state, order, scale: float):
     """Drop sensors and integrators from the root and scale the kept nodes by ``scale`` (m per unit)."""
     root = state.nodes[0]
-    for key, index in _children(state, root):
-        if state.nodes[index].type in (mi.ObjectType.Sensor, mi.ObjectType.Integrator):
-            del root.props[key]
+    for parent in order:                       # top-level ones, and sensors attached to shapes
+        node = state.nodes[parent]
+        for key, index in _children(state, node):
+            if state.nodes[index].type in (mi.ObjectType.Sensor, mi.ObjectType.Integrator):
+                del node.props[key]
     top = {index for _, index in _children(state, root)}
     transform = mi.ScalarAffineTransform4d
     world_scale = transform().scale(scale)

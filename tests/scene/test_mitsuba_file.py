@@ -160,6 +160,19 @@ class TestXmlErrors:
         path = write(tmp_path, "r.xml", xml('<shape type="sphere"><ref id="nothing"/></shape>'))
         self.check(path, "r.xml", "nothing")
 
+    def test_plugin_error_when_built_names_file_and_line(self, tmp_path, mono_variant, monkeypatch):
+        """Errors only Mitsuba's plugins find (a property no plugin takes) come when the render builds the scene,
+        as one line with the file and line, before any sample is traced."""
+        import mitsuba as mi
+
+        path = write(tmp_path, "prop.xml", xml('<shape type="sphere">\n<float name="radius_typo" value="2"/></shape>'))
+        scene = imf.load_scene(scene_dict(path))
+        monkeypatch.setattr(mi, "render", lambda *a, **k: pytest.fail("rendered"))
+        with pytest.raises(SceneError) as caught:
+            imf.render(scene, spp=1)
+        text = str(caught.value)
+        assert "\n" not in text and "prop.xml" in text and "line 2" in text and "radius_typo" in text, text
+
     def test_uniform_light_beside_environment(self, tmp_path):
         path = write(tmp_path, "env.xml", xml('<emitter type="constant"/><shape type="sphere"/>'))
         with pytest.raises(SceneError, match="uniform light is invalid beside the environment emitter"):

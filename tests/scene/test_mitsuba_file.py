@@ -359,6 +359,13 @@ class TestSweepIdentity:
         assert before[1]["render"]["seed"] != after[1]["render"]["seed"]
         assert "sha256" not in after[1]["mitsuba"]          # the scene itself is unchanged
 
+    def test_sweep_input_files_hold_the_xml(self, tmp_path, emitting_wall):
+        from imageform.sweeps.plan import input_files, load_sweep
+
+        sweep = load_sweep({"scene": scene_dict(emitting_wall), "grid": {"render.spp": [1, 2, 3]}})
+        files = input_files(sweep)
+        assert files.count(emitting_wall.resolve()) == 1
+
 
 # ------------------------------------------------------------------------------------------- example
 def test_shipped_example_room(mono_variant):

@@ -223,6 +223,7 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
     keys, cases = expand(*expand_args)
     sweep = Sweep(base=base, folder=folder, measure=tuple(measure), keys=keys, cases=cases, batches=b,
                   window=tuple(window) if window else None, name=name, source=sweep_path, scene_file=scene_file)
+    digests: dict = {}                       # one hash per [mitsuba] table in this load (files can be large)
     for index, case in enumerate(cases):
         text = ", ".join(f"{k} = {v!r}" for k, v in case.items())
         raw = copy.deepcopy(base)
@@ -238,7 +239,7 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
                                  f"needs an integer in [{low}, {high}] (for the SE)")
         else:
             render["batches"] = b
-        identity = _with_file_digests(raw, folder)   # a [mitsuba] file's content is part of the case
+        identity = _with_file_digests(raw, folder, digests)   # a [mitsuba] file's content is part of the case
         if "render.seed" not in case:
             render.pop("seed", None)
             render["seed"] = case_seed(identity)      # identity shares raw's render table: it has the seed
@@ -251,20 +252,23 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
     return sweep
 
 
-def _with_file_digests(raw: dict, folder: Path) -> dict:
+def _with_file_digests(raw: dict, folder: Path, cache: dict) -> dict:
     """The case as its identity: with a ``[mitsuba]`` file, the SHA-256 of that file and of every file it
-    references is added (``mitsuba.sha256``), so that a changed XML file makes a new case id and seed."""
+    references is added (``mitsuba.sha256``), so that a changed XML file makes a new case id and seed.
+    ``cache`` holds the digests of the tables already hashed (key: the table as JSON)."""
     table = raw.get("mitsuba")
     if not isinstance(table, dict) or not isinstance(table.get("file"), str):
         return raw
     from ..scene.mitsuba_file import content_digest, read_mitsuba_table  # noqa: PLC0415
     from ..scene.schema import SceneError  # noqa: PLC0415
 
-    try:
-        digest = content_digest(read_mitsuba_table(table, folder))
-    except SceneError:
-        return raw                                # load_scene names the error
-    return {**raw, "mitsuba": {**table, "sha256": digest}}
+    key = json_text(table, indent=None, sort_keys=True)
+    if key not in cache:
+        try:
+            cache[key] = content_digest(read_mitsuba_table(table, folder))
+        except SceneError:
+            return raw                            # load_scene names the error
+    return {**raw, "mitsuba": {**table, "sha256": cache[key]}}
 
 
 def absolute_paths(raw: dict, folder: Path) -> dict:
@@ -289,6 +293,7 @@ def absolute_paths(raw: dict, folder: Path) -> dict:
 def input_files(plan: Sweep) -> list[Path]:
     """Every file the sweep reads: the sweep file, the base scene, prescriptions and image patterns."""
     files = [p for p in (plan.source, plan.scene_file) if p is not None]
+    read = set()                             # [mitsuba] tables already parsed
     for _, raw in plan.resolved:
         scene = absolute_paths(raw, plan.folder)
         camera = scene.get("camera", {})
@@ -298,9 +303,12 @@ def input_files(plan: Sweep) -> list[Path]:
             pattern = obj.get("pattern") if isinstance(obj, dict) else None
             if isinstance(pattern, dict) and pattern.get("type") == "image":
                 files.append(Path(pattern["path"]))
-        if isinstance(scene.get("mitsuba"), dict) and isinstance(scene["mitsuba"].get("file"), str):
+        table = scene.get("mitsuba")
+        if isinstance(table, dict) and isinstance(table.get("file"), str) and \
+                json_text(table, indent=None, sort_keys=True) not in read:
             from ..scene.mitsuba_file import read_mitsuba_table  # noqa: PLC0415
 
-            spec = read_mitsuba_table(scene["mitsuba"], plan.folder)
+            read.add(json_text(table, indent=None, sort_keys=True))
+            spec = read_mitsuba_table(table, plan.folder)
             files += [spec.path, *spec.referenced]
     return list(dict.fromkeys(files))

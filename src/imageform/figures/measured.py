@@ -276,6 +276,15 @@ PLOTS = {"falloff": lambda data, folder: falloff(data.get("falloff", {}), folder
          "mtf_f16": mtf_f16, "lens_relative_illumination": lens_relative_illumination}
 
 
+def _mitsuba_scene(data, folder):
+    from .mitsuba_scene import camera_comparison  # noqa: PLC0415
+
+    return camera_comparison(data, folder)
+
+
+PLOTS["mitsuba_scene"] = _mitsuba_scene        # issue 19: the [mitsuba] scene-file path against Mitsuba's cameras
+
+
 def _mitsuba_cameras(data, folder):
     from .mitsuba_cameras import mitsuba_cameras  # noqa: PLC0415
 

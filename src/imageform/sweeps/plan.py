@@ -227,6 +227,7 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
     keys, cases = expand(*expand_args)
     sweep = Sweep(base=base, folder=folder, measure=tuple(measure), keys=keys, cases=cases, batches=b,
                   window=tuple(window) if window else None, name=name, source=sweep_path, scene_file=scene_file)
+    digests: dict = {}                       # one hash per [mitsuba] table in this load (files can be large)
     for index, case in enumerate(cases):
         text = ", ".join(f"{k} = {v!r}" for k, v in case.items())
         raw = copy.deepcopy(base)
@@ -242,17 +243,37 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
                                  f"needs an integer in [{low}, {high}] (for the SE)")
         else:
             render["batches"] = b
+        identity = _with_file_digests(raw, folder, digests)   # a [mitsuba] file's content is part of the case
         if "render.seed" not in case:
             render.pop("seed", None)
-            render["seed"] = case_seed(raw)
+            render["seed"] = case_seed(identity)      # identity shares raw's render table: it has the seed
         try:
             scene = load_scene(absolute_paths(raw, folder))
         except SceneError as error:
             raise SweepError(f"case {index} ({text}): {error}") from None
         sweep.max_pixels = max(sweep.max_pixels, int(np.prod(scene.raw["camera"]["film"]["pixels"])))
         meshes = tuple(o.mesh.digest for o in scene.objects if o.mesh is not None)   # issue 19: mesh files
-        sweep.resolved.append((case_id(index, raw, meshes), raw))
+        sweep.resolved.append((case_id(index, identity, meshes), raw))
     return sweep
+
+
+def _with_file_digests(raw: dict, folder: Path, cache: dict) -> dict:
+    """The case as its identity: with a ``[mitsuba]`` file, the SHA-256 of that file and of every file it
+    references is added (``mitsuba.sha256``), so that a changed XML file makes a new case id and seed.
+    ``cache`` holds the digests of the tables already hashed (key: the table as JSON)."""
+    table = raw.get("mitsuba")
+    if not isinstance(table, dict) or not isinstance(table.get("file"), str):
+        return raw
+    from ..scene.mitsuba_file import content_digest, read_mitsuba_table  # noqa: PLC0415
+    from ..scene.schema import SceneError  # noqa: PLC0415
+
+    key = json_text(table, indent=None, sort_keys=True)
+    if key not in cache:
+        try:
+            cache[key] = content_digest(read_mitsuba_table(table, folder))
+        except SceneError:
+            return raw                            # load_scene names the error
+    return {**raw, "mitsuba": {**table, "sha256": cache[key]}}
 
 
 def absolute_paths(raw: dict, folder: Path) -> dict:
@@ -271,12 +292,16 @@ def absolute_paths(raw: dict, folder: Path) -> dict:
         if isinstance(obj, dict) and obj.get("type") == "mesh" and isinstance(obj.get("path"), str):
             if not Path(obj["path"]).is_absolute():        # mesh files (issue 19)
                 obj["path"] = str((folder / obj["path"]).resolve())
+    table = out.get("mitsuba")
+    if isinstance(table, dict) and isinstance(table.get("file"), str) and not Path(table["file"]).is_absolute():
+        table["file"] = str((folder / table["file"]).resolve())
     return out
 
 
 def input_files(plan: Sweep) -> list[Path]:
     """Every file the sweep reads: the sweep file, the base scene, prescriptions and image patterns."""
     files = [p for p in (plan.source, plan.scene_file) if p is not None]
+    read = set()                             # [mitsuba] tables already parsed
     for _, raw in plan.resolved:
         scene = absolute_paths(raw, plan.folder)
         camera = scene.get("camera", {})
@@ -288,4 +313,12 @@ def input_files(plan: Sweep) -> list[Path]:
                 files.append(Path(pattern["path"]))
             if isinstance(obj, dict) and obj.get("type") == "mesh":
                 files.append(Path(obj["path"]))
+        table = scene.get("mitsuba")
+        if isinstance(table, dict) and isinstance(table.get("file"), str) and \
+                json_text(table, indent=None, sort_keys=True) not in read:
+            from ..scene.mitsuba_file import read_mitsuba_table  # noqa: PLC0415
+
+            read.add(json_text(table, indent=None, sort_keys=True))
+            spec = read_mitsuba_table(table, plan.folder)
+            files += [spec.path, *spec.referenced]
     return list(dict.fromkeys(files))

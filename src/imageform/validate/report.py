@@ -37,6 +37,7 @@ FIGURE_FOR = {
     "diffraction_mtf": "mtf_f16", "lens_relative_illumination": "lens_relative_illumination",
 }
 FIGURE_FOR["mitsuba_"] = "mitsuba_cameras"        # issue 19: the plain plugins against Mitsuba's own cameras
+FIGURE_FOR["mitsuba_scene_"] = "mitsuba_scene"      # issue 19: the [mitsuba] rows (figures/mitsuba_scene.py)
 
 
 def _figure(check_id: str) -> str:

@@ -27,6 +27,7 @@ from .illuminance import lens_falloff, lens_illuminance
 from .imaging_3d import imaging_3d_map, lateral_shift, skew_rays
 from .meshes import mesh_rotation, mesh_square
 from .mitsuba_cameras import mitsuba_perspective, mitsuba_plugin_same_exr, mitsuba_thinlens
+from .mitsuba_scene import mitsuba_scene_perspective, mitsuba_scene_thinlens
 from .pinhole import pinhole_blur_slow, pinhole_falloff, pinhole_illuminance, pinhole_spots
 from .real_lens import (
     lens_calibration,
@@ -56,6 +57,7 @@ EXPERIMENTS += [simulate_picture, simulate_rgbd]   # issue 19: pictures and RGB-
 EXPERIMENTS += [mesh_square, mesh_rotation]   # issue 19: meshes
 # issue 19: the plain Mitsuba plugins against Mitsuba's own cameras, and against the scene-file path
 EXPERIMENTS += [mitsuba_perspective, mitsuba_thinlens, mitsuba_plugin_same_exr]
+EXPERIMENTS += [mitsuba_scene_perspective, mitsuba_scene_thinlens]     # issue 19: a Mitsuba XML scene ([mitsuba])
 
 
 def run_claims(settings: Settings, only=None, progress=print, skipped=None):

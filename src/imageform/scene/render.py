@@ -362,9 +362,10 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     entries = scene_entries(mi, scene)
     start = time.perf_counter()
     # one scene for all passes (loading one per pass would keep every pass's film alive); each pass
-    # overrides the seed and spp
+    # overrides the seed and spp. Loaded on one thread: a parallel load can order the emitters differently from
+    # one load to the next, and the same seed would then sample other lights (seen with mi.load_string)
     with sigint_deferred():
-        mi_scene = mi.load_dict({
+        mi_scene = mi.load_dict(parallel=False, dict={
             "type": "scene", "integrator": integrator_entry,
             "sensor": sensor_dict(model, camera.position, camera.look_at, camera.up, spp=passes[0], seed=seed,
                                   sampler=scene.render.sampler, pixel_format=pixel_format),

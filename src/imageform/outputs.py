@@ -9,7 +9,7 @@ and the path:
 - a directory, or a special file (FIFO, device, socket), where a file goes;
 - an existing file that imageform did not write, unless ``force``;
 - a folder that cannot be created, or that refuses a file: the check *tries*
-  (creates and removes a temporary file), since ``os.access`` answers "yes" to
+  (opens an unnamed temporary file there), since ``os.access`` answers "yes" to
   root on a read-only or virtual file system such as ``/proc``.
 
 Examples
@@ -68,9 +68,9 @@ def check_folder_writable(folder: Path, option: str) -> None:
         raise OutputError(f"{option}: folder {str(folder)!r} cannot be created: {str(existing)!r} is not a "
                           "directory")
     try:
-        fd, probe = tempfile.mkstemp(prefix=".imageform-probe-", dir=existing)
-        os.close(fd)
-        os.unlink(probe)
+        # an unnamed file (O_TMPFILE where the file system has it): an interrupt cannot leave it behind
+        with tempfile.TemporaryFile(prefix=".imageform-probe-", dir=existing):
+            pass
     except OSError as error:
         raise OutputError(f"{option}: folder {str(existing)!r} is not writable ({error.strerror})") from None
 

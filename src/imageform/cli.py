@@ -100,22 +100,7 @@ def _cmd_render(args) -> int:
     print(f"imageform: rendering {args.scene} -> {output}", file=sys.stderr, flush=True)
     exr, side, image, _ = render_to_files(scene, output, spp=args.spp, seed=args.seed, variant=args.variant,
                                           force=args.force, scene_path=args.scene)
-    meta = image.metadata
-    print(f"{exr}  ({image.data.shape[1]}x{image.data.shape[0]}, {meta['imageform:spp']} spp, "
-          f"{meta['imageform:variant']}, {meta['imageform:integrator']}, {image.info['seconds']:.1f} s)")
-    print(f"{side}")
-    if args.preview:
-        from .preview import write_preview  # noqa: PLC0415
-
-        print(write_preview(image, _preview_path(exr)))
-    if args.raw:
-        import numpy as np  # noqa: PLC0415
-
-        from .sensor.rawfile import write_raw  # noqa: PLC0415
-
-        names = [c for c in image.channels if c.startswith("DN")]
-        planes = image.channel(names[0]) if len(names) == 1 else np.stack([image.channel(n) for n in names], -1)
-        print(write_raw(args.raw, planes))
+    _print_written(args, exr, side, image)
     return 0
 
 
@@ -146,7 +131,7 @@ def _cmd_simulate(args) -> int:
 
 
 def _print_written(args, exr, side, image):
-    """What ``simulate`` wrote (the EXR, sidecar, and the --preview and --raw files), as ``render`` prints it."""
+    """Write the --preview and --raw files of a render, and print what ``render``/``simulate`` wrote."""
     meta = image.metadata
     print(f"{exr}  ({image.data.shape[1]}x{image.data.shape[0]}, {meta['imageform:spp']} spp, "
           f"{meta['imageform:variant']}, {meta['imageform:integrator']}, {image.info['seconds']:.1f} s)")

@@ -64,23 +64,14 @@ from pathlib import Path
 import numpy as np
 
 from .cameras import sensors as _sensors
-from .scene.schema import SceneError, camera_from_table
+from .scene.schema import CAMERA_KEYS, SceneError, camera_from_table
 
 __all__ = ["PLAIN_PLUGINS", "register", "camera_table_from_properties"]
 
 PLAIN_PLUGINS = {kind: f"imageform_{kind}" for kind in _sensors.PLUGINS}
 
-# the [camera] keys of each type that a plugin takes (position, look_at and up: the pose is to_world)
-_COMMON = {"diffraction", "wavelength"}
-_KEYS = {
-    "pinhole": _COMMON | {"aperture_diameter", "image_distance"},
-    "thin_lens": _COMMON | {"aperture_diameter", "f_number", "focal_length", "image_distance", "focus_distance"},
-    "thick_lens": _COMMON | {"aperture_diameter", "f_number", "focal_length", "image_distance", "focus_distance",
-                             "principal_plane_separation"},
-    "compound": _COMMON | {"elements", "image_distance", "focus_distance"},
-    "lens": _COMMON | {"prescription", "f_number", "stop_diameter", "stop_blades", "focus_distance",
-                       "image_distance"},
-}
+# the [camera] keys of each type that a plugin takes (the pose is to_world; a lens comes from a prescription file)
+_KEYS = {kind: keys - {"surfaces", "fresnel"} for kind, keys in CAMERA_KEYS.items()}
 _FILM_KEYS = {"film_width": "width", "film_height": "height", "film_shift": "shift", "film_tilt": "tilt",
               "film_readout": "readout"}
 _MITSUBA_KEYS = {"to_world", "shutter_open", "shutter_close"}   # read by Mitsuba's Sensor itself

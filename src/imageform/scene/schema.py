@@ -29,7 +29,7 @@ from ..optics import compound, thin_lens
 from ..units import MM
 
 __all__ = ["SceneError", "Scene", "RenderSettings", "CameraSpec", "ObjectSpec", "LightSpec", "load_scene",
-           "OBJECT_TYPES", "LIGHT_TYPES", "PATTERN_TYPES", "QUANTITIES", "camera_from_table"]
+           "OBJECT_TYPES", "LIGHT_TYPES", "PATTERN_TYPES", "QUANTITIES", "CAMERA_KEYS", "camera_from_table"]
 
 QUANTITIES = ("illuminance", "irradiance")
 INTEGRATORS = ("auto", "path", "ptracer", "direct", "volpath")
@@ -342,21 +342,25 @@ def _lens_camera(table, where, film, base_folder):
     return model, resolved
 
 
+CAMERA_KEYS = {
+    "pinhole": {"aperture_diameter", "image_distance"},
+    "thin_lens": {"aperture_diameter", "f_number", "focal_length", "image_distance", "focus_distance"},
+    "thick_lens": {"aperture_diameter", "f_number", "focal_length", "image_distance", "focus_distance",
+                   "principal_plane_separation"},
+    "compound": {"elements", "image_distance", "focus_distance"},
+    "lens": {"prescription", "surfaces", "fresnel", "f_number", "stop_diameter", "stop_blades", "focus_distance",
+             "image_distance"},
+}
+CAMERA_KEYS = {kind: keys | {"diffraction", "wavelength"} for kind, keys in CAMERA_KEYS.items()}
+"""The ``[camera]`` keys of each type beside ``type``, the pose (``position``, ``look_at``, ``up``) and ``film``."""
+
+
 def _camera(table, base_folder=None) -> CameraSpec:
     where = "camera"
     if not isinstance(table, dict):
         raise SceneError(f"camera = {_fmt(table)} is invalid: must be a table ([camera])")
-    common = {"type", "position", "look_at", "up", "film", "diffraction", "wavelength"}
     kind = _choice(table, "type", where, CAMERA_TYPES)
-    allowed = {
-        "pinhole": common | {"aperture_diameter", "image_distance"},
-        "thin_lens": common | {"aperture_diameter", "f_number", "focal_length", "image_distance", "focus_distance"},
-        "thick_lens": common | {"aperture_diameter", "f_number", "focal_length", "image_distance", "focus_distance",
-                                "principal_plane_separation"},
-        "compound": common | {"elements", "image_distance", "focus_distance"},
-        "lens": common | {"prescription", "surfaces", "fresnel", "f_number", "stop_diameter", "stop_blades",
-                          "focus_distance", "image_distance"},
-    }[kind]
+    allowed = {"type", "position", "look_at", "up", "film"} | CAMERA_KEYS[kind]
     _check_keys(table, where, allowed, {"type", "film"})
     position = _vector(table, "position", where, 3, default=(0.0, 0.0, 0.0))
     look_at = _vector(table, "look_at", where, 3, default=(0.0, 0.0, 1000.0))

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..units import MM
+from ..units import MAX_SCENE_LENGTH, MIN_SCENE_LENGTH, MM
 
 __all__ = ["MESH_FORMATS", "MAX_MESH_TRIANGLES", "MESH_BYTES_PER_TRIANGLE", "MeshSpec", "rotation_matrix",
            "mesh_to_world", "read_stl", "inspect_mesh", "mesh_shape", "memory_estimate", "check_mesh_memory",
@@ -203,8 +203,13 @@ def inspect_mesh(source: str, path: Path, where: str, scale: float, rotate: tupl
     if not path.is_file():
         raise SceneError(f"{head}: {str(path)!r} is not a regular file")
     stat = path.stat()
-    kind, triangles, vertices, has_texcoords, digest = _checked_file(
+    kind, triangles, vertices, has_texcoords, digest, extent = _checked_file(
         source, str(path), where, (stat.st_size, stat.st_mtime_ns, stat.st_ctime_ns, stat.st_ino), MAX_MESH_TRIANGLES)
+    reach = extent * float(scale)        # the largest |coordinate| after scaling (m)
+    if reach > 0 and not MIN_SCENE_LENGTH <= reach <= MAX_SCENE_LENGTH:
+        raise SceneError(f"{where}.unit = {scale / MM:.6g} is out of range: it puts the mesh's farthest vertex "
+                         f"{reach:.3g} m from its origin; Mitsuba's float32 geometry needs {MIN_SCENE_LENGTH:.3g} to "
+                         f"{MAX_SCENE_LENGTH:.3g} m (mm per unit of the file)")
     return MeshSpec(path=str(path), format=kind, scale=float(scale), rotate=tuple(float(a) for a in rotate),
                     triangles=triangles, vertices=vertices, has_texcoords=has_texcoords, digest=digest)
 
@@ -260,7 +265,7 @@ def _checked_file(source: str, name: str, where: str, identity: tuple, limit: in
     if not finite.all():
         bad = int((~finite).reshape(-1, 3).any(axis=1).sum()) if positions.size % 3 == 0 else int((~finite).sum())
         raise SceneError(f"{head}: {bad} vertex positions are not finite (NaN or inf); all must be finite numbers")
-    return kind, triangles, vertices, has_texcoords, file_digest(path)
+    return kind, triangles, vertices, has_texcoords, file_digest(path), float(np.max(np.abs(positions)))
 
 
 def mesh_shape(mi, mesh: MeshSpec, center, surface: dict):

@@ -48,8 +48,11 @@ from __future__ import annotations
 
 import hashlib
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
+
+from ..units import MAX_SCENE_LENGTH, MIN_SCENE_LENGTH, MM
 
 __all__ = ["MitsubaFile", "read_mitsuba_table", "mitsuba_entries", "content_digest", "ENVIRONMENT_EMITTERS"]
 
@@ -115,12 +118,47 @@ def _parameter_text(name, value):
             raise _error(f"mitsuba.parameters.{name} = {value!r} is invalid: must be a finite number or a string")
         return repr(value)
     if isinstance(value, str):
+        if _non_finite_numbers(value):
+            raise _error(f"mitsuba.parameters.{name} = {value!r} is invalid: every number must be finite")
         return value
     if isinstance(value, list) and value and all(isinstance(x, (int, float)) and not isinstance(x, bool)
                                                  for x in value):
+        if not all(math.isfinite(x) for x in value):
+            raise _error(f"mitsuba.parameters.{name} = {value!r} is invalid: every number must be finite")
         return ", ".join(repr(x) for x in value)
     raise _error(f"mitsuba.parameters.{name} = {value!r} is invalid: must be a string, a number, true/false "
                  "or a list of numbers")
+
+
+def _non_finite_numbers(text: str) -> bool:
+    """Whether ``text`` is a list of numbers (comma or space separated) of which one is NaN or infinite."""
+    fields = text.replace(",", " ").split()
+    try:
+        numbers = [float(x) for x in fields]
+    except ValueError:
+        return False          # not numbers (a file name, a plugin's string)
+    return bool(numbers) and not all(math.isfinite(x) for x in numbers)
+
+
+def _non_finite_property(mi, props) -> str | None:
+    """The name of a number property of ``props`` that is NaN or infinite, if any."""
+    for key in props.keys():
+        kind = str(props.type(key)).rsplit(".", 1)[-1]
+        if kind in ("Object", "Reference", "ResolvedReference"):
+            continue
+        try:
+            text = str(props[key]) if kind == "String" else props.as_string(key)
+        except RuntimeError:          # a value Properties cannot print
+            continue
+        if kind == "String":
+            if _non_finite_numbers(text):
+                return key
+        elif _NON_FINITE.search(text):
+            return key
+    return None
+
+
+_NON_FINITE = re.compile(r"(?<![A-Za-z_])[-+]?(nan|inf)(?![A-Za-z_])", re.IGNORECASE)
 
 
 def _location(parser, state, node) -> str:
@@ -244,8 +282,9 @@ def read_mitsuba_table(table, base_folder) -> MitsubaFile:
     if not path.is_file():
         raise _error(f"mitsuba.file = {name!r} is invalid: {str(path)!r} is not a file")
     unit = _number(table, "unit", "mitsuba", positive=True)
-    if not math.isfinite(unit):
-        raise _error(f"mitsuba.unit = {unit!r} is out of range: must be a finite number > 0 (mm per unit)")
+    if not (math.isfinite(unit) and MIN_SCENE_LENGTH <= unit * MM <= MAX_SCENE_LENGTH):
+        raise _error(f"mitsuba.unit = {unit!r} is out of range: must be {MIN_SCENE_LENGTH / MM:.3g} to "
+                     f"{MAX_SCENE_LENGTH / MM:.3g} (mm per unit; Mitsuba's geometry is float32)")
     raw_parameters = table.get("parameters", {})
     if not isinstance(raw_parameters, dict):
         raise _error(f"mitsuba.parameters = {_fmt(raw_parameters)} is invalid: must be a table of name = value")
@@ -268,6 +307,10 @@ def read_mitsuba_table(table, base_folder) -> MitsubaFile:
         if plugins.plugin_type(plugin) == mi.ObjectType.Unknown and not _python_plugin(mi, plugin):
             raise _error(f"mitsuba.file = {name!r} is invalid: {_location(parser, state, node)}: plugin "
                          f"{plugin!r} is unknown to Mitsuba {mi.__version__}")
+        bad = _non_finite_property(mi, node.props)
+        if bad is not None:
+            raise _error(f"mitsuba.file = {name!r} is invalid: {_location(parser, state, node)}: {plugin!r} has "
+                         f"{bad} = {node.props.as_string(bad)}; every number must be finite")
         environment |= node.type == mi.ObjectType.Emitter and plugin in ENVIRONMENT_EMITTERS
     included = [Path(str(f)).resolve() for f in state.files[1:]] if len(state.files) > 1 else []
     referenced = included + _referenced_files(parser, state, order, path)

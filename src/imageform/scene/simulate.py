@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..units import MM
+from ..units import MAX_RADIANCE, MAX_SCENE_LENGTH, MIN_SCENE_LENGTH, MM
 from .schema import ObjectSpec, Scene, load_scene
 
 __all__ = ["simulate", "simulate_scene", "simulate_variant", "simulate_to_files", "srgb_decode", "read_picture",
@@ -355,7 +355,15 @@ def simulate_scene(picture, camera, *, distance=None, width=None, luminance=100,
         width_m = _positive(width, "width", "mm") * MM
     if depth_scale is not None:
         _positive(depth_scale, "depth_scale", "mm per count")
+        if depth is None:
+            raise ValueError(f"depth_scale = {depth_scale!r} is invalid without depth: it scales a 16-bit PNG depth "
+                             "map (give --depth, or leave --depth-scale out)")
     values, colour = read_picture(picture)
+    brightest = float(np.max(values)) * luminance if values.size else 0.0
+    if brightest > MAX_RADIANCE:
+        raise ValueError(f"luminance = {luminance!r} is out of range: the picture's brightest value times it is "
+                         f"{brightest:.3g}, beyond the {MAX_RADIANCE:.3g} that a float32 film's sum of 2^24 samples "
+                         "holds")
     height_px, width_px = values.shape[:2]
     depths = read_depth(depth, (height_px, width_px), depth_scale) if depth is not None else None
     if depths is not None and min(height_px, width_px) < 2:
@@ -378,6 +386,10 @@ def simulate_scene(picture, camera, *, distance=None, width=None, luminance=100,
         raise ValueError(f"picture = {str(picture)!r} is out of range: {width_px} x {height_px} pixels need about "
                          f"{need / 1e9:.3g} GB ({per_pixel} bytes per pixel{kind}), {have / 1e9:.3g} GB can be "
                          "used here")
+    for name, length in (("distance", distance_m), ("width", width_m)):
+        if not MIN_SCENE_LENGTH <= length <= MAX_SCENE_LENGTH:
+            raise ValueError(f"{name} = {length / MM:.6g} mm is out of range: Mitsuba's float32 geometry needs "
+                             f"{MIN_SCENE_LENGTH / MM:.3g} to {MAX_SCENE_LENGTH / MM:.3g} mm")
     position = np.asarray(scene.camera.position, float)
     forward = np.asarray(scene.camera.look_at, float) - position
     forward /= np.linalg.norm(forward)

@@ -1,0 +1,89 @@
+"""Refusals found by a hostile test of the issue-19 surfaces: values that used to reach Mitsuba (overflow, NaN
+pixels, black films, tracebacks) are refused before any render, in one line naming the key and the valid range.
+The ranges are Mitsuba's float32 limits (:mod:`imageform.units`)."""
+
+from pathlib import Path
+
+import pytest
+
+import imageform as imf
+from imageform.scene.schema import SceneError
+from imageform.scene.simulate import simulate_scene
+from imageform.units import MAX_RADIANCE, MAX_SCENE_LENGTH
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+SCENES = Path(__file__).resolve().parents[2] / "src" / "imageform" / "scenes"
+PICTURE = SCENES / "simulate" / "bar_target.png"
+CAMERA = SCENES / "simulate" / "camera.toml"
+
+
+def one_line(error):
+    text = str(error.value)
+    assert "\n" not in text, text
+    return text
+
+
+def test_the_float32_limits_are_derived():
+    assert MAX_SCENE_LENGTH == pytest.approx(1.8446744e19, rel=1e-7)          # sqrt(FLT_MAX)
+    assert MAX_RADIANCE == pytest.approx(3.4028235e38 / (3.141592653589793 * 2 ** 24), rel=1e-7)
+
+
+def test_a_mesh_unit_that_overflows_float32_is_refused():
+    scene = {"render": {"spp": 4}, "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 8,
+                                              "focus_distance": 1000, "film": {"width": 3, "height": 3,
+                                                                               "pixels": [8, 8]}},
+             "objects": [{"type": "mesh", "path": str(DATA / "meshes" / "square.ply"), "center": [0, 0, 1000],
+                          "luminance": 100, "unit": 1e300}]}
+    with pytest.raises(SceneError) as error:
+        imf.load_scene(scene)
+    assert one_line(error).startswith("objects[0].unit = 1e+300 is out of range")
+    scene["objects"][0]["unit"] = 1.0
+    assert imf.load_scene(scene).objects[0].mesh is not None
+
+
+@pytest.mark.parametrize("keys, start", [
+    ({"luminance": 1e300}, "luminance = 1e+300 is out of range"),
+    ({"distance": 1e300}, "distance = 1e+300 mm is out of range"),
+    ({"depth_scale": 2.0}, "depth_scale = 2.0 is invalid without depth"),
+])
+def test_simulate_refuses_what_float32_cannot_hold(keys, start):
+    with pytest.raises(ValueError) as error:
+        simulate_scene(PICTURE, CAMERA, **keys)
+    assert one_line(error).startswith(start)
+    simulate_scene(PICTURE, CAMERA)        # the defaults work
+
+
+def mitsuba_scene(path, unit=1000, parameters=None):
+    table = {"file": str(path), "unit": unit}
+    if parameters:
+        table["parameters"] = parameters
+    return {"render": {"spp": 4}, "camera": {"type": "pinhole", "aperture_diameter": 0.5, "image_distance": 50,
+                                             "film": {"width": 4, "height": 4, "pixels": [8, 8]}},
+            "mitsuba": table}
+
+
+ROOM = ('<scene version="3.0.0"><default name="colour" value="0.5, 0.5, 0.5"/>'
+        '<shape type="rectangle"><transform name="to_world"><translate z="3"/></transform>'
+        '<bsdf type="diffuse"><rgb name="reflectance" value="$colour"/></bsdf></shape>{extra}</scene>')
+
+
+def test_non_finite_numbers_in_a_mitsuba_scene_are_refused(tmp_path):
+    good = tmp_path / "room.xml"
+    good.write_text(ROOM.format(extra=""))
+    imf.load_scene(mitsuba_scene(good))
+    with pytest.raises(SceneError) as error:
+        imf.load_scene(mitsuba_scene(good, parameters={"colour": "nan, 0, 0"}))
+    assert one_line(error) == "mitsuba.parameters.colour = 'nan, 0, 0' is invalid: every number must be finite"
+    for extra, what in (('<shape type="sphere"><float name="radius" value="nan"/></shape>', "'sphere' has radius"),
+                        ('<emitter type="point"><point name="position" x="0" y="1" z="1"/>'
+                         '<rgb name="intensity" value="inf"/></emitter>', "'point' has intensity")):
+        bad = tmp_path / "bad.xml"
+        bad.write_text(ROOM.format(extra=extra))
+        with pytest.raises(SceneError) as error:
+            imf.load_scene(mitsuba_scene(bad))
+        text = one_line(error)
+        assert "bad.xml line 1" in text and what in text and "every number must be finite" in text
+    for unit in (1e-300, 1e300):
+        with pytest.raises(SceneError) as error:
+            imf.load_scene(mitsuba_scene(good, unit=unit))
+        assert one_line(error).startswith(f"mitsuba.unit = {unit!r} is out of range")

@@ -87,3 +87,25 @@ def test_non_finite_numbers_in_a_mitsuba_scene_are_refused(tmp_path):
         with pytest.raises(SceneError) as error:
             imf.load_scene(mitsuba_scene(good, unit=unit))
         assert one_line(error).startswith(f"mitsuba.unit = {unit!r} is out of range")
+
+
+def test_a_plain_plugin_refuses_a_non_finite_pose():
+    import mitsuba as mi
+
+    from imageform.variants import select_variant
+
+    previous = mi.variant()
+    mi.set_variant(select_variant("mono", "auto"))
+    try:
+        import imageform.mitsuba as plain
+
+        plain.register()
+        sensor = {"type": "imageform_thin_lens", "unit": 1000.0, "focal_length": 50.0, "f_number": 2.8,
+                  "focus_distance": 1000.0, "film_width": 36.0, "film_height": 24.0,
+                  "film": {"type": "hdrfilm", "width": 12, "height": 8}}
+        mi.load_dict(sensor)
+        with pytest.raises(Exception, match="to_world is not finite"):
+            mi.load_dict({**sensor, "to_world": mi.ScalarTransform4f().translate([float("nan"), 0, 0])})
+    finally:
+        if previous:
+            mi.set_variant(previous)

@@ -233,6 +233,10 @@ def _make_sensor_class(mi, kind: str):
             normalise the estimate are those of the model, in metres, and a scaled pose would stretch rays
             away from them (silently wrong irradiance).
             """
+            matrix = np.array(self.m_to_world.matrix, dtype=np.float64).reshape(4, 4)
+            if not np.all(np.isfinite(matrix)):
+                raise ValueError("to_world is not finite (NaN or inf in the transform): the pose must be a finite "
+                                 "rigid transform")
             if dr.any(self.m_to_world.has_scale()):
                 linear = np.array(self.m_to_world.matrix, dtype=np.float64).reshape(4, 4)[:3, :3]
                 scales = ", ".join(f"{x:.6g}" for x in np.linalg.norm(linear, axis=0))

@@ -109,3 +109,19 @@ def test_a_plain_plugin_refuses_a_non_finite_pose():
     finally:
         if previous:
             mi.set_variant(previous)
+
+
+def test_no_magnification_or_illuminance_is_claimed_for_a_mesh():
+    """An edge-on or turned mesh rendered black on the axis while the sidecar claimed the illuminance of a plane
+    facing the camera: a mesh's surfaces have no one depth or facing, so both are reported missing."""
+    from imageform.scene.predict import predictions
+
+    scene = imf.load_scene({"render": {"spp": 4}, "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 8,
+                                                             "focus_distance": 1000,
+                                                             "film": {"width": 3, "height": 3, "pixels": [8, 8]}},
+                            "objects": [{"type": "mesh", "path": str(DATA / "meshes" / "square.ply"),
+                                         "center": [0, 0, 1000], "rotate": [0, 90, 0], "luminance": 100}]})
+    out = predictions(scene)
+    entry = out["objects"][0]
+    assert "magnification" not in entry and "on_axis_illuminance_exact" not in entry
+    assert set(out["missing"]) >= {"objects.0.magnification", "objects.0.on_axis_illuminance_exact"}

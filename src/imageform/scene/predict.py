@@ -175,6 +175,13 @@ def predictions(scene: Scene) -> dict:
             missing.note(f"{where}", f"the object's centre lies {-depth / MM:.6g} mm behind the camera's "
                          "aperture (front principal plane): nothing is predicted for it")
             continue
+        if spec.type == "mesh" or getattr(spec, "depth", None) is not None:
+            # a mesh (or an RGB-D picture) has no one depth or facing: its centre is only where it was placed
+            reason = ("a mesh's surfaces lie at many depths and facings; magnification and illuminance are "
+                      "predicted for planes, disks, spheres, boxes and points")
+            missing.note(f"{where}.magnification", reason)
+            missing.note(f"{where}.on_axis_illuminance_exact", reason)
+            continue
         entry["magnification"] = float(pinhole.magnification(depth, s_i))  # eq. (4): the chief ray
         lum = object_luminance(scene, spec)
         if lum is not None and not model.ideal and spec.type != "point":

@@ -36,3 +36,24 @@ def test_an_unwritable_folder_is_refused_before_work(capsys):
     assert main(["lens", LENS, "-o", "/proc/imageform-lens"]) != 0
     err = capsys.readouterr().err
     assert "--output" in err and "/proc" in err and "Traceback" not in err
+
+
+def test_a_failed_report_leaves_the_previous_one_whole(tmp_path, monkeypatch, capsys):
+    """The report is written in a hidden folder and moved into place: a failure while drawing (here the last
+    figure) leaves the previous report as it was and no partial folder."""
+    from imageform.figures import lens as lens_figures
+
+    folder = tmp_path / "out"
+    assert main(["lens", LENS, "-o", str(folder), "--f-number", "8"]) == 0
+    before = {p.name: p.read_bytes() for p in folder.iterdir()}
+    real = lens_figures.save_figure
+
+    def failing(fig, where, name):
+        if name == "relative_illumination":
+            raise OSError("disk full")
+        return real(fig, where, name)
+
+    monkeypatch.setattr(lens_figures, "save_figure", failing)
+    assert main(["lens", LENS, "-o", str(folder), "--f-number", "4"]) != 0
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]

@@ -19,11 +19,15 @@ Every number comes from :mod:`imageform.optics.lens`.
 from __future__ import annotations
 
 import math
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from .._atomic import write_text_atomic
+from .._atomic import default_folder_mode, write_text_atomic
+from .._signals import sigint_deferred
 from ..jsonio import write_json_atomic
 from ..optics import lens as real_lens
 from ..units import MM
@@ -196,8 +200,28 @@ def write_lens_report(path, folder, **kwargs) -> dict:
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     report = lens_report(path, **kwargs)
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    target = Path(folder)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    # written as a unit: into a hidden folder beside the target, then moved into place with Ctrl-C held back, so
+    # an interrupted or failed run leaves the previous report (or nothing), never half of one
+    staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".partial", dir=target.parent))
+    try:
+        os.chmod(staging, default_folder_mode())
+        report["files"] = [str(target / Path(f).name) for f in _write_report_files(report, staging, plt)]
+        with sigint_deferred():
+            if not target.exists():
+                os.rename(staging, target)
+            else:
+                for name in os.listdir(staging):
+                    os.replace(staging / name, target / name)
+    finally:
+        if staging.exists():
+            shutil.rmtree(staging, ignore_errors=True)
+    return report
+
+
+def _write_report_files(report, folder: Path, plt) -> list[str]:
+    """The table, JSON and figures of a lens report into ``folder``; returns the paths written."""
     data = {"first_order": report["first_order"], "field_deg": report["field_deg"],
             "spots": [{k: v for k, v in s.items() if k not in ("points", "weights")} for s in report["spots"]],
             "distortion": report["distortion"], "relative_illumination": report["relative_illumination"]}
@@ -240,5 +264,4 @@ def write_lens_report(path, folder, **kwargs) -> dict:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     files += save_figure(fig, folder, "relative_illumination")
-    report["files"] = files
-    return report
+    return files

@@ -125,3 +125,17 @@ def test_no_magnification_or_illuminance_is_claimed_for_a_mesh():
     entry = out["objects"][0]
     assert "magnification" not in entry and "on_axis_illuminance_exact" not in entry
     assert set(out["missing"]) >= {"objects.0.magnification", "objects.0.on_axis_illuminance_exact"}
+
+
+def test_prnu_is_bounded_where_the_gain_pattern_is_not_clipped():
+    """``1 + prnu P`` is clipped at 0; up to MAX_PRNU fewer than 1e-6 of the pixels are (so dn_variance holds)."""
+    from scipy.stats import norm
+
+    from imageform.sensor import Sensor
+    from imageform.sensor.model import MAX_PRNU
+
+    assert norm.cdf(-1 / MAX_PRNU) == pytest.approx(1e-6, rel=1e-5)
+    keys = {"exposure_time": 1e-3, "quantum_efficiency": 0.5, "gain": 1.0, "dark_noise": 2.0}
+    Sensor(**keys, prnu=0.2)
+    with pytest.raises(ValueError, match=r"^sensor\.prnu = 3 is out of range: must be <= 0\.21"):
+        Sensor(**keys, prnu=3)

@@ -81,7 +81,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["CFA_PATTERNS", "Sensor", "expose", "photons_per_pixel", "electrons_per_pixel", "mean_dn", "dn_variance",
-           "cfa_channels", "MC_NOISE_FRACTION", "monte_carlo_noise_ratio", "MAX_MEAN_ELECTRONS", "digitise",
+           "cfa_channels", "MC_NOISE_FRACTION", "monte_carlo_noise_ratio", "MAX_MEAN_ELECTRONS", "MAX_PRNU", "digitise",
            "check_mean_electrons"]
 
 CFA_PATTERNS = ("none", "RGGB", "BGGR", "GRBG", "GBRG")
@@ -90,6 +90,11 @@ _INT64_MAX = float(np.iinfo(np.int64).max)
 MAX_MEAN_ELECTRONS = _INT64_MAX - 10 * math.sqrt(_INT64_MAX)
 """The largest mean (electrons per pixel) numpy's Poisson sampler accepts: its ``POISSON_LAM_MAX``, the 64-bit
 integer range less 10 standard deviations (numpy ``random/_common.pyx``), about 9.2e18."""
+
+MAX_PRNU = 1 / 4.753425
+"""The largest PRNU the model holds to: the gain pattern ``1 + prnu P`` (``P`` standard normal) is clipped at 0
+for ``P < -1/prnu``, which touches fewer than 1e-6 of the pixels (``Phi(-4.7534) = 1e-6``) up to this value;
+beyond it the clipped pixels would make :func:`dn_variance` wrong."""
 
 MC_NOISE_FRACTION = 0.1
 """The render's relative Monte Carlo SE must stay below this fraction of the photon noise 1/sqrt(eta mu_p)
@@ -165,7 +170,7 @@ class Sensor:
         set_(self, "full_well", _number("full_well", self.full_well, low=0, low_open=True))
         set_(self, "bits", _number("bits", self.bits, low=1, high=16, integer=True))
         set_(self, "black_level", _number("black_level", self.black_level, low=0, high=self.max_dn))
-        set_(self, "prnu", _number("prnu", self.prnu, low=0))
+        set_(self, "prnu", _number("prnu", self.prnu, low=0, high=MAX_PRNU))
         set_(self, "dsnu", _number("dsnu", self.dsnu, low=0))
         if self.cfa not in CFA_PATTERNS:
             raise ValueError(f"sensor.cfa = {self.cfa!r} is invalid: must be one of {', '.join(CFA_PATTERNS)}")

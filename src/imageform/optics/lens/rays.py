@@ -22,6 +22,7 @@ import math
 import drjit as dr
 import numpy as np
 
+from ...units import MM
 from ..glass import C_LINE, D_LINE, F_LINE
 from .paraxial import first_order, image_distance, magnification
 from .prescription import Prescription
@@ -29,13 +30,27 @@ from .surfaces import trace_surfaces
 
 __all__ = ["RayAimingError", "front_cap_z", "rear_plane_z", "trace", "to_plane", "object_rays", "object_field",
            "aim_chief_ray", "pupil_rays", "spot_diagram", "spot_rms_radius", "disk_diameter_from_rms",
-           "chief_ray_height", "distortion", "field_curves", "longitudinal_colour"]
+           "chief_ray_height", "distortion", "field_curves", "longitudinal_colour", "describe_field"]
 
 
 class RayAimingError(ValueError):
     """No real ray of a field can be aimed through the lens (no chief ray reaches the stop, or no ray passes):
     the real-ray prediction for that field cannot be made. Callers that predict report it missing."""
 
+
+
+def describe_field(field) -> str:
+    """A field in a user's words: ``("angle", theta)`` as degrees, ``("point", (x, y, z))`` in mm.
+
+    >>> describe_field(("angle", 0.7766715171374766))
+    'the field at 44.5 deg'
+    >>> describe_field(("point", (0.0, 0.01, -2.0)))
+    'the object point (0, 10, -2000) mm'
+    """
+    kind, value = field
+    if kind == "angle":
+        return f"the field at {math.degrees(value):.4g} deg"
+    return "the object point (" + ", ".join(f"{x / MM:.6g}" for x in value) + ") mm"
 
 def front_cap_z(p: Prescription) -> float:
     """The frontmost ``z`` of the first surface within its clear aperture (m): a plane in front of all glass."""
@@ -271,7 +286,7 @@ def pupil_rays(p: Prescription, field, wavelength=D_LINE, *, samples=201, pupil=
     o, d = object_rays(p, field, xy, ep_z, start)
     _, _, alive = trace(p, o, d, wavelength)
     if not alive.any():
-        raise RayAimingError(f"no ray of field {field} passes the lens")
+        raise RayAimingError(f"no ray of {describe_field(field)} passes the lens")
     sel = xy[alive]
     x0, y0 = sel.min(axis=0) - np.array([hx, hy])
     x1, y1 = sel.max(axis=0) + np.array([hx, hy])
@@ -313,7 +328,7 @@ def spot_rms_radius(p: Prescription, field, image_plane_z, wavelength=D_LINE, *,
     """RMS radius (m) of the spot about its flux-weighted centroid, and the centroid ``(x, y)`` (m)."""
     xy, w = spot_diagram(p, field, image_plane_z, wavelength, samples=samples, pupil=pupil)
     if not len(w) or not np.sum(w) > 0:
-        raise RayAimingError(f"no ray of field {field} reaches the image plane")
+        raise RayAimingError(f"no ray of {describe_field(field)} reaches the image plane")
     centroid = np.average(xy, axis=0, weights=w)
     r2 = np.sum((xy - centroid) ** 2, axis=1)
     return float(math.sqrt(np.average(r2, weights=w))), centroid

@@ -457,7 +457,7 @@ class TestOutputFolder:
         path = sweep_file(tmp_path, {"camera.f_number": [2.8, 4.0]})
         first = imf.sweep(path, out, scheduler=cluster, progress=False)
         path = sweep_file(tmp_path, {"camera.f_number": [5.6, 8.0]})
-        with pytest.warns(sw.SweepWarning, match="2 rows of an earlier sweep file were moved"):
+        with pytest.warns(sw.SweepWarning, match="2 rows of cases that are no longer this sweep.s .* were moved"):
             second = imf.sweep(path, out, scheduler=cluster, progress=False)
         table = pd.read_parquet(out / "results.parquet")
         assert sorted(table["camera.f_number"]) == [5.6, 8.0] and sorted(second["camera.f_number"]) == [5.6, 8.0]

@@ -178,7 +178,8 @@ def _cmd_sweep(args) -> int:
     errors = int(frame.attrs["errors"])
     moved = int(frame.attrs.get("previous", 0))
     print(f"{folder}/results.parquet: {len(frame)} cases, {errors} failed"
-          + (f"; {moved} rows of an earlier sweep file moved to {folder}/previous/results.parquet" if moved else ""))
+          + (f"; {moved} rows of cases no longer in this sweep moved to {folder}/previous/results.parquet"
+             if moved else ""))
     if errors:
         for _, row in frame[frame["error"].astype(bool)].iterrows():
             print(f"  case {row['case']}: {row['error']}", file=sys.stderr)

@@ -134,7 +134,8 @@ def sweep(source, output=None, *, workers: int | None = None, scheduler: str | N
     sizes = {case: file_sizes(folder, case) for case in rows}
     write_state(folder, plan, rows, sizes)          # from here on the folder is this sweep's, and says so
     if moved:
-        warnings.warn(f"{len(moved)} rows of an earlier sweep file were moved from {folder / TABLE} to "
+        warnings.warn(f"{len(moved)} rows of cases that are no longer this sweep's (the sweep file, or a file its "
+                      f"cases read such as a mesh or a Mitsuba scene, changed) were moved from {folder / TABLE} to "
                       f"{folder / PREVIOUS / TABLE} (with their case files): {TABLE} holds this sweep's cases "
                       "only", SweepWarning, stacklevel=2)
     todo = [(cid, raw, case) for (cid, raw), case in zip(plan.resolved, plan.cases, strict=True) if cid not in rows]

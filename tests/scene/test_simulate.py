@@ -16,6 +16,7 @@ import pytest
 
 import imageform as imf
 from imageform.cli import main
+from imageform.measure import line_spread_variance
 from imageform.optics import depth_of_field, thin_lens
 from imageform.scene import simulate as sim
 from imageform.validate.bounds import k_factor
@@ -272,17 +273,6 @@ def test_cli_writes_the_render_outputs(tmp_path, camera, picture, capsys):
     assert "--raw" in line
 
 
-def _lsf_variance(profile):
-    """Second central moment (px^2) of a monotone edge's line spread (the profile's differences, signed: noise in
-    the flat parts averages out)."""
-    d = np.diff(profile)
-    d = d * np.sign(d.sum())
-    x = np.arange(len(d))
-    w = d / d.sum()
-    mean = (w * x).sum()
-    return float((w * (x - mean) ** 2).sum())
-
-
 def test_rgbd_step_blurs_each_side_by_its_own_depth(tmp_path):
     """Left half at the focus distance (1000 mm), right half at 600 mm: each half's vertical edge has the
     line-spread variance of its own uniform blur disk, C^2/16 (C = D |1 - S_I/S_I'|), plus the pixel
@@ -309,7 +299,7 @@ def test_rgbd_step_blurs_each_side_by_its_own_depth(tmp_path):
     k = k_factor(len(edges), checks=2)
     rows = slice(6, 10)
     for columns, c_mm in ((slice(8, 25), 0.0), (slice(40, 57), blur * 1e3)):
-        values = [_lsf_variance(e[rows, columns].mean(axis=0)) for e in edges]
+        values = [line_spread_variance(e[rows, columns].mean(axis=0)) for e in edges]
         measured, se = float(np.mean(values)), float(np.std(values, ddof=1) / math.sqrt(len(values)))
         disk = (c_mm / pitch) ** 2 / 16
         print(f"C = {c_mm:.4f} mm: line-spread variance {measured:.4f} px^2 (SE {se:.4f}), disk {disk:.4f}")

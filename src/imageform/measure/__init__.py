@@ -34,6 +34,7 @@ import numpy as np
 from ..optics import pinhole
 
 __all__ = ["Measurement", "SpotMeasurement", "measure_spot", "combine_batches", "region_mask", "region_mean",
+           "line_spread_variance",
            "centroid", "second_moment_diameter",
            "axis_variances", "disk_edge_spread", "edge_blur_diameter", "band_limits", "edge_mtf",
            "spot_ellipse", "encircled_energy_diameter", "radial_profile", "falloff_exponent", "window_mask"]
@@ -146,6 +147,21 @@ def disk_edge_spread(x, edge, radius, low, high):
     """
     t = np.clip((np.asarray(x, float) - edge) / radius, -1.0, 1.0)
     return low + (high - low) * (0.5 + (t * np.sqrt(1 - t * t) + np.arcsin(t)) / np.pi)
+
+
+def line_spread_variance(profile) -> float:
+    """Second central moment (samples^2) of the line spread of a monotone edge profile: the profile's
+    differences, signed so that they sum positive (noise in the flat parts averages out), as weights.
+
+    >>> round(line_spread_variance([0, 0, 1, 3, 4, 4]), 6)     # differences 0, 1, 2, 1, 0: variance 1/2
+    0.5
+    """
+    d = np.diff(np.asarray(profile, float))
+    d = d * np.sign(d.sum())
+    x = np.arange(len(d))
+    w = d / d.sum()
+    mean = (w * x).sum()
+    return float((w * (x - mean) ** 2).sum())
 
 
 def edge_blur_diameter(film, u, v, angle, centre=(0.0, 0.0)):

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...measure import line_spread_variance
 from ...optics import depth_of_field, pinhole, thin_lens
 from ..claims import Outcome, claim
 from ..harness import Settings
@@ -136,16 +137,6 @@ def simulate_picture(s: Settings):
     return Outcome(rows, {})
 
 
-def _lsf_variance(profile):
-    """Second central moment (px^2) of a monotone edge's line spread (signed differences)."""
-    d = np.diff(profile)
-    d = d * np.sign(d.sum())
-    x = np.arange(len(d))
-    w = d / d.sum()
-    mean = (w * x).sum()
-    return float((w * (x - mean) ** 2).sum())
-
-
 def simulate_rgbd(s: Settings):
     """An RGB-D step (two depths): each side blurs by the blur circle of its own depth."""
     from ...scene.simulate import simulate_scene  # noqa: PLC0415
@@ -172,7 +163,7 @@ def simulate_rgbd(s: Settings):
         blur = float(depth_of_field.blur_circle_diameter(aperture, s_i,
                                                          float(thin_lens.image_distance(FOCAL * MM,
                                                                                         distance * MM)))) / MM
-        variances = [_lsf_variance(e[6:10, columns].mean(axis=0)) * pitch**2 for e in edges]
+        variances = [line_spread_variance(e[6:10, columns].mean(axis=0)) * pitch**2 for e in edges]
         v, v_se = _mean_se(variances)
         rows.append(claim(f"simulate_rgbd_{tag}", f"an RGB-D step: the side at {distance:g} mm blurs by its own "
                           "blur circle (line-spread variance C^2/16)", measured=v - pitch**2 / 8, stderr=v_se,

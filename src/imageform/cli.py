@@ -95,8 +95,7 @@ def _cmd_render(args) -> int:
     _check_render_outputs(output, args.force, scene_path=args.scene, raw=args.raw, inputs=scene.input_files,
                           preview=args.preview)
     if args.raw:
-        _check_raw(args.raw, scene, args.force, args.variant or scene.render.variant, output=output,
-                   scene_path=args.scene, preview=_preview_path(output) if args.preview else None)
+        _check_raw(args.raw, scene)
     print(f"imageform: rendering {args.scene} -> {output}", file=sys.stderr, flush=True)
     exr, side, image, _ = render_to_files(scene, output, spp=args.spp, seed=args.seed, variant=args.variant,
                                           force=args.force, scene_path=args.scene)
@@ -121,8 +120,7 @@ def _cmd_simulate(args) -> int:
                                    luminance=args.luminance, depth=args.depth, depth_scale=args.depth_scale)
     variant = simulate_variant(scene, colour)
     if args.raw:
-        _check_raw(args.raw, scene, args.force, variant or scene.render.variant, output=output,
-                   scene_path=args.camera, preview=_preview_path(output) if args.preview else None)
+        _check_raw(args.raw, scene)
     print(f"imageform: simulating {args.picture} through {args.camera} -> {output}", file=sys.stderr, flush=True)
     exr, side, image, _ = render_to_files(scene, output, spp=args.spp, seed=args.seed, variant=variant,
                                           force=args.force, scene_path=args.camera)
@@ -150,13 +148,12 @@ def _print_written(args, exr, side, image):
         print(write_raw(args.raw, planes))
 
 
-def _check_raw(path, scene, force, variant, output=None, scene_path=None, preview=None):
-    """Refuse a ``--raw`` path before the render: no [sensor], a suffix other than .png/.tif/.tiff, or a path
-    that :func:`imageform.outputs.check_outputs` refuses (the scene, the EXR, its sidecar or preview, a directory,
-    a special or foreign file). Any DN layout fits either container (grey, or 16-bit RGB)."""
+def _check_raw(path, scene):
+    """Refuse a ``--raw`` the scene cannot give before the render: no [sensor], or a suffix other than
+    .png/.tif/.tiff (any DN layout fits either container: grey, or 16-bit RGB). The path itself is checked with
+    every other output by :func:`_check_render_outputs`."""
     from pathlib import Path  # noqa: PLC0415
 
-    from .outputs import Output, check_outputs  # noqa: PLC0415
     from .sensor.rawfile import RAW_SUFFIXES  # noqa: PLC0415
 
     path = Path(path)
@@ -164,10 +161,6 @@ def _check_raw(path, scene, force, variant, output=None, scene_path=None, previe
         raise ValueError(f"--raw {str(path)!r} needs a [sensor] table in the scene (the raw file holds its DN)")
     if path.suffix.lower() not in RAW_SUFFIXES:
         raise ValueError(f"--raw {str(path)!r} is invalid: must end in {', '.join(RAW_SUFFIXES)}")
-    others = [Output(Path(p), option, lambda _p: True) for p, option in
-              ((output, "output"), (output and Path(output).with_suffix(".json"), "sidecar"), (preview, "--preview"))
-              if p is not None]
-    check_outputs([*others, Output(path, "--raw")], [scene_path], force=force)
 
 
 def _cmd_sweep(args) -> int:

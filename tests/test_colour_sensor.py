@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from imageform import spectra
 from imageform.sensor import spectral
 
 H_C = 6.62607015e-34 * 299792458.0      # SI 2019 exact constants, J m (written here, not taken from the module)
@@ -58,7 +59,7 @@ def test_piecewise_linear_integral_is_exact_for_cubics():
     f, g = np.array([1.0, 3.0, 0.0]), np.array([2.0, 0.0, 1.0])
     fine = np.linspace(0, 3, 300001)
     dense = np.trapezoid(np.interp(fine, x, f) * np.interp(fine, x, g) * fine, fine)
-    assert spectral.piecewise_linear_integral((x, f), (x, g), weight_power=1) == pytest.approx(dense, rel=1e-9)
+    assert spectra.piecewise_linear_integral((x, f), (x, g), weight_power=1) == pytest.approx(dense, rel=1e-9)
 
 
 @pytest.mark.parametrize("rows, fragment", [

@@ -19,6 +19,7 @@ import pytest
 
 import imageform as imf
 from imageform import sweeps as sw
+from imageform.keys import KeyPathError, get_key, set_key
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = {"render": {"spp": 16, "integrator": "ptracer", "max_depth": 2},
@@ -99,11 +100,11 @@ class TestExpand:
 
     def test_set_key(self):
         scene = json.loads(json.dumps(BASE))
-        sw.set_key(scene, "objects.0.center.2", 600.0)
-        sw.set_key(scene, "camera.film.shift", [1, 0])
+        set_key(scene, "objects.0.center.2", 600.0)
+        set_key(scene, "camera.film.shift", [1, 0])
         assert scene["objects"][0]["center"] == [0, 0, 600.0] and scene["camera"]["film"]["shift"] == [1, 0]
-        with pytest.raises(sw.SweepError, match="not an index"):
-            sw.set_key(scene, "objects.3.radius", 1.0)
+        with pytest.raises(KeyPathError, match="not an index"):
+            set_key(scene, "objects.3.radius", 1.0)
 
     def test_seed_from_the_case(self):
         a, b = json.loads(json.dumps(BASE)), json.loads(json.dumps(BASE))
@@ -164,7 +165,8 @@ def test_pure_helpers_import_without_dask():
     code = ("import sys\n"
             "for name in ('dask', 'distributed'):\n"
             "    sys.modules[name] = None\n"
-            "from imageform.sweeps import load_sweep, expand, count_cases, set_key, case_seed, sweep, run_case\n"
+            "from imageform.sweeps import load_sweep, expand, count_cases, case_seed, sweep, run_case\n"
+            "from imageform.keys import set_key\n"
             "import imageform.sweeps.store, imageform.sweeps.figures, imageform.sweeps.run\n"
             "print(count_cases({'a': [1, 2]}, {}), expand({'a': [1, 2]}, {})[1])\n"
             "try:\n"
@@ -762,8 +764,8 @@ def test_colour_sensor_and_ccm_files_are_inputs_resolved_and_counted_in_case_ids
 
 def test_get_key_is_set_keys_reading():
     raw = {"objects": [{"center": [0.0, 0.0, 500.0]}], "camera": {"film": {"shift": [1.0, 2.0]}}}
-    sw.set_key(raw, "objects.0.center.2", 600.0)
-    assert sw.get_key(raw, "objects.0.center.2") == 600.0 and sw.get_key(raw, "camera.film.shift.1") == 2.0
-    assert sw.get_key(raw, "camera.film.tilt.0", None) is None
-    with pytest.raises(sw.SweepError, match="key 'objects.1.center' is invalid: the scene has no 'objects.1'"):
-        sw.get_key(raw, "objects.1.center")
+    set_key(raw, "objects.0.center.2", 600.0)
+    assert get_key(raw, "objects.0.center.2") == 600.0 and get_key(raw, "camera.film.shift.1") == 2.0
+    assert get_key(raw, "camera.film.tilt.0", None) is None
+    with pytest.raises(KeyPathError, match="key 'objects.1.center' is invalid: the scene has no 'objects.1'"):
+        get_key(raw, "objects.1.center")

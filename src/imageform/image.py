@@ -36,10 +36,26 @@ import numpy as np
 from ._atomic import atomic_path
 
 __all__ = ["Image", "read_exr", "write_exr", "write_exr_file", "is_imageform_exr", "png_bytes", "describe",
-           "exr_damage"]
+           "exr_damage", "pixel_centres"]
 
 _STANDARD = {"channels", "compression", "dataWindow", "displayWindow", "lineOrder", "pixelAspectRatio",
              "screenWindowCenter", "screenWindowWidth", "type"}
+
+
+
+def pixel_centres(width, height, pixels, shift=(0.0, 0.0)):
+    """Image coordinates ``(u, v)`` of the pixel centres of a ``W x H`` film (contract, any length unit).
+
+    ``u = (j + 1/2) width / W - width/2 + shift_u``, ``v = height/2 - (i + 1/2) height / H + shift_v``
+    for column ``j`` and row ``i`` (row 0 at the top).
+
+    >>> [float(x) for x in pixel_centres(4.0, 2.0, (2, 1), (1.0, 0.0))[0]]
+    [0.0, 2.0]
+    """
+    w, h = (int(n) for n in pixels)
+    u = (np.arange(w) + 0.5) * width / w - width / 2 + shift[0]
+    v = height / 2 - (np.arange(h) + 0.5) * height / h + shift[1]
+    return u, v
 
 
 @dataclass
@@ -215,8 +231,6 @@ def read_exr(path) -> Image:
     if camera:
         cam = json.loads(camera)
         film = cam.get("film", cam)
-        from .cameras.model import pixel_centres  # noqa: PLC0415
-
         u, v = pixel_centres(film["width"], film["height"], (w, h), film.get("shift", [0.0, 0.0]))
     if u is None:
         u, v = np.arange(w) + 0.5, -(np.arange(h) + 0.5)

@@ -171,8 +171,27 @@ def test_auto_ccm_keeps_white_and_is_the_constrained_least_squares_fit():
     target_white = np.array([x / y, 1.0, (1 - x - y) / y])
     gain = (BRADFORD @ target_white) / (BRADFORD @ d65)
     target = xyz @ (np.linalg.inv(BRADFORD) @ np.diag(gain) @ BRADFORD).T
-    target = target @ np.asarray(colour.RGB_COLOURSPACES["sRGB"].matrix_XYZ_to_RGB).T
+    # the matrix derived from the sRGB (Rec. 709) primaries and white, as colour-science derives BT.709's (its
+    # "sRGB" space carries IEC 61966-2-1's matrix rounded to 4 decimals, 4e-5 away)
+    target = target @ np.asarray(colour.RGB_COLOURSPACES["ITU-R BT.709"].matrix_XYZ_to_RGB).T
     design = cam[:, :2] - cam[:, 2:3]
     for i in range(3):
         m12, *_ = np.linalg.lstsq(design, target[:, i] - cam[:, 2], rcond=None)
         assert np.allclose(matrix[i], [m12[0], m12[1], 1 - m12.sum()], rtol=0, atol=1e-4)
+
+
+def test_srgb_matrices_are_colour_sciences_derived_bt709():
+    """imageform's one XYZ <-> linear sRGB pair against colour-science's BT.709 (derived from the same
+    primaries and white) to rounding, and against IEC 61966-2-1's printed 4-decimal matrix to its rounding."""
+    import colour
+
+    from imageform import spectra
+
+    bt709 = colour.RGB_COLOURSPACES["ITU-R BT.709"]
+    assert np.allclose(spectra.XYZ_FROM_LINEAR_SRGB, bt709.matrix_RGB_to_XYZ, rtol=0, atol=1e-12)
+    assert np.allclose(spectra.LINEAR_SRGB_FROM_XYZ, bt709.matrix_XYZ_to_RGB, rtol=0, atol=1e-12)
+    printed = np.array([[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]])
+    assert np.allclose(spectra.XYZ_FROM_LINEAR_SRGB, printed, rtol=0, atol=5e-5)
+    rgb = np.array([[0.2, 0.5, 0.9], [1.0, 1.0, 1.0]])
+    assert np.allclose(spectra.linear_srgb_from_xyz(spectra.xyz_from_linear_srgb(rgb)), rgb, atol=1e-12)
+    assert np.allclose(spectra.luminance_from_linear_srgb(rgb), rgb @ printed[1], atol=5e-5)

@@ -138,7 +138,7 @@ class TestInputFiles:
         assert str(tmp_path / "curves" / "none.txt") in message and "Nikon 5100 (NPL)" in message
 
     def test_input_path_is_the_loaders_rule(self, tmp_path):
-        from imageform.scene.schema import input_path
+        from imageform.inputs import input_path
 
         scene = imf.load_scene(ROOT / "scenes" / "lens_dgauss.toml")
         label = scene.raw["camera"]["prescription"]

@@ -108,7 +108,7 @@ def test_white_picture_has_its_luminance_in_spectral_variants(tmp_path):
     camera's film. (A colour picture's white: the texture test and the R, G, B test below.)"""
     import mitsuba as mi
 
-    from imageform.scene import spectra
+    from imageform import spectra
 
     white = _exr(tmp_path / "w.exr", (1.0, 1.0, 1.0))
     camera = _camera(tmp_path, CAMERA)
@@ -143,7 +143,7 @@ def test_colour_picture_keeps_its_colour_in_a_spectral_render(tmp_path):
     import colour
     import mitsuba as mi
 
-    from imageform.scene.render import luminance_from_rgb
+    from imageform.spectra import luminance_from_linear_srgb
 
     rgb = (0.8, 0.2, 0.1)
     picture = _exr(tmp_path / "c.exr", rgb)
@@ -151,7 +151,7 @@ def test_colour_picture_keeps_its_colour_in_a_spectral_render(tmp_path):
     spectral = _render(picture, camera, "llvm_ad_spectral")
     mono = _render(picture, camera, "llvm_ad_mono")
     # the film's geometry times the luminance: the mono Y over the picture's Rec. 709 luminance (a white's Y)
-    white_y = _batch_means(mono, -1) / float(luminance_from_rgb(np.asarray(rgb, float)))
+    white_y = _batch_means(mono, -1) / float(luminance_from_linear_srgb(np.asarray(rgb, float)))
     # expected: the XYZ film of the texel's spectrum (D65 x the upsampled curve) over its white's Y (D65 x 1),
     # with the film's own CIE table (Mitsuba's), in Rec. 709 by colour-science's matrix
     nm = np.linspace(360.0, 780.0, 42001)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import imageform as imf
-from imageform.scene import spectra
+from imageform import spectra
 from imageform.scene.builders import colorchecker_patches
 from imageform.validate import bounds
 
@@ -184,7 +184,7 @@ def test_spectral_variant_is_exact_for_a_patch_under_illuminant_a():
     # model error: Mitsuba's XYZ film has its own CIE table (1e-3 of the integrals at most: stated in
     # imageform.validate.experiments.colour_render), and float32 sums
     assert abs(y - xyz[1] * level) <= K * se + 1.5e-3 * y
-    rgb = imf.scene.render.rgb_from_xyz(xyz * level)
+    rgb = imf.spectra.linear_srgb_from_xyz(xyz * level)
     for k in range(3):
         value, se_k = _centre_mean(image, k)
         assert abs(value - rgb[k]) <= K * se_k + 1.5e-3 * abs(value) + 1e-3 * rgb.max()

@@ -32,10 +32,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..image import pixel_centres
 from ..optics import _validation, compound, illuminance, thin_lens
 from ..optics import lens as real_lens
 
-__all__ = ["Element", "Film", "CameraModel", "READOUTS", "CAMERA_TYPES", "pixel_centres"]
+__all__ = ["Element", "Film", "CameraModel", "READOUTS", "CAMERA_TYPES"]
 
 READOUTS = ("upright", "as_formed")
 CAMERA_TYPES = ("pinhole", "thin_lens", "thick_lens", "compound", "lens")
@@ -51,19 +52,6 @@ def _finite(name, value, *, positive=False, nonzero=False):
     return float(array)
 
 
-def pixel_centres(width, height, pixels, shift=(0.0, 0.0)):
-    """Image coordinates ``(u, v)`` of the pixel centres of a ``W x H`` film (contract, any length unit).
-
-    ``u = (j + 1/2) width / W - width/2 + shift_u``, ``v = height/2 - (i + 1/2) height / H + shift_v``
-    for column ``j`` and row ``i`` (row 0 at the top).
-
-    >>> [float(x) for x in pixel_centres(4.0, 2.0, (2, 1), (1.0, 0.0))[0]]
-    [0.0, 2.0]
-    """
-    w, h = (int(n) for n in pixels)
-    u = (np.arange(w) + 0.5) * width / w - width / 2 + shift[0]
-    v = height / 2 - (np.arange(h) + 0.5) * height / h + shift[1]
-    return u, v
 
 
 @dataclass(frozen=True)

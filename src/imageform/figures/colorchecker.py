@@ -18,17 +18,18 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _lazy
 from .._atomic import atomic_path
+from ..spectra import linear_srgb_from_xyz
 
 __all__ = ["draw_chart", "chart", "display_srgb"]
 
 
 def display_srgb(lab) -> np.ndarray:
     """sRGB-encoded display colours (in [0, 1]) of L*a*b* rows (D65 white; out-of-gamut colours clipped)."""
-    from ..isp.colorchecker import colour_module, linear_srgb_from_xyz  # noqa: PLC0415
     from ..isp.pipeline import encode_srgb  # noqa: PLC0415
 
-    colour = colour_module()
+    colour = _lazy.colour()
     white = colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"]["D65"]
     xyz = np.asarray(colour.Lab_to_XYZ(np.asarray(lab, float), white), float)
     return encode_srgb(np.clip(linear_srgb_from_xyz(xyz), 0.0, 1.0))

@@ -43,6 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import spectra
 from ..jsonio import write_json_atomic
 from . import colorchecker
 
@@ -142,7 +143,7 @@ def auto_ccm(sensitivity, illuminant: str) -> tuple[np.ndarray, np.ndarray]:
     gains = white_balance_from_illuminant(sensitivity, illuminant)
     white = colorchecker.white_response(sensitivity, illuminant)
     camera = colorchecker.camera_responses(sensitivity, illuminant) * gains / white[1]   # white -> (1, 1, 1)
-    target = colorchecker.linear_srgb_from_xyz(colorchecker.reference_xyz(illuminant))
+    target = spectra.linear_srgb_from_xyz(colorchecker.reference_xyz(illuminant))
     return fit_ccm(camera, target), gains
 
 

@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import spectra
 from . import colorchecker
 from .ccm import fit_ccm
 
@@ -238,7 +239,7 @@ def patch_means(dn, scene, illuminant: str, *, windows=None):
 def fit_patches(camera, illuminant: str, *, matrix=None, gains=None, se=None) -> ChartMeasurement:
     """Step 4b: from the 24 camera RGB means, the CCM (fitted when ``matrix`` is None), linear sRGB, L*a*b*
     and Delta E 2000 against the references."""
-    target = colorchecker.linear_srgb_from_xyz(colorchecker.reference_xyz(illuminant))
+    target = spectra.linear_srgb_from_xyz(colorchecker.reference_xyz(illuminant))
     # exposure is not a colour error: the camera values are scaled so that the white patch's mean channel is the
     # reference white patch's (the CCM keeps neutrals, so this is the normalisation on the white patch)
     camera = np.asarray(camera, float)

@@ -4,12 +4,12 @@ The ColorChecker: reference colours, a camera's patch responses, Delta E 2000
 
 The 24 patches are colour-science's ``ColorChecker N Ohta`` spectral reflectances, in the chart's standard
 order (dark skin first, the six greys last), on the scene's grid: the same spectra, illuminants and
-integrals the renderer uses (:mod:`imageform.scene.spectra`), so the ISP's references are those of the
+integrals the renderer uses (:mod:`imageform.spectra`), so the ISP's references are those of the
 scene the camera saw:
 
 - **reference colour** of a patch under an illuminant (:func:`reference_xyz`): its CIE 1931 XYZ under that
-  illuminant (perfect reflector ``Y = 1``, :func:`~imageform.scene.spectra.reflectance_xyz`), adapted to the
-  sRGB white (D65's chromaticity) by the Bradford transform (:func:`~imageform.scene.spectra.bradford`; the
+  illuminant (perfect reflector ``Y = 1``, :func:`~imageform.spectra.reflectance_xyz`), adapted to the
+  sRGB white (D65's chromaticity) by the Bradford transform (:func:`~imageform.spectra.bradford`; the
   camera's white balance does the same adaptation), then CIE L*a*b* with the D65 white (:func:`reference_lab`);
 - **measured colour** (:func:`measured_lab`): linear sRGB from the image processing, to XYZ with the sRGB
   matrix (D65 white), scaled so that the white patch's Y equals its reference Y (exposure is not a colour
@@ -35,16 +35,16 @@ notes, supplementary test data, and mathematical observations", Color Res. Appl.
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 
-from ..scene import spectra as _spectra
+from .. import _lazy
+from .. import spectra as _spectra
 from ..sensor.spectral import photo_electron_rate
+from ..spectra import xyz_from_linear_srgb
 
 __all__ = ["CHART", "PATCH_NAMES", "GREY_PATCHES", "WHITE_PATCH", "REFERENCE_WHITE", "OBSERVER",
-           "QUADRATURE_STEP_NM", "colour_module", "check_illuminant", "reflectances", "reference_xyz",
-           "reference_lab", "camera_responses", "white_response", "xyz_from_linear_srgb", "linear_srgb_from_xyz",
+           "QUADRATURE_STEP_NM", "check_illuminant", "reflectances", "reference_xyz",
+           "reference_lab", "camera_responses", "white_response",
            "lab_from_xyz", "measured_lab", "delta_e_2000", "chroma", "srgb_white_xyz"]
 
 CHART = _spectra.CHART
@@ -64,13 +64,6 @@ second derivative, ``(0.25)^2 / 4 a b`` for relative slopes ``a, b`` per nm (abo
 tables): below 1e-5 of the response."""
 
 
-def colour_module():
-    """colour-science, imported with its import-time warnings silenced (one place)."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        import colour  # noqa: PLC0415
-    return colour
-
 
 PATCH_NAMES = _spectra.patch_names()
 """The 24 patch names, standard order (4 rows of 6, dark skin top left)."""
@@ -83,7 +76,7 @@ WHITE_PATCH = PATCH_NAMES.index("white 9.5 (.05 D)")
 
 
 def check_illuminant(name) -> str:
-    """``name`` if it is an illuminant of the scene's spectra (:func:`imageform.scene.spectra.illuminant`),
+    """``name`` if it is an illuminant of the scene's spectra (:func:`imageform.spectra.illuminant`),
     else a one-line ``ValueError``.
 
     >>> check_illuminant("D65")
@@ -93,13 +86,13 @@ def check_illuminant(name) -> str:
 
 
 def reflectances() -> list:
-    """The 24 patches' spectral reflectances (:class:`~imageform.scene.spectra.Spectrum`, standard order)."""
+    """The 24 patches' spectral reflectances (:class:`~imageform.spectra.Spectrum`, standard order)."""
     return [_spectra.colorchecker_patch(name) for name in PATCH_NAMES]
 
 
 def srgb_white_xyz() -> np.ndarray:
     """XYZ of the sRGB (and L*a*b*) white: D65's chromaticity with Y = 1."""
-    colour = colour_module()
+    colour = _lazy.colour()
     return np.asarray(colour.xy_to_XYZ(colour.CCS_ILLUMINANTS[OBSERVER][REFERENCE_WHITE]), float)
 
 
@@ -119,7 +112,7 @@ def reference_xyz(illuminant: str = "D65") -> np.ndarray:
 
 def lab_from_xyz(xyz) -> np.ndarray:
     """CIE L*a*b* of XYZ (white Y = 1) with the D65 white."""
-    colour = colour_module()
+    colour = _lazy.colour()
     return np.asarray(colour.XYZ_to_Lab(np.asarray(xyz, float), colour.CCS_ILLUMINANTS[OBSERVER][REFERENCE_WHITE]),
                       float)
 
@@ -133,19 +126,6 @@ def reference_lab(illuminant: str = "D65") -> np.ndarray:
     """
     return lab_from_xyz(reference_xyz(illuminant))
 
-
-def _srgb():
-    return colour_module().RGB_COLOURSPACES["sRGB"]
-
-
-def xyz_from_linear_srgb(rgb) -> np.ndarray:
-    """XYZ of linear sRGB (colour-science's sRGB matrix; D65 white, no adaptation)."""
-    return np.asarray(rgb, float) @ np.asarray(_srgb().matrix_RGB_to_XYZ, float).T
-
-
-def linear_srgb_from_xyz(xyz) -> np.ndarray:
-    """Linear sRGB of XYZ (D65-adapted), the inverse of :func:`xyz_from_linear_srgb`."""
-    return np.asarray(xyz, float) @ np.asarray(_srgb().matrix_XYZ_to_RGB, float).T
 
 
 def measured_lab(rgb, illuminant: str = "D65") -> np.ndarray:
@@ -171,7 +151,7 @@ def delta_e_2000(lab_a, lab_b) -> np.ndarray:
     >>> round(float(delta_e_2000([50.0, 2.6772, -79.7751], [50.0, 0.0, -82.7485])), 4)
     2.0425
     """
-    return np.asarray(colour_module().delta_E(np.asarray(lab_a, float), np.asarray(lab_b, float),
+    return np.asarray(_lazy.colour().delta_E(np.asarray(lab_a, float), np.asarray(lab_b, float),
                                               method="CIE 2000"), float)
 
 
@@ -190,8 +170,8 @@ def camera_responses(sensitivity, illuminant: str, spectra=None) -> np.ndarray:
     sensitivity : imageform.sensor.spectral.SpectralSensitivity
         ``wavelengths`` (m, increasing) and ``curves`` (N x 3, per photon).
     illuminant : str
-        An illuminant of :func:`imageform.scene.spectra.illuminant`.
-    spectra : sequence of imageform.scene.spectra.Spectrum, optional
+        An illuminant of :func:`imageform.spectra.illuminant`.
+    spectra : sequence of imageform.spectra.Spectrum, optional
         Reflectances on the scene's grid; default the 24 patches (:func:`reflectances`).
     """
     check_illuminant(illuminant)

@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import _lazy
 from .settings import AUTO, GRAY_WORLD, IspSettings
 
 __all__ = ["IspResult", "process", "subtract_black", "white_balance_gains", "apply_gains", "demosaic",
@@ -67,12 +68,6 @@ class IspResult:
     linear: np.ndarray
     record: dict = field(default_factory=dict)
 
-
-def _colour_demosaicing():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        import colour_demosaicing  # noqa: PLC0415
-    return colour_demosaicing
 
 
 def subtract_black(dn, black_level: float) -> np.ndarray:
@@ -155,7 +150,7 @@ def demosaic(raw, cfa: str, method: str) -> np.ndarray:
                  "menon2007": "demosaicing_CFA_Bayer_Menon2007"}
     if method not in functions:
         raise ValueError(f"isp.demosaic = {method!r} is invalid: must be one of {', '.join(functions)}")
-    function = getattr(_colour_demosaicing(), functions[method])
+    function = getattr(_lazy.colour_demosaicing(), functions[method])
     # colour-demosaicing's bilinear convolves with zeros beyond the border (a uniform frame's edge rows come out
     # 0.5x to 2.25x): the mosaic is first extended by EDGE_PAD mirrored pixels. A mirror about the edge pixel
     # ("reflect") of an even width keeps the Bayer phase: row -k takes row k, and k, -k have one parity.
@@ -182,10 +177,8 @@ def exposure_factor(rgb, setting) -> float:
 
 def encode_srgb(linear) -> np.ndarray:
     """The IEC 61966-2-1 encoding of linear values in [0, 1] (colour-science's ``cctf_encoding``, ``sRGB``)."""
-    from .colorchecker import colour_module  # noqa: PLC0415
-
     values = np.asarray(linear)
-    return np.asarray(colour_module().cctf_encoding(values, function="sRGB"), values.dtype)
+    return np.asarray(_lazy.colour().cctf_encoding(values, function="sRGB"), values.dtype)
 
 
 def check_isp_inputs(settings: IspSettings, sensor, sensitivity) -> None:

@@ -30,7 +30,7 @@ seen from the side its normal points to), ``y`` = ``up`` made perpendicular to
 the normal, ``z`` = the normal. Pattern coordinates have their origin at the
 centre.
 
-Spectra (:mod:`imageform.scene.spectra`): in spectral variants of illuminance
+Spectra (:mod:`imageform.spectra`): in spectral variants of illuminance
 scenes a light or self-luminous surface of shape ``S`` (its ``spectrum``, else
 ``render.white``) is Mitsuba's ``regular`` spectrum ``X S int y_bar / int S
 y_bar`` (photometric value ``X`` exactly; shape E stays a constant), and a
@@ -112,7 +112,7 @@ class Colour:
 
     def emission(self, value: float, shape: str | None) -> dict:
         """A radiance, irradiance or intensity ``value`` (photometric) of spectral shape ``shape``."""
-        from . import spectra  # noqa: PLC0415
+        from .. import spectra  # noqa: PLC0415
 
         shape = shape or self.white
         if self.quantity != "illuminance" or shape == "E" and self.kind == "spectral":
@@ -129,7 +129,7 @@ class Colour:
         """The area emitter's radiance for a bitmap ``texture`` of photometric texel values: in spectral variants
         of illuminance scenes whose white is not E, the texels times the white's spectrum of photometric value 1
         (:data:`SHAPED_TEXTURE`), as :meth:`emission` shapes a uniform value; else the texture itself."""
-        from . import spectra  # noqa: PLC0415
+        from .. import spectra  # noqa: PLC0415
 
         if not self.spectral or self.white == "E":
             return texture
@@ -140,7 +140,7 @@ class Colour:
 
     def reflectance(self, spec: ObjectSpec) -> dict:
         """A surface's reflectance: its spectrum, its sRGB colour or its luminance factor."""
-        from . import spectra  # noqa: PLC0415
+        from .. import spectra  # noqa: PLC0415
 
         if spec.reflectance_spectrum is None:
             return {"type": "uniform", "value": float(spec.reflectance)}
@@ -214,8 +214,8 @@ def shaped_textures(scene: Scene) -> list[int]:
 
 
 def reflectance_curve(descriptor: dict):
-    """The :class:`~imageform.scene.spectra.Spectrum` of an ``ObjectSpec.reflectance_spectrum``."""
-    from . import spectra  # noqa: PLC0415
+    """The :class:`~imageform.spectra.Spectrum` of an ``ObjectSpec.reflectance_spectrum``."""
+    from .. import spectra  # noqa: PLC0415
 
     if "colorchecker" in descriptor:
         return spectra.colorchecker_patch(descriptor["colorchecker"])
@@ -366,7 +366,7 @@ def colorchecker_patches(spec: ObjectSpec) -> list[dict]:
     """The 24 patches of a ``colorchecker`` object in the standard order: ``name``, ``row``, ``column``,
     ``center`` (m, world), ``xy`` (m, the chart's plane coordinates: x right, y up, origin at its centre) and
     ``side`` (m)."""
-    from . import spectra  # noqa: PLC0415
+    from .. import spectra  # noqa: PLC0415
 
     right, up, _ = plane_frame(spec.normal, spec.up)
     pitch = min(spec.size[0] / 6, spec.size[1] / 4)

@@ -224,7 +224,8 @@ def scene_with(scene: Scene, key: str, value: float) -> Scene:
     ``f_number``, ``stop_diameter`` and ``aperture_diameter`` drop each other). Relative paths are made
     absolute against the scene file's folder.
     """
-    from ..sweeps.plan import absolute_paths, set_key  # noqa: PLC0415
+    from ..keys import set_key  # noqa: PLC0415
+    from ..sweeps.plan import absolute_paths  # noqa: PLC0415
 
     folder = _base_folder(scene)
     raw = absolute_paths(scene.raw, folder) if folder is not None else copy.deepcopy(scene.raw)

@@ -181,7 +181,7 @@ def _is_number(value) -> bool:
 def differentiable_keys(scene) -> list[str]:
     """The keys :func:`gradient` differentiates for this scene: the camera's scalar keys its file gives (see
     :data:`CAMERA_KEYS_DIFFERENTIABLE`) and ``objects.N.center.K`` of every object with a centre."""
-    from ..sweeps.plan import get_key  # noqa: PLC0415
+    from ..keys import get_key  # noqa: PLC0415
 
     raw = scene.raw
     camera = raw.get("camera", {})
@@ -235,8 +235,8 @@ def _check_parameters(scene, parameters) -> list[str]:
 
 def _camera_table(scene) -> dict:
     """The scene file's ``[camera]`` table, its prescription path resolved as the loader resolved it (against
-    the scene's folder: :func:`imageform.scene.schema.input_path`), so that it loads from here."""
-    from .schema import input_path  # noqa: PLC0415
+    the scene's folder: :func:`imageform.inputs.input_path`), so that it loads from here."""
+    from ..inputs import input_path  # noqa: PLC0415
 
     table = copy.deepcopy(scene.raw["camera"])
     label = table.get("prescription")
@@ -248,7 +248,7 @@ def _camera_table(scene) -> dict:
 def camera_tangent(scene, key: str) -> dict:
     """d(kernel parameters)/d(key), per unit of the key in the file (see the module docstring)."""
     from ..cameras.sensors import kernel_parameters  # noqa: PLC0415
-    from ..sweeps.plan import get_key, set_key  # noqa: PLC0415
+    from ..keys import get_key, set_key  # noqa: PLC0415
     from .schema import camera_from_table  # noqa: PLC0415
 
     table = _camera_table(scene)

@@ -52,7 +52,7 @@ variants are refused): the film is Mitsuba's ``specfilm`` with four bands (:func
 filters' curves per photon times ``lambda`` and the CIE ``y_bar``, each on its own wavelength range. Its channels
 are scaled exactly (:func:`colour_channel_scales`) to ``S.R``, ``S.G``, ``S.B`` (mean photo-electrons per second
 of a pixel under each filter: ``A int E_e(l) eta_k(l) l / (h c) dl``, ``E_e`` the spectral film irradiance in
-W m^-2 nm^-1 of the photometric scene, :func:`~imageform.scene.spectra.watts_per_unit`) and ``Y`` (lux,
+W m^-2 nm^-1 of the photometric scene, :func:`~imageform.spectra.watts_per_unit`) and ``Y`` (lux,
 colour-science's ``y_bar``). Light tracing is refused: Mitsuba's light tracer samples wavelengths at the
 emitters, not from the film's bands.
 """
@@ -68,13 +68,14 @@ import numpy as np
 from .._version import __version__
 from ..image import Image
 from ..jsonio import json_text
+from ..spectra import linear_srgb_from_xyz, luminance_from_linear_srgb
 from ..variants import channel_kind, select_variant
 from .builders import scene_entries
 from .schema import Scene
 
 __all__ = ["render", "resolve_integrator", "monte_carlo_advice", "MAX_SAMPLES_PER_PASS", "pass_plan",
-           "luminance_from_rgb", "memory_estimate",
-           "available_memory", "spectral_luminance_scale", "rgb_from_xyz", "KNOWN_INTEGRATORS", "SceneWarning",
+           "memory_estimate",
+           "available_memory", "spectral_luminance_scale", "KNOWN_INTEGRATORS", "SceneWarning",
            "colour_film_bands", "colour_channel_scales", "COLOUR_FILM_CHANNELS", "BAND_STEP_NM", "MEMORY_BASE",
            "MEMORY_PER_PIXEL"]
 
@@ -204,16 +205,6 @@ def _pass_seed(seed: int, index: int) -> int:
     return (seed * 1_000_003 + index * 7_919) % (2**32)
 
 
-def luminance_from_rgb(rgb: np.ndarray) -> np.ndarray:
-    """Photometric Y of linear Rec. 709 RGB (colour-science's RGB -> XYZ matrix, Y row)."""
-    import warnings  # noqa: PLC0415
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        import colour  # noqa: PLC0415
-    row = np.asarray(colour.RGB_COLOURSPACES["ITU-R BT.709"].matrix_RGB_to_XYZ)[1]
-    return rgb @ row
-
 
 def spectral_luminance_scale() -> float:
     """Y that Mitsuba's spectral film gives a constant spectrum of value 1 (to divide spectral films by).
@@ -232,16 +223,6 @@ def spectral_luminance_scale() -> float:
     return float(np.trapezoid(y_bar, grid) * mi.MI_CIE_Y_NORMALIZATION)
 
 
-def rgb_from_xyz(xyz: np.ndarray) -> np.ndarray:
-    """Linear Rec. 709 RGB of CIE XYZ (colour-science's BT.709 XYZ -> RGB matrix, no chromatic adaptation)."""
-    import warnings  # noqa: PLC0415
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        import colour  # noqa: PLC0415
-    matrix = np.asarray(colour.RGB_COLOURSPACES["ITU-R BT.709"].matrix_XYZ_to_RGB)
-    return xyz @ matrix.T
-
 
 COLOUR_FILM_CHANNELS = ("S.R", "S.G", "S.B", "Y")
 """The colour sensor's film channels: electrons per second under each filter, and lux."""
@@ -256,7 +237,7 @@ _BAND_NAMES = ("band0_R", "band1_G", "band2_B", "band3_Y")
 def colour_film_bands(sensitivity) -> dict:
     """The ``specfilm`` bands of a colour sensor: ``eta_k(l) l / l_max`` for R, G, B on the curves' own range
     (a ``regular`` spectrum at most :data:`BAND_STEP_NM` apart) and ``y_bar`` on 360-830 nm (1 nm)."""
-    from . import spectra  # noqa: PLC0415
+    from .. import spectra  # noqa: PLC0415
 
     lam = sensitivity.wavelengths_nm
     start, end = float(lam[0]), float(lam[-1])
@@ -275,11 +256,11 @@ def colour_channel_scales(sensitivity, pixel_area: float) -> np.ndarray:
     """Factors from the colour film's four bands to ``S.R``, ``S.G``, ``S.B`` (e-/s) and ``Y`` (lux).
 
     Band k integrates ``f(l) eta_k(l) l / l_max``, ``f`` in the renderer's photometric units; the spectral
-    irradiance is ``E_e = w f`` (``w`` = :func:`~imageform.scene.spectra.watts_per_unit`), so ``S_k = A w l_max
+    irradiance is ``E_e = w f`` (``w`` = :func:`~imageform.spectra.watts_per_unit`), so ``S_k = A w l_max
     1e-9 / (h c)`` times the band (``l`` in nm); Y is the ``y_bar`` band over ``int y_bar``.
     """
+    from .. import spectra  # noqa: PLC0415
     from ..optics.photometry import H_C  # noqa: PLC0415
-    from . import spectra  # noqa: PLC0415
 
     end = float(sensitivity.wavelengths_nm[-1])
     electrons = pixel_area * spectra.watts_per_unit("illuminance") * end * 1e-9 / H_C
@@ -294,9 +275,9 @@ def _film_channels(film, pixel_format, scales=None):
         return film[..., 0], ("Y",)
     if pixel_format == "xyz":
         xyz = film[..., :3] / spectral_luminance_scale()
-        return np.concatenate([rgb_from_xyz(xyz), xyz[..., 1:2]], axis=-1), ("R", "G", "B", "Y")
+        return np.concatenate([linear_srgb_from_xyz(xyz), xyz[..., 1:2]], axis=-1), ("R", "G", "B", "Y")
     rgb = film[..., :3]
-    return np.concatenate([rgb, luminance_from_rgb(rgb)[..., None]], axis=-1), ("R", "G", "B", "Y")
+    return np.concatenate([rgb, luminance_from_linear_srgb(rgb)[..., None]], axis=-1), ("R", "G", "B", "Y")
 
 
 def monte_carlo_advice(ratio: float, spp: int, electrons: float) -> str:

@@ -25,12 +25,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..cameras.model import CAMERA_TYPES, READOUTS, CameraModel, Film
+from ..inputs import input_path
 from ..optics import compound, thin_lens
 from ..units import MM
 
 __all__ = ["SceneError", "Scene", "RenderSettings", "CameraSpec", "ObjectSpec", "LightSpec", "load_scene",
            "OBJECT_TYPES", "LIGHT_TYPES", "PATTERN_TYPES", "TEXTURE_FILTERS", "QUANTITIES", "CAMERA_KEYS",
-           "camera_from_table", "MAX_SPP", "input_path"]
+           "camera_from_table", "MAX_SPP"]
 
 QUANTITIES = ("illuminance", "irradiance")
 INTEGRATORS = ("auto", "path", "ptracer", "direct", "volpath")
@@ -127,23 +128,6 @@ def _exclusive(table, where, keys, *, required=True):
     return present[0] if present else None
 
 
-def input_path(value, base_folder) -> Path:
-    """The file a scene names, as the loader reads it: a relative path is relative to the scene file's folder
-    ``base_folder`` (``None`` for a dict scene: the working folder), an absolute one stays as it is.
-
-    The one rule for every file of a scene (prescriptions, pattern pictures, meshes, a colour sensor's CSV);
-    :attr:`Scene.folder` is the ``base_folder`` of a loaded scene.
-
-    Examples
-    --------
-    >>> str(input_path("lenses/a.dat", Path("/data/scenes")))
-    '/data/scenes/lenses/a.dat'
-    >>> str(input_path("/abs/a.dat", Path("/data/scenes"))), str(input_path("a.dat", None))
-    ('/abs/a.dat', 'a.dat')
-    """
-    path = Path(value)
-    return path if path.is_absolute() or base_folder is None else Path(base_folder) / path
-
 
 def _unit(vector, name):
     norm = math.sqrt(sum(x * x for x in vector))
@@ -196,7 +180,7 @@ class ObjectSpec:
     """A ``mesh`` object's file and placement (:class:`~imageform.scene.mesh.MeshSpec`)."""
     reflectance_spectrum: dict | None = None
     """A spectral reflectance as given: ``{"colorchecker": NAME}`` or ``{"spectrum": [[nm, value], ...]}``
-    (:mod:`imageform.scene.spectra`); ``reflectance`` then holds its luminance factor Y under ``render.white``."""
+    (:mod:`imageform.spectra`); ``reflectance`` then holds its luminance factor Y under ``render.white``."""
     luminance_spectrum: str | None = None
     """The illuminant whose shape a self-luminous surface has (``luminance = { value, spectrum }``); None:
     ``render.white``."""
@@ -564,7 +548,7 @@ def _pattern(table, where):
 
 def _spectral_reflectance(value, where, white):
     """``reflectance = { colorchecker = NAME }`` or ``{ spectrum = [[nm, value], ...] }``: (descriptor, Y)."""
-    from . import spectra  # noqa: PLC0415
+    from .. import spectra  # noqa: PLC0415
 
     name = f"{where}.reflectance"
     if len(value) != 1 or next(iter(value)) not in ("colorchecker", "spectrum"):
@@ -586,7 +570,7 @@ def _spectral_reflectance(value, where, white):
 
 
 def _spectral_luminance(value, where):
-    from . import spectra  # noqa: PLC0415
+    from .. import spectra  # noqa: PLC0415
 
     name = f"{where}.luminance"
     _check_keys(value, name, {"value", "spectrum"}, {"value", "spectrum"})
@@ -718,7 +702,7 @@ def _light(table, index, white="E") -> LightSpec:
     kind = _choice(table, "type", where, LIGHT_TYPES)
     spectrum = white
     if isinstance(table, dict) and "spectrum" in table:
-        from . import spectra  # noqa: PLC0415
+        from .. import spectra  # noqa: PLC0415
 
         try:
             spectrum = spectra.check_illuminant(table["spectrum"], f"{where}.spectrum")

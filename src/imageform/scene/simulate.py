@@ -21,7 +21,7 @@ by the same path as ``imageform render`` (:func:`imageform.scene.render.render`)
   ``m`` before the upsampling and the spectrum is multiplied by ``m``. A grey
   picture's texel is its value times D65 exactly. Calibration: Mitsuba's D65
   and the upsampled white are evaluated on the 1 nm grid of
-  :mod:`imageform.scene.spectra` and scaled so that the white has
+  :mod:`imageform.spectra` and scaled so that the white has
   ``int f y_bar / int y_bar = luminance`` (colour-science's ``y_bar``, the
   project's photometry), as a grey picture has in mono variants. Spectral
   variants of irradiance scenes take the Rec. 709 luminance as a constant
@@ -249,10 +249,10 @@ def _bitmap_texture(mi, texels, raw: bool) -> dict:
 
 
 def _mitsuba_spectrum_on_grid(mi, texture: dict) -> np.ndarray:
-    """A uniform Mitsuba spectrum texture evaluated at the nodes of :data:`~imageform.scene.spectra.GRID_NM`."""
+    """A uniform Mitsuba spectrum texture evaluated at the nodes of :data:`~imageform.spectra.GRID_NM`."""
     import drjit as dr  # noqa: PLC0415
 
-    from .spectra import GRID_NM  # noqa: PLC0415
+    from ..spectra import GRID_NM  # noqa: PLC0415
 
     tex = mi.load_dict(texture)
     if mi.variant().startswith("scalar"):
@@ -273,7 +273,7 @@ def picture_white_scale(mi, colour: bool) -> float:
     The white is Mitsuba's D65 (``d65``, its table times ``MI_CIE_D65_NORMALIZATION``) times, for a colour
     picture, Mitsuba's upsampled spectrum of (1, 1, 1) (1 within 4e-9); both are evaluated at the 1 nm grid,
     where they are linear between the nodes (D65's 5 nm nodes are grid nodes), so ``int f y_bar`` is exact
-    (:func:`~imageform.scene.spectra.integral`). Returns ``int y_bar / int f y_bar``.
+    (:func:`~imageform.spectra.integral`). Returns ``int y_bar / int f y_bar``.
 
     Examples
     --------
@@ -284,7 +284,7 @@ def picture_white_scale(mi, colour: bool) -> float:
     >>> round(picture_white_scale(mi, colour=False), 5), round(picture_white_scale(mi, colour=True), 5)
     (1.00109, 1.00109)
     """
-    from . import spectra  # noqa: PLC0415
+    from .. import spectra  # noqa: PLC0415
 
     white = {"type": "d65"}
     if colour:
@@ -353,8 +353,8 @@ class PictureSpec(ObjectSpec):
         the picture times ``picture_luminance`` (rgb variants: R, G, B; mono: the Rec. 709 luminance; spectral:
         :func:`spectral_picture_texture` in illuminance scenes, the luminance as a constant spectrum in irradiance
         scenes)."""
+        from ..spectra import luminance_from_linear_srgb  # noqa: PLC0415
         from .builders import plane_frame  # noqa: PLC0415
-        from .render import luminance_from_rgb  # noqa: PLC0415
 
         values = self._values
         if "spectral" in mi.variant() and getattr(self, "_quantity", "illuminance") == "illuminance":
@@ -363,7 +363,7 @@ class PictureSpec(ObjectSpec):
             if "rgb" in mi.variant():
                 texels = values * np.float32(self.picture_luminance)
             else:       # mono, and spectral irradiance scenes (a constant spectrum, as every light there)
-                texels = (luminance_from_rgb(values) * self.picture_luminance).astype(np.float32)[..., None]
+                texels = (luminance_from_linear_srgb(values) * self.picture_luminance).astype(np.float32)[..., None]
             texture = _bitmap_texture(mi, texels, raw=True)
             del texels
         right, up, normal = plane_frame(self.normal, self.up)

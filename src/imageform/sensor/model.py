@@ -270,7 +270,7 @@ def spectral_sensitivity_file(value, base_folder=None) -> Path | None:
     colour-science's ``colour.MSDS_CAMERA_SENSITIVITIES`` (a name stays a name; the mapping's own lookup, as
     :func:`imageform.sensor.spectral.load_sensitivity` makes it). Any other value is a path: a relative one is
     relative to the scene file's folder ``base_folder`` (the scene loader's rule,
-    :func:`imageform.scene.schema.input_path`), whatever its suffix.
+    :func:`imageform.inputs.input_path`), whatever its suffix.
 
     Examples
     --------
@@ -290,7 +290,7 @@ def spectral_sensitivity_file(value, base_folder=None) -> Path | None:
             import colour  # noqa: PLC0415 (slow to import)
         if value in colour.MSDS_CAMERA_SENSITIVITIES:
             return None
-    from ..scene.schema import input_path  # noqa: PLC0415
+    from ..inputs import input_path  # noqa: PLC0415
 
     return input_path(value, base_folder)
 

@@ -48,11 +48,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _lazy
 from ..optics.photometry import H_C
+from ..spectra import piecewise_linear_integral
 
 __all__ = ["SpectralSensitivity", "load_sensitivity", "photo_electron_rate", "photo_electrons_per_joule",
            "camera_names", "CHANNEL_NAMES",
-           "MIN_WAVELENGTH_NM", "MAX_WAVELENGTH_NM", "PER_WATT_SOURCES", "piecewise_linear_integral"]
+           "MIN_WAVELENGTH_NM", "MAX_WAVELENGTH_NM", "PER_WATT_SOURCES"]
 
 CHANNEL_NAMES = ("R", "G", "B")
 MIN_WAVELENGTH_NM = 360.0
@@ -64,18 +66,11 @@ PER_WATT_SOURCES = ("NPL",)
 """Cameras of colour-science whose name holds one of these tags have curves per watt (converted to per photon)."""
 
 
-def _colour():
-    import warnings  # noqa: PLC0415
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        import colour  # noqa: PLC0415 (slow to import)
-    return colour
 
 
 def camera_names() -> tuple:
     """The cameras of ``colour.MSDS_CAMERA_SENSITIVITIES`` (canonical names only)."""
-    return tuple(name for name in _colour().MSDS_CAMERA_SENSITIVITIES if "(" in name)
+    return tuple(name for name in _lazy.colour().MSDS_CAMERA_SENSITIVITIES if "(" in name)
 
 
 @dataclass(frozen=True, eq=False)
@@ -194,7 +189,7 @@ def load_sensitivity(spec, quantum_efficiency=None, ir_cut=None) -> SpectralSens
     >>> float(s.wavelengths_nm[-1]), float(s.curves[-1].max()) > 0
     (680.0, True)
     """
-    colour = _colour()
+    colour = _lazy.colour()
     if quantum_efficiency is None:
         qe = 1.0
     else:
@@ -247,37 +242,6 @@ def load_sensitivity(spec, quantum_efficiency=None, ir_cut=None) -> SpectralSens
                                ir_cut=None if cut is None else cut * 1e-9)
 
 
-def piecewise_linear_integral(*tables, weight_power: int = 0) -> float:
-    """``int prod_i f_i(lambda) lambda^p dlambda`` of piecewise-linear functions, exactly for up to three
-    factors (degree <= 3 between breakpoints: Simpson's rule is exact there).
-
-    Each table is ``(x, y)`` with increasing ``x``, linear between samples and zero outside them; ``p`` is
-    ``weight_power`` (0 or 1). The integral runs over the union of all breakpoints inside the common range.
-
-    Examples
-    --------
-    >>> round(piecewise_linear_integral(([0.0, 2.0], [1.0, 1.0]), ([0.0, 2.0], [0.0, 2.0]), weight_power=1), 12)
-    2.666666666667
-    """
-    if len(tables) + weight_power > 3:
-        raise ValueError(f"piecewise_linear_integral: {len(tables)} tables with weight_power = {weight_power} "
-                         "exceed degree 3 (Simpson's rule is exact only up to it)")
-    lo = max(float(np.asarray(x)[0]) for x, _ in tables)
-    hi = min(float(np.asarray(x)[-1]) for x, _ in tables)
-    if hi <= lo:
-        return 0.0
-    grid = np.unique(np.concatenate([np.asarray(x, float) for x, _ in tables] + [[lo, hi]]))
-    grid = grid[(grid >= lo) & (grid <= hi)]
-    mid = 0.5 * (grid[1:] + grid[:-1])
-
-    def product(points):
-        out = points ** weight_power
-        for x, y in tables:
-            out = out * np.interp(points, np.asarray(x, float), np.asarray(y, float))
-        return out
-
-    a, m, b = product(grid[:-1]), product(mid), product(grid[1:])
-    return float(np.sum(np.diff(grid) * (a + 4 * m + b) / 6))
 
 
 def photo_electron_rate(sensitivity: SpectralSensitivity, wavelengths_nm, spectral_irradiance,

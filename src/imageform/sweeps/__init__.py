@@ -69,14 +69,12 @@ from .plan import (
     case_seed,
     count_cases,
     expand,
-    get_key,
     load_sweep,
-    set_key,
 )
 from .run import SweepWarning, sweep
 
-__all__ = ["MEASUREMENTS", "Sweep", "SweepError", "SweepWarning", "load_sweep", "count_cases", "expand", "set_key",
-           "get_key", "case_seed", "case_id", "absolute_paths", "run_case", "sweep", "VariantPlugin", "DEFAULT_BATCHES",
+__all__ = ["MEASUREMENTS", "Sweep", "SweepError", "SweepWarning", "load_sweep", "count_cases", "expand",
+           "case_seed", "case_id", "absolute_paths", "run_case", "sweep", "VariantPlugin", "DEFAULT_BATCHES",
            "MAX_CASES"]
 
 

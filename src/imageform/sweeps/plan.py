@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..jsonio import json_text
+from ..keys import KeyPathError, get_key, set_key
 
 __all__ = ["MEASUREMENTS", "DEFAULT_BATCHES", "MAX_CASES", "BATCHES_RANGE", "SweepError", "Sweep", "load_sweep",
            "count_cases", "expand", "set_key", "get_key", "case_seed", "case_id", "absolute_paths", "input_files"]
@@ -118,68 +119,6 @@ def expand(grid: dict, zipped: dict) -> tuple[tuple, list]:
     return keys, cases
 
 
-def set_key(scene: dict, key: str, value) -> None:
-    """Set a dotted key (``objects.0.center.2``) in a raw scene dict, in place."""
-    parts = key.split(".")
-    if not all(parts):
-        raise SweepError(f"key {key!r} is invalid: dotted names of the scene file's tables and list indices")
-    node = scene
-    for i, part in enumerate(parts[:-1]):
-        nxt = parts[i + 1]
-        if isinstance(node, list):
-            index = _index(part, node, key)
-            node = node[index]
-            continue
-        if not isinstance(node, dict):
-            raise SweepError(f"key {key!r} is invalid: {'.'.join(parts[:i])!r} is not a table or list")
-        if part not in node:
-            node[part] = [] if nxt.isdigit() else {}
-        node = node[part]
-    last = parts[-1]
-    if isinstance(node, list):
-        node[_index(last, node, key)] = value
-    elif isinstance(node, dict):
-        node[last] = value
-    else:
-        raise SweepError(f"key {key!r} is invalid: {'.'.join(parts[:-1])!r} is not a table or list")
-
-
-_MISSING = object()
-
-
-def get_key(scene: dict, key: str, default=_MISSING):
-    """The value at a dotted key (``objects.0.center.2``) of a raw scene dict, as :func:`set_key` names it.
-
-    A key the scene does not hold gives ``default``, or without one a :class:`SweepError` naming the key.
-
-    Examples
-    --------
-    >>> get_key({"objects": [{"center": [0, 0, 500]}]}, "objects.0.center.2")
-    500
-    >>> get_key({"camera": {}}, "camera.film.shift.0", None) is None
-    True
-    """
-    parts = key.split(".")
-    if not all(parts):
-        raise SweepError(f"key {key!r} is invalid: dotted names of the scene file's tables and list indices")
-    node = scene
-    for i, part in enumerate(parts):
-        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
-            node = node[int(part)]
-        elif isinstance(node, dict) and part in node:
-            node = node[part]
-        elif default is not _MISSING:
-            return default
-        else:
-            raise SweepError(f"key {key!r} is invalid: the scene has no {'.'.join(parts[:i + 1])!r}")
-    return node
-
-
-def _index(part, node, key):
-    if not part.isdigit() or int(part) >= len(node):
-        raise SweepError(f"key {key!r} is invalid: {part!r} is not an index of a list of {len(node)} items")
-    return int(part)
-
 
 def _digest(scene: dict) -> bytes:
     return hashlib.sha256(json_text(scene, indent=None, sort_keys=True).encode()).digest()
@@ -265,7 +204,10 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
         text = ", ".join(f"{k} = {v!r}" for k, v in case.items())
         raw = copy.deepcopy(base)
         for key, value in case.items():
-            set_key(raw, key, value)
+            try:
+                set_key(raw, key, value)
+            except KeyPathError as error:
+                raise SweepError(f"case {index} ({text}): {error}") from None
         render = raw.setdefault("render", {})
         if not isinstance(render, dict):
             raise SweepError(f"case {index} ({text}): render is invalid: must be a table")
@@ -323,10 +265,10 @@ def _with_file_digests(raw: dict, folder: Path, cache: dict) -> dict:
 
 def absolute_paths(raw: dict, folder: Path) -> dict:
     """Every file path of a case made absolute against the base scene's folder (workers run elsewhere), by the
-    scene loader's rule (:func:`imageform.scene.schema.input_path`): the lens prescription, image patterns, mesh
+    scene loader's rule (:func:`imageform.inputs.input_path`): the lens prescription, image patterns, mesh
     files, the ``[mitsuba]`` file, a colour sensor's ``sensor.spectral_sensitivity`` CSV (a colour-science camera
     name stays a name: :func:`imageform.sensor.spectral_sensitivity_file`) and an ``isp.ccm`` json file."""
-    from ..scene.schema import input_path  # noqa: PLC0415
+    from ..inputs import input_path  # noqa: PLC0415
 
     def absolute(value):                      # an absolute path stays as it is
         return value if Path(value).is_absolute() else str(input_path(value, folder).resolve())

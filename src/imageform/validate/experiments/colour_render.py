@@ -113,7 +113,7 @@ def _film_factor(scene, image):
 
 
 def _photon_rows(s: Settings):
-    from ...scene import spectra  # noqa: PLC0415
+    from ... import spectra  # noqa: PLC0415
     from ...sensor import spectral  # noqa: PLC0415
 
     sensitivity = spectral.load_sensitivity(CAMERA_SENSITIVITY, quantum_efficiency=0.6)
@@ -180,7 +180,7 @@ def _light_spectrum() -> np.ndarray:
     cannot cancel: colour-science's D65 and CIE 1931 ``y_bar`` aligned to 1 nm (read linearly between nodes,
     as the renderer's spectra are), ``E_e = E D65 / (K_m int D65 y_bar)`` with ``K_m = 683 lm/W`` written
     here (CIE 15:2004) and the integral by trapezoids on a 0.01 nm grid (below 1e-8 of the exact value)."""
-    from ...scene.spectra import GRID_NM  # noqa: PLC0415
+    from ...spectra import GRID_NM  # noqa: PLC0415
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -205,8 +205,8 @@ def _view_factor_centre():
 def _shortcut_rows(s: Settings):
     import mitsuba as mi  # noqa: PLC0415
 
-    from ...scene import spectra  # noqa: PLC0415
-    from ...scene.render import rgb_from_xyz  # noqa: PLC0415
+    from ... import spectra  # noqa: PLC0415
+    from ...spectra import linear_srgb_from_xyz  # noqa: PLC0415
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -247,8 +247,8 @@ def _shortcut_rows(s: Settings):
     for k, (channel, name) in enumerate(CHANNEL_PATCHES):
         mask = masks[name]
         level = float(np.mean(factor[mask])) * ILLUMINANCE / np.pi
-        predicted = float(rgb_from_xyz(exact_xyz(name, cmfs))[k]) * level
-        with_mitsuba_table = float(rgb_from_xyz(exact_xyz(name, xyz_mi))[k]) * level
+        predicted = float(linear_srgb_from_xyz(exact_xyz(name, cmfs))[k]) * level
+        with_mitsuba_table = float(linear_srgb_from_xyz(exact_xyz(name, xyz_mi))[k]) * level
         measured = measure.region_mean(spectral_b[..., k], mask)
         shortcut = measure.region_mean(rgb_b[..., k], mask)
         rows.append(claim(f"colour_rgb_shortcut_{channel}", f"rgb variant against the spectral truth: linear "

@@ -115,9 +115,9 @@ def fd_comparison(raw: dict, key: str, step: float, *, spp: int, batches: int, s
     ``key`` (file units) against central differences of step ``step`` and ``2 step``, over ``batches`` seeds
     (``seed``, ``seed + 1``, ...), every render of one batch on the same seed (common random numbers). The
     plain estimator (without the edge term) comes with it (``plain``)."""
+    from ...keys import get_key, set_key  # noqa: PLC0415
     from ...scene.gradient import GradientSetup, forward_films, primal  # noqa: PLC0415
     from ...scene.schema import load_scene  # noqa: PLC0415
-    from ...sweeps.plan import get_key, set_key  # noqa: PLC0415
 
     x0 = float(get_key(raw, key))
 

@@ -35,7 +35,11 @@ References
 of colour-science's ``ColorChecker N Ohta``.
 
 :cite:`colour` colour-science: ``SDS_ILLUMINANTS``, ``SDS_COLOURCHECKERS``, ``chromatic_adaptation``
-(Bradford), ``RGB_COLOURSPACES["sRGB"]``.
+(Bradford), ``RGB_COLOURSPACES["sRGB"]`` (its primaries; the matrices here are derived from them and the
+white, as colour-science derives ITU-R BT.709's).
+
+:cite:`IEC61966` IEC 61966-2-1:1999, *Default RGB colour space - sRGB*: primaries and white; its printed
+4-decimal matrix is the rounding of :data:`XYZ_FROM_LINEAR_SRGB`.
 """
 
 from __future__ import annotations
@@ -46,10 +50,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _lazy
+from .optics.photometry import MAX_LUMINOUS_EFFICACY
+
 __all__ = ["GRID_NM", "CHART", "Spectrum", "illuminant", "colorchecker_patch", "patch_names", "tabulated",
            "integral", "cmfs", "y_bar", "photometric_scale", "watts_per_unit", "reflectance_rgb", "light_rgb",
            "luminance_factor", "reflectance_xyz", "check_illuminant", "CHART_WHITE", "white_xyz",
-           "bradford"]
+           "bradford", "piecewise_linear_integral",
+           "SRGB_PRIMARIES_XY", "SRGB_WHITE_XY", "normalised_primary_matrix", "XYZ_FROM_LINEAR_SRGB",
+           "LINEAR_SRGB_FROM_XYZ", "xyz_from_linear_srgb", "linear_srgb_from_xyz", "luminance_from_linear_srgb"]
 
 GRID_NM = np.arange(360.0, 831.0, 1.0)
 """The wavelengths (nm) of every scene spectrum: 360-830 nm at 1 nm."""
@@ -61,13 +70,6 @@ CHART_WHITE = "D65"
 """The white of the sRGB colour space: rgb-variant colours are adapted to it (Bradford)."""
 
 
-def _colour():
-    import warnings  # noqa: PLC0415
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        import colour  # noqa: PLC0415 (slow to import)
-    return colour
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,12 +97,12 @@ def _frozen(name, values) -> Spectrum:
 
 
 def _shape():
-    return _colour().SpectralShape(float(GRID_NM[0]), float(GRID_NM[-1]), 1.0)
+    return _lazy.colour().SpectralShape(float(GRID_NM[0]), float(GRID_NM[-1]), 1.0)
 
 
 def check_illuminant(name, where: str) -> str:
     """``name`` if colour-science knows the illuminant (or it is ``"E"``), else a one-line ``ValueError``."""
-    colour = _colour()
+    colour = _lazy.colour()
     if isinstance(name, str) and (name == "E" or name in colour.SDS_ILLUMINANTS):
         return name
     some = ", ".join(repr(n) for n in ("E", "D65", "D50", "A", "FL2", "FL11", "LED-B1"))
@@ -111,7 +113,7 @@ def check_illuminant(name, where: str) -> str:
 @functools.lru_cache(maxsize=64)
 def illuminant(name: str) -> Spectrum:
     """A named illuminant on the grid (relative; ``"E"`` is 1)."""
-    colour = _colour()
+    colour = _lazy.colour()
     check_illuminant(name, "spectrum")
     if name == "E":
         return _frozen("E", np.ones_like(GRID_NM))
@@ -128,13 +130,13 @@ def patch_names() -> tuple:
     >>> len(names), names[0], names[18]
     (24, 'dark skin', 'white 9.5 (.05 D)')
     """
-    return tuple(_colour().SDS_COLOURCHECKERS[CHART])
+    return tuple(_lazy.colour().SDS_COLOURCHECKERS[CHART])
 
 
 @functools.lru_cache(maxsize=32)
 def colorchecker_patch(name: str) -> Spectrum:
     """The reflectance of a ColorChecker patch (``"dark skin"``, ..., ``"black 2 (1.5 D)"``) on the grid."""
-    colour = _colour()
+    colour = _lazy.colour()
     chart = colour.SDS_COLOURCHECKERS[CHART]
     if name not in chart:
         some = ", ".join(repr(n) for n in list(chart)[:4]) + ", ..., " + repr(list(chart)[-1])
@@ -171,13 +173,43 @@ def tabulated(rows, where: str, *, maximum: float | None = None) -> Spectrum:
             raise ValueError(f"{where}[{i}][1] = {table[i][1]!r} is out of range: must be {rng}")
     return _frozen("table", np.interp(GRID_NM, nm, values))
 
+def piecewise_linear_integral(*tables, weight_power: int = 0) -> float:
+    """``int prod_i f_i(lambda) lambda^p dlambda`` of piecewise-linear functions, exactly for up to three
+    factors (degree <= 3 between breakpoints: Simpson's rule is exact there).
+
+    Each table is ``(x, y)`` with increasing ``x``, linear between samples and zero outside them; ``p`` is
+    ``weight_power`` (0 or 1). The integral runs over the union of all breakpoints inside the common range.
+
+    Examples
+    --------
+    >>> round(piecewise_linear_integral(([0.0, 2.0], [1.0, 1.0]), ([0.0, 2.0], [0.0, 2.0]), weight_power=1), 12)
+    2.666666666667
+    """
+    if len(tables) + weight_power > 3:
+        raise ValueError(f"piecewise_linear_integral: {len(tables)} tables with weight_power = {weight_power} "
+                         "exceed degree 3 (Simpson's rule is exact only up to it)")
+    lo = max(float(np.asarray(x)[0]) for x, _ in tables)
+    hi = min(float(np.asarray(x)[-1]) for x, _ in tables)
+    if hi <= lo:
+        return 0.0
+    grid = np.unique(np.concatenate([np.asarray(x, float) for x, _ in tables] + [[lo, hi]]))
+    grid = grid[(grid >= lo) & (grid <= hi)]
+    mid = 0.5 * (grid[1:] + grid[:-1])
+
+    def product(points):
+        out = points ** weight_power
+        for x, y in tables:
+            out = out * np.interp(points, np.asarray(x, float), np.asarray(y, float))
+        return out
+
+    a, m, b = product(grid[:-1]), product(mid), product(grid[1:])
+    return float(np.sum(np.diff(grid) * (a + 4 * m + b) / 6))
+
 
 def integral(*spectra, weight=None) -> float:
     """``int prod f_i(l) [w(l)] dl`` over the grid for spectra linear between the nodes (exact: Simpson's rule
     on each 1 nm step for the product of up to three linear factors). ``spectra`` are :class:`Spectrum` or
     (471,) arrays on :data:`GRID_NM`; ``weight`` another such array."""
-    from ..sensor.spectral import piecewise_linear_integral  # noqa: PLC0415
-
     tables = [(GRID_NM, np.asarray(s.values if isinstance(s, Spectrum) else s, float)) for s in spectra]
     if weight is not None:
         tables.append((GRID_NM, np.asarray(weight, float)))
@@ -186,7 +218,7 @@ def integral(*spectra, weight=None) -> float:
 
 @functools.lru_cache(maxsize=1)
 def _cmfs() -> np.ndarray:
-    colour = _colour()
+    colour = _lazy.colour()
     cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"].copy().align(_shape())
     values = np.ascontiguousarray(cmfs.values, dtype=np.float64)
     values.flags.writeable = False
@@ -227,7 +259,6 @@ def watts_per_unit(quantity: str = "illuminance") -> float:
     if quantity != "illuminance":
         raise ValueError(f"render.quantity = {quantity!r} is invalid with spectra and colour sensors: they need "
                          "\"illuminance\" (photometric inputs with their spectral shapes)")
-    from ..optics.photometry import MAX_LUMINOUS_EFFICACY  # noqa: PLC0415
 
     return 1.0 / (MAX_LUMINOUS_EFFICACY * integral(y_bar()))
 
@@ -261,19 +292,66 @@ def bradford(xyz, source_white, target_white) -> np.ndarray:
     >>> np.round(bradford([0.9505, 1.0, 1.089], [0.9505, 1.0, 1.089], [1.0985, 1.0, 0.3558]), 4).tolist()
     [1.0985, 1.0, 0.3558]
     """
-    colour = _colour()
+    colour = _lazy.colour()
     return np.asarray(colour.adaptation.chromatic_adaptation_VonKries(
         np.asarray(xyz, float), np.asarray(source_white, float), np.asarray(target_white, float),
         transform="Bradford"), float)
 
 
+SRGB_PRIMARIES_XY = ((0.64, 0.33), (0.30, 0.60), (0.15, 0.06))
+"""CIE 1931 xy of the sRGB (ITU-R BT.709) red, green and blue primaries (IEC 61966-2-1)."""
+SRGB_WHITE_XY = (0.3127, 0.3290)
+"""CIE 1931 xy of the sRGB white (D65 as IEC 61966-2-1 and ITU-R BT.709 round it)."""
+
+
+def normalised_primary_matrix(primaries_xy, white_xy) -> np.ndarray:
+    """The 3x3 matrix ``M`` with ``XYZ = M RGB`` for primaries and a white given by their xy (SMPTE RP 177).
+
+    Each primary's XYZ column ``(x/y, 1, (1-x-y)/y)`` is scaled so that RGB = (1, 1, 1) gives the white's XYZ
+    at Y = 1.
+
+    Examples
+    --------
+    >>> np.round(normalised_primary_matrix(SRGB_PRIMARIES_XY, SRGB_WHITE_XY)[1], 4).tolist()
+    [0.2126, 0.7152, 0.0722]
+    """
+    def xyz(xy):
+        x, y = xy
+        return np.array([x / y, 1.0, (1.0 - x - y) / y])
+
+    columns = np.stack([xyz(p) for p in primaries_xy], axis=1)
+    return columns * np.linalg.solve(columns, xyz(white_xy))[None, :]
+
+
+XYZ_FROM_LINEAR_SRGB = normalised_primary_matrix(SRGB_PRIMARIES_XY, SRGB_WHITE_XY)
+"""Linear sRGB (Rec. 709 primaries, D65 white) to CIE XYZ, no chromatic adaptation; its row 1 is the
+luminance ``Y = 0.2126 R + 0.7152 G + 0.0722 B``."""
+XYZ_FROM_LINEAR_SRGB.flags.writeable = False
+LINEAR_SRGB_FROM_XYZ = np.linalg.inv(XYZ_FROM_LINEAR_SRGB)
+"""CIE XYZ to linear sRGB (the inverse of :data:`XYZ_FROM_LINEAR_SRGB`)."""
+LINEAR_SRGB_FROM_XYZ.flags.writeable = False
+
+
+def xyz_from_linear_srgb(rgb) -> np.ndarray:
+    """CIE XYZ of linear sRGB values (last axis R, G, B), D65 white, no adaptation."""
+    return np.asarray(rgb, float) @ XYZ_FROM_LINEAR_SRGB.T
+
+
+def linear_srgb_from_xyz(xyz) -> np.ndarray:
+    """Linear sRGB of CIE XYZ values (last axis X, Y, Z), the inverse of :func:`xyz_from_linear_srgb`."""
+    return np.asarray(xyz, float) @ LINEAR_SRGB_FROM_XYZ.T
+
+
+def luminance_from_linear_srgb(rgb) -> np.ndarray:
+    """Relative luminance Y of linear sRGB values (last axis R, G, B): row 1 of :data:`XYZ_FROM_LINEAR_SRGB`."""
+    return np.asarray(rgb) @ XYZ_FROM_LINEAR_SRGB[1]
+
+
 def _xyz_to_srgb(xyz: np.ndarray, white: str) -> np.ndarray:
-    colour = _colour()
     d65_xyz = white_xyz(CHART_WHITE)
     adapted = bradford(xyz, white_xyz(white), d65_xyz)
-    space = colour.RGB_COLOURSPACES["sRGB"]
     # the white of D65 as integrated here maps to (1, 1, 1): the matrix is derived for this white point
-    matrix = colour.normalised_primary_matrix(space.primaries, colour.XYZ_to_xy(d65_xyz))
+    matrix = normalised_primary_matrix(SRGB_PRIMARIES_XY, d65_xyz[:2] / np.sum(d65_xyz))
     return np.linalg.solve(matrix, adapted)
 
 

@@ -29,7 +29,7 @@ TARGET = 20.0
 
 def measure(path, repeats: int) -> dict:
     import imageform as imf
-    from imageform.scene.focus import DEFAULT_KEY, default_step, key_value, scene_with
+    from imageform.procedures.focus import DEFAULT_KEY, default_step, key_value, scene_with
 
     scene = imf.load_scene(path)
     x0, step = key_value(scene, DEFAULT_KEY), default_step(scene, DEFAULT_KEY)

@@ -233,7 +233,7 @@ def scaling(variant):
 _SIMULATE_CHILD = r"""
 import json, resource, sys, time
 sys.path.insert(0, sys.argv[1])
-from imageform.scene.simulate import simulate_to_files
+from imageform.procedures.simulate import simulate_to_files
 camera = {"render": {"spp": 16, "variant": sys.argv[2]},
           "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 4, "focus_distance": 2000,
                      "film": {"width": 36, "height": 24, "pixels": [1200, 800]}}}
@@ -859,7 +859,7 @@ def main(argv=None):
                   "`simulate_to_files` of a 4000 x 3000 colour PNG onto a 1200 x 800 film at 16 spp, f/4 thin lens, "
                   "each case in its own process (whole call: decoding, mesh, render, EXR). The memory "
                   "estimate that refuses what cannot fit is 80 bytes per picture pixel (flat) and 480 (RGB-D "
-                  "mesh) beside the film's (imageform.scene.simulate).", "",
+                  "mesh) beside the film's (imageform.procedures.simulate).", "",
                   "| case | s | peak RSS (MB) | MB per megapixel |", "|---|---|---|---|"]
         for r in results["simulate"]:
             lines.append(f"| {r['case']} | {r['seconds']:.1f} | {r['peak_rss_mb']:.0f} | "

@@ -43,7 +43,7 @@ def test_an_unwritable_folder_is_refused_before_work(capsys):
 def test_a_failed_report_leaves_the_previous_one_whole(tmp_path, monkeypatch, capsys):
     """The report is written in a hidden folder and moved into place: a failure while drawing (here the last
     figure) leaves the previous report as it was and no partial folder."""
-    from imageform.figures import lens as lens_figures
+    from imageform.procedures import lens_report as lens_figures
 
     folder = tmp_path / "out"
     assert main(["lens", LENS, "-o", str(folder), "--f-number", "8"]) == 0

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import imageform as imf
+from imageform.procedures import emva1288 as emva_run
 from imageform.sensor import Sensor
 from imageform.sensor import emva1288 as pt
 from imageform.validate.bounds import k_factor
@@ -210,7 +211,7 @@ def placeholder_figures(monkeypatch):
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory):
     folder = tmp_path_factory.mktemp("emva") / "run"
-    report = pt.run(tiny_scene(), folder, steps=60, progress=None)
+    report = emva_run.run(tiny_scene(), folder, steps=60, progress=None)
     return folder, report
 
 
@@ -245,7 +246,7 @@ class TestCommand:
             (folder / name).parent.mkdir(parents=True)
             (folder / name).write_text("someone else's\n")
             with pytest.raises(ValueError, match="not written by imageform"):
-                pt.run(tiny_scene(), folder, steps=50, progress=None)
+                emva_run.run(tiny_scene(), folder, steps=50, progress=None)
             assert (folder / name).read_text() == "someone else's\n"
 
     def test_interrupted_rerun_keeps_the_previous_run_whole(self, first_run, monkeypatch, tmp_path):
@@ -268,7 +269,7 @@ class TestCommand:
 
         monkeypatch.setattr(rawfile, "write_raw", failing)
         with pytest.raises(OSError, match="simulated"):
-            pt.run(tiny_scene(), folder, steps=50, seed=9, progress=None)
+            emva_run.run(tiny_scene(), folder, steps=50, seed=9, progress=None)
         after = {p: p.read_bytes() for p in folder.rglob("*") if p.is_file()}
         assert after == before
         assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]          # no staging folder left
@@ -279,7 +280,7 @@ class TestCommand:
         folder = tmp_path / "run"
         shutil.copytree(first_run[0], folder)
         (folder / "notes.txt").write_text("mine\n")              # a file of the user's beside the run is kept
-        pt.run(tiny_scene(), folder, steps=50, progress=None)
+        emva_run.run(tiny_scene(), folder, steps=50, progress=None)
         images = sorted(p.name for p in (folder / "images").iterdir())
         assert len(images) == 50 * 4 + 2 * pt.SPATIAL_FRAMES and "step059_dark_01.tif" not in images
         listed = {line.split(" ", 1)[1] for line in (folder / "EMVA1288descriptor.txt").read_text().splitlines()
@@ -295,12 +296,12 @@ class TestCommand:
         monkeypatch.setattr(render_module, "render", lambda *a, **k: calls.append(1))
         monkeypatch.setattr(render_module, "available_memory", lambda: 1e3)
         with pytest.raises(ValueError, match=r"needs about .* GB of memory \(150 B per pixel\)"):
-            pt.run(tiny_scene(), tmp_path / "m", steps=50, progress=None)
+            emva_run.run(tiny_scene(), tmp_path / "m", steps=50, progress=None)
         monkeypatch.setattr(render_module, "available_memory", lambda: 1e12)
         free = pt.series_disk((8, 8), 50) - 1
-        monkeypatch.setattr(pt.shutil, "disk_usage", lambda _p: type("U", (), {"free": free})())
+        monkeypatch.setattr(emva_run.shutil, "disk_usage", lambda _p: type("U", (), {"free": free})())
         with pytest.raises(ValueError, match="the series writes about"):
-            pt.run(tiny_scene(), tmp_path / "d", steps=50, progress=None)
+            emva_run.run(tiny_scene(), tmp_path / "d", steps=50, progress=None)
         assert calls == [] and list(tmp_path.iterdir()) == []
 
     def test_disk_estimate_is_what_is_written(self, first_run):
@@ -312,7 +313,7 @@ class TestCommand:
     def test_black_level_at_the_adc_maximum_names_the_black_level(self, tmp_path):
         """Issue 18 #19: not `sensor.exposure_time = 0.0`, which the user never gave."""
         with pytest.raises(ValueError, match=r"^sensor.black_level = 4095\.0 is out of range for EMVA 1288"):
-            pt.run(tiny_scene(black_level=4095), tmp_path / "o", steps=50, progress=None)
+            emva_run.run(tiny_scene(black_level=4095), tmp_path / "o", steps=50, progress=None)
         assert not (tmp_path / "o").exists()
 
     def test_dark_current_beyond_the_poisson_limit_is_refused_at_load(self):
@@ -322,7 +323,7 @@ class TestCommand:
 
     def test_dark_current_that_fills_the_well_is_refused_before_images(self, tmp_path):
         with pytest.raises(ValueError, match="sensor.dark_current = 1e\\+09 e-/s is out of range for EMVA 1288"):
-            pt.run(tiny_scene(dark_current=1e9), tmp_path / "o", steps=50, progress=None)
+            emva_run.run(tiny_scene(dark_current=1e9), tmp_path / "o", steps=50, progress=None)
         assert not (tmp_path / "o").exists()
 
     @pytest.mark.parametrize("args, match", [(["--steps", "10"], "steps = 10 is out of range"),
@@ -391,12 +392,12 @@ def test_force_replaces_a_foreign_entry_and_keeps_the_rest(tmp_path, placeholder
     (folder / "EMVA1288descriptor.txt").write_text("v 4.0\n")
     (folder / "images" / "old.tif").write_text("x\n")
     with pytest.raises(ValueError, match="EMVA1288descriptor.txt' exists and was not written by imageform"):
-        pt.run(tiny_scene(), folder, steps=50, progress=None, force=False)
+        emva_run.run(tiny_scene(), folder, steps=50, progress=None, force=False)
     (folder / "EMVA1288descriptor.txt").unlink()
     with pytest.raises(ValueError, match="old.tif' exists and was not written by imageform"):
-        pt.run(tiny_scene(), folder, steps=50, progress=None)
+        emva_run.run(tiny_scene(), folder, steps=50, progress=None)
     (folder / "mine.txt").write_text("kept\n")
-    pt.run(tiny_scene(), folder, steps=50, progress=None, force=True)
+    emva_run.run(tiny_scene(), folder, steps=50, progress=None, force=True)
     assert (folder / "mine.txt").read_text() == "kept\n"
     assert not (folder / "images" / "old.tif").exists()
     assert json.loads((folder / "report.json").read_text())["generator"] == "imageform emva1288"

@@ -25,7 +25,7 @@ from ._version import __version__
 # imported on first use (PEP 562): ``imageform render`` and ``--help`` do not pay for the scene schema, the
 # camera model and the image module before they need them; ``imf.load_scene`` and the rest work as before
 _LAZY = {"Image": ".image", "read_exr": ".image", "SceneError": ".scene.schema", "load_scene": ".scene.schema",
-         "simulate": ".scene.simulate"}       # simulate: pictures and RGB-D through the camera
+         "simulate": ".procedures.simulate"}       # simulate: pictures and RGB-D through the camera
 
 
 def __getattr__(name):
@@ -63,8 +63,8 @@ def gradient(scene, parameters, *, spp=None, seed=None, loss=None, boundary=True
 
 def focus(scene, key="camera.image_distance", **kwargs):
     """Autofocus by gradient: the value of ``key`` that maximises the film's sharpness (a
-    :class:`~imageform.scene.focus.FocusResult`); see :func:`imageform.scene.focus.focus`."""
-    from .scene.focus import focus as _focus  # noqa: PLC0415
+    :class:`~imageform.procedures.focus.FocusResult`); see :func:`imageform.procedures.focus.focus`."""
+    from .procedures.focus import focus as _focus  # noqa: PLC0415
 
     return _focus(scene, key, **kwargs)
 

@@ -50,8 +50,8 @@ def _cmd_lens(args) -> int:
     import os  # noqa: PLC0415
     from pathlib import Path  # noqa: PLC0415
 
-    from .figures.lens import format_table, is_lens_report, write_lens_report  # noqa: PLC0415
     from .outputs import check_folder_writable  # noqa: PLC0415
+    from .procedures.lens_report import format_table, is_lens_report, write_lens_report  # noqa: PLC0415
     from .units import MM  # noqa: PLC0415
 
     for name in ("f_number", "stop_diameter", "focus_distance", "field"):
@@ -123,8 +123,8 @@ def _isp_plan(args, scene):
 def _cmd_simulate(args) -> int:
     from pathlib import Path  # noqa: PLC0415
 
+    from .procedures.simulate import simulate_scene, simulate_variant  # noqa: PLC0415
     from .scene.output import render_to_files  # noqa: PLC0415
-    from .scene.simulate import simulate_scene, simulate_variant  # noqa: PLC0415
 
     output = args.output or f"renders/{Path(args.picture).stem}.exr"
     inputs = [Path(args.picture), *([Path(args.depth)] if args.depth else [])]
@@ -204,8 +204,9 @@ def _cmd_sweep(args) -> int:
 def _cmd_emva1288(args) -> int:
     from pathlib import Path  # noqa: PLC0415
 
+    from .procedures.emva1288 import run  # noqa: PLC0415
     from .scene import load_scene  # noqa: PLC0415
-    from .sensor.emva1288 import QUANTITIES, run  # noqa: PLC0415
+    from .sensor.emva1288 import QUANTITIES  # noqa: PLC0415
 
     scene = load_scene(args.scene)
     folder = Path(args.output or f"renders/emva1288/{scene.name}")
@@ -246,8 +247,8 @@ def _check_render_outputs(output, force, *, scene_path=None, raw=None, inputs=()
 
 def _cmd_focus(args) -> int:
     from .jsonio import json_text  # noqa: PLC0415
+    from .procedures.focus import focus, key_value, parse_region, region_pixels  # noqa: PLC0415
     from .scene import load_scene  # noqa: PLC0415
-    from .scene.focus import focus, key_value, parse_region, region_pixels  # noqa: PLC0415
 
     scene = load_scene(args.scene)
     region = None if args.region is None else parse_region(args.region)
@@ -311,7 +312,7 @@ def _cmd_colorchecker(args) -> int:
     import os  # noqa: PLC0415
     from pathlib import Path  # noqa: PLC0415
 
-    from .isp.chart import write_colorchecker  # noqa: PLC0415
+    from .procedures.chart import write_colorchecker  # noqa: PLC0415
 
     folder = Path(args.output or f"renders/colorchecker/{Path(args.camera).stem}_{args.illuminant}")
     print(f"imageform: rendering the ColorChecker under {args.illuminant} through {args.camera}", file=sys.stderr,

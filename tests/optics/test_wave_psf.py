@@ -142,7 +142,7 @@ def test_strehl_of_a_stopped_down_lens_is_one(dgauss):
 def test_the_lens_report_draws_the_psf_and_mtf_per_field(tmp_path, dgauss):
     import json
 
-    from imageform.figures.lens import WAVE_PUPIL_SAMPLES, write_lens_report
+    from imageform.procedures.lens_report import WAVE_PUPIL_SAMPLES, write_lens_report
 
     path = resources.scenes_folder() / "lenses" / "dgauss.50mm.dat"
     report = write_lens_report(path, tmp_path / "report", f_number=8.0)

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 import imageform as imf
+from imageform.procedures.simulate import simulate_scene
 from imageform.scene.schema import SceneError
-from imageform.scene.simulate import simulate_scene
 from imageform.units import MAX_RADIANCE, MAX_SCENE_LENGTH
 
 DATA = Path(__file__).resolve().parents[1] / "data"

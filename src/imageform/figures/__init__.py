@@ -4,7 +4,7 @@ imageform.figures: the notes' ray diagrams and the measured-against-predicted pl
 
 - :mod:`~imageform.figures.raydiagrams`: Figures 3, 4, 7, 9-13, 15, 19 drawn from the model;
 - :mod:`~imageform.figures.measured`: validation series against :mod:`imageform.optics` curves;
-- :mod:`~imageform.figures.lens`: a real lens's report (``imageform lens``): first-order table, spot
+- :mod:`~imageform.procedures.lens_report`: a real lens's report (``imageform lens``): first-order table, spot
   diagrams, distortion and field curves.
 
 Each module is imported on use (matplotlib is slow to import). The package

@@ -37,7 +37,7 @@ def display_srgb(lab) -> np.ndarray:
 
 def draw_chart(measurement, path, title: str | None = None) -> Path:
     """Write the chart figure as a PNG at ``path`` (atomically); ``measurement``: a
-    :class:`~imageform.isp.chart.ChartMeasurement` or a dict with ``names``, ``measured_lab``, ``reference_lab``
+    :class:`~imageform.procedures.chart.ChartMeasurement` or a dict with ``names``, ``measured_lab``, ``reference_lab``
     and ``delta_e`` (24 each)."""
     import matplotlib  # noqa: PLC0415
 

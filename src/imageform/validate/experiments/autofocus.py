@@ -28,7 +28,7 @@ more checks than the report has: conservative), so that the harness's ``k`` for
 References
 ----------
 :cite:`Notes` Optics notes, eq. (13) (thin-lens equation), eq. (17) (blur circle).
-:mod:`imageform.scene.focus` (the metric and the search).
+:mod:`imageform.procedures.focus` (the metric and the search).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from ... import resources
 from ...optics import lens as real_lens
 from ...optics import thin_lens
 from ...optics.depth_of_field import depth_of_focus
-from ...scene.focus import DEFAULT_KEY, focus, parabola_vertex, scene_with, through_focus
+from ...procedures.focus import DEFAULT_KEY, focus, parabola_vertex, scene_with, through_focus
 from ...scene.schema import load_scene
 from ..bounds import k_factor
 from ..claims import Outcome, claim

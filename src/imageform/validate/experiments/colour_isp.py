@@ -105,8 +105,8 @@ def jackknife_se(values) -> float:
 
 
 def _chart_rows(s: Settings, figures: dict):
-    from ...isp import chart as chart_mod  # noqa: PLC0415
     from ...isp import colorchecker  # noqa: PLC0415
+    from ...procedures import chart as chart_mod  # noqa: PLC0415
     from ...scene.render import render  # noqa: PLC0415
 
     pixels = (256, 174) if s.quick else (480, 324)

@@ -4,17 +4,17 @@ Inverse rendering: a chart photo's image distance, f-number and chart distance r
 
 A "photo" (``scenes/focus_chart.toml``: a checkerboard chart of 1 mm squares 500 mm in front
 of a 50 mm thin lens at f/4, the film at 55.8 mm, 0.24 mm behind the chart's image) is rendered with
-one seed; :func:`imageform.scene.inverse.fit` starts 2 % long in image distance, 5 % slow in
+one seed; :func:`imageform.procedures.inverse.fit` starts 2 % long in image distance, 5 % slow in
 f-number and 3 % short in chart distance and descends on the image difference with
 reverse-mode gradients (other seeds). The recovered values are compared with the truth;
 their standard error is the spread over runs (fresh photo and fit seeds each), scaled for
 few runs as in :mod:`.autofocus`.
 
-What separates the three (:mod:`imageform.scene.inverse`): every edge's position fixes the
+What separates the three (:mod:`imageform.procedures.inverse`): every edge's position fixes the
 magnification ``S_I / S_O``, the known luminance the brightness ``~ (f / (N S_I))^2``, the
 5-pixel blur disk on 11-pixel squares the defocus. The magnification has a row of its own.
 
-Model error: the descent's convergence step (:data:`~imageform.scene.inverse.RELATIVE_TOLERANCE`
+Model error: the descent's convergence step (:data:`~imageform.procedures.inverse.RELATIVE_TOLERANCE`
 of each value) - the rest of the error is the spread.
 
 References
@@ -28,7 +28,7 @@ import numpy as np
 
 from ... import resources
 from ...optics import thin_lens
-from ...scene.inverse import RELATIVE_TOLERANCE, fit
+from ...procedures.inverse import RELATIVE_TOLERANCE, fit
 from ...scene.render import render
 from ...scene.schema import load_scene
 from ..claims import Outcome, claim

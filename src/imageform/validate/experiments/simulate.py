@@ -73,7 +73,7 @@ def _mean_se(values):
 
 def simulate_picture(s: Settings):
     """A disk and a bar target through the thin lens: image size and illuminance as predicted."""
-    from ...scene.simulate import simulate_scene  # noqa: PLC0415
+    from ...procedures.simulate import simulate_scene  # noqa: PLC0415
 
     camera = _camera(4.0, (6.4, 6.4), (64, 64))
     s_i = float(thin_lens.image_distance(FOCAL * MM, FOCUS * MM))
@@ -139,7 +139,7 @@ def simulate_picture(s: Settings):
 
 def simulate_rgbd(s: Settings):
     """An RGB-D step (two depths): each side blurs by the blur circle of its own depth."""
-    from ...scene.simulate import simulate_scene  # noqa: PLC0415
+    from ...procedures.simulate import simulate_scene  # noqa: PLC0415
 
     near = 600.0
     camera = _camera(2.0, (12.0, 3.0), (64, 16), focus=1000.0)

@@ -18,7 +18,7 @@ import pytest
 
 import imageform as imf
 from imageform.cli import main
-from imageform.scene import simulate as sim
+from imageform.procedures import simulate as sim
 from imageform.validate.bounds import k_factor
 
 from .test_simulate import CAMERA as SIMULATE_CAMERA

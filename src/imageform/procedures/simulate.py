@@ -70,8 +70,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..scene.schema import ObjectSpec, Scene, load_scene
 from ..units import MAX_RADIANCE, MAX_SCENE_LENGTH, MIN_SCENE_LENGTH, MM
-from .schema import ObjectSpec, Scene, load_scene
 
 __all__ = ["simulate", "simulate_scene", "simulate_variant", "simulate_to_files", "srgb_decode", "read_picture",
            "read_depth", "PictureSpec", "PICTURE_SUFFIXES", "DEPTH_SUFFIXES", "PICTURE_BYTES_PER_PIXEL",
@@ -353,8 +353,8 @@ class PictureSpec(ObjectSpec):
         the picture times ``picture_luminance`` (rgb variants: R, G, B; mono: the Rec. 709 luminance; spectral:
         :func:`spectral_picture_texture` in illuminance scenes, the luminance as a constant spectrum in irradiance
         scenes)."""
+        from ..scene.builders import plane_frame  # noqa: PLC0415
         from ..spectra import luminance_from_linear_srgb  # noqa: PLC0415
-        from .builders import plane_frame  # noqa: PLC0415
 
         values = self._values
         if "spectral" in mi.variant() and getattr(self, "_quantity", "illuminance") == "illuminance":
@@ -482,7 +482,7 @@ def simulate_scene(picture, camera, *, distance=None, width=None, luminance=100,
             raise ValueError(f"distance = {distance_m / MM!r} is out of range: the picture lies behind the camera's "
                              "front principal plane, so no width fills the film; give width (mm)")
         width_m = model.film.width / abs(float(pinhole.magnification(s_o, model.rear_image_distance())))
-    from .render import MEMORY_FRACTION, available_memory  # noqa: PLC0415
+    from ..scene.render import MEMORY_FRACTION, available_memory  # noqa: PLC0415
 
     per_pixel = MESH_BYTES_PER_PIXEL if depths is not None else PICTURE_BYTES_PER_PIXEL
     need = per_pixel * width_px * height_px
@@ -544,7 +544,7 @@ def simulate(picture, camera, *, distance=None, width=None, luminance=100, depth
     depth_scale : float, optional
         mm per count of a 16-bit PNG depth map.
     """
-    from .render import render  # noqa: PLC0415
+    from ..scene.render import render  # noqa: PLC0415
 
     scene, colour = simulate_scene(picture, camera, distance=distance, width=width, luminance=luminance,
                                    depth=depth, depth_scale=depth_scale)
@@ -555,7 +555,7 @@ def simulate_to_files(picture, camera, output=None, *, distance=None, width=None
                       depth_scale=None, spp=None, seed=None, force=False, camera_path=None):
     """:func:`simulate` into an EXR and its sidecar as ``imageform render`` writes them
     (:func:`imageform.scene.output.render_to_files`); returns what it returns."""
-    from .output import render_to_files  # noqa: PLC0415
+    from ..scene.output import render_to_files  # noqa: PLC0415
 
     scene, colour = simulate_scene(picture, camera, distance=distance, width=width, luminance=luminance,
                                    depth=depth, depth_scale=depth_scale)

@@ -18,7 +18,7 @@ import imageform as imf
 from imageform.cli import main
 from imageform.measure import line_spread_variance
 from imageform.optics import depth_of_field, thin_lens
-from imageform.scene import simulate as sim
+from imageform.procedures import simulate as sim
 from imageform.validate.bounds import k_factor
 
 CAMERA = """

@@ -52,8 +52,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..scene.schema import Scene, load_scene
 from .focus import key_value, scene_with
-from .schema import Scene, load_scene
 
 __all__ = ["FitResult", "fit", "descend", "image_difference", "MAX_EVALUATIONS", "FIRST_STEP", "RELATIVE_TOLERANCE"]
 
@@ -134,7 +134,7 @@ def fit(photo, scene, keys, *, start=None, spp: int | None = None, seed: int | N
     -------
     FitResult
     """
-    from .gradient import differentiable_keys, gradient  # noqa: PLC0415
+    from ..scene.gradient import differentiable_keys, gradient  # noqa: PLC0415
 
     if not isinstance(scene, Scene):
         scene = load_scene(scene)

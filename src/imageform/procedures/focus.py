@@ -57,7 +57,7 @@ from pathlib import Path
 import numpy as np
 
 from ..optics.depth_of_field import depth_of_focus
-from .schema import Scene, SceneError, load_scene
+from ..scene.schema import Scene, SceneError, load_scene
 
 __all__ = ["FocusResult", "Maximum", "DEFAULT_KEY", "MAX_EVALUATIONS", "DEFAULT_TOLERANCE_DOF", "sharpness",
            "region_pixels", "parse_region", "key_value", "scene_with", "default_step",
@@ -413,7 +413,7 @@ def _checked_integer(value, name, low, high):
 
 def _sharpness_gradient(scene, key, rows, cols, spp, seed):
     """``(S, dS/dkey)`` of the scene as it is, by reverse-mode AD (:func:`imageform.gradient`, S the loss)."""
-    from .gradient import gradient  # noqa: PLC0415
+    from ..scene.gradient import gradient  # noqa: PLC0415
 
     value, grads = gradient(scene, [key], spp=spp, seed=seed, loss=lambda image: sharpness(image, rows, cols))
     return float(value), float(grads[key])
@@ -421,7 +421,7 @@ def _sharpness_gradient(scene, key, rows, cols, spp, seed):
 
 def _sharpness_central(scene, key, rows, cols, spp, seed, h):
     """``(S, dS/dkey)`` by central differences of renders with common random numbers (a check of the AD)."""
-    from .render import render  # noqa: PLC0415
+    from ..scene.render import render  # noqa: PLC0415
 
     x = key_value(scene, key)
     s = [sharpness(render(scene_with(scene, key, x + d), spp=spp, seed=seed, progress=False).channel("Y"), rows,
@@ -474,8 +474,8 @@ def focus(scene, key: str = DEFAULT_KEY, *, region=None, spp: int | None = None,
     FocusResult
         ``value`` in the key's file unit; ``sharpness`` at the evaluated point nearest to it.
     """
-    from .render import _integer  # noqa: PLC0415
-    from .schema import MAX_SPP  # noqa: PLC0415
+    from ..scene.render import _integer  # noqa: PLC0415
+    from ..scene.schema import MAX_SPP  # noqa: PLC0415
 
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
@@ -494,7 +494,7 @@ def focus(scene, key: str = DEFAULT_KEY, *, region=None, spp: int | None = None,
     if not lower < x0:
         raise ValueError(f"start = {x0!r} is out of range: {key} must be > 0")
     if derivative == "ad":
-        from .gradient import differentiable_keys  # noqa: PLC0415
+        from ..scene.gradient import differentiable_keys  # noqa: PLC0415
 
         valid = differentiable_keys(scene_with(scene, key, x0))
         if key not in valid:
@@ -516,7 +516,7 @@ def focus(scene, key: str = DEFAULT_KEY, *, region=None, spp: int | None = None,
 def through_focus(scene, key: str, values, *, region=None, spp: int | None = None, seed: int | None = None):
     """Sharpness of plain renders at each of ``values`` of ``key`` (file unit): the through-focus scan that
     :func:`focus`'s optimum is checked against. Every render has the same seed (common random numbers)."""
-    from .render import render  # noqa: PLC0415
+    from ..scene.render import render  # noqa: PLC0415
 
     if not isinstance(scene, Scene):
         scene = load_scene(scene)

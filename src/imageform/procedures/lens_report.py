@@ -32,10 +32,10 @@ import numpy as np
 
 from .._atomic import default_folder_mode, write_text_atomic
 from .._signals import sigint_deferred
+from ..figures import save_figure
 from ..jsonio import write_json_atomic
 from ..optics import lens as real_lens
 from ..units import MM
-from . import save_figure
 
 __all__ = ["lens_report", "write_lens_report", "is_lens_report", "default_field"]
 

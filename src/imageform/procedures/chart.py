@@ -35,8 +35,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import spectra
-from . import colorchecker
-from .ccm import fit_ccm
+from ..isp import colorchecker
+from ..isp.ccm import fit_ccm
 
 __all__ = ["chart_scene", "patch_windows", "expose_for_chart", "measure_chart", "ChartMeasurement",
            "write_colorchecker", "FILL", "WINDOW", "WHITE_LEVEL", "CHART_SIZE_MM", "FALLBACK_FOCAL_LENGTHS",
@@ -222,8 +222,8 @@ def patch_means(dn, scene, illuminant: str, *, windows=None):
     24 x 3 (pixel spread), gains, record)``. Linear in the DN (a mean of frames gives the mean of these)."""
     from dataclasses import replace  # noqa: PLC0415
 
-    from .pipeline import camera_rgb  # noqa: PLC0415
-    from .settings import IspSettings  # noqa: PLC0415
+    from ..isp.pipeline import camera_rgb  # noqa: PLC0415
+    from ..isp.settings import IspSettings  # noqa: PLC0415
 
     sensor = scene.sensor
     settings = replace(scene.isp if scene.isp is not None else IspSettings(), white_balance=illuminant)
@@ -293,7 +293,7 @@ def chart_report(m: ChartMeasurement, floor: ChartMeasurement | None = None) -> 
 
 def spectral_floor(sensitivity, illuminant: str) -> ChartMeasurement:
     """The floor: the CCM fitted on the camera's noise-free spectral patch values, no render."""
-    from .ccm import white_balance_from_illuminant  # noqa: PLC0415
+    from ..isp.ccm import white_balance_from_illuminant  # noqa: PLC0415
 
     gains = white_balance_from_illuminant(sensitivity, illuminant)
     return fit_patches(colorchecker.camera_responses(sensitivity, illuminant) * gains, illuminant, gains=gains)
@@ -302,9 +302,9 @@ def spectral_floor(sensitivity, illuminant: str) -> ChartMeasurement:
 def write_colorchecker(camera, folder, illuminant: str = "D65", *, spp=None, seed=None, force=False) -> dict:
     """``imageform colorchecker``: render, measure and write ``DIR/ccm.json``, ``report.json``, ``chart.png``
     (every output checked before the render); returns the report with ``files``."""
+    from ..isp.ccm import is_imageform_ccm, write_ccm  # noqa: PLC0415
     from ..jsonio import json_text  # noqa: PLC0415
     from ..outputs import Output, check_outputs  # noqa: PLC0415
-    from .ccm import is_imageform_ccm, write_ccm  # noqa: PLC0415
 
     folder = Path(folder)
     inputs = [] if isinstance(camera, dict) else [Path(camera)]
@@ -348,6 +348,6 @@ def _is_ours_json(path) -> bool:
 
 
 def _is_ours_png(path) -> bool:
-    from .picture import is_imageform_picture  # noqa: PLC0415
+    from ..isp.picture import is_imageform_picture  # noqa: PLC0415
 
     return is_imageform_picture(path)

@@ -1,4 +1,5 @@
-"""Autofocus (imageform.scene.focus, ``imageform focus``) and the inverse-rendering fit (imageform.scene.inverse)."""
+"""Autofocus (imageform.procedures.focus, ``imageform focus``) and the inverse-rendering fit
+(imageform.procedures.inverse)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import pytest
 
 from imageform import resources
 from imageform.optics import depth_of_field, thin_lens
-from imageform.scene.focus import (
+from imageform.procedures.focus import (
     cubic_maximum,
     focus,
     key_value,
@@ -225,7 +226,7 @@ def test_image_difference_on_numpy_and_drjit():
     import drjit as dr
     from drjit.llvm.ad import TensorXf
 
-    from imageform.scene.inverse import image_difference
+    from imageform.procedures.inverse import image_difference
 
     target = np.arange(6.0).reshape(2, 3)
     loss = image_difference(target)
@@ -244,7 +245,7 @@ def test_image_difference_on_numpy_and_drjit():
 
 
 def test_descend_follows_noisy_gradients_to_the_minimum():
-    from imageform.scene.inverse import descend
+    from imageform.procedures.inverse import descend
 
     rng = np.random.default_rng(4)
     hessian = np.array([[400.0, 390.0, 0.0], [390.0, 400.0, 5.0], [0.0, 5.0, 2.0]])     # a narrow valley
@@ -261,7 +262,7 @@ def test_descend_follows_noisy_gradients_to_the_minimum():
 
 
 def test_fit_refuses_bad_input_before_work():
-    from imageform.scene.inverse import fit
+    from imageform.procedures.inverse import fit
 
     scene = load_scene(resources.scenes_folder() / "focus_chart.toml")
     photo = np.zeros((96, 96))

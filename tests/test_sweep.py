@@ -20,6 +20,7 @@ import pytest
 import imageform as imf
 from imageform import sweeps as sw
 from imageform.keys import KeyPathError, get_key, set_key
+from imageform.scene.files import absolute_paths
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = {"render": {"spp": 16, "integrator": "ptracer", "max_depth": 2},
@@ -720,7 +721,7 @@ def test_lens_sweep_resolves_the_prescription_against_the_base_scene(tmp_path, m
     monkeypatch.chdir(tmp_path)
     plan = sw.load_sweep(ROOT / "scenes" / "sweeps" / "lens_dgauss_stop.toml")
     for _, raw in plan.resolved:
-        path = Path(sw.absolute_paths(raw, plan.folder)["camera"]["prescription"])
+        path = Path(absolute_paths(raw, plan.folder)["camera"]["prescription"])
         assert path.is_absolute() and path.name == "dgauss.50mm.dat" and path.is_file()
 
 
@@ -747,7 +748,7 @@ def test_colour_sensor_and_ccm_files_are_inputs_resolved_and_counted_in_case_ids
 
     plan = sw.load_sweep(folder / "sweep.toml")
     for _, raw in plan.resolved:
-        absolute = sw.absolute_paths(raw, plan.folder)
+        absolute = absolute_paths(raw, plan.folder)
         assert Path(absolute["sensor"]["spectral_sensitivity"]) == (folder / "camera.csv").resolve()
         assert Path(absolute["isp"]["ccm"]) == (folder / "ccm.json").resolve()
         imf.load_scene(absolute)                        # what a worker loads, from its own folder

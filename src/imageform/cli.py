@@ -31,306 +31,9 @@ import argparse
 import sys
 
 from ._version import __version__
+from .commands import run_command
 
 __all__ = ["main", "run", "build_parser"]
-
-
-def _cmd_example(args) -> int:
-    from .optics.examples import EXAMPLES, example  # noqa: PLC0415
-
-    numbers = sorted(EXAMPLES) if args.number == "all" else [int(args.number)]
-    for i, number in enumerate(numbers):
-        if i:
-            print()
-        print(example(number).format())
-    return 0
-
-
-def _cmd_lens(args) -> int:
-    import os  # noqa: PLC0415
-    from pathlib import Path  # noqa: PLC0415
-
-    from .outputs import check_folder_writable  # noqa: PLC0415
-    from .procedures.lens_report import format_table, is_lens_report, write_lens_report  # noqa: PLC0415
-    from .units import MM  # noqa: PLC0415
-
-    for name in ("f_number", "stop_diameter", "focus_distance", "field"):
-        value = getattr(args, name)
-        if value is not None and not value > 0:
-            raise ValueError(f"--{name.replace('_', '-')} = {value!r} is out of range: must be > 0")
-    folder = Path(args.output or f"renders/lenses/{Path(args.prescription).stem}")
-    if folder.exists() and not folder.is_dir():
-        raise ValueError(f"--output = {str(folder)!r} is not a folder: give a new or empty folder")
-    if folder.is_dir() and any(folder.iterdir()) and not is_lens_report(folder) and not args.force:
-        raise ValueError(f"--output = {str(folder)!r} is a non-empty folder that holds no lens report: give an "
-                         "empty or new folder (or --force)")
-    check_folder_writable(folder, "--output")
-    report = write_lens_report(
-        args.prescription, folder, f_number=args.f_number,
-        stop_diameter=None if args.stop_diameter is None else args.stop_diameter * MM,
-        focus_distance=None if args.focus_distance is None else args.focus_distance * MM,
-        field=None if args.field is None else __import__("math").radians(args.field))
-    print(format_table(report))
-    print()
-    for path in report["files"]:
-        print(f"wrote {os.path.relpath(path)}")
-    return 0
-
-
-def _cmd_variants(args) -> int:
-    from . import variants  # noqa: PLC0415
-
-    for kind in ("mono", "rgb", "spectral"):
-        report = variants.probe_report(kind, refresh=args.refresh)
-        chosen = next((v for v, (ok, _) in report.items() if ok), None)
-        print(f"{kind}: auto -> {chosen}")
-        for variant, (ok, reason) in report.items():
-            print(f"  {'ok  ' if ok else 'FAIL'} {variant:<20} {reason}")
-    return 0
-
-
-def _cmd_render(args) -> int:
-    from .scene import load_scene  # noqa: PLC0415
-    from .scene.output import render_to_files  # noqa: PLC0415
-
-    scene = load_scene(args.scene)
-    output = args.output or f"renders/{scene.name}.exr"
-    isp = _isp_plan(args, scene)
-    # every output (EXR, sidecar, preview, raw, picture) against each other and the scene's inputs, before any work
-    _check_render_outputs(output, args.force, scene_path=args.scene, raw=args.raw, inputs=scene.input_files,
-                          preview=args.preview, isp=args.isp)
-    if args.raw:
-        _check_raw(args.raw, scene)
-    print(f"imageform: rendering {args.scene} -> {output}", file=sys.stderr, flush=True)
-    exr, side, image, _ = render_to_files(scene, output, spp=args.spp, seed=args.seed, variant=args.variant,
-                                          force=args.force, scene_path=args.scene, process=isp and isp.run)
-    _print_written(args, exr, side, image, isp)
-    return 0
-
-
-def _isp_plan(args, scene):
-    """Check ``--isp`` and ``--isp-bits`` against the scene before any work (one line): the suffix, the depth,
-    a [sensor], the curves an illuminant white balance or an "auto" CCM needs."""
-    if args.isp is None:
-        if getattr(args, "isp_bits", None) is not None:
-            raise ValueError(f"--isp-bits {args.isp_bits} needs --isp (the picture it sets the depth of)")
-        return None
-    from .isp.output import IspOutput  # noqa: PLC0415
-
-    return IspOutput(args.isp, scene, args.isp_bits)
-
-
-def _cmd_simulate(args) -> int:
-    from pathlib import Path  # noqa: PLC0415
-
-    from .procedures.simulate import simulate_scene, simulate_variant  # noqa: PLC0415
-    from .scene.output import render_to_files  # noqa: PLC0415
-
-    output = args.output or f"renders/{Path(args.picture).stem}.exr"
-    inputs = [Path(args.picture), *([Path(args.depth)] if args.depth else [])]
-    if args.isp is not None:
-        from .isp.picture import picture_bits  # noqa: PLC0415
-
-        picture_bits(args.isp, args.isp_bits)
-    _check_render_outputs(output, args.force, scene_path=args.camera, raw=args.raw, inputs=inputs,
-                          preview=args.preview, isp=args.isp)
-    scene, colour = simulate_scene(args.picture, args.camera, distance=args.distance, width=args.width,
-                                   luminance=args.luminance, depth=args.depth, depth_scale=args.depth_scale)
-    variant = simulate_variant(scene, colour)
-    isp = _isp_plan(args, scene)
-    if args.raw:
-        _check_raw(args.raw, scene)
-    print(f"imageform: simulating {args.picture} through {args.camera} -> {output}", file=sys.stderr, flush=True)
-    exr, side, image, _ = render_to_files(scene, output, spp=args.spp, seed=args.seed, variant=variant,
-                                          force=args.force, scene_path=args.camera, process=isp and isp.run)
-    _print_written(args, exr, side, image, isp)
-    return 0
-
-
-def _print_written(args, exr, side, image, isp=None):
-    """Write the --preview, --raw and --isp files of a render, and print what ``render``/``simulate`` wrote."""
-    meta = image.metadata
-    print(f"{exr}  ({image.data.shape[1]}x{image.data.shape[0]}, {meta['imageform:spp']} spp, "
-          f"{meta['imageform:variant']}, {meta['imageform:integrator']}, {image.info['seconds']:.1f} s)")
-    print(f"{side}")
-    if args.preview:
-        from .preview import write_preview  # noqa: PLC0415
-
-        print(write_preview(image, _preview_path(exr)))
-    if args.raw:
-        import numpy as np  # noqa: PLC0415
-
-        from .sensor.rawfile import write_raw  # noqa: PLC0415
-
-        names = [c for c in image.channels if c.startswith("DN")]
-        planes = image.channel(names[0]) if len(names) == 1 else np.stack([image.channel(n) for n in names], -1)
-        print(write_raw(args.raw, planes))
-    if isp is not None:
-        print(isp.write())
-
-
-def _check_raw(path, scene):
-    """Refuse a ``--raw`` the scene cannot give before the render: no [sensor], or a suffix other than
-    .png/.tif/.tiff (any DN layout fits either container: grey, or 16-bit RGB). The path itself is checked with
-    every other output by :func:`_check_render_outputs`."""
-    from pathlib import Path  # noqa: PLC0415
-
-    from .sensor.rawfile import RAW_SUFFIXES  # noqa: PLC0415
-
-    path = Path(path)
-    if scene.sensor is None:
-        raise ValueError(f"--raw {str(path)!r} needs a [sensor] table in the scene (the raw file holds its DN)")
-    if path.suffix.lower() not in RAW_SUFFIXES:
-        raise ValueError(f"--raw {str(path)!r} is invalid: must end in {', '.join(RAW_SUFFIXES)}")
-
-
-def _cmd_sweep(args) -> int:
-    from .sweeps import sweep  # noqa: PLC0415
-
-    frame = sweep(args.file, args.output, workers=args.workers, scheduler=args.scheduler, force=args.force)
-    folder = frame.attrs["folder"]
-    errors = int(frame.attrs["errors"])
-    moved = int(frame.attrs.get("previous", 0))
-    print(f"{folder}/results.parquet: {len(frame)} cases, {errors} failed"
-          + (f"; {moved} rows of cases no longer in this sweep moved to {folder}/previous/results.parquet"
-             if moved else ""))
-    if errors:
-        for _, row in frame[frame["error"].astype(bool)].iterrows():
-            print(f"  case {row['case']}: {row['error']}", file=sys.stderr)
-        return 1
-    return 0
-
-
-def _cmd_emva1288(args) -> int:
-    from pathlib import Path  # noqa: PLC0415
-
-    from .procedures.emva1288 import run  # noqa: PLC0415
-    from .scene import load_scene  # noqa: PLC0415
-    from .sensor.emva1288 import QUANTITIES  # noqa: PLC0415
-
-    scene = load_scene(args.scene)
-    folder = Path(args.output or f"renders/emva1288/{scene.name}")
-    report = run(scene, folder, steps=args.steps, spp=args.spp, seed=args.seed, force=args.force,
-                 scene_path=args.scene)
-    m, c = report["measured"], report["configured"]
-    print(f"{folder}/EMVA1288descriptor.txt, report.json, report.md ({report['seconds']:.1f} s)")
-    for key in ("K", "QE", "sigma_d", "saturation_capacity", "dark_current_mean", "dsnu", "prnu"):
-        row, q = m[key], QUANTITIES[key]
-        value = f"{row['value']:.6g}" if isinstance(row["value"], float) else str(row["value"])
-        note = "" if row["valid"] else f"  INVALID: {row['reason']}"
-        print(f"  {key} ({q.symbol}): {value} {q.unit} (configured {c[key]:.6g}){note}")
-    return 0
-
-
-def _preview_path(exr):
-    from pathlib import Path  # noqa: PLC0415
-
-    return Path(exr).with_suffix(".png")
-
-
-def _check_render_outputs(output, force, *, scene_path=None, raw=None, inputs=(), preview=True, isp=None):
-    """The render command's outputs (EXR, sidecar, the preview PNG when asked, --raw, --isp) through the one
-    output check (:func:`imageform.scene.output.check_output`)."""
-    from pathlib import Path  # noqa: PLC0415
-
-    from .outputs import Output  # noqa: PLC0415
-    from .scene.output import check_output  # noqa: PLC0415
-
-    extra = ()
-    if isp is not None:
-        from .isp.picture import is_imageform_picture  # noqa: PLC0415
-
-        extra = (Output(Path(isp), "--isp", is_imageform_picture),)
-    check_output(output, scene_path, force, preview=_preview_path(output) if preview else None, raw=raw,
-                 inputs=inputs, extra=extra)
-
-
-def _cmd_focus(args) -> int:
-    from .jsonio import json_text  # noqa: PLC0415
-    from .procedures.focus import focus, key_value, parse_region, region_pixels  # noqa: PLC0415
-    from .scene import load_scene  # noqa: PLC0415
-
-    scene = load_scene(args.scene)
-    region = None if args.region is None else parse_region(args.region)
-    key_value(scene, args.key)                      # bad key and region: one line, before any work
-    region_pixels(scene, region)
-    result = focus(scene, args.key, region=region, spp=args.spp, seed=args.seed)
-    if not result.converged:
-        print(f"imageform: warning: no convergence in {result.evaluations} evaluations: the value is the last "
-              "bracket's best estimate", file=sys.stderr)
-    print(json_text(result.to_json()), end="")
-    return 0
-
-
-def _cmd_show(args) -> int:
-    from .image import describe  # noqa: PLC0415
-
-    print(describe(args.file))
-    return 0
-
-
-def _cmd_validate(args) -> int:
-    from .validate.report import validate  # noqa: PLC0415
-
-    print(f"imageform validate ({'quick' if args.quick else 'full'}): rendering every experiment ...")
-    report = validate(quick=args.quick, folder=args.output, only=args.only or None)
-    from .validate.report import summary_text  # noqa: PLC0415
-
-    print(f"{summary_text(report['summary'])}; {report['seconds']:.0f} s")
-    print(f"report: {args.output}/report.md, {args.output}/report.json")
-    failed = [c["id"] for c in report["checks"] if c["status"] == "failed"]
-    if failed:
-        print("FAILED: " + ", ".join(failed))
-    return 1 if failed else 0
-
-
-def _cmd_figures(args) -> int:
-    import json  # noqa: PLC0415
-    from pathlib import Path  # noqa: PLC0415
-
-    from .figures import measured, raydiagrams  # noqa: PLC0415
-
-    folder = Path(args.output)
-    drawn = raydiagrams.draw_all(folder)
-    data_file = Path(args.data)
-    if not data_file.is_file():
-        from .validate.report import validate  # noqa: PLC0415
-
-        print(f"{data_file} not found: running the quick validation for the measured figures ...")
-        validate(quick=True, folder=str(data_file.parent), progress=None)
-        data = json.loads(data_file.read_text())
-    else:
-        data = json.loads(data_file.read_text())
-    drawn |= measured.draw_all(data, folder)
-    for name, paths in drawn.items():
-        if paths:
-            print(f"{name}: {', '.join(paths)}")
-    return 0
-
-
-def _cmd_colorchecker(args) -> int:
-    import os  # noqa: PLC0415
-    from pathlib import Path  # noqa: PLC0415
-
-    from .procedures.chart import write_colorchecker  # noqa: PLC0415
-
-    folder = Path(args.output or f"renders/colorchecker/{Path(args.camera).stem}_{args.illuminant}")
-    print(f"imageform: rendering the ColorChecker under {args.illuminant} through {args.camera}", file=sys.stderr,
-          flush=True)
-    report = write_colorchecker(args.camera, folder, args.illuminant, spp=args.spp, seed=args.seed, force=args.force)
-    floor = report["floor"]
-    print(f"Delta E 2000 through {report['sensitivity']} under {report['illuminant']}: mean {report['mean']:.3f}, "
-          f"max {report['max']:.3f} (the 3x3 floor of these curves: mean {floor['mean']:.3f}, max "
-          f"{floor['max']:.3f})")
-    for path in report["files"]:
-        print(f"wrote {os.path.relpath(path)}")
-    return 0
-
-
-def _cmd_demo(args) -> int:
-    from . import demo  # noqa: PLC0415
-
-    return demo.main(args)
 
 
 def _add_isp_options(p):
@@ -347,11 +50,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("example", help="print a worked example of the notes, computed by the model")
     p.add_argument("number", choices=[str(n) for n in range(1, 7)] + ["all"], help="1-6 or 'all'")
-    p.set_defaults(func=_cmd_example)
+    p.set_defaults(command="example")
 
     p = sub.add_parser("variants", help="probe which Mitsuba variants work on this machine")
     p.add_argument("--refresh", action="store_true", help="ignore the cached probe results")
-    p.set_defaults(func=_cmd_variants)
+    p.set_defaults(command="variants")
 
     p = sub.add_parser("render", help="render a scene file to EXR plus a JSON sidecar",
                        description="Render SCENE through its physical camera. Writes OUT.exr (float32 film "
@@ -372,7 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="replace existing output files that imageform did not write")
     p.add_argument("--preview", action="store_true", help="also write OUT.png, a tone-mapped 8-bit view (exposure "
                                                          "and scale in its text chunk)")
-    p.set_defaults(func=_cmd_render)
+    p.set_defaults(command="render")
 
     p.add_argument("--raw", default=None, help="also write the sensor's DN as a 16-bit file (.tiff or .png; "
                                               "needs a [sensor] table)")
@@ -404,7 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_isp_options(p)
     p.add_argument("--preview", action="store_true", help="also write OUT.png, a tone-mapped 8-bit view")
     p.add_argument("--force", action="store_true", help="replace existing output files that imageform did not write")
-    p.set_defaults(func=_cmd_simulate)
+    p.set_defaults(command="simulate")
 
     p = sub.add_parser("emva1288", help="the EMVA 1288 photon transfer series of the scene's camera and sensor",
                        description="Render the scene's film once, expose a uniform film at its mean level through "
@@ -424,7 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="replace files in the folder that imageform did not write "
                                                         "(EMVA1288descriptor.txt, report.json, report.md, and "
                                                         "everything in images/ and figures/)")
-    p.set_defaults(func=_cmd_emva1288)
+    p.set_defaults(command="emva1288")
 
     p = sub.add_parser("sweep", help="render a grid of scene parameters on Dask into one Parquet table",
                        description="Render every case of a sweep file (a base scene, a [grid] and [zip] of dotted "
@@ -444,7 +147,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                      "it must answer within 20 s")
     p.add_argument("--force", action="store_true", help="use a non-empty folder that holds no sweep manifest, "
                                                         "replacing files of the sweep's names")
-    p.set_defaults(func=_cmd_sweep)
+    p.set_defaults(command="sweep")
 
     p = sub.add_parser("lens", help="a real lens's first-order table and analysis figures",
                        description="Read a prescription (TOML, or a pbrt-v4 .dat lens file), optionally resize its "
@@ -461,7 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--field", type=float, default=None,
                    help="half field angle of the analysis (deg; default: a 36 x 24 mm film's corner)")
     p.add_argument("--force", action="store_true", help="write into a non-empty folder that holds no lens report")
-    p.set_defaults(func=_cmd_lens)
+    p.set_defaults(command="lens")
 
     p = sub.add_parser("focus", help="autofocus by gradient: the key value of the sharpest film (JSON)",
                        description="Find by gradient the value of KEY (default camera.image_distance) that maximises "
@@ -478,26 +181,26 @@ def build_parser() -> argparse.ArgumentParser:
                                                                    "camera.image_distance)")
     p.add_argument("--spp", type=int, default=None, help="samples per pixel of each evaluation (default the file's)")
     p.add_argument("--seed", type=int, default=None, help="seed of every evaluation (default the file's)")
-    p.set_defaults(func=_cmd_focus)
+    p.set_defaults(command="focus")
 
     p = sub.add_parser("show", help="print the header, units and statistics of an EXR",
                        description="Print an EXR's size, channels, units, imageform header attributes (camera, "
                                    "variant, spp, seed) and per-channel statistics (min, mean, max over the finite "
                                    "pixels; NaN, +inf and -inf counted). A truncated or damaged file is refused.")
     p.add_argument("file", help="EXR file")
-    p.set_defaults(func=_cmd_show)
+    p.set_defaults(command="show")
 
     p = sub.add_parser("validate", help="render every validation experiment and write the report")
     p.add_argument("--quick", action="store_true", help="the fast tier (about 3 minutes on 2 cores)")
     p.add_argument("--output", default="renders/validation", help="report folder (default renders/validation)")
     p.add_argument("--only", nargs="*", help="run only these experiments (function names)")
-    p.set_defaults(func=_cmd_validate)
+    p.set_defaults(command="validate")
 
     p = sub.add_parser("figures", help="redraw every figure into renders/figures")
     p.add_argument("--output", default="renders/figures")
     p.add_argument("--data", default="renders/validation/figure_data.json",
                    help="measured series from imageform validate (run if missing)")
-    p.set_defaults(func=_cmd_figures)
+    p.set_defaults(command="figures")
 
     p = sub.add_parser("colorchecker", help="a camera's colour through the ColorChecker: the fitted CCM and Delta E",
                        description="Render the 24-patch ColorChecker (colour-science's N Ohta spectra) under the "
@@ -520,11 +223,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None, help="seed of the render and the sensor noise")
     p.add_argument("--force", action="store_true", help="replace ccm.json, report.json, chart.png that imageform "
                                                         "did not write")
-    p.set_defaults(func=_cmd_colorchecker)
+    p.set_defaults(command="colorchecker")
 
     p = sub.add_parser("demo", help="what 'make demo' runs")
     p.add_argument("--spp", type=int, default=None, help="samples per pixel (default: the scene's)")
-    p.set_defaults(func=_cmd_demo)
+    p.set_defaults(command="demo")
     return parser
 
 
@@ -566,10 +269,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
-        if not getattr(args, "func", None):
+        if not getattr(args, "command", None):
             parser.print_help()
             return 2
-        return args.func(args)
+        return run_command(args.command, args)
     except BaseException as error:  # noqa: BLE001 - every exit path is one line
         if _INTERRUPTED or isinstance(error, KeyboardInterrupt):
             print("imageform: interrupted", file=sys.stderr)

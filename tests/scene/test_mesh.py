@@ -271,8 +271,9 @@ class TestRenders:
 
 class TestSweeps:
     def test_case_id_covers_the_mesh_file(self, tmp_path):
+        from imageform.scene.files import absolute_paths
         from imageform.sweeps import load_sweep
-        from imageform.sweeps.plan import absolute_paths, input_files
+        from imageform.sweeps.plan import input_files
 
         shutil.copy(SQUARE, tmp_path / "m.ply")
         base = scene_dict(mesh_obj("m.ply"))

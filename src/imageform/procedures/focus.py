@@ -225,7 +225,7 @@ def scene_with(scene: Scene, key: str, value: float) -> Scene:
     absolute against the scene file's folder.
     """
     from ..keys import set_key  # noqa: PLC0415
-    from ..sweeps.plan import absolute_paths  # noqa: PLC0415
+    from ..scene.files import absolute_paths  # noqa: PLC0415
 
     folder = _base_folder(scene)
     raw = absolute_paths(scene.raw, folder) if folder is not None else copy.deepcopy(scene.raw)

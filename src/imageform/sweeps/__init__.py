@@ -64,7 +64,6 @@ from .plan import (
     MEASUREMENTS,
     Sweep,
     SweepError,
-    absolute_paths,
     case_id,
     case_seed,
     count_cases,
@@ -74,7 +73,7 @@ from .plan import (
 from .run import SweepWarning, sweep
 
 __all__ = ["MEASUREMENTS", "Sweep", "SweepError", "SweepWarning", "load_sweep", "count_cases", "expand",
-           "case_seed", "case_id", "absolute_paths", "run_case", "sweep", "VariantPlugin", "DEFAULT_BATCHES",
+           "case_seed", "case_id", "run_case", "sweep", "VariantPlugin", "DEFAULT_BATCHES",
            "MAX_CASES"]
 
 

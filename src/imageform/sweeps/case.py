@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..jsonio import json_text
-from .plan import absolute_paths
+from ..scene.files import absolute_paths
 
 __all__ = ["run_case", "case_paths", "flatten", "column_value"]
 

@@ -27,9 +27,10 @@ import numpy as np
 
 from ..jsonio import json_text
 from ..keys import KeyPathError, get_key, set_key
+from ..scene.files import absolute_paths, ccm_file, named_files, sensitivity_file
 
 __all__ = ["MEASUREMENTS", "DEFAULT_BATCHES", "MAX_CASES", "BATCHES_RANGE", "SweepError", "Sweep", "load_sweep",
-           "count_cases", "expand", "set_key", "get_key", "case_seed", "case_id", "absolute_paths", "input_files"]
+           "count_cases", "expand", "set_key", "get_key", "case_seed", "case_id", "input_files"]
 
 MEASUREMENTS = ("spot", "mean", "edge")
 DEFAULT_BATCHES = 4
@@ -228,7 +229,7 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
             raise SweepError(f"case {index} ({text}): {error}") from None
         sweep.max_pixels = max(sweep.max_pixels, int(np.prod(scene.raw["camera"]["film"]["pixels"])))
         contents = tuple(o.mesh.digest for o in scene.objects if o.mesh is not None)   # issue 19: mesh files
-        contents += tuple(_file_digest(p, file_hashes) for p in (_sensitivity_file(absolute, None), _ccm_file(absolute))
+        contents += tuple(_file_digest(p, file_hashes) for p in (sensitivity_file(absolute, None), ccm_file(absolute))
                           if p is not None)                 # a colour sensor's CSV, a ccm json
         sweep.resolved.append((case_id(index, identity, contents), raw))
     return sweep
@@ -263,75 +264,6 @@ def _with_file_digests(raw: dict, folder: Path, cache: dict) -> dict:
     return {**raw, "mitsuba": {**table, "sha256": cache[key]}}
 
 
-def absolute_paths(raw: dict, folder: Path) -> dict:
-    """Every file path of a case made absolute against the base scene's folder (workers run elsewhere), by the
-    scene loader's rule (:func:`imageform.inputs.input_path`): the lens prescription, image patterns, mesh
-    files, the ``[mitsuba]`` file, a colour sensor's ``sensor.spectral_sensitivity`` CSV (a colour-science camera
-    name stays a name: :func:`imageform.sensor.spectral_sensitivity_file`) and an ``isp.ccm`` json file."""
-    from ..inputs import input_path  # noqa: PLC0415
-
-    def absolute(value):                      # an absolute path stays as it is
-        return value if Path(value).is_absolute() else str(input_path(value, folder).resolve())
-
-    out = copy.deepcopy(raw)
-    camera = out.get("camera")
-    if isinstance(camera, dict) and isinstance(camera.get("prescription"), str) and camera["prescription"]:
-        camera["prescription"] = absolute(camera["prescription"])
-    for obj in out.get("objects", []):
-        pattern = obj.get("pattern") if isinstance(obj, dict) else None
-        if isinstance(pattern, dict) and pattern.get("type") == "image" and isinstance(pattern.get("path"), str):
-            pattern["path"] = absolute(pattern["path"])
-        if isinstance(obj, dict) and obj.get("type") == "mesh" and isinstance(obj.get("path"), str):
-            obj["path"] = absolute(obj["path"])                    # mesh files (issue 19)
-    table = out.get("mitsuba")
-    if isinstance(table, dict) and isinstance(table.get("file"), str):
-        table["file"] = absolute(table["file"])
-    if _sensitivity_file(out, folder) is not None:
-        out["sensor"]["spectral_sensitivity"] = absolute(out["sensor"]["spectral_sensitivity"])
-    ccm = _ccm_file(out)
-    if ccm is not None:
-        out["isp"]["ccm"] = absolute(ccm)
-    return out
-
-
-def _sensitivity_file(raw: dict, folder) -> Path | None:
-    """The colour sensor's CSV a case names (None: none, or a camera of colour-science)."""
-    sensor = raw.get("sensor")
-    value = sensor.get("spectral_sensitivity") if isinstance(sensor, dict) else None
-    if not isinstance(value, str) or not value:
-        return None                                  # none, or refused by the scene loader
-    from ..sensor import spectral_sensitivity_file  # noqa: PLC0415
-
-    return spectral_sensitivity_file(value, folder)
-
-
-def _ccm_file(raw: dict) -> str | None:
-    """The ``isp.ccm`` json path a case names as given (None: "auto", a matrix, or no ``[isp]``)."""
-    isp = raw.get("isp")
-    value = isp.get("ccm") if isinstance(isp, dict) else None
-    if not isinstance(value, str) or not value:
-        return None
-    from ..isp.settings import AUTO  # noqa: PLC0415
-
-    return None if value == AUTO else value
-
-
-def _case_files(scene: dict) -> list[Path]:
-    """The files a case's absolute scene (:func:`absolute_paths`) names itself (not those of its [mitsuba]
-    file): prescription, image patterns, meshes, the colour sensor's CSV, the ccm json."""
-    files = []
-    camera = scene.get("camera", {})
-    if isinstance(camera, dict) and isinstance(camera.get("prescription"), str) and camera["prescription"]:
-        files.append(Path(camera["prescription"]))
-    for obj in scene.get("objects", []):
-        pattern = obj.get("pattern") if isinstance(obj, dict) else None
-        if isinstance(pattern, dict) and pattern.get("type") == "image":
-            files.append(Path(pattern["path"]))
-        if isinstance(obj, dict) and obj.get("type") == "mesh":
-            files.append(Path(obj["path"]))
-    files += [Path(p) for p in (_sensitivity_file(scene, None), _ccm_file(scene)) if p is not None]
-    return files
-
 
 def input_files(plan: Sweep) -> list[Path]:
     """Every file the sweep reads: the sweep file, the base scene, prescriptions, image patterns, meshes, the
@@ -340,7 +272,7 @@ def input_files(plan: Sweep) -> list[Path]:
     read = set()                             # [mitsuba] tables already parsed
     for _, raw in plan.resolved:
         scene = absolute_paths(raw, plan.folder)
-        files += _case_files(scene)
+        files += named_files(scene)
         table = scene.get("mitsuba")
         if isinstance(table, dict) and isinstance(table.get("file"), str) and \
                 json_text(table, indent=None, sort_keys=True) not in read:

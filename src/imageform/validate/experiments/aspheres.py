@@ -38,6 +38,7 @@ from ...scene.schema import load_scene
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings, measure_spot, point_source, spot_films
+from ..registry import experiment
 from .common import MM
 
 __all__ = ["ASPHERIC_SINGLET", "OPTILAND_TOLERANCE_MM", "intercept_bound", "set_optiland_tolerance",
@@ -190,6 +191,8 @@ def seidel_spherical_rms(p) -> float:
     return abs(eps) / 2
 
 
+@experiment(claims=("asphere_fan_optiland_0deg", "asphere_fan_optiland_8deg", "asphere_spot_optiland",
+            "asphere_cartesian_hyperboloid", "asphere_cartesian_sphere", "asphere_sphere_seidel"))
 def aspheres(s: Settings):
     """Even aspheres: the fan against optiland, the rendered spot against optiland's, and a Cartesian surface."""
     from ...scene.predict import predictions  # noqa: PLC0415

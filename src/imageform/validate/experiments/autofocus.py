@@ -46,6 +46,7 @@ from ...scene.schema import load_scene
 from ..bounds import k_factor
 from ..claims import Outcome, claim
 from ..harness import Settings
+from ..registry import experiment
 from .common import MM
 
 __all__ = ["autofocus", "autofocus_lens", "scaled_stderr", "NOMINAL_CHECKS"]
@@ -88,6 +89,7 @@ def _pitch(scene) -> float:
     return film.width / film.pixels[0]
 
 
+@experiment(claims=("autofocus_thin_lens", "autofocus_thin_lens_each"))
 def autofocus(s: Settings):
     """Thin lens: the gradient autofocus finds the thin-lens image within a tenth of the depth of focus."""
     scene = load_scene(resources.scenes_folder() / "focus_thin_lens.toml")
@@ -123,6 +125,7 @@ def autofocus(s: Settings):
                                         "thin_lens_depth_of_focus_mm": band}})
 
 
+@experiment(claims=("autofocus_dgauss50",))
 def autofocus_lens(s: Settings):
     """Double Gauss f/4: the gradient autofocus against the through-focus optimum of the same metric."""
     scene = load_scene(resources.scenes_folder() / "focus_dgauss.toml")

@@ -58,6 +58,7 @@ import numpy as np
 from ... import measure
 from ..claims import Outcome, claim
 from ..harness import Settings
+from ..registry import experiment
 
 __all__ = ["colour_isp", "CAMERAS", "ILLUMINANTS", "SRGB_TABLE", "NOISE_FACTOR", "jackknife_se"]
 
@@ -275,6 +276,12 @@ def _srgb_row():
                                "the standard; the largest code difference")
 
 
+@experiment(claims=("colour_isp_de_mean_nikon_d65", "colour_isp_de_max_nikon_d65", "colour_isp_grey_nikon_d65",
+            "colour_isp_de_mean_nikon_a", "colour_isp_de_max_nikon_a", "colour_isp_grey_nikon_a",
+            "colour_isp_de_mean_sigma_d65", "colour_isp_de_max_sigma_d65", "colour_isp_grey_sigma_d65",
+            "colour_isp_de_mean_sigma_a", "colour_isp_de_max_sigma_a", "colour_isp_grey_sigma_a",
+            "colour_isp_demosaic_bilinear", "colour_isp_demosaic_malvar2004", "colour_isp_demosaic_menon2007",
+            "colour_isp_srgb"), figures=("chart",))
 def colour_isp(s: Settings):
     """The image processing on a ColorChecker through two real cameras' curves (Delta E 2000 against the 3x3
     floor, neutral greys), demosaicing against cfa = "none", and the sRGB encoding."""

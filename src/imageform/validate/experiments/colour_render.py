@@ -46,6 +46,7 @@ from ... import measure
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings
+from ..registry import experiment
 from .common import MM, camera_table, exact_film_pixels
 
 __all__ = ["colour_render", "chart_scene", "patch_masks", "CAMERA_SENSITIVITY"]
@@ -267,6 +268,8 @@ def _shortcut_rows(s: Settings):
     return rows
 
 
+@experiment(claims=("colour_photons_R", "colour_dn_R", "colour_photons_G", "colour_dn_G", "colour_photons_B",
+            "colour_dn_B", "colour_rgb_shortcut_R", "colour_rgb_shortcut_G", "colour_rgb_shortcut_B"))
 def colour_render(s: Settings):
     """The colour sensor's photo-electrons per filter, and the rgb shortcut's colour error, on a ColorChecker."""
     return Outcome(_photon_rows(s) + _shortcut_rows(s), {})

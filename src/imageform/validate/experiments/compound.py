@@ -11,11 +11,14 @@ from ...optics import compound, thin_lens
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings, measure_spot, point_source, source_image_diameter, spot_films
+from ..registry import experiment
 from .common import MM
 
 __all__ = ['compound_lens', 'thick_lens']
 
 
+@experiment(claims=("eq35_L20", "eq35_L50", "eq31", "eq32", "eq33", "eq34", "compound_focal_length", "eq35_L80",
+            "compound_thick_equivalent"), figures=("compound_focal_length", "figure19"))
 def compound_lens(s: Settings):
     """Eqs. (31)-(35), thick lens: a compound lens behaves as a thick lens with the computed planes."""
     figures: dict = {}
@@ -94,6 +97,8 @@ def compound_lens(s: Settings):
     return Outcome(rows, figures)
 
 
+@experiment(claims=("thick_lens_positive", "thick_lens_positive_sharp", "thick_lens_crossed",
+            "thick_lens_crossed_sharp"))
 def thick_lens(s: Settings):
     """Thick lens: eqs. (14)-(15) hold between the principal planes, for positive and crossed Delta."""
     figures: dict = {}

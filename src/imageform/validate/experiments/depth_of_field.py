@@ -11,11 +11,14 @@ from ...optics import depth_of_field, thin_lens
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings, measure_spot, point_source, render_batches, source_image_diameter, spot_films
+from ..registry import experiment
 from .common import MM
 
 __all__ = ['lens_defocus', 'dof_through_depth', 'lens_edge_blur']
 
 
+@experiment(claims=("eq17_magnitude", "eq17", "eq19a_near", "eq18a_near", "eq19b", "eq18b", "example3", "eq19a_far",
+            "eq18a_far"), figures=("blur_vs_distance", "depth_of_field"))
 def lens_defocus(s: Settings):
     """Eqs. (17)-(19), Example 3: defocus blur and the depth of field at the notes' numbers."""
     figures: dict = {}
@@ -141,6 +144,7 @@ def lens_defocus(s: Settings):
     return Outcome(rows, figures)
 
 
+@experiment(claims=("dof_band",))
 def dof_through_depth(s: Settings):
     """Example 3's depth of field from a through-depth series of point sources (a second method for eq. 19)."""
     figures: dict = {}
@@ -186,6 +190,7 @@ def dof_through_depth(s: Settings):
                            f"(exact {near:.3f}, {far:.3f})")], figures)
 
 
+@experiment(claims=("eq17_edge_magnitude", "eq17_edge"))
 def lens_edge_blur(s: Settings):
     """Eq. (17) by a second method: the blur fitted to a defocused slanted edge (an extended object)."""
     figures: dict = {}

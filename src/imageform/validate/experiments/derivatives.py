@@ -43,6 +43,7 @@ import numpy as np
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings
+from ..registry import experiment
 
 __all__ = ["derivatives", "fd_comparison", "FDComparison", "smooth_scene", "edge_scene", "lens_rim_residual",
            "LENS_FILE"]
@@ -182,6 +183,10 @@ def lens_rim_residual(camera: dict, step_mm: float, rays: int = 200_001) -> floa
     return 2.0 * (r_plus - r_minus) / (2 * step_mm) / r_0
 
 
+@experiment(claims=("derivative_thin_image_distance", "derivative_thin_f_number", "derivative_thin_object_distance",
+            "derivative_edge_object_shift", "derivative_edge_image_distance", "derivative_lens_edge_image_distance"),
+            full_claims=("derivative_pinhole_image_distance", "derivative_thick_lens_image_distance",
+            "derivative_compound_image_distance", "derivative_lens_image_distance"))
 def derivatives(s: Settings):
     """Derivatives of renders (imf.gradient) against central finite differences with common random numbers."""
     from ...resources import scenes_folder  # noqa: PLC0415

@@ -13,6 +13,7 @@ from ... import measure
 from ...optics import diffraction
 from ..claims import Outcome, claim
 from ..harness import Settings, render_batches
+from ..registry import experiment
 from .common import MM
 
 __all__ = ["airy_pattern", "pinhole_optimum", "dof_f22", "edge_mtf_f16"]
@@ -48,6 +49,7 @@ def _exact_film(u, v, n_w, sub=6):
     return psf.reshape(len(v), sub, len(u), sub).mean(axis=(1, 3)) * MM**2   # power per pixel / pixel-area-mm^2
 
 
+@experiment(claims=("airy_ring_f8", "airy_energy_f8", "airy_ring_f16", "airy_energy_f16"), figures=("airy_psf",))
 def airy_pattern(s: Settings):
     """A distant point focused by a 50 mm lens at f/8 and f/16 with ``camera.diffraction``: the first dark
     ring's radius and the encircled energy inside it, against the Airy pattern (Born & Wolf 8.5.2)."""
@@ -131,6 +133,9 @@ def _wave_film(u, v, hole_diameter, image_distance, object_distance):
                                              image_distance * MM, c).reshape(uu.shape)
 
 
+@experiment(claims=("pinhole_diffraction_d0.1", "pinhole_diffraction_d0.15", "pinhole_diffraction_d0.2",
+            "pinhole_diffraction_d0.25", "pinhole_diffraction_d0.3", "pinhole_diffraction_d0.4",
+            "pinhole_diffraction_d0.6", "pinhole_optimum"), figures=("optimal_pinhole",))
 def pinhole_optimum(s: Settings):
     """The optimal pinhole (S_I = 50 mm, a distant point, 550 nm): the half-power diameter of renders with
     ``camera.diffraction`` against the hole diameter, beside the Fraunhofer-deflection model the renders
@@ -209,6 +214,7 @@ def pinhole_optimum(s: Settings):
     return Outcome(rows, figures)
 
 
+@experiment(claims=("eq19a_f22_diffraction",))
 def dof_f22(s: Settings):
     """Example 3's lens stopped down to f/22: at the exact depth-of-field limits for C = 20 um the Airy disk
     (2.44 lambda N_w = 30 um) is larger than C, so the blur there is not C (eqs. 18-19 fail)."""
@@ -263,6 +269,8 @@ def _edge_spread(x_mm, n_w, samples=4000):
     return 0.5 + (np.sin(2 * np.pi * np.multiply.outer(x, nu)) / (np.pi * nu)) @ (mtf * nu_c / samples)
 
 
+@experiment(claims=("diffraction_mtf_f16_0.2", "diffraction_mtf_f16_0.4", "diffraction_mtf_f16_0.6"),
+            figures=("mtf_f16",))
 def edge_mtf_f16(s: Settings):
     """An in-focus slanted edge through a 50 mm lens at f/16 with ``camera.diffraction``: the MTF from the edge
     against the diffraction-limited MTF of a circular pupil (Goodman 6.3)."""

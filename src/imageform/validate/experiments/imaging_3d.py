@@ -13,11 +13,13 @@ from ...optics import depth_of_field, imaging_3d, thin_lens
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings, measure_spot, point_source, source_image_diameter, spot_films
+from ..registry import experiment
 from .common import MM, oblique_source_image
 
 __all__ = ['skew_rays', 'imaging_3d_map', 'lateral_shift']
 
 
+@experiment(claims=("skew_rays_focused",))
 def skew_rays(s: Settings):
     """Prose: skew rays are focused too: an off-axis point at f/1.4 images to a point."""
     figures: dict = {}
@@ -41,6 +43,7 @@ def skew_rays(s: Settings):
                            "the f/1.4 aperture meets at the image point")], figures)
 
 
+@experiment(claims=("eq20", "eq21", "eq22a", "eq22b"))
 def imaging_3d_map(s: Settings):
     """Eqs. (20)-(22): the 3-D point map, with the film at the corrected and the printed image distance."""
     figures: dict = {}
@@ -93,6 +96,7 @@ def imaging_3d_map(s: Settings):
     return Outcome(rows, figures)
 
 
+@experiment(claims=("lateral_shift_distortion_free", "similar_parallel_planes"))
 def lateral_shift(s: Settings):
     """Prose: similar images for parallel planes; lateral shift gives distortion-free off-axis images."""
     figures: dict = {}

@@ -33,6 +33,7 @@ from ...scene.render import render
 from ...scene.schema import load_scene
 from ..claims import Outcome, claim
 from ..harness import Settings
+from ..registry import experiment
 from .autofocus import scaled_stderr
 from .common import MM
 
@@ -52,6 +53,8 @@ _NAMES = {"camera.image_distance": ("image_distance", "mm"), "camera.f_number": 
           "objects.0.center.2": ("chart_distance", "mm")}
 
 
+@experiment(claims=("inverse_chart_image_distance", "inverse_chart_f_number", "inverse_chart_chart_distance",
+            "inverse_chart_magnification"), tier="full")
 def inverse_chart(s: Settings):
     """Inverse rendering: image distance, f-number and chart distance of a chart photo recovered by gradients."""
     scene = load_scene(resources.scenes_folder() / "focus_chart.toml")

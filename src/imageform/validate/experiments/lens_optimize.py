@@ -60,6 +60,7 @@ from ...optics.lens.optimize import (
 from ...optics.lens.paraxial import paraxial_ray
 from ..claims import Outcome, claim
 from ..harness import Settings
+from ..registry import experiment
 from .common import MM
 
 __all__ = ["lens_optimize", "lens_optimize_optiland", "singlet", "achromat", "singlet_third_order",
@@ -219,6 +220,8 @@ def achromat_third_order(p, c1_guess: float, c2_guess: float) -> float:
 
 
 # ------------------------------------------------------------------------------------------- the experiment
+@experiment(claims=("lens_optimize_singlet_bending", "lens_optimize_singlet_third_order",
+            "lens_optimize_achromat_powers", "lens_optimize_achromat_third_order"))
 def lens_optimize(s: Settings):
     """Lens optimisation by Dr.Jit gradients of the real-ray kernel: a singlet's bending and a cemented achromat's
     curvatures at f/10 against third-order theory, with the thickness and higher-order shifts stated."""
@@ -377,6 +380,7 @@ def _stall_range(m, values, quantity, p, excess):
     return math.sqrt(2.0 * excess * float(dq @ np.linalg.solve(hessian, dq)))
 
 
+@experiment(claims=("lens_optimize_singlet_optiland", "lens_optimize_achromat_optiland"))
 def lens_optimize_optiland(s: Settings):
     """The singlet's bending and the achromat's curvatures at f/10 by optiland's optimiser, against imageform's
     optimum on the same (hexapolar) pupil sampling (evidence: an outside program)."""

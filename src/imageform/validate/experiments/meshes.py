@@ -34,6 +34,7 @@ from ...resources import scenes_folder
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings, render_batches
+from ..registry import experiment
 from .common import MM, camera_table, exact_film_pixels
 
 __all__ = ["mesh_square", "mesh_rotation"]
@@ -51,6 +52,7 @@ def _scene(camera, obj):
     return {"render": {"integrator": "path", "max_depth": 2}, "camera": camera, "objects": [obj]}
 
 
+@experiment(claims=("mesh_square_illuminance", "mesh_square_width"))
 def mesh_square(s: Settings):
     """A 40 mm mesh square through the thin lens: image width |M| a, exact on-axis illuminance."""
     from ... import measure  # noqa: PLC0415
@@ -95,6 +97,7 @@ def mesh_square(s: Settings):
     return Outcome(rows, figures)
 
 
+@experiment(claims=("mesh_rotation_u", "mesh_rotation_v"))
 def mesh_rotation(s: Settings):
     """A marker mesh rotated by rotate = [0, 0, 30] lands at |M| times its rotated position."""
     from ... import measure  # noqa: PLC0415

@@ -47,6 +47,7 @@ from ...optics import illuminance
 from ...units import MM
 from ..claims import Outcome, claim
 from ..harness import Settings
+from ..registry import experiment
 
 __all__ = ["mitsuba_perspective", "mitsuba_thinlens", "mitsuba_plugin_same_exr", "ROOM_XML"]
 
@@ -176,6 +177,7 @@ def _ratio_statistics(ours, predicted, mask=None):
     return float(per_batch.mean()), float(per_batch.std(ddof=1) / math.sqrt(b)), mean_map, se_map
 
 
+@experiment(claims=("mitsuba_perspective_ratio", "mitsuba_perspective_spread"), figures=("mitsuba_cameras",))
 def mitsuba_perspective(s: Settings):
     """A Mitsuba XML scene through ``perspective`` and ``imageform_pinhole``: the same picture, times pi(d/2)^2/S_I^2
     cos^4(phi)."""
@@ -232,6 +234,7 @@ def mitsuba_perspective(s: Settings):
     return Outcome(rows, figures)
 
 
+@experiment(claims=("mitsuba_thinlens_ratio", "mitsuba_thinlens_view_factor"), figures=("mitsuba_cameras",))
 def mitsuba_thinlens(s: Settings):
     """A Mitsuba XML scene through ``thinlens`` and ``imageform_thin_lens``: the same picture, defocus included,
     times the exact view factor of the aperture at each film point."""
@@ -306,6 +309,7 @@ def mitsuba_thinlens(s: Settings):
     return Outcome(rows, figures)
 
 
+@experiment(claims=("mitsuba_plugin_same_exr",))
 def mitsuba_plugin_same_exr(s: Settings):
     """The plain-Mitsuba plugin and the scene-file path give the same EXR for the same scene."""
     from ...scene.builders import scene_entries  # noqa: PLC0415

@@ -13,12 +13,15 @@ from ...optics import illuminance, imaging_3d, pinhole
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings, measure_spot, point_source, source_image_diameter, spot_films, wall_films
+from ..registry import experiment
 from .common import MM, camera_table, exact_falloff_exponent, exact_film_average, falloff_series, law_exponent
 
 __all__ = ['pinhole_spots', 'pinhole_blur_slow', 'pinhole_illuminance', 'pinhole_falloff']
 
 
 # ------------------------------------------------------------------------------------------------ pinhole
+@experiment(claims=("eq5", "eq1", "eq2", "eq3", "eq4", "offaxis_blur_shape", "eq8"), figures=("blur_vs_distance",
+            "figure03", "figure04", "figure07"))
 def pinhole_spots(s: Settings):
     """Eqs. (1)-(5), (8) and the off-axis blur: point sources through a 0.5 mm pinhole."""
     figures: dict = {}
@@ -100,6 +103,7 @@ def pinhole_spots(s: Settings):
     return Outcome(rows, figures)
 
 
+@experiment(claims=("pinhole_blur_slow",), figures=("blur_vs_distance",))
 def pinhole_blur_slow(s: Settings):
     """Prose: a pinhole's blur changes slowly with film distance (eq. 5 vs the lens's eq. 17)."""
     figures: dict = {}
@@ -141,6 +145,7 @@ def pinhole_blur_slow(s: Settings):
                            "for a lens of the same diameter")], figures)
 
 
+@experiment(claims=("eq7", "eq6a", "eq6b", "eq6c"))
 def pinhole_illuminance(s: Settings):
     """Eqs. (6)-(7): on-axis illuminance behind a pinhole, small-hole form against the exact one."""
     figures: dict = {}
@@ -179,6 +184,7 @@ def pinhole_illuminance(s: Settings):
     return Outcome(rows, figures)
 
 
+@experiment(claims=("eq10", "eq9"), figures=("falloff",))
 def pinhole_falloff(s: Settings):
     """Eqs. (9)-(10): the off-axis falloff behind a small pinhole: fitted exponent n of cos^n."""
     figures: dict = {}

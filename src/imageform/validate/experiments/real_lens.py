@@ -24,6 +24,7 @@ from ...scene.schema import load_scene
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings, measure_spot, mitsuba_variant, point_source, spot_films, wall_films
+from ..registry import experiment
 from .common import MM
 
 __all__ = ["LENS_FOLDER", "FIRST_ORDER_KEYS", "lens_path", "first_order_deviation",
@@ -73,6 +74,8 @@ def first_order_deviation(ours, theirs: dict) -> tuple[float, str]:
     return worst, which
 
 
+@experiment(claims=("lens_first_order_dgauss50", "lens_first_order_telephoto250", "lens_first_order_fisheye10",
+            "lens_first_order_achromat100"))
 def lens_first_order(s: Settings):
     """First-order data of four prescriptions against optiland (evidence: an outside program)."""
     from ..outside import optiland_first_order  # noqa: PLC0415
@@ -97,6 +100,8 @@ def _best_focus(diameters, offsets):
     return -a1 / (2 * a2)
 
 
+@experiment(claims=("lens_best_focus_dgauss50", "lens_best_focus_dgauss50_real_rays", "lens_image_height_dgauss50",
+            "lens_image_height_dgauss50_real_rays"))
 def lens_focus_height(s: Settings):
     """At a small stop the double Gauss focuses where the paraxial trace says and images off-axis points at the
     paraxial height (distortion aside): through-focus of an axial point, centroid of a 5-degree point."""
@@ -167,6 +172,8 @@ def lens_focus_height(s: Settings):
 
 
 # ------------------------------------------------------------------------------------------- spot size
+@experiment(claims=("lens_spot_rms_dgauss50_0deg", "lens_spot_rms_dgauss50_0deg_optiland",
+            "lens_spot_rms_dgauss50_10deg", "lens_spot_rms_dgauss50_10deg_optiland"))
 def lens_spot_rms(s: Settings):
     """Spot RMS at the paraxial focus: render against the real-ray model; the real-ray model against optiland."""
     from ..outside import optiland_spot_rms  # noqa: PLC0415
@@ -217,6 +224,7 @@ def lens_spot_rms(s: Settings):
 
 
 # ------------------------------------------------------------------------------------------- flux
+@experiment(claims=("lens_flux_dgauss50", "lens_flux_dgauss50_paraxial_pupil"))
 def lens_flux(s: Settings):
     """The whole flux of a distant axial source that enters the entrance pupil reaches the film (no Fresnel loss)."""
     rows = []
@@ -252,6 +260,8 @@ def lens_flux(s: Settings):
 
 
 # ------------------------------------------------------------------------------------------- relative illumination
+@experiment(claims=("lens_relative_illumination_dgauss50_8mm", "lens_relative_illumination_dgauss50_14mm",
+            "lens_relative_illumination_dgauss50_19mm"), figures=("lens_relative_illumination",))
 def lens_relative_illumination(s: Settings):
     """Relative illumination of the double Gauss at f/2 across the field (a uniform wall) against a quadrature over
     its real exit pupil; the cos^4 law (eq. 30) shown for comparison."""
@@ -302,6 +312,8 @@ def lens_relative_illumination(s: Settings):
 
 
 # ------------------------------------------------------------------------------------------- distortion
+@experiment(claims=("lens_distortion_dgauss50_12deg", "lens_distortion_dgauss50_20deg",
+            "lens_distortion_fisheye10_40deg", "lens_distortion_fisheye10_70deg"))
 def lens_distortion(s: Settings):
     """Distortion of the double Gauss and the fisheye from rendered point images against the chief-ray trace."""
     from ...scene.predict import predictions  # noqa: PLC0415
@@ -338,6 +350,7 @@ def lens_distortion(s: Settings):
 
 
 # ------------------------------------------------------------------------------------------- longitudinal colour
+@experiment(claims=("lens_longitudinal_colour_nbk7",))
 def lens_longitudinal_colour(s: Settings):
     """Spectral renders of an N-BK7 singlet at the F and C lines: the focus moves as the paraxial trace says."""
     import mitsuba as mi  # noqa: PLC0415
@@ -411,6 +424,7 @@ def lens_longitudinal_colour(s: Settings):
 
 
 # ------------------------------------------------------------------------------------------- thick-lens limit
+@experiment(claims=("lens_thick_equivalent_dgauss50",))
 def lens_thick_equivalent(s: Settings):
     """The seed's thick lens is the lens camera's first-order limit: same focal length and principal planes, same
     image of a near-axis point at a small stop."""
@@ -473,6 +487,7 @@ def _board_views(views, rng):
     return out
 
 
+@experiment(claims=("lens_calibration_k1_dgauss50",))
 def lens_calibration(s: Settings):
     """OpenCV's calibrateCamera on rendered checkerboards through the double Gauss recovers the barrel distortion
     (k1 < 0) the chief-ray trace predicts."""

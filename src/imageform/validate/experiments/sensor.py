@@ -8,10 +8,12 @@ from __future__ import annotations
 from ... import measure, resources
 from ..claims import Outcome, claim
 from ..harness import Settings, render_batches
+from ..registry import experiment
 
 __all__ = ["sensor_example6"]
 
 
+@experiment(claims=("sensor_example6",))
 def sensor_example6(s: Settings):
     """Example 6's scene on the 12-bit sensor of ``scenes/sensor_example6.toml``: the mean DN of each seed's
     exposure against the EMVA 1288 model's mean DN at the exact film illuminance."""

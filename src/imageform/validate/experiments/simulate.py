@@ -28,6 +28,7 @@ from ...measure import line_spread_variance
 from ...optics import depth_of_field, pinhole, thin_lens
 from ..claims import Outcome, claim
 from ..harness import Settings
+from ..registry import experiment
 from .common import MM
 
 __all__ = ["simulate_picture", "simulate_rgbd"]
@@ -71,6 +72,7 @@ def _mean_se(values):
     return float(values.mean()), float(values.std(ddof=1) / math.sqrt(len(values)))
 
 
+@experiment(claims=("simulate_disk_diameter", "simulate_disk_illuminance", "simulate_bar_period"))
 def simulate_picture(s: Settings):
     """A disk and a bar target through the thin lens: image size and illuminance as predicted."""
     from ...scene.simulate import simulate_scene  # noqa: PLC0415
@@ -137,6 +139,7 @@ def simulate_picture(s: Settings):
     return Outcome(rows, {})
 
 
+@experiment(claims=("simulate_rgbd_focus", "simulate_rgbd_near"))
 def simulate_rgbd(s: Settings):
     """An RGB-D step (two depths): each side blurs by the blur circle of its own depth."""
     from ...scene.simulate import simulate_scene  # noqa: PLC0415

@@ -12,6 +12,7 @@ import numpy as np
 from ...optics import imaging_3d, thin_lens, tilted_planes
 from ..claims import Outcome, claim
 from ..harness import Settings, point_source, render_batches, through_focus_apex, world
+from ..registry import experiment
 from .common import MM
 
 __all__ = ['scheimpflug']
@@ -42,6 +43,9 @@ def _source_image_moments(centre_cam, radius_m, normal_cam, film_frame, n=200):
     return img.mean(axis=0), float(np.var(img[:, 0]))
 
 
+@experiment(claims=("scheimpflug", "eq23c", "eq25e", "eq25d", "eq26a", "eq26b", "eq26c", "eq23a", "eq23b", "eq24a",
+            "eq24b", "eq25a", "eq25b", "eq25c", "example4", "lines_map_to_lines", "tilted_not_similar"),
+            figures=("scheimpflug_sharpness",))
 def scheimpflug(s: Settings):
     """Example 4, Scheimpflug, lines to lines, tilted planes not similar: point sources on a floor."""
     figures: dict = {}

@@ -56,6 +56,7 @@ from ...optics.lens.psf import (
 )
 from ..claims import Outcome, claim
 from ..harness import Settings
+from ..registry import experiment
 from .real_lens import lens_path
 
 __all__ = ["wave_psf", "wave_psf_optiland", "wave_psf_renders", "airy_limit", "optiland_rows", "real_marginal_na",
@@ -255,11 +256,16 @@ def _scale_difference(p, field, wavelength=LAMBDA):
     return float(abs(math.sqrt(np.mean(na_sphere ** 2) / np.mean(na_rays ** 2)) - 1))
 
 
+@experiment(claims=("wave_psf_airy_zero_f22", "wave_psf_airy_energy_f22"))
 def wave_psf(s: Settings):
     """The wave-optics PSF of the double Gauss stopped down to f/22 is the Airy pattern."""
     return Outcome(airy_limit(s), {})
 
 
+@experiment(claims=("wave_psf_strehl_f8_0deg", "wave_psf_ee1_f8_0deg", "wave_psf_ee2_f8_0deg", "wave_psf_ee4_f8_0deg",
+            "wave_psf_strehl_f8_10deg", "wave_psf_ee1_f8_10deg", "wave_psf_ee2_f8_10deg", "wave_psf_ee4_f8_10deg",
+            "wave_psf_strehl_f2_0deg", "wave_psf_ee1_f2_0deg", "wave_psf_ee2_f2_0deg", "wave_psf_ee4_f2_0deg",
+            "wave_psf_strehl_f2_5deg", "wave_psf_ee1_f2_5deg", "wave_psf_ee2_f2_5deg", "wave_psf_ee4_f2_5deg"))
 def wave_psf_optiland(s: Settings):
     """The wave-optics PSF of the double Gauss against optiland's FFT PSF (Strehl ratio, encircled energy)."""
     return Outcome(optiland_rows(s), {})
@@ -425,6 +431,9 @@ def render_rows(s: Settings):
     return rows, figure
 
 
+@experiment(claims=("wave_psf_render_ee1_f8", "wave_psf_render_ee2_f8", "wave_psf_render_ee4_f8",
+            "wave_psf_render_ee1_f2p03", "wave_psf_render_ee2_f2p03", "wave_psf_render_ee4_f2p03"),
+            figures=("wave_psf",))
 def wave_psf_renders(s: Settings):
     """The renders' diffraction (a deflection at the stop) through the double Gauss against the wave PSF."""
     rows, figure = render_rows(s)

@@ -46,6 +46,7 @@ from ... import resources
 from ...optics import lens as real_lens
 from ..claims import Outcome, claim
 from ..harness import Settings
+from ..registry import experiment
 from .common import MM
 from .real_lens import first_order_deviation
 
@@ -143,6 +144,8 @@ def fan_deviation(path, prescription: real_lens.Prescription, rays: int = FAN_RA
     return difference, bound, np.abs(fan(dropped) - ys[-1]) / bound
 
 
+@experiment(claims=("zemax_first_order_dgauss50", "zemax_first_order_achromat100", "zemax_first_order_al50100",
+            "zemax_fan_al50100"))
 def zemax_first_order(s: Settings):
     """First order of the shipped .zmx files against optiland's reading of the same files (an outside program)."""
     from ..outside import optic_first_order  # noqa: PLC0415

@@ -12,7 +12,7 @@ import math
 
 import pytest
 
-from imageform.validate import experiments
+from imageform.validate import experiments, registry
 from imageform.validate.claims import Outcome, claim
 from imageform.validate.report import validate
 
@@ -27,7 +27,7 @@ def report(tmp_path_factory):
 
     folder = tmp_path_factory.mktemp("validation")
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(raydiagrams, "draw_all", lambda figures: {})
+        patch.setattr(raydiagrams, "draw_all", lambda folder, claims=None: {})
         return validate(quick=True, folder=folder, only=CHEAP, progress=None), folder
 
 
@@ -131,12 +131,19 @@ def needs_numpy_typo(settings):
     raise ModuleNotFoundError("No module named 'nunpy'", name="nunpy")
 
 
+def stand_ins(monkeypatch, *functions):
+    """Replace the registry by the stand-in experiments (``stand_in`` declared as the one claim of the first)."""
+    monkeypatch.setattr(registry, "EXPERIMENTS", {})
+    for k, function in enumerate(functions):
+        registry.experiment(claims=("stand_in",) if k == 0 else ())(function)
+
+
 def test_a_missing_optional_module_skips_its_experiment(monkeypatch, tmp_path):
     from imageform.cli import main
     from imageform.figures import raydiagrams
 
-    monkeypatch.setattr(experiments, "EXPERIMENTS", [confirmed_experiment, needs_opencv])
-    monkeypatch.setattr(raydiagrams, "draw_all", lambda folder: {})
+    stand_ins(monkeypatch, confirmed_experiment, needs_opencv)
+    monkeypatch.setattr(raydiagrams, "draw_all", lambda folder, claims=None: {})
     assert main(["validate", "--quick", "--output", str(tmp_path)]) == 0
     data = strict_json(tmp_path / "report.json")
     by_id = {c["id"]: c for c in data["checks"]}
@@ -152,6 +159,6 @@ def test_a_missing_optional_module_skips_its_experiment(monkeypatch, tmp_path):
 
 
 def test_any_other_missing_module_is_an_error(monkeypatch):
-    monkeypatch.setattr(experiments, "EXPERIMENTS", [confirmed_experiment, needs_numpy_typo])
+    stand_ins(monkeypatch, confirmed_experiment, needs_numpy_typo)
     with pytest.raises(ModuleNotFoundError, match="nunpy"):
         experiments.run_all(quick=True, progress=None)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .._atomic import atomic_path
+from .registry import claim_note, figure
 
 __all__ = ["draw_chart", "chart", "display_srgb"]
 
@@ -34,10 +35,11 @@ def display_srgb(lab) -> np.ndarray:
     return encode_srgb(np.clip(linear_srgb_from_xyz(xyz), 0.0, 1.0))
 
 
-def draw_chart(measurement, path, title: str | None = None) -> Path:
+def draw_chart(measurement, path, title: str | None = None, claims=None) -> Path:
     """Write the chart figure as a PNG at ``path`` (atomically); ``measurement``: a
     :class:`~imageform.isp.chart.ChartMeasurement` or a dict with ``names``, ``measured_lab``, ``reference_lab``
-    and ``delta_e`` (24 each)."""
+    and ``delta_e`` (24 each). ``claims``: the validation's claims; the chart's own (``colour_isp_de_*``,
+    ``colour_isp_grey_*``) are written under it."""
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")
@@ -68,6 +70,7 @@ def draw_chart(measurement, path, title: str | None = None) -> Path:
     ax.axis("off")
     ax.set_title(title or f"ColorChecker under {illuminant}: rendered (left) and reference (right) halves; "
                  f"mean $\\Delta E_{{00}}$ {delta_e.mean():.2f}, max {delta_e.max():.2f}", fontsize=8)
+    claim_note(fig, claims, "colour_isp_de_*", "colour_isp_grey_*")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path, suffix=".partial.png") as tmp:
@@ -77,11 +80,12 @@ def draw_chart(measurement, path, title: str | None = None) -> Path:
     return path
 
 
-def chart(data: dict, folder) -> list[str]:
+@figure("chart")
+def chart(data: dict, folder, claims=None) -> list[str]:
     """The report's ``chart.png`` from the ``colour_isp`` series (``data["chart"]``); nothing without them."""
     series = data.get("chart")
     if not series:
         return []
     title = (f"{series.get('camera', '')} under {series.get('illuminant', '')}: rendered (left) beside reference "
              f"(right); mean $\\Delta E_{{00}}$ {np.mean(series['delta_e']):.2f}")
-    return [str(draw_chart(series, Path(folder) / "chart.png", title=title))]
+    return [str(draw_chart(series, Path(folder) / "chart.png", title=title, claims=claims))]

@@ -3,29 +3,38 @@ Measured-against-predicted figures
 ==================================
 
 Each function draws one figure from the series the validation experiments
-leave in ``FIGURE_DATA`` (also saved as ``renders/validation/figure_data.json``)
-against curves from :mod:`imageform.optics`, and writes PNG and PDF.
+leave in ``figure_data.json`` against curves from :mod:`imageform.optics`,
+writes under it the claims it shows (:func:`~imageform.figures.registry.claim_note`)
+and writes PNG and PDF. Each registers itself (:func:`~imageform.figures.registry.figure`);
+so do the figures of the Mitsuba cameras, the Mitsuba scene, the ColorChecker and the
+wave PSF, imported here.
 """
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 
 from ..optics import compound, depth_of_field, illuminance, pinhole, thin_lens
 from ..units import MM
-from . import save_figure
+from . import registry, save_figure
+from .colorchecker import chart
+from .mitsuba_cameras import mitsuba_cameras
+from .mitsuba_scene import camera_comparison
+from .registry import claim_note, figure
+from .wave_psf import wave_psf
 
-__all__ = ["PLOTS", "draw_all"]
-
+__all__ = ["draw_all", "chart", "mitsuba_cameras", "camera_comparison", "wave_psf"]
 
 
 def _save(fig, folder, name: str) -> list[str]:
     return save_figure(fig, folder, name)
 
 
-def falloff(data, folder):
+@figure("falloff")
+def falloff(data, folder, claims=None):
+    data = data.get("falloff")
+    if not data:
+        return []
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
@@ -43,10 +52,14 @@ def falloff(data, folder):
     ax.set_title("Off-axis falloff: renders (points), exact view factor (dotted)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
+    claim_note(fig, claims, "eq9", "eq10", "eq29[ab]", "eq30[ab]", "falloff_*")
     return _save(fig, folder, "falloff")
 
 
-def blur_vs_distance(data, folder):
+@figure("blur_vs_distance")
+def blur_vs_distance(data, folder, claims=None):
+    if not (data.get("pinhole_blur") or data.get("depth_of_field")):
+        return []
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
@@ -78,10 +91,12 @@ def blur_vs_distance(data, folder):
         a2.legend(fontsize=8)
         a2.grid(alpha=0.3)
     fig.tight_layout()
+    claim_note(fig, claims, "eq5", "pinhole_blur_slow", "eq17", "eq17_magnitude")
     return _save(fig, folder, "blur_vs_distance")
 
 
-def depth_of_field_band(data, folder):
+@figure("depth_of_field")
+def depth_of_field_band(data, folder, claims=None):
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     dof = data.get("depth_of_field")
@@ -113,10 +128,12 @@ def depth_of_field_band(data, folder):
     ax.set_title("Example 3: depth of field for C = 20 um")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
+    claim_note(fig, claims, "eq18a_*", "eq18b", "eq19a_near", "eq19a_far", "eq19b", "example3")
     return _save(fig, folder, "depth_of_field")
 
 
-def illuminance_f_number(data, folder):
+@figure("illuminance_f_number")
+def illuminance_f_number(data, folder, claims=None):
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     d = data.get("illuminance_f_number")
@@ -136,10 +153,12 @@ def illuminance_f_number(data, folder):
     ax.set_title(f"Uniform wall of {lum:g} cd/m$^2$ through a {f:g} mm lens")
     ax.legend()
     ax.grid(alpha=0.3, which="both")
+    claim_note(fig, claims, "eq16", "eq27_*", "eq28_*")
     return _save(fig, folder, "illuminance_f_number")
 
 
-def scheimpflug_map(data, folder):
+@figure("scheimpflug_sharpness")
+def scheimpflug_map(data, folder, claims=None):
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     d = data.get("scheimpflug")
@@ -156,10 +175,12 @@ def scheimpflug_map(data, folder):
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("v (mm)")
     fig.colorbar(sc, ax=axes, label="blur beyond the source image (um)")
+    claim_note(fig, claims, "scheimpflug", "example4", "eq23*", "eq24*", "eq25*", "eq26*")
     return _save(fig, folder, "scheimpflug_sharpness")
 
 
-def compound_focal_length(data, folder):
+@figure("compound_focal_length")
+def compound_focal_length(data, folder, claims=None):
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     d = data.get("compound_focal_length")
@@ -175,10 +196,12 @@ def compound_focal_length(data, folder):
     ax.set_title("Two thin lenses f1 = f2 = 100 mm")
     ax.legend()
     ax.grid(alpha=0.3)
+    claim_note(fig, claims, "eq35_*", "compound_focal_length", "compound_thick_equivalent")
     return _save(fig, folder, "compound_focal_length")
 
 
-def optimal_pinhole(data, folder):
+@figure("optimal_pinhole")
+def optimal_pinhole(data, folder, claims=None):
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     d = data.get("optimal_pinhole")
@@ -197,10 +220,12 @@ def optimal_pinhole(data, folder):
     ax.set_title("Pinhole blur, S_I = 50 mm, distant point, 550 nm")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
+    claim_note(fig, claims, "pinhole_optimum", "pinhole_diffraction_*")
     return _save(fig, folder, "optimal_pinhole")
 
 
-def airy_psf(data, folder):
+@figure("airy_psf")
+def airy_psf(data, folder, claims=None):
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     from ..optics import diffraction  # noqa: PLC0415
@@ -222,10 +247,12 @@ def airy_psf(data, folder):
     ax.set_title("Focused point with camera.diffraction: dotted, the rendered first dark ring")
     ax.legend()
     ax.grid(alpha=0.3)
+    claim_note(fig, claims, "airy_*")
     return _save(fig, folder, "airy_psf")
 
 
-def mtf_f16(data, folder):
+@figure("mtf_f16")
+def mtf_f16(data, folder, claims=None):
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     d = data.get("mtf_f16")
@@ -245,10 +272,12 @@ def mtf_f16(data, folder):
     ax.set_title("In-focus edge with camera.diffraction")
     ax.legend()
     ax.grid(alpha=0.3)
+    claim_note(fig, claims, "diffraction_mtf_f16_*")
     return _save(fig, folder, "mtf_f16")
 
 
-def lens_relative_illumination(data, folder):
+@figure("lens_relative_illumination")
+def lens_relative_illumination(data, folder, claims=None):
     """Relative illumination of the double Gauss at f/2: renders, the real-exit-pupil quadrature, cos^4."""
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
@@ -266,57 +295,12 @@ def lens_relative_illumination(data, folder):
     ax.set_title("Kolb double Gauss at f/2.03: rims vignette the oblique beams")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
+    claim_note(fig, claims, "lens_relative_illumination_*")
     return _save(fig, folder, "lens_relative_illumination")
 
 
-PLOTS = {"falloff": lambda data, folder: falloff(data.get("falloff", {}), folder) if data.get("falloff") else [],
-         "blur_vs_distance": blur_vs_distance, "depth_of_field": depth_of_field_band,
-         "illuminance_f_number": illuminance_f_number, "scheimpflug": scheimpflug_map,
-         "compound_focal_length": compound_focal_length, "optimal_pinhole": optimal_pinhole, "airy_psf": airy_psf,
-         "mtf_f16": mtf_f16, "lens_relative_illumination": lens_relative_illumination}
 
-
-def _mitsuba_scene(data, folder):
-    from .mitsuba_scene import camera_comparison  # noqa: PLC0415
-
-    return camera_comparison(data, folder)
-
-
-PLOTS["mitsuba_scene"] = _mitsuba_scene        # issue 19: the [mitsuba] scene-file path against Mitsuba's cameras
-
-
-def _mitsuba_cameras(data, folder):
-    from .mitsuba_cameras import mitsuba_cameras  # noqa: PLC0415
-
-    return mitsuba_cameras(data, folder)
-
-
-PLOTS["mitsuba_cameras"] = _mitsuba_cameras       # issue 19: built-in against physical camera, and the ratio map
-
-
-def _colorchecker_chart(data, folder):
-    from .colorchecker import chart  # noqa: PLC0415
-
-    return chart(data, folder)
-
-
-PLOTS["chart"] = _colorchecker_chart            # issue 20: the ColorChecker, rendered beside the reference
-
-
-def _wave_psf(data, folder):
-    from .wave_psf import wave_psf  # noqa: PLC0415
-
-    return wave_psf(data, folder)
-
-
-PLOTS["wave_psf"] = _wave_psf                   # issue 21: the renders' diffraction against the wave PSF
-
-
-def draw_all(data: dict, folder) -> dict[str, list[str]]:
-    """Draw every measured-against-predicted figure the data allows; returns name -> files."""
-    import matplotlib  # noqa: PLC0415
-
-    matplotlib.use("Agg")
-    folder = Path(folder)
-    return {name: plot(data, folder) for name, plot in PLOTS.items()}
-
+def draw_all(data: dict, folder, claims=None) -> dict[str, list[str]]:
+    """Draw every measured-against-predicted figure the data allows; returns name -> files
+    (:func:`imageform.figures.registry.draw_all`; ``claims``: the run's claims, written under the figures)."""
+    return registry.draw_all(data, folder, claims, kind="measured")

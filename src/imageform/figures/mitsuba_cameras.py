@@ -15,11 +15,13 @@ from __future__ import annotations
 import numpy as np
 
 from . import save_figure
+from .registry import claim_note, figure
 
 __all__ = ["mitsuba_cameras"]
 
 
-def mitsuba_cameras(data, folder) -> list[str]:
+@figure("mitsuba_cameras")
+def mitsuba_cameras(data, folder, claims=None) -> list[str]:
     """Draw ``mitsuba_cameras`` (PNG and PDF) from ``data["mitsuba_cameras"]``; returns the paths ([] if absent).
 
     ``data["mitsuba_cameras"]`` maps ``"perspective"`` and/or ``"thinlens"`` to ``builtin`` (radiance, the
@@ -56,4 +58,5 @@ def mitsuba_cameras(data, folder) -> list[str]:
             row[2].set_title(f"imageform / built-in\npredicted pi F(r), {entry['predicted_axis']:.4g} sr on axis",
                              fontsize=9)
     fig.tight_layout()
+    claim_note(fig, claims, "mitsuba_perspective_*", "mitsuba_thinlens_*")
     return save_figure(fig, folder, "mitsuba_cameras")

@@ -14,11 +14,13 @@ from __future__ import annotations
 import numpy as np
 
 from . import save_figure
+from .registry import claim_note, figure
 
 __all__ = ["camera_comparison"]
 
 
-def camera_comparison(data, folder) -> list[str]:
+@figure("mitsuba_scene")
+def camera_comparison(data, folder, claims=None) -> list[str]:
     """The figure from ``data["mitsuba_scene"]`` (``{pair: {"builtin", "physical", "u", "v", "title"}}``);
     nothing when the rows did not run."""
     pairs = data.get("mitsuba_scene")
@@ -47,4 +49,5 @@ def camera_comparison(data, folder) -> list[str]:
             ax.set_xlabel("u (mm)")
         row[0].set_ylabel("v (mm)")
     fig.suptitle("scenes/room.xml through Mitsuba's cameras and imageform's", fontsize=10)
+    claim_note(fig, claims, "mitsuba_scene_*")
     return save_figure(fig, folder, "mitsuba_scene")

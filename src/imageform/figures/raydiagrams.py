@@ -6,7 +6,8 @@ Figures 3, 4, 7, 9, 10, 11, 12, 13, 15 and 19 of the notes, each drawn from
 :mod:`imageform.optics` (rays refracted by ``thin_lens.refract``, image
 positions from the lens equation, the Scheimpflug plane from
 ``tilted_planes``), in the notes' meridional frame: the axis horizontal,
-object space on the left (z < 0). Lengths in mm.
+object space on the left (z < 0). Lengths in mm. Each registers itself as a report figure
+(:func:`diagram`), with the validation claims it illustrates written under it.
 """
 
 from __future__ import annotations
@@ -15,11 +16,28 @@ import numpy as np
 
 from ..optics import compound, depth_of_field, pinhole, thin_lens, tilted_planes
 from ..units import MM
-from . import save_figure
+from . import registry, save_figure
+from .registry import claim_note, figure
 
-__all__ = ["DIAGRAMS", "draw_all"]
+__all__ = ["diagram", "draw_all"]
 
 
+def diagram(name: str, *shows: str):
+    """Register the decorated diagram (a function returning a matplotlib figure) as the report figure ``name``;
+    ``shows``: the patterns of the validation claims it illustrates, whose measured values are written under it
+    (:func:`~imageform.figures.registry.claim_note`). Returns the function unchanged."""
+
+    def register(draw):
+        def save(data, folder, claims=None):
+            fig = draw()
+            claim_note(fig, claims, *shows)
+            return save_figure(fig, folder, name)
+
+        save.__name__ = save.__qualname__ = f"save_{draw.__name__}"
+        figure(name, kind="diagram")(save)
+        return draw
+
+    return register
 
 def _axes(title):
     import matplotlib.pyplot as plt  # noqa: PLC0415
@@ -58,6 +76,7 @@ def _trace(z_start, r_start, slope, lenses, z_end):
     return zs, rs
 
 
+@diagram("figure03", "eq1", "eq2", "eq3")
 def fig03(ax=None):
     s_o, s_i, r_o = 100.0, 50.0, 30.0
     fig, ax = _axes("Figure 3: a ray through the pinhole, R_I = -R_O S_I / S_O (eq. 3)")
@@ -72,6 +91,7 @@ def fig03(ax=None):
     return fig
 
 
+@diagram("figure04", "eq4")
 def fig04():
     s_o, s_i, h = 100.0, 50.0, 30.0
     fig, ax = _axes("Figure 4: similar triangles, M = -S_I/S_O (eq. 4)")
@@ -86,6 +106,7 @@ def fig04():
     return fig
 
 
+@diagram("figure07", "offaxis_blur_shape")
 def fig07():
     s_o, s_i, d = 100.0, 50.0, 10.0
     fig, ax = _axes("Figure 7: pinhole blur d_b = d(1 - M) (eq. 5)")
@@ -100,6 +121,7 @@ def fig07():
     return fig
 
 
+@diagram("figure09")
 def fig09():
     f = 50.0
     fig, ax = _axes("Figure 9: parallel rays meet at the focus f (eq. 11)")
@@ -112,6 +134,7 @@ def fig09():
     return fig
 
 
+@diagram("figure10", "eq11", "eq12", "eq13", "example1")
 def fig10():
     f, phi = 50.0, np.radians(12)
     fig, ax = _axes("Figure 10: parallel rays at angle phi meet the focal plane at f tan(phi)")
@@ -126,6 +149,7 @@ def fig10():
     return fig
 
 
+@diagram("figure11", "eq14", "eq15")
 def fig11(show_triangles=False):
     f, s_o, h = 50.0, 150.0, 20.0
     s_i = float(thin_lens.image_distance(f * MM, s_o * MM)) / MM
@@ -154,10 +178,12 @@ def fig11(show_triangles=False):
     return fig
 
 
+@diagram("figure12")
 def fig12():
     return fig11(show_triangles=True)
 
 
+@diagram("figure13")
 def fig13():
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
@@ -180,6 +206,7 @@ def fig13():
     return fig
 
 
+@diagram("figure15")
 def fig15():
     f = 50.0
     theta = np.radians(60)
@@ -202,6 +229,7 @@ def fig15():
     return fig
 
 
+@diagram("figure19", "eq31", "eq32", "eq33", "eq34")
 def fig19():
     f1, f2, length = 40.0, 30.0, 110.0
     fig, ax = _axes(f"Figure 19: focal length of two lenses L = {length:g} apart (eq. 35)")
@@ -220,12 +248,7 @@ def fig19():
     return fig
 
 
-DIAGRAMS = {"figure03": fig03, "figure04": fig04, "figure07": fig07, "figure09": fig09, "figure10": fig10,
-            "figure11": fig11, "figure12": fig12, "figure13": fig13, "figure15": fig15, "figure19": fig19}
-
-
-def draw_all(folder) -> dict[str, list[str]]:
-    import matplotlib  # noqa: PLC0415
-
-    matplotlib.use("Agg")
-    return {name: save_figure(draw(), folder, name) for name, draw in DIAGRAMS.items()}
+def draw_all(folder, claims=None) -> dict[str, list[str]]:
+    """Draw every diagram (PNG and PDF); returns name -> files. ``claims``: the validation's claims, those a
+    diagram shows written under it."""
+    return registry.draw_all({}, folder, claims, kind="diagram")

@@ -21,11 +21,13 @@ from pathlib import Path
 import numpy as np
 
 from .._atomic import atomic_path
+from .registry import claim_note, figure
 
 __all__ = ["wave_psf"]
 
 
-def wave_psf(data: dict, folder) -> list[str]:
+@figure("wave_psf")
+def wave_psf(data: dict, folder, claims=None) -> list[str]:
     """The report's ``wave_psf.png`` from ``data["wave_psf"]``; nothing without it."""
     series = data.get("wave_psf")
     if not series:
@@ -55,8 +57,9 @@ def wave_psf(data: dict, folder) -> list[str]:
         ax.grid(alpha=0.3)
         ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
+    claim_note(fig, claims, "wave_psf_render_*")
     path = Path(folder) / "wave_psf.png"
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
+        fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
     plt.close(fig)
     return [str(path)]

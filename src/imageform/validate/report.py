@@ -4,7 +4,8 @@
 
 Writes ``renders/validation/report.json`` (the contract's format),
 ``report.md`` (a table of id, claim, predicted, measured +- SE, status and
-figure), ``figure_data.json`` (the measured series) and the figures.
+figure), ``figure_data.json`` (the measured series) and the figures. A check's
+figure is the one that shows it (:func:`draw_figures`).
 """
 
 from __future__ import annotations
@@ -15,38 +16,31 @@ from pathlib import Path
 
 from .._atomic import write_text_atomic
 from .._version import __version__
+from ..figures import measured, raydiagrams
+from ..figures.registry import ClaimReads
 from ..jsonio import write_json_atomic
 from .bounds import FAMILYWISE_RATE
 from .experiments import run_all
 
-__all__ = ["validate", "write_report", "markdown_table", "summary", "FIGURE_FOR"]
+__all__ = ["validate", "write_report", "draw_figures", "markdown_table", "summary", "summary_text"]
 
-# which figure documents which checks (prefix match on the id)
-FIGURE_FOR = {
-    "eq9": "falloff", "eq10": "falloff", "eq29": "falloff", "eq30": "falloff", "falloff": "falloff",
-    "eq5": "blur_vs_distance", "pinhole_blur": "blur_vs_distance", "eq17": "blur_vs_distance",
-    "eq18": "depth_of_field", "eq19": "depth_of_field", "example3": "depth_of_field",
-    "eq27": "illuminance_f_number", "eq28": "illuminance_f_number", "eq16": "illuminance_f_number",
-    "scheimpflug": "scheimpflug_sharpness", "example4": "scheimpflug_sharpness", "eq23": "scheimpflug_sharpness",
-    "eq25": "scheimpflug_sharpness", "eq26": "scheimpflug_sharpness",
-    "eq35": "compound_focal_length", "compound": "compound_focal_length", "eq3": "figure03", "eq4": "figure04",
-    "eq1": "figure03", "eq2": "figure03", "offaxis": "figure07", "eq11": "figure10", "example1": "figure10",
-    "eq14": "figure11", "eq15": "figure11", "eq31": "figure19", "eq32": "figure19", "eq33": "figure19",
-    "eq34": "figure19", "airy": "airy_psf", "pinhole_diffraction": "optimal_pinhole",
-              "pinhole_optimum": "optimal_pinhole",
-    "diffraction_mtf": "mtf_f16", "lens_relative_illumination": "lens_relative_illumination",
-}
-FIGURE_FOR["mitsuba_"] = "mitsuba_cameras"        # issue 19: the plain plugins against Mitsuba's own cameras
-FIGURE_FOR["mitsuba_scene_"] = "mitsuba_scene"      # issue 19: the [mitsuba] rows (figures/mitsuba_scene.py)
-FIGURE_FOR["colour_isp_"] = "chart"                # issue 20: the ColorChecker rows (figures/colorchecker.py)
-FIGURE_FOR["wave_psf"] = "wave_psf"                 # issue 21: the wave PSF rows (figures/wave_psf.py)
+def draw_figures(checks, figure_data, folder) -> dict[str, list[str]]:
+    """Draw the report's figures into ``folder`` and link each check to the first figure that shows it.
 
-
-def _figure(check_id: str) -> str:
-    for prefix, name in sorted(FIGURE_FOR.items(), key=lambda kv: -len(kv[0])):
-        if check_id.startswith(prefix):
-            return name
-    return ""
+    A figure shows the claims it reads and writes under itself (:mod:`imageform.figures.registry`); a check no
+    drawn figure shows gets none. Returns figure name -> the ids of the claims it shows (drawn figures only).
+    """
+    reads = ClaimReads(checks)
+    measured.draw_all(figure_data, folder, reads)
+    raydiagrams.draw_all(folder, reads)
+    first = {}
+    for name, ids in reads.shown.items():
+        for i in ids:
+            first.setdefault(i, name)
+    for c in checks:
+        if c.id in first:
+            c.figure = f"figures/{first[c.id]}.png"
+    return dict(reads.shown)
 
 
 def _fmt(x) -> str:
@@ -99,15 +93,8 @@ def summary_text(counts: dict) -> str:
 
 
 def write_report(checks, figure_data, seconds: float, folder, quick: bool) -> dict:
-    from ..figures import measured, raydiagrams  # noqa: PLC0415
-
     folder = Path(folder)
-    figures = folder / "figures"
-    drawn = measured.draw_all(figure_data, figures) | raydiagrams.draw_all(figures)
-    for c in checks:
-        name = _figure(c.id)
-        if name in drawn and drawn[name]:
-            c.figure = f"figures/{name}.png"
+    draw_figures(checks, figure_data, folder / "figures")
     counts = summary(checks)
     report = {"version": __version__, "seconds": round(seconds, 2), "quick": quick, "summary": counts,
               "checks": [c.to_json() for c in checks]}

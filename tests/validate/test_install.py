@@ -1,4 +1,4 @@
-"""imageform on an ordinary install (issue 17 section 3).
+"""imageform on an ordinary install.
 
 Fast: the built wheel ships every scene, sweep and lens file, and no library module imports a test extra
 (optiland, OpenCV, prysm, pytest, ...) when it is imported. Slow: the wheel in a fresh virtual environment

@@ -5,7 +5,9 @@ imageform.figures: the notes' ray diagrams and the measured-against-predicted pl
 - :mod:`~imageform.figures.raydiagrams`: Figures 3, 4, 7, 9-13, 15, 19 drawn from the model;
 - :mod:`~imageform.figures.measured`: validation series against :mod:`imageform.optics` curves;
 - :mod:`~imageform.figures.lens`: a real lens's report (``imageform lens``): first-order table, spot
-  diagrams, distortion and field curves.
+  diagrams, distortion and field curves;
+- :mod:`~imageform.figures.registry`: the validation report's figures, each registered where it is defined,
+  and the claims each one shows (learnt from the claims it reads).
 
 Each module is imported on use (matplotlib is slow to import). The package
 itself holds :func:`save_figure`, the one writer of figure files (PNG and PDF,

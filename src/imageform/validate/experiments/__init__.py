@@ -6,8 +6,12 @@ One module per topic of the notes. Each experiment builds scenes with the
 contract's keys, asks :mod:`imageform.optics` for the prediction and the
 printed form, measures the render with :mod:`imageform.measure` and returns an
 :class:`~imageform.validate.claims.Outcome`: its claims (unjudged) and the
-measured series of its figures. :func:`run_all` runs them and judges every
-claim in one loop (:func:`~imageform.validate.claims.judge_all`).
+measured series of its figures. Each registers itself where it is defined,
+with its claim ids, the figures that show them and its tier
+(:func:`~imageform.validate.registry.experiment`); a new experiment is a
+decorated function in the module of its topic (a new module joins
+:data:`TOPICS`). :func:`run_all` runs them and judges every claim in one loop
+(:func:`~imageform.validate.claims.judge_all`).
 
 Spot sizes are second-moment diameters (``measure.second_moment_diameter``),
 the uniform-disk equivalent: the blur circle of geometric optics is a

@@ -192,7 +192,7 @@ def seidel_spherical_rms(p) -> float:
 
 
 @experiment(claims=("asphere_fan_optiland_0deg", "asphere_fan_optiland_8deg", "asphere_spot_optiland",
-            "asphere_cartesian_hyperboloid", "asphere_cartesian_sphere", "asphere_sphere_seidel"))
+                    "asphere_cartesian_hyperboloid", "asphere_cartesian_sphere", "asphere_sphere_seidel"))
 def aspheres(s: Settings):
     """Even aspheres: the fan against optiland, the rendered spot against optiland's, and a Cartesian surface."""
     from ...scene.predict import predictions  # noqa: PLC0415

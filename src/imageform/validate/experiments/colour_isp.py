@@ -277,11 +277,12 @@ def _srgb_row():
 
 
 @experiment(claims=("colour_isp_de_mean_nikon_d65", "colour_isp_de_max_nikon_d65", "colour_isp_grey_nikon_d65",
-            "colour_isp_de_mean_nikon_a", "colour_isp_de_max_nikon_a", "colour_isp_grey_nikon_a",
-            "colour_isp_de_mean_sigma_d65", "colour_isp_de_max_sigma_d65", "colour_isp_grey_sigma_d65",
-            "colour_isp_de_mean_sigma_a", "colour_isp_de_max_sigma_a", "colour_isp_grey_sigma_a",
-            "colour_isp_demosaic_bilinear", "colour_isp_demosaic_malvar2004", "colour_isp_demosaic_menon2007",
-            "colour_isp_srgb"), figures=("chart",))
+                    "colour_isp_de_mean_nikon_a", "colour_isp_de_max_nikon_a", "colour_isp_grey_nikon_a",
+                    "colour_isp_de_mean_sigma_d65", "colour_isp_de_max_sigma_d65", "colour_isp_grey_sigma_d65",
+                    "colour_isp_de_mean_sigma_a", "colour_isp_de_max_sigma_a", "colour_isp_grey_sigma_a",
+                    "colour_isp_demosaic_bilinear", "colour_isp_demosaic_malvar2004", "colour_isp_demosaic_menon2007",
+                    "colour_isp_srgb"),
+            figures=("chart",))
 def colour_isp(s: Settings):
     """The image processing on a ColorChecker through two real cameras' curves (Delta E 2000 against the 3x3
     floor, neutral greys), demosaicing against cfa = "none", and the sRGB encoding."""

@@ -269,7 +269,7 @@ def _shortcut_rows(s: Settings):
 
 
 @experiment(claims=("colour_photons_R", "colour_dn_R", "colour_photons_G", "colour_dn_G", "colour_photons_B",
-            "colour_dn_B", "colour_rgb_shortcut_R", "colour_rgb_shortcut_G", "colour_rgb_shortcut_B"))
+                    "colour_dn_B", "colour_rgb_shortcut_R", "colour_rgb_shortcut_G", "colour_rgb_shortcut_B"))
 def colour_render(s: Settings):
     """The colour sensor's photo-electrons per filter, and the rgb shortcut's colour error, on a ColorChecker."""
     return Outcome(_photon_rows(s) + _shortcut_rows(s), {})

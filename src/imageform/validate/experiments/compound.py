@@ -18,7 +18,8 @@ __all__ = ['compound_lens', 'thick_lens']
 
 
 @experiment(claims=("eq35_L20", "eq35_L50", "eq31", "eq32", "eq33", "eq34", "compound_focal_length", "eq35_L80",
-            "compound_thick_equivalent"), figures=("compound_focal_length", "figure19"))
+                    "compound_thick_equivalent"),
+            figures=("compound_focal_length", "figure19"))
 def compound_lens(s: Settings):
     """Eqs. (31)-(35), thick lens: a compound lens behaves as a thick lens with the computed planes."""
     figures: dict = {}
@@ -98,7 +99,7 @@ def compound_lens(s: Settings):
 
 
 @experiment(claims=("thick_lens_positive", "thick_lens_positive_sharp", "thick_lens_crossed",
-            "thick_lens_crossed_sharp"))
+                    "thick_lens_crossed_sharp"))
 def thick_lens(s: Settings):
     """Thick lens: eqs. (14)-(15) hold between the principal planes, for positive and crossed Delta."""
     figures: dict = {}

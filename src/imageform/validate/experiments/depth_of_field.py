@@ -18,7 +18,8 @@ __all__ = ['lens_defocus', 'dof_through_depth', 'lens_edge_blur']
 
 
 @experiment(claims=("eq17_magnitude", "eq17", "eq19a_near", "eq18a_near", "eq19b", "eq18b", "example3", "eq19a_far",
-            "eq18a_far"), figures=("blur_vs_distance", "depth_of_field"))
+                    "eq18a_far"),
+            figures=("blur_vs_distance", "depth_of_field"))
 def lens_defocus(s: Settings):
     """Eqs. (17)-(19), Example 3: defocus blur and the depth of field at the notes' numbers."""
     figures: dict = {}

@@ -184,9 +184,10 @@ def lens_rim_residual(camera: dict, step_mm: float, rays: int = 200_001) -> floa
 
 
 @experiment(claims=("derivative_thin_image_distance", "derivative_thin_f_number", "derivative_thin_object_distance",
-            "derivative_edge_object_shift", "derivative_edge_image_distance", "derivative_lens_edge_image_distance"),
+                    "derivative_edge_object_shift", "derivative_edge_image_distance",
+                    "derivative_lens_edge_image_distance"),
             full_claims=("derivative_pinhole_image_distance", "derivative_thick_lens_image_distance",
-            "derivative_compound_image_distance", "derivative_lens_image_distance"))
+                         "derivative_compound_image_distance", "derivative_lens_image_distance"))
 def derivatives(s: Settings):
     """Derivatives of renders (imf.gradient) against central finite differences with common random numbers."""
     from ...resources import scenes_folder  # noqa: PLC0415

@@ -49,7 +49,8 @@ def _exact_film(u, v, n_w, sub=6):
     return psf.reshape(len(v), sub, len(u), sub).mean(axis=(1, 3)) * MM**2   # power per pixel / pixel-area-mm^2
 
 
-@experiment(claims=("airy_ring_f8", "airy_energy_f8", "airy_ring_f16", "airy_energy_f16"), figures=("airy_psf",))
+@experiment(claims=("airy_ring_f8", "airy_energy_f8", "airy_ring_f16", "airy_energy_f16"),
+            figures=("airy_psf",))
 def airy_pattern(s: Settings):
     """A distant point focused by a 50 mm lens at f/8 and f/16 with ``camera.diffraction``: the first dark
     ring's radius and the encircled energy inside it, against the Airy pattern (Born & Wolf 8.5.2)."""
@@ -134,8 +135,9 @@ def _wave_film(u, v, hole_diameter, image_distance, object_distance):
 
 
 @experiment(claims=("pinhole_diffraction_d0.1", "pinhole_diffraction_d0.15", "pinhole_diffraction_d0.2",
-            "pinhole_diffraction_d0.25", "pinhole_diffraction_d0.3", "pinhole_diffraction_d0.4",
-            "pinhole_diffraction_d0.6", "pinhole_optimum"), figures=("optimal_pinhole",))
+                    "pinhole_diffraction_d0.25", "pinhole_diffraction_d0.3", "pinhole_diffraction_d0.4",
+                    "pinhole_diffraction_d0.6", "pinhole_optimum"),
+            figures=("optimal_pinhole",))
 def pinhole_optimum(s: Settings):
     """The optimal pinhole (S_I = 50 mm, a distant point, 550 nm): the half-power diameter of renders with
     ``camera.diffraction`` against the hole diameter, beside the Fraunhofer-deflection model the renders

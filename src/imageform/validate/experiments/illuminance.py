@@ -20,7 +20,8 @@ __all__ = ['lens_illuminance', 'lens_falloff']
 
 
 @experiment(claims=("eq27_f1.4", "eq28_f1.4", "eq27_f2.8", "eq28_f2.8", "eq27_f8", "eq28_f8", "eq16", "example5",
-            "example6"), figures=("illuminance_f_number",))
+                    "example6"),
+            figures=("illuminance_f_number",))
 def lens_illuminance(s: Settings):
     """Eqs. (16), (27), (28), Examples 5-6: on-axis film illuminance through a thin lens."""
     figures: dict = {}
@@ -100,7 +101,8 @@ def lens_illuminance(s: Settings):
     return Outcome(rows, figures)
 
 
-@experiment(claims=("eq29b", "eq29a", "eq30a", "eq30b", "falloff_wide_aperture"), figures=("falloff",))
+@experiment(claims=("eq29b", "eq29a", "eq30a", "eq30b", "falloff_wide_aperture"),
+            figures=("falloff",))
 def lens_falloff(s: Settings):
     """Eqs. (29)-(30): the off-axis falloff through a thin lens (f/16) and its deviation at f/1.4."""
     figures: dict = {}

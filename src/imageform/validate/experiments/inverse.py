@@ -53,8 +53,11 @@ _NAMES = {"camera.image_distance": ("image_distance", "mm"), "camera.f_number": 
           "objects.0.center.2": ("chart_distance", "mm")}
 
 
+# the full run only: the fits take 270-440 s in quick settings (every evaluation builds a camera whose kernels
+# Dr.Jit compiles anew), beyond the quick tier's few minutes; --only runs them in quick settings too
 @experiment(claims=("inverse_chart_image_distance", "inverse_chart_f_number", "inverse_chart_chart_distance",
-            "inverse_chart_magnification"), tier="full")
+                    "inverse_chart_magnification"),
+            tier="full")
 def inverse_chart(s: Settings):
     """Inverse rendering: image distance, f-number and chart distance of a chart photo recovered by gradients."""
     scene = load_scene(resources.scenes_folder() / "focus_chart.toml")

@@ -221,7 +221,7 @@ def achromat_third_order(p, c1_guess: float, c2_guess: float) -> float:
 
 # ------------------------------------------------------------------------------------------- the experiment
 @experiment(claims=("lens_optimize_singlet_bending", "lens_optimize_singlet_third_order",
-            "lens_optimize_achromat_powers", "lens_optimize_achromat_third_order"))
+                    "lens_optimize_achromat_powers", "lens_optimize_achromat_third_order"))
 def lens_optimize(s: Settings):
     """Lens optimisation by Dr.Jit gradients of the real-ray kernel: a singlet's bending and a cemented achromat's
     curvatures at f/10 against third-order theory, with the thickness and higher-order shifts stated."""

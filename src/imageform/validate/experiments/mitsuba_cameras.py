@@ -177,7 +177,8 @@ def _ratio_statistics(ours, predicted, mask=None):
     return float(per_batch.mean()), float(per_batch.std(ddof=1) / math.sqrt(b)), mean_map, se_map
 
 
-@experiment(claims=("mitsuba_perspective_ratio", "mitsuba_perspective_spread"), figures=("mitsuba_cameras",))
+@experiment(claims=("mitsuba_perspective_ratio", "mitsuba_perspective_spread"),
+            figures=("mitsuba_cameras",))
 def mitsuba_perspective(s: Settings):
     """A Mitsuba XML scene through ``perspective`` and ``imageform_pinhole``: the same picture, times pi(d/2)^2/S_I^2
     cos^4(phi)."""
@@ -234,7 +235,8 @@ def mitsuba_perspective(s: Settings):
     return Outcome(rows, figures)
 
 
-@experiment(claims=("mitsuba_thinlens_ratio", "mitsuba_thinlens_view_factor"), figures=("mitsuba_cameras",))
+@experiment(claims=("mitsuba_thinlens_ratio", "mitsuba_thinlens_view_factor"),
+            figures=("mitsuba_cameras",))
 def mitsuba_thinlens(s: Settings):
     """A Mitsuba XML scene through ``thinlens`` and ``imageform_thin_lens``: the same picture, defocus included,
     times the exact view factor of the aperture at each film point."""

@@ -74,7 +74,8 @@ def _builtin_films(s: Settings, resolved, sensor: dict, image_distance: float, s
                          for b in range(s.batches)])
 
 
-@experiment(claims=("mitsuba_scene_perspective",), figures=("mitsuba_scene",))
+@experiment(claims=("mitsuba_scene_perspective",),
+            figures=("mitsuba_scene",))
 def mitsuba_scene_perspective(s: Settings):
     """A Mitsuba XML scene through imageform's pinhole and Mitsuba's perspective camera: the ratio of film
     illuminance to radiance x cos^4 is pi (d/2)^2 / S_I^2."""
@@ -127,7 +128,8 @@ def mitsuba_scene_perspective(s: Settings):
 FOCAL_LENGTH, F_NUMBER, FOCUS = 50.0, 4.0, 3800.0          # mm; focus on the sphere
 
 
-@experiment(claims=("mitsuba_scene_thinlens",), figures=("mitsuba_scene",))
+@experiment(claims=("mitsuba_scene_thinlens",),
+            figures=("mitsuba_scene",))
 def mitsuba_scene_thinlens(s: Settings):
     """A Mitsuba XML scene through imageform's thin lens and Mitsuba's thinlens camera (same focus and
     aperture): the same picture, defocus included, up to the exact view factor of the aperture."""

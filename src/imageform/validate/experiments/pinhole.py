@@ -20,8 +20,8 @@ __all__ = ['pinhole_spots', 'pinhole_blur_slow', 'pinhole_illuminance', 'pinhole
 
 
 # ------------------------------------------------------------------------------------------------ pinhole
-@experiment(claims=("eq5", "eq1", "eq2", "eq3", "eq4", "offaxis_blur_shape", "eq8"), figures=("blur_vs_distance",
-            "figure03", "figure04", "figure07"))
+@experiment(claims=("eq5", "eq1", "eq2", "eq3", "eq4", "offaxis_blur_shape", "eq8"),
+            figures=("blur_vs_distance", "figure03", "figure04", "figure07"))
 def pinhole_spots(s: Settings):
     """Eqs. (1)-(5), (8) and the off-axis blur: point sources through a 0.5 mm pinhole."""
     figures: dict = {}
@@ -103,7 +103,8 @@ def pinhole_spots(s: Settings):
     return Outcome(rows, figures)
 
 
-@experiment(claims=("pinhole_blur_slow",), figures=("blur_vs_distance",))
+@experiment(claims=("pinhole_blur_slow",),
+            figures=("blur_vs_distance",))
 def pinhole_blur_slow(s: Settings):
     """Prose: a pinhole's blur changes slowly with film distance (eq. 5 vs the lens's eq. 17)."""
     figures: dict = {}
@@ -184,7 +185,8 @@ def pinhole_illuminance(s: Settings):
     return Outcome(rows, figures)
 
 
-@experiment(claims=("eq10", "eq9"), figures=("falloff",))
+@experiment(claims=("eq10", "eq9"),
+            figures=("falloff",))
 def pinhole_falloff(s: Settings):
     """Eqs. (9)-(10): the off-axis falloff behind a small pinhole: fitted exponent n of cos^n."""
     figures: dict = {}

@@ -75,7 +75,7 @@ def first_order_deviation(ours, theirs: dict) -> tuple[float, str]:
 
 
 @experiment(claims=("lens_first_order_dgauss50", "lens_first_order_telephoto250", "lens_first_order_fisheye10",
-            "lens_first_order_achromat100"))
+                    "lens_first_order_achromat100"))
 def lens_first_order(s: Settings):
     """First-order data of four prescriptions against optiland (evidence: an outside program)."""
     from ..outside import optiland_first_order  # noqa: PLC0415
@@ -101,7 +101,7 @@ def _best_focus(diameters, offsets):
 
 
 @experiment(claims=("lens_best_focus_dgauss50", "lens_best_focus_dgauss50_real_rays", "lens_image_height_dgauss50",
-            "lens_image_height_dgauss50_real_rays"))
+                    "lens_image_height_dgauss50_real_rays"))
 def lens_focus_height(s: Settings):
     """At a small stop the double Gauss focuses where the paraxial trace says and images off-axis points at the
     paraxial height (distortion aside): through-focus of an axial point, centroid of a 5-degree point."""
@@ -173,7 +173,7 @@ def lens_focus_height(s: Settings):
 
 # ------------------------------------------------------------------------------------------- spot size
 @experiment(claims=("lens_spot_rms_dgauss50_0deg", "lens_spot_rms_dgauss50_0deg_optiland",
-            "lens_spot_rms_dgauss50_10deg", "lens_spot_rms_dgauss50_10deg_optiland"))
+                    "lens_spot_rms_dgauss50_10deg", "lens_spot_rms_dgauss50_10deg_optiland"))
 def lens_spot_rms(s: Settings):
     """Spot RMS at the paraxial focus: render against the real-ray model; the real-ray model against optiland."""
     from ..outside import optiland_spot_rms  # noqa: PLC0415
@@ -261,7 +261,8 @@ def lens_flux(s: Settings):
 
 # ------------------------------------------------------------------------------------------- relative illumination
 @experiment(claims=("lens_relative_illumination_dgauss50_8mm", "lens_relative_illumination_dgauss50_14mm",
-            "lens_relative_illumination_dgauss50_19mm"), figures=("lens_relative_illumination",))
+                    "lens_relative_illumination_dgauss50_19mm"),
+            figures=("lens_relative_illumination",))
 def lens_relative_illumination(s: Settings):
     """Relative illumination of the double Gauss at f/2 across the field (a uniform wall) against a quadrature over
     its real exit pupil; the cos^4 law (eq. 30) shown for comparison."""
@@ -313,7 +314,7 @@ def lens_relative_illumination(s: Settings):
 
 # ------------------------------------------------------------------------------------------- distortion
 @experiment(claims=("lens_distortion_dgauss50_12deg", "lens_distortion_dgauss50_20deg",
-            "lens_distortion_fisheye10_40deg", "lens_distortion_fisheye10_70deg"))
+                    "lens_distortion_fisheye10_40deg", "lens_distortion_fisheye10_70deg"))
 def lens_distortion(s: Settings):
     """Distortion of the double Gauss and the fisheye from rendered point images against the chief-ray trace."""
     from ...scene.predict import predictions  # noqa: PLC0415

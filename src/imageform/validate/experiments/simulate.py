@@ -1,6 +1,6 @@
 """
-Pictures and RGB-D through the camera (``imageform simulate``, issue 19)
-========================================================================
+Pictures and RGB-D through the camera (``imageform simulate``)
+==============================================================
 
 A picture of known content at a known distance through the thin lens, focused on it:
 

@@ -18,7 +18,8 @@ __all__ = ['lens_focal_plane', 'lens_magnification']
 
 
 # ------------------------------------------------------------------------------------------------ thin lens
-@experiment(claims=("example1", "eq11", "eq12", "eq13"), figures=("figure10",))
+@experiment(claims=("example1", "eq11", "eq12", "eq13"),
+            figures=("figure10",))
 def lens_focal_plane(s: Settings):
     """Eqs. (11)-(13), Example 1: parallel rays at angle phi meet the focal plane at f tan(phi)."""
     figures: dict = {}
@@ -53,7 +54,8 @@ def lens_focal_plane(s: Settings):
     return Outcome(rows, figures)
 
 
-@experiment(claims=("eq14", "example2", "eq15"), figures=("figure11",))
+@experiment(claims=("eq14", "example2", "eq15"),
+            figures=("figure11",))
 def lens_magnification(s: Settings):
     """Eqs. (4), (14), (15), Example 2: image position and the lens equation (through-focus)."""
     figures: dict = {}

@@ -44,7 +44,7 @@ def _source_image_moments(centre_cam, radius_m, normal_cam, film_frame, n=200):
 
 
 @experiment(claims=("scheimpflug", "eq23c", "eq25e", "eq25d", "eq26a", "eq26b", "eq26c", "eq23a", "eq23b", "eq24a",
-            "eq24b", "eq25a", "eq25b", "eq25c", "example4", "lines_map_to_lines", "tilted_not_similar"),
+                    "eq24b", "eq25a", "eq25b", "eq25c", "example4", "lines_map_to_lines", "tilted_not_similar"),
             figures=("scheimpflug_sharpness",))
 def scheimpflug(s: Settings):
     """Example 4, Scheimpflug, lines to lines, tilted planes not similar: point sources on a floor."""

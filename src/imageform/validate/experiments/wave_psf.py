@@ -263,9 +263,10 @@ def wave_psf(s: Settings):
 
 
 @experiment(claims=("wave_psf_strehl_f8_0deg", "wave_psf_ee1_f8_0deg", "wave_psf_ee2_f8_0deg", "wave_psf_ee4_f8_0deg",
-            "wave_psf_strehl_f8_10deg", "wave_psf_ee1_f8_10deg", "wave_psf_ee2_f8_10deg", "wave_psf_ee4_f8_10deg",
-            "wave_psf_strehl_f2_0deg", "wave_psf_ee1_f2_0deg", "wave_psf_ee2_f2_0deg", "wave_psf_ee4_f2_0deg",
-            "wave_psf_strehl_f2_5deg", "wave_psf_ee1_f2_5deg", "wave_psf_ee2_f2_5deg", "wave_psf_ee4_f2_5deg"))
+                    "wave_psf_strehl_f8_10deg", "wave_psf_ee1_f8_10deg", "wave_psf_ee2_f8_10deg",
+                    "wave_psf_ee4_f8_10deg", "wave_psf_strehl_f2_0deg", "wave_psf_ee1_f2_0deg", "wave_psf_ee2_f2_0deg",
+                    "wave_psf_ee4_f2_0deg", "wave_psf_strehl_f2_5deg", "wave_psf_ee1_f2_5deg", "wave_psf_ee2_f2_5deg",
+                    "wave_psf_ee4_f2_5deg"))
 def wave_psf_optiland(s: Settings):
     """The wave-optics PSF of the double Gauss against optiland's FFT PSF (Strehl ratio, encircled energy)."""
     return Outcome(optiland_rows(s), {})
@@ -432,7 +433,7 @@ def render_rows(s: Settings):
 
 
 @experiment(claims=("wave_psf_render_ee1_f8", "wave_psf_render_ee2_f8", "wave_psf_render_ee4_f8",
-            "wave_psf_render_ee1_f2p03", "wave_psf_render_ee2_f2p03", "wave_psf_render_ee4_f2p03"),
+                    "wave_psf_render_ee1_f2p03", "wave_psf_render_ee2_f2p03", "wave_psf_render_ee4_f2p03"),
             figures=("wave_psf",))
 def wave_psf_renders(s: Settings):
     """The renders' diffraction (a deflection at the stop) through the double Gauss against the wave PSF."""

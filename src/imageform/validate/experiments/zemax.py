@@ -145,7 +145,7 @@ def fan_deviation(path, prescription: real_lens.Prescription, rays: int = FAN_RA
 
 
 @experiment(claims=("zemax_first_order_dgauss50", "zemax_first_order_achromat100", "zemax_first_order_al50100",
-            "zemax_fan_al50100"))
+                    "zemax_fan_al50100"))
 def zemax_first_order(s: Settings):
     """First order of the shipped .zmx files against optiland's reading of the same files (an outside program)."""
     from ..outside import optic_first_order  # noqa: PLC0415

@@ -6,10 +6,13 @@ runs the report machinery on a few cheap experiments instead (``test_report.py``
 
 import json
 import re
+from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
-from imageform.validate.report import validate
+from imageform.validate import experiments, registry
+from imageform.validate.report import draw_figures, validate
 
 pytestmark = pytest.mark.slow
 
@@ -191,3 +194,19 @@ def test_figures_command(report, tmp_path):
     names = {p.stem for p in out.glob("*.png")}
     assert {"falloff", "depth_of_field", "figure19", "scheimpflug_sharpness"} <= names
     assert len(list(out.glob("*.pdf"))) == len(names)
+
+
+def test_each_claims_figure_shows_it(report, tmp_path):
+    """The figures redrawn from the run's series and rows: each row's figure is among the claims that figure read,
+    the experiments' declared figures agree with what the figures read, and the run's claims are the declared
+    ones, in order."""
+    result, folder = report
+    rows = [SimpleNamespace(figure="", **{k: c[k] for k in ("id", "title", "measured", "stderr", "predicted", "unit",
+                                                               "status")}) for c in result["checks"]]
+    shown = draw_figures(rows, json.loads((folder / "figure_data.json").read_text()), tmp_path)
+    for c in result["checks"]:
+        if c["figure"]:
+            assert c["id"] in shown[Path(c["figure"]).stem], (c["id"], c["figure"])
+    assert [r.figure for r in rows] == [c["figure"] for c in result["checks"]]
+    assert registry.check_figures(shown, experiments.planned(quick=True)) == []
+    assert [c["id"] for c in result["checks"]] == registry.claim_ids(quick=True, topics=experiments.TOPICS)

@@ -101,7 +101,9 @@ class ClaimReads(Mapping):
 
 
 def _number(x) -> str:
-    return "-" if x is None else f"{x:.5g}"
+    if x is None:
+        return "-"
+    return f"{x:.5g}" if isinstance(x, (int, float)) else str(x)
 
 
 def claim_note(fig, claims: Mapping | None, *patterns: str) -> list[str]:

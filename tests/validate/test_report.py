@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -102,6 +104,29 @@ def test_report_files(report):
     for name in ("falloff", "illuminance_f_number"):
         assert (folder / "figures" / f"{name}.png").is_file() and (folder / "figures" / f"{name}.pdf").is_file()
     assert rows(report)["eq29b"]["figure"] == "figures/falloff.png"
+
+
+def test_each_rows_figure_shows_it(report, tmp_path):
+    """The measured figures redrawn from the run's series and rows (falloff, illuminance against f-number): each
+    row's figure read that row, the experiments declare the figures that read their claims, and a claim no figure
+    reads (eq7: no figure draws the pinhole's on-axis illuminance) has none."""
+    from imageform.validate.report import draw_figures
+
+    result, folder = report
+    rows = [SimpleNamespace(figure="", **{k: c[k] for k in ("id", "title", "measured", "stderr", "predicted", "unit",
+                                                               "status")}) for c in result["checks"]]
+    with pytest.MonkeyPatch.context() as patch:
+        from imageform.figures import raydiagrams
+
+        patch.setattr(raydiagrams, "draw_all", lambda folder, claims=None: {})
+        shown = draw_figures(rows, json.loads((folder / "figure_data.json").read_text()), tmp_path)
+    assert set(shown) == {"falloff", "illuminance_f_number"}
+    assert {"eq9", "eq10", "eq29a", "eq29b", "eq30a", "eq30b", "falloff_wide_aperture"} == set(shown["falloff"])
+    for r in rows:
+        if r.figure:
+            assert r.id in shown[Path(r.figure).stem], (r.id, r.figure)
+    assert registry.check_figures(shown, experiments.planned(quick=True, only=CHEAP)) == []
+    assert rows[[r.id for r in rows].index("eq7")].figure == ""
 
 
 @pytest.mark.slow    # every figure of the report drawn (the fast tier's budget)

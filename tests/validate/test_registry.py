@@ -70,6 +70,11 @@ def test_the_report_follows_the_topics():
     assert names[-2:] == ["autofocus", "autofocus_lens"]
 
 
+def test_every_experiment_module_is_a_topic():
+    assert {e.module for e in registry.EXPERIMENTS.values()} <= set(experiments.TOPICS)
+    assert len(experiments.planned(quick=False)) == len(registry.EXPERIMENTS)
+
+
 def test_an_unknown_name_in_only_is_refused():
     with pytest.raises(ValueError, match=r"only = \['pinhole_spot'\] is invalid: must be experiment names"):
         experiments.planned(quick=True, only={"pinhole_spot"})

@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
-from imageform.validate import experiments
+from imageform.validate import experiments, registry
 from imageform.validate.claims import Outcome, claim
 from imageform.validate.report import validate
 
@@ -27,7 +29,7 @@ def report(tmp_path_factory):
 
     folder = tmp_path_factory.mktemp("validation")
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(raydiagrams, "draw_all", lambda figures: {})
+        patch.setattr(raydiagrams, "draw_all", lambda folder, claims=None: {})
         return validate(quick=True, folder=folder, only=CHEAP, progress=None), folder
 
 
@@ -104,6 +106,29 @@ def test_report_files(report):
     assert rows(report)["eq29b"]["figure"] == "figures/falloff.png"
 
 
+def test_each_rows_figure_shows_it(report, tmp_path):
+    """The measured figures redrawn from the run's series and rows (falloff, illuminance against f-number): each
+    row's figure read that row, the experiments declare the figures that read their claims, and a claim no figure
+    reads (eq7: no figure draws the pinhole's on-axis illuminance) has none."""
+    from imageform.validate.report import draw_figures
+
+    result, folder = report
+    rows = [SimpleNamespace(figure="", **{k: c[k] for k in ("id", "title", "measured", "stderr", "predicted", "unit",
+                                                               "status")}) for c in result["checks"]]
+    with pytest.MonkeyPatch.context() as patch:
+        from imageform.figures import raydiagrams
+
+        patch.setattr(raydiagrams, "draw_all", lambda folder, claims=None: {})
+        shown = draw_figures(rows, json.loads((folder / "figure_data.json").read_text()), tmp_path)
+    assert set(shown) == {"falloff", "illuminance_f_number"}
+    assert {"eq9", "eq10", "eq29a", "eq29b", "eq30a", "eq30b", "falloff_wide_aperture"} == set(shown["falloff"])
+    for r in rows:
+        if r.figure:
+            assert r.id in shown[Path(r.figure).stem], (r.id, r.figure)
+    assert registry.check_figures(shown, experiments.planned(quick=True, only=CHEAP)) == []
+    assert rows[[r.id for r in rows].index("eq7")].figure == ""
+
+
 @pytest.mark.slow    # every figure of the report drawn (the fast tier's budget)
 def test_figures_command(report, tmp_path):
     from imageform.cli import main
@@ -131,12 +156,19 @@ def needs_numpy_typo(settings):
     raise ModuleNotFoundError("No module named 'nunpy'", name="nunpy")
 
 
+def stand_ins(monkeypatch, *functions):
+    """Replace the registry by the stand-in experiments (``stand_in`` declared as the one claim of the first)."""
+    monkeypatch.setattr(registry, "EXPERIMENTS", {})
+    for k, function in enumerate(functions):
+        registry.experiment(claims=("stand_in",) if k == 0 else ())(function)
+
+
 def test_a_missing_optional_module_skips_its_experiment(monkeypatch, tmp_path):
     from imageform.cli import main
     from imageform.figures import raydiagrams
 
-    monkeypatch.setattr(experiments, "EXPERIMENTS", [confirmed_experiment, needs_opencv])
-    monkeypatch.setattr(raydiagrams, "draw_all", lambda folder: {})
+    stand_ins(monkeypatch, confirmed_experiment, needs_opencv)
+    monkeypatch.setattr(raydiagrams, "draw_all", lambda folder, claims=None: {})
     assert main(["validate", "--quick", "--output", str(tmp_path)]) == 0
     data = strict_json(tmp_path / "report.json")
     by_id = {c["id"]: c for c in data["checks"]}
@@ -152,6 +184,6 @@ def test_a_missing_optional_module_skips_its_experiment(monkeypatch, tmp_path):
 
 
 def test_any_other_missing_module_is_an_error(monkeypatch):
-    monkeypatch.setattr(experiments, "EXPERIMENTS", [confirmed_experiment, needs_numpy_typo])
+    stand_ins(monkeypatch, confirmed_experiment, needs_numpy_typo)
     with pytest.raises(ModuleNotFoundError, match="nunpy"):
         experiments.run_all(quick=True, progress=None)

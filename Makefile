@@ -1,7 +1,7 @@
 # imageform: two commands do all set-up on a fresh machine:
 #   make demo   create .venv, install everything (libllvm19 too, as root), run the demo
 #   make test   ruff, then the fast test tier (what CI runs); prints the 15 slowest tests
-#   make lint   ruff alone
+#   make lint   ruff, and the layer order (lint-imports: docs/architecture.md)
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
@@ -27,6 +27,7 @@ demo: env
 
 lint: env
 	$(VENV)/bin/ruff check src tests tools benchmarks
+	$(VENV)/bin/lint-imports
 
 # pytest exits 5 when it collected no test: that is a failure here, never a silent pass.
 test: lint

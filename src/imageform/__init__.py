@@ -30,7 +30,7 @@ _LAZY = {"Image": ".image", "read_exr": ".image", "SceneError": ".scene.schema",
 
 def __getattr__(name):
     if name in _LAZY:
-        import importlib  # noqa: PLC0415
+        import importlib
 
         value = getattr(importlib.import_module(_LAZY[name], __name__), name)
         globals()[name] = value
@@ -45,8 +45,8 @@ def __dir__():
 def render(scene, spp=None, seed=None, **kwargs):
     """Render a scene: a loaded :class:`~imageform.scene.schema.Scene`, a scene file path or a dict
     (see :func:`imageform.scene.render.render`)."""
-    from .scene.render import render as _render  # noqa: PLC0415
-    from .scene.schema import Scene, load_scene  # noqa: PLC0415
+    from .scene.render import render as _render  # lazy: the facade (import imageform loads no scene)
+    from .scene.schema import Scene, load_scene  # lazy: the facade, as above
 
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
@@ -56,7 +56,7 @@ def render(scene, spp=None, seed=None, **kwargs):
 def gradient(scene, parameters, *, spp=None, seed=None, loss=None, boundary=True):
     """Derivatives of a render with respect to scene-file keys: ``{name: Image}`` (forward mode) or, with
     ``loss``, ``(value, {name: float})`` (reverse mode); see :func:`imageform.scene.gradient.gradient`."""
-    from .scene.gradient import gradient as _gradient  # noqa: PLC0415
+    from .scene.gradient import gradient as _gradient  # lazy: the facade, as above
 
     return _gradient(scene, parameters, spp=spp, seed=seed, loss=loss, boundary=boundary)
 
@@ -64,14 +64,14 @@ def gradient(scene, parameters, *, spp=None, seed=None, loss=None, boundary=True
 def focus(scene, key="camera.image_distance", **kwargs):
     """Autofocus by gradient: the value of ``key`` that maximises the film's sharpness (a
     :class:`~imageform.procedures.focus.FocusResult`); see :func:`imageform.procedures.focus.focus`."""
-    from .procedures.focus import focus as _focus  # noqa: PLC0415
+    from .procedures.focus import focus as _focus  # lazy: the facade, as above
 
     return _focus(scene, key, **kwargs)
 
 
 def sweep(source, output=None, **kwargs):
     """Run a parameter sweep on Dask; returns a pandas DataFrame (see :func:`imageform.sweeps.sweep`)."""
-    from .sweeps import sweep as _sweep  # noqa: PLC0415
+    from .sweeps import sweep as _sweep  # lazy: the facade, as above
 
     return _sweep(source, output, **kwargs)
 

@@ -16,6 +16,7 @@ import pytest
 
 import imageform as imf
 from imageform.cli import main
+from imageform.isp.pipeline import decode_srgb
 from imageform.measure import line_spread_variance
 from imageform.optics import depth_of_field, thin_lens
 from imageform.procedures import simulate as sim
@@ -70,9 +71,9 @@ def picture(tmp_path):
 
 
 # ---------------------------------------------------------------------------------------------- decoding
-def test_srgb_decode_matches_the_standard():
+def test_srgb_decoding_matches_the_standard():
     # IEC 61966-2-1: the breakpoint 0.04045 decodes to 0.0031308; 8-bit 128 to 0.2158605 (published tables)
-    values = sim.srgb_decode(np.array([0.0, 0.04045, 128 / 255, 1.0]))
+    values = decode_srgb(np.array([0.0, 0.04045, 128 / 255, 1.0]))
     assert values == pytest.approx([0.0, 0.0031308, 0.2158605, 1.0], abs=2e-7)
 
 

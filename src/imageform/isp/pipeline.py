@@ -46,7 +46,7 @@ from .settings import AUTO, GRAY_WORLD, IspSettings
 
 __all__ = ["IspResult", "process", "subtract_black", "white_balance_gains", "apply_gains", "demosaic",
            "exposure_factor", "encode_srgb", "EDGE_PAD", "EXPOSURE_PERCENTILE", "EXPOSURE_TARGET", "camera_rgb",
-           "resolve_ccm", "check_isp_inputs", "dn_planes", "process_image"]
+           "resolve_ccm", "check_isp_inputs", "dn_planes", "process_image", "decode_srgb"]
 
 EDGE_PAD = 4
 """Mirrored pixels added around a mosaic before demosaicing (even: the Bayer phase is kept; Malvar's and
@@ -179,6 +179,31 @@ def encode_srgb(linear) -> np.ndarray:
     """The IEC 61966-2-1 encoding of linear values in [0, 1] (colour-science's ``cctf_encoding``, ``sRGB``)."""
     values = np.asarray(linear)
     return np.asarray(_lazy.colour().cctf_encoding(values, function="sRGB"), values.dtype)
+
+
+SRGB_DECODE_BLOCK = 1 << 20
+"""Values decoded per call of colour-science's ``cctf_decoding`` by :func:`decode_srgb`: it works in float64, so a
+whole 4096 x 4096 RGB picture at once would need about 1.2 GB of temporaries; blocks of 2^20 values keep them
+near 30 MB."""
+
+
+def decode_srgb(encoded) -> np.ndarray:
+    """Linear float32 values of sRGB-encoded values in [0, 1] (colour-science's ``cctf_decoding``, ``sRGB``: the
+    inverse of :func:`encode_srgb`), decoded in blocks of :data:`SRGB_DECODE_BLOCK` values.
+
+    Examples
+    --------
+    >>> [round(float(x), 6) for x in decode_srgb(np.array([0.0, 0.04045, 0.5, 1.0]))]
+    [0.0, 0.003131, 0.214041, 1.0]
+    """
+    values = np.asarray(encoded, dtype=np.float32)
+    flat = values.reshape(-1)
+    out = np.empty_like(flat)
+    decode = _lazy.colour().cctf_decoding
+    for start in range(0, flat.size, SRGB_DECODE_BLOCK):
+        block = flat[start:start + SRGB_DECODE_BLOCK]
+        out[start:start + SRGB_DECODE_BLOCK] = decode(block, function="sRGB")
+    return out.reshape(values.shape)
 
 
 def check_isp_inputs(settings: IspSettings, sensor, sensitivity) -> None:

@@ -35,6 +35,7 @@ import warnings
 
 import numpy as np
 
+from .. import _lazy
 from ._validation import as_float_array, check, result
 
 __all__ = [
@@ -67,12 +68,6 @@ MAX_LUMINOUS_EFFICACY = 683.0
 ``CONSTANT_K_M``."""
 
 
-def _colour():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        import colour  # noqa: PLC0415 (imported lazily: colour is slow to import)
-    return colour
-
 
 def spectral_distribution(spectrum=WHITE):
     """A colour-science ``SpectralDistribution`` from a name or an object.
@@ -83,7 +78,7 @@ def spectral_distribution(spectrum=WHITE):
         A CIE illuminant name known to ``colour.SDS_ILLUMINANTS`` (``"E"``,
         ``"D65"``, ``"A"``, ...), or a spectral distribution.
     """
-    colour = _colour()
+    colour = _lazy.colour()
     if isinstance(spectrum, str):
         if spectrum == "E":
             return colour.sd_ones(colour.SpectralShape(360, 830, 1))
@@ -99,7 +94,7 @@ def spectral_distribution(spectrum=WHITE):
 
 @functools.lru_cache(maxsize=32)
 def _efficacy_by_name(name):
-    colour = _colour()
+    colour = _lazy.colour()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return float(colour.luminous_efficacy(spectral_distribution(name)))
@@ -115,7 +110,7 @@ def luminous_efficacy(spectrum=WHITE):
     """
     if isinstance(spectrum, str):
         return _efficacy_by_name(spectrum)
-    colour = _colour()
+    colour = _lazy.colour()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return float(colour.luminous_efficacy(spectral_distribution(spectrum)))
@@ -182,7 +177,7 @@ def _quantum_efficiency_weights(wavelengths_nm, quantum_efficiency):
 
 @functools.lru_cache(maxsize=64)
 def _photon_integrals(name, qe_key):
-    colour = _colour()
+    colour = _lazy.colour()
     sd = spectral_distribution(name).copy().align(colour.SpectralShape(360, 830, 1))
     lam = np.asarray(sd.wavelengths, float)
     s = np.asarray(sd.values, float)

@@ -7,7 +7,7 @@ of a camera of a scene file and renders it through the scene's physical camera,
 by the same path as ``imageform render`` (:func:`imageform.scene.render.render`).
 
 - The picture (PNG, JPEG or TIFF, 8 or 16 bit, sRGB-encoded; or EXR, linear)
-  is decoded to linear values (:func:`srgb_decode`). A linear value of 1 in a
+  is decoded to linear values (:func:`imageform.isp.pipeline.decode_srgb`). A linear value of 1 in a
   channel emits ``luminance`` (cd/m^2 in illuminance scenes, W m^-2 sr^-1 in
   irradiance scenes) in that channel. rgb variants take R, G, B; mono
   variants the Rec. 709 luminance.
@@ -70,10 +70,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..isp.pipeline import decode_srgb
 from ..scene.schema import ObjectSpec, Scene, load_scene
 from ..units import MAX_RADIANCE, MAX_SCENE_LENGTH, MIN_SCENE_LENGTH, MM
 
-__all__ = ["simulate", "simulate_scene", "simulate_variant", "simulate_to_files", "srgb_decode", "read_picture",
+__all__ = ["simulate", "simulate_scene", "simulate_variant", "simulate_to_files", "read_picture",
            "read_depth", "PictureSpec", "PICTURE_SUFFIXES", "DEPTH_SUFFIXES", "PICTURE_BYTES_PER_PIXEL",
            "MESH_BYTES_PER_PIXEL", "spectral_picture_texture", "picture_white_scale"]
 
@@ -91,20 +92,6 @@ MESH_BYTES_PER_PIXEL = 480
 """Peak bytes per picture pixel of an RGB-D mesh: vertices, texture coordinates, two triangles and their
 acceleration structure per pixel, beside the texture (measured: ``benchmarks/results.md``, section simulate)."""
 
-
-def srgb_decode(encoded):
-    """Linear values of sRGB-encoded values in [0, 1] (IEC 61966-2-1, the decoding function).
-
-    ``V / 12.92`` for ``V <= 0.04045``, else ``((V + 0.055) / 1.055)^2.4``.
-
-    Examples
-    --------
-    >>> [round(float(x), 6) for x in srgb_decode(np.array([0.0, 0.04045, 0.5, 1.0]))]
-    [0.0, 0.003131, 0.214041, 1.0]
-    """
-    v = np.asarray(encoded, dtype=np.float32)
-    return np.where(v <= 0.04045, v / np.float32(12.92),
-                    np.power((v + np.float32(0.055)) / np.float32(1.055), np.float32(2.4))).astype(np.float32)
 
 
 def _suffix(path: Path, name: str, suffixes) -> str:
@@ -149,7 +136,8 @@ def _read_coded(path: Path, name: str) -> np.ndarray:
 def read_picture(path) -> tuple[np.ndarray, bool]:
     """The linear picture of a file: ``(values, colour)``, values H x W x 3 float32 (rows top first).
 
-    PNG, JPEG and TIFF of 8 or 16 bits are sRGB-decoded (:func:`srgb_decode`); an EXR is linear (R, G, B, or Y).
+    PNG, JPEG and TIFF of 8 or 16 bits are sRGB-decoded
+    (:func:`imageform.isp.pipeline.decode_srgb`); an EXR is linear (R, G, B, or Y).
     ``colour`` is False when all three channels are equal. Alpha is ignored.
 
     Raises
@@ -183,7 +171,7 @@ def read_picture(path) -> tuple[np.ndarray, bool]:
         if data.ndim == 2:
             data = data[..., None]
         encoded = data.astype(np.float32) / np.float32(full)
-        values = srgb_decode(encoded)
+        values = decode_srgb(encoded)
         if values.shape[2] == 1:
             values = np.repeat(values, 3, axis=-1)
     colour = not (np.array_equal(values[..., 0], values[..., 1]) and np.array_equal(values[..., 1], values[..., 2]))

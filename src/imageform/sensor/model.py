@@ -87,6 +87,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _lazy
+
 __all__ = ["CFA_PATTERNS", "Sensor", "expose", "photons_per_pixel", "electrons_per_pixel", "mean_dn", "dn_variance",
            "cfa_channels", "MC_NOISE_FRACTION", "monte_carlo_noise_ratio", "MAX_MEAN_ELECTRONS", "MAX_PRNU", "digitise",
            "check_mean_electrons", "COLOUR_CHANNELS", "spectral_sensitivity_file"]
@@ -283,11 +285,8 @@ def spectral_sensitivity_file(value, base_folder=None) -> Path | None:
         raise ValueError(f"sensor.spectral_sensitivity = {value!r} is invalid: must be a camera name or a CSV file "
                          "path")
     if isinstance(value, str):
-        import warnings  # noqa: PLC0415
 
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            import colour  # noqa: PLC0415 (slow to import)
+        colour = _lazy.colour()
         if value in colour.MSDS_CAMERA_SENSITIVITIES:
             return None
     from ..inputs import input_path  # noqa: PLC0415

@@ -42,7 +42,7 @@ import warnings
 
 import numpy as np
 
-from ... import measure
+from ... import _lazy, measure
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings
@@ -183,9 +183,7 @@ def _light_spectrum() -> np.ndarray:
     here (CIE 15:2004) and the integral by trapezoids on a 0.01 nm grid (below 1e-8 of the exact value)."""
     from ...spectra import GRID_NM  # noqa: PLC0415
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        import colour  # noqa: PLC0415 (slow to import)
+    colour = _lazy.colour()
     shape = colour.SpectralShape(float(GRID_NM[0]), float(GRID_NM[-1]), 1.0)
     d65 = np.asarray(colour.SDS_ILLUMINANTS["D65"].copy().align(shape).values, float)
     y_bar = np.asarray(colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"].copy().align(shape).values,
@@ -209,9 +207,7 @@ def _shortcut_rows(s: Settings):
     from ... import spectra  # noqa: PLC0415
     from ...spectra import linear_srgb_from_xyz  # noqa: PLC0415
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        import colour  # noqa: PLC0415 (slow to import)
+    colour = _lazy.colour()
     spp = 64 * s.spp_scale
     light, white = "A", "D65"
     scene_s, spectral_image = _render(chart_scene(spp, s.batches, light=light, white=white,

@@ -23,7 +23,8 @@ focus).
 References
 ----------
 OpenEXR file layout: https://openexr.com/en/latest/OpenEXRFileLayout.html (header, offset table, chunks).
-PNG: ISO/IEC 15948:2004 (W3C PNG 2nd ed.), chunks IHDR, tEXt, IDAT, IEND.
+PNG: ISO/IEC 15948:2004 (W3C PNG 2nd ed.), chunks IHDR, tEXt, iTXt, IDAT, IEND; written by Pillow
+(``PIL.PngImagePlugin.PngInfo`` for the text).
 """
 
 from __future__ import annotations
@@ -327,32 +328,42 @@ class _decoder_output:
 
 
 def png_bytes(pixels: np.ndarray, text: dict | None = None) -> bytes:
-    """A PNG file of ``H x W`` (grey) or ``H x W x 3`` (RGB) ``uint8`` or ``uint16`` pixels, with tEXt chunks.
+    """A PNG file of ``H x W`` (grey) or ``H x W x 3`` (RGB) ``uint8`` or ``uint16`` pixels, with text chunks.
+
+    Encoded by Pillow, the text through its ``PngInfo`` (a ``tEXt`` chunk per key, ``iTXt`` for a value that is
+    not Latin-1), before the image data. Pillow has no 16-bit RGB mode: those pixels are encoded by OpenCV and
+    Pillow's text chunks put after the header chunk (PNG requires ``IHDR`` first and text before ``IDAT``).
 
     >>> png_bytes(np.zeros((1, 2), np.uint8))[:8] == b"\\x89PNG\\r\\n\\x1a\\n"
     True
     """
-    import struct  # noqa: PLC0415
-    import zlib  # noqa: PLC0415
+    import io
+
+    import PIL.Image
+    import PIL.PngImagePlugin
 
     pixels = np.asarray(pixels)
     if pixels.dtype not in (np.uint8, np.uint16) or pixels.ndim not in (2, 3) or \
             (pixels.ndim == 3 and pixels.shape[2] != 3):
         raise ValueError(f"pixels (dtype {pixels.dtype}, shape {pixels.shape}) is invalid: must be uint8 or uint16, "
                          "H x W or H x W x 3")
-
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
-
-    h, w = pixels.shape[:2]
-    depth = 8 * pixels.dtype.itemsize
-    colour = 2 if pixels.ndim == 3 else 0
-    rows = pixels.astype(pixels.dtype.newbyteorder(">")).reshape(h, -1)      # PNG samples are big-endian
-    raw = b"".join(b"\x00" + rows[i].tobytes() for i in range(h))
-    out = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, depth, colour, 0, 0, 0))
+    info = PIL.PngImagePlugin.PngInfo()
     for key, value in (text or {}).items():
-        out += chunk(b"tEXt", key.encode("latin-1") + b"\x00" + str(value).encode("latin-1", "replace"))
-    return out + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
+        info.add_text(key, str(value))
+    buffer = io.BytesIO()
+    if pixels.dtype == np.uint16 and pixels.ndim == 3:
+        import cv2
+
+        ok, encoded = cv2.imencode(".png", np.ascontiguousarray(pixels[..., ::-1]))     # OpenCV takes BGR
+        encoded = encoded.tobytes()
+        if not ok or encoded[12:16] != b"IHDR":
+            raise ValueError("the pixels could not be encoded as PNG")
+        header = 8 + 4 + 4 + 13 + 4                # the signature, then IHDR: length, type, 13 bytes, CRC
+        for cid, data, _ in info.chunks:
+            PIL.PngImagePlugin.putchunk(buffer, cid, data)
+        return encoded[:header] + buffer.getvalue() + encoded[header:]
+    PIL.Image.fromarray(np.ascontiguousarray(pixels)).save(buffer, "PNG", pnginfo=info, compress_level=6)
+    return buffer.getvalue()
 
 
 def describe(path) -> str:

@@ -74,6 +74,23 @@ class TestKeys:
         box = world_bbox(imf.load_scene(scene_dict(obj)).objects[0])
         assert box == pytest.approx(np.array([[0.0, 0.045, 0.995], [0.0, 0.055, 1.005]]), abs=1e-7)
 
+    def test_rotation_matrix_is_rz_ry_rx(self):
+        """30, -45 and 60 degrees about x, y and z: the product R_z R_y R_x of the right-handed axis rotations,
+        written out with c = cos and s = sin of each angle (its first column R_z R_y e_x = (cz cy, sz cy, -sy))."""
+        cx, sx = math.sqrt(3) / 2, 0.5                      # 30 degrees
+        cy, sy = math.sqrt(0.5), -math.sqrt(0.5)            # -45 degrees
+        cz, sz = 0.5, math.sqrt(3) / 2                      # 60 degrees
+        expected = [[cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx],
+                    [sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx],
+                    [-sy, cy * sx, cy * cx]]
+        matrix = mesh_module.rotation_matrix([math.radians(a) for a in (30, -45, 60)])
+        assert matrix == pytest.approx(np.array(expected), abs=1e-15)
+        # the explicit product R_z @ R_y @ R_x of the three matrices, evaluated in float64
+        assert matrix == pytest.approx(np.array([[0.35355339059327384, -0.9267766952966369, 0.12682648404432192],
+                                                 [0.6123724356957946, 0.12682648404432226, -0.7803300858899106],
+                                                 [0.7071067811865475, 0.35355339059327373, 0.6123724356957946]]),
+                                       abs=1e-15)
+
     @pytest.mark.parametrize("name", ["square.obj", "square_binary.stl", "square_ascii.stl"])
     def test_obj_and_stl_give_the_ply_geometry(self, name):
         spec = imf.load_scene(scene_dict(mesh_obj(DATA / name, unit=40))).objects[0]

@@ -9,7 +9,7 @@ Every object is a Lambertian surface, self-luminous (constant luminance, an
 Patterns, and how exact they are:
 
 - ``checker`` and ``slanted_edge`` are **exact geometry**: triangle meshes
-  (written as PLY files) whose edges are the pattern's edges, so edge
+  (``mi.Mesh`` built in memory) whose edges are the pattern's edges, so edge
   measurements are limited only by the film.
 - ``siemens_star``, ``grid``, ``dots`` and ``image`` are **textures** of known
   resolution (:data:`TEXTURE_TEXELS` texels on the longer side, nearest-texel
@@ -54,18 +54,16 @@ exact geometry: the ground is the chart less its patches, as quads).
 
 from __future__ import annotations
 
-import hashlib
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 
-from .._atomic import write_text_atomic
+from .mesh import mesh_shape, triangle_mesh
 from .schema import LightSpec, ObjectSpec, Scene
 
 __all__ = ["TEXTURE_TEXELS", "object_entries", "light_entries", "scene_entries", "plane_frame", "pattern_value",
-           "cache_dir", "colorchecker_patches", "PATCH_FILL", "spectral_shortcuts", "Colour",
+           "colorchecker_patches", "PATCH_FILL", "spectral_shortcuts", "Colour",
            "reflectance_curve", "SHAPED_TEXTURE", "shaped_textures"]
 
 TEXTURE_TEXELS = 2048
@@ -73,15 +71,6 @@ PATCH_FILL = 0.8
 """A ColorChecker patch's side over the pitch of the 6 x 4 grid (``min(width / 6, height / 4)``): the rest is
 the black ground between and around the patches."""
 BLACK = {"type": "diffuse", "reflectance": {"type": "uniform", "value": 0.0}}
-
-
-def cache_dir() -> Path:
-    """Where generated meshes and textures go (``IMAGEFORM_CACHE`` or ``~/.cache/imageform/assets``)."""
-    root = os.environ.get("IMAGEFORM_CACHE") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "imageform", "assets")
-    path = Path(root)
-    path.mkdir(parents=True, exist_ok=True)
-    return path
 
 
 def plane_frame(normal, up):
@@ -313,19 +302,6 @@ def _star_texture(pattern, width, height, nx, ny):
     return values
 
 
-def _write_ply(name: str, vertices: np.ndarray, faces: np.ndarray) -> str:
-    body = "\n".join(" ".join(f"{c:.9g}" for c in v) for v in vertices) + "\n" + \
-        "\n".join(f"3 {a} {b} {c}" for a, b, c in faces) + "\n"
-    header = (f"ply\nformat ascii 1.0\nelement vertex {len(vertices)}\nproperty float x\nproperty float y\n"
-              f"property float z\nelement face {len(faces)}\nproperty list uchar int vertex_indices\nend_header\n")
-    text = header + body
-    digest = hashlib.sha1(text.encode()).hexdigest()[:16]
-    path = cache_dir() / f"{name}-{digest}.ply"
-    if not path.exists():
-        write_text_atomic(path, text)
-    return str(path)
-
-
 def _quads_mesh(quads, to_world_points):
     """Vertices and faces of planar quads given as (x0, x1, y0, y1) in plane coordinates."""
     vertices, faces = [], []
@@ -406,8 +382,7 @@ def _colorchecker_entries(mi, key, spec: ObjectSpec, colour: Colour):
         return center + xy[:, :1] * right + xy[:, 1:2] * up
 
     v, f = _quads_mesh(quads, to_world_points)
-    entries[f"{key}_ground"] = {"type": "ply", "filename": _write_ply(f"{key}-chart", v, f), "face_normals": True,
-                                "bsdf": BLACK}
+    entries[f"{key}_ground"] = triangle_mesh(mi, f"{key}_ground", v, f, {"bsdf": BLACK})
     return entries
 
 
@@ -437,9 +412,8 @@ def _plane_entries(mi, key, spec: ObjectSpec, colour: Colour | None = None):
             if quads:
                 value = pattern["high"] if parity else pattern["low"]
                 v, f = _quads_mesh(quads, to_world_points)
-                entries[f"{key}_{'high' if parity else 'low'}"] = {
-                    "type": "ply", "filename": _write_ply(f"{key}-checker", v, f), "face_normals": True,
-                    **_surface(spec, value, colour)}
+                name = f"{key}_{'high' if parity else 'low'}"
+                entries[name] = triangle_mesh(mi, name, v, f, _surface(spec, value, colour))
         return entries
     if pattern["type"] == "slanted_edge":
         entries = {}
@@ -447,8 +421,7 @@ def _plane_entries(mi, key, spec: ObjectSpec, colour: Colour | None = None):
             polygon = _clip_rectangle(half_w, half_h, pattern["angle"], positive)
             if len(polygon) >= 3:
                 v, f = _polygon_mesh(polygon, to_world_points)
-                entries[f"{key}_{tag}"] = {"type": "ply", "filename": _write_ply(f"{key}-edge", v, f),
-                                           "face_normals": True, **_surface(spec, value, colour)}
+                entries[f"{key}_{tag}"] = triangle_mesh(mi, f"{key}_{tag}", v, f, _surface(spec, value, colour))
         return entries
     texels = _texture_array(pattern, spec.size[0], spec.size[1]).astype(np.float32)
     # Mitsuba's rectangle maps uv (0,0) to local (-1,-1); bitmap row 0 is v = 0, so flip rows (ours are top first)
@@ -504,8 +477,6 @@ def _mesh_entry(mi, spec: ObjectSpec, colour: Colour | None = None):
     texture coordinates in the files' convention: (0, 0) the picture's bottom left, v up. Mitsuba's obj loader
     turns v over itself (bitmap row 0, the picture's top, at the file's v = 1); its ply loader keeps the file's
     v, so the rows are turned over here."""
-    from .mesh import mesh_shape  # noqa: PLC0415
-
     if spec.pattern is None:
         surface = _surface(spec, colour=colour)
     else:

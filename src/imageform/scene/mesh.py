@@ -42,8 +42,8 @@ import numpy as np
 from ..units import MAX_SCENE_LENGTH, MIN_SCENE_LENGTH, MM
 
 __all__ = ["MESH_FORMATS", "MAX_MESH_TRIANGLES", "MESH_BYTES_PER_TRIANGLE", "MeshSpec", "rotation_matrix",
-           "mesh_to_world", "read_stl", "inspect_mesh", "mesh_shape", "memory_estimate", "check_mesh_memory",
-           "file_digest"]
+           "mesh_to_world", "read_stl", "inspect_mesh", "triangle_mesh", "mesh_shape", "memory_estimate",
+           "check_mesh_memory", "file_digest"]
 
 MESH_FORMATS = ("ply", "obj", "stl")
 """File name endings of the mesh files read (case-insensitive)."""
@@ -82,6 +82,9 @@ class MeshSpec:
 def rotation_matrix(rotate) -> np.ndarray:
     """The 3 x 3 rotation about the world x, then y, then z axis by ``rotate`` (radians): ``R_z R_y R_x``.
 
+    SciPy's extrinsic ``"xyz"`` Euler angles (lower case: the fixed world axes, the first angle applied first)
+    of an active, right-handed rotation.
+
     Examples
     --------
     >>> import math
@@ -89,12 +92,9 @@ def rotation_matrix(rotate) -> np.ndarray:
     >>> [round(float(c), 12) + 0.0 for c in R @ [1.0, 0.0, 0.0]]
     [0.0, 0.0, -1.0]
     """
-    ax, ay, az = (float(a) for a in rotate)
-    cx, sx, cy, sy, cz, sz = math.cos(ax), math.sin(ax), math.cos(ay), math.sin(ay), math.cos(az), math.sin(az)
-    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
-    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
-    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
-    return rz @ ry @ rx
+    from scipy.spatial.transform import Rotation  # 0.1 s to 0.4 s to import: only for a scene with a mesh
+
+    return Rotation.from_euler("xyz", [float(a) for a in rotate]).as_matrix()
 
 
 def mesh_to_world(mesh: MeshSpec, center) -> np.ndarray:
@@ -268,8 +268,29 @@ def _checked_file(source: str, name: str, where: str, identity: tuple, limit: in
     return kind, triangles, vertices, has_texcoords, file_digest(path), float(np.max(np.abs(positions)))
 
 
+def triangle_mesh(mi, name: str, vertices, faces, surface: dict):
+    """An ``mi.Mesh`` of ``vertices`` (``(n, 3)``, world frame, m) and ``faces`` (``(m, 3)`` vertex indices),
+    flat shaded (face normals), without texture coordinates, built in memory.
+
+    ``surface`` holds the ``bsdf`` (and ``emitter``) dict entries of its surface description. A scene dict
+    that holds the mesh under a key gives it that key as its id.
+    """
+    props = mi.Properties()
+    for key, value in surface.items():
+        props[key] = mi.load_dict(value)
+    shape = mi.Mesh(name, len(vertices), len(faces), props=props, has_vertex_normals=False,
+                    has_vertex_texcoords=False)
+    params = mi.traverse(shape)
+    positions, indices = params["vertex_positions"], params["faces"]    # flat buffers of the variant's types
+    params["vertex_positions"] = type(positions)(np.ascontiguousarray(vertices, np.float32).ravel())
+    params["faces"] = type(indices)(np.ascontiguousarray(faces, np.uint32).ravel())
+    params.update()
+    return shape
+
+
 def mesh_shape(mi, mesh: MeshSpec, center, surface: dict):
-    """The Mitsuba shape of a mesh: a ``ply``/``obj`` dict entry, or an ``mi.Mesh`` for STL.
+    """The Mitsuba shape of a mesh: a ``ply``/``obj`` dict entry, or an ``mi.Mesh`` for STL
+    (:func:`triangle_mesh`, three vertices per facet).
 
     ``surface`` holds the ``bsdf`` (and ``emitter``) dict entries of the object's surface description.
     """
@@ -278,17 +299,7 @@ def mesh_shape(mi, mesh: MeshSpec, center, surface: dict):
         return {"type": mesh.format, "filename": mesh.path, "to_world": mi.ScalarTransform4f(to_world), **surface}
     facets, _ = read_stl(mesh.path)
     points = facets.reshape(-1, 3) @ to_world[:3, :3].T + to_world[:3, 3]
-    props = mi.Properties()
-    for key, value in surface.items():
-        props[key] = mi.load_dict(value)
-    shape = mi.Mesh(Path(mesh.path).name, len(points), len(facets), props=props, has_vertex_normals=False,
-                    has_vertex_texcoords=False)
-    params = mi.traverse(shape)
-    positions, faces = params["vertex_positions"], params["faces"]    # flat buffers of the variant's types
-    params["vertex_positions"] = type(positions)(np.ascontiguousarray(points, np.float32).ravel())
-    params["faces"] = type(faces)(np.arange(len(points), dtype=np.uint32))
-    params.update()
-    return shape
+    return triangle_mesh(mi, Path(mesh.path).name, points, np.arange(len(points)).reshape(-1, 3), surface)
 
 
 def memory_estimate(scene) -> float:

@@ -68,6 +68,7 @@ import numpy as np
 from .._version import __version__
 from ..image import Image
 from ..jsonio import json_text
+from ..progress import progress as progress_bar
 from ..spectra import linear_srgb_from_xyz, luminance_from_linear_srgb
 from ..variants import channel_kind, select_variant
 from .builders import scene_entries
@@ -305,21 +306,6 @@ def monte_carlo_advice(ratio: float, spp: int, electrons: float) -> str:
                    "or read the DN noise of this render as an upper bound")
 
 
-class _Progress:
-    def __init__(self, total: int, enabled: bool):
-        self.total, self.enabled, self.done = total, enabled, 0
-
-    def step(self):
-        self.done += 1
-        if self.enabled:
-            width = 30
-            filled = int(width * self.done / self.total)
-            sys.stderr.write(f"\rrendering [{'#' * filled}{'.' * (width - filled)}] pass {self.done}/{self.total}")
-            sys.stderr.flush()
-            if self.done == self.total:
-                sys.stderr.write("\n")
-
-
 def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, variant: str | None = None,
            integrator: str | None = None, progress: bool | None = None, keep_batches: bool = False) -> Image:
     """Render ``scene``; ``spp``, ``seed``, ``variant`` and ``integrator`` override the scene's.
@@ -439,8 +425,6 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     halves = [spp // groups + (1 if k < spp % groups else 0) for k in range(groups)]
     passes = [n for half in halves for n in pass_plan(w * h, half, sampler=sampler)]
     half_of_pass = [k for k, half in enumerate(halves) for _ in pass_plan(w * h, half, sampler=sampler)]
-    show = sys.stderr.isatty() if progress is None else progress
-    bar = _Progress(len(passes), show)
     entries = scene_entries(mi, scene)
     start = time.perf_counter()
     # one scene for all passes (loading one per pass would keep every pass's film alive); each pass
@@ -460,17 +444,20 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     from . import lighttrace  # noqa: PLC0415
 
     fixed_order = integrator_name == "ptracer" and scene.render.deterministic and not chosen.startswith("scalar")
-    for index, pass_spp in enumerate(passes):
-        pass_seed = _pass_seed(seed, index)
-        if fixed_order:
-            film = lighttrace.render_light_traced(mi, mi_scene, seed=pass_seed, spp=pass_spp,
-                                                  max_depth=scene.render.max_depth)
-        else:
-            film = np.array(mi.render(mi_scene, seed=pass_seed, spp=pass_spp), dtype=np.float64)
-        k = half_of_pass[index]
-        accumulated[k] = film * pass_spp if accumulated[k] is None else accumulated[k] + film * pass_spp
-        del film
-        bar.step()
+    show = sys.stderr.isatty() if progress is None else progress
+    with progress_bar(len(passes), "rendering", counter="pass {done}/{total}", bar_width=30, live=True,
+                      quiet=not show) as bar:
+        for index, pass_spp in enumerate(passes):
+            pass_seed = _pass_seed(seed, index)
+            if fixed_order:
+                film = lighttrace.render_light_traced(mi, mi_scene, seed=pass_seed, spp=pass_spp,
+                                                      max_depth=scene.render.max_depth)
+            else:
+                film = np.array(mi.render(mi_scene, seed=pass_seed, spp=pass_spp), dtype=np.float64)
+            k = half_of_pass[index]
+            accumulated[k] = film * pass_spp if accumulated[k] is None else accumulated[k] + film * pass_spp
+            del film
+            bar.advance()
     seconds = time.perf_counter() - start
     film = sum(accumulated) / spp
     data, channels = _film_channels(film, pixel_format, scales)

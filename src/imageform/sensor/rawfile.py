@@ -10,9 +10,9 @@ order), tifffile and raw pipelines read unchanged. Values must be integers in
 [0, 65535]; the file is written atomically. :func:`read_raw` reads them back
 exactly, colour in R, G, B order.
 
-Pillow is not used: it has no 16-bit RGB mode, and reads a 16-bit RGB PNG as
-8 bits per channel. TIFF goes through tifffile; PNG is encoded by the project's one PNG encoder,
-:func:`imageform.image.png_bytes`, and read with OpenCV.
+TIFF goes through tifffile; PNG is encoded by the project's one PNG encoder,
+:func:`imageform.image.png_bytes`, and read with OpenCV (Pillow reads a 16-bit
+RGB PNG as 8 bits per channel).
 
 References
 ----------

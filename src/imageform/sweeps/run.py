@@ -12,11 +12,11 @@ Order of work (nothing is rendered before every check passed):
 from __future__ import annotations
 
 import os
-import sys
 import time
 import warnings
 from pathlib import Path
 
+from ..progress import progress as progress_bar
 from .plan import Sweep, SweepError, load_sweep
 from .store import (
     PREVIOUS,
@@ -172,20 +172,16 @@ def _run_on_dask(plan, todo, folder, variant, workers, scheduler, progress, rows
                                  str(plan.folder), force, key=f"imageform-case-{cid}", pure=False)
                    for cid, raw, case in todo]
         last_write = time.monotonic()
-        total = len(todo)
-        for count, future in enumerate(as_completed(futures), start=1):
-            row = future.result()
-            rows[row["case"]] = row
-            if not row["error"]:
-                sizes[row["case"]] = file_sizes(folder, row["case"])
-            if progress and sys.stderr.isatty():
-                sys.stderr.write(f"\rsweep: {count}/{total} cases" + ("\n" if count == total else ""))
-                sys.stderr.flush()
-            elif progress and (count == total or count % max(1, total // 10) == 0):
-                print(f"sweep: {count}/{total} cases", file=sys.stderr, flush=True)
-            if time.monotonic() - last_write > 2.0:
-                write_state(folder, plan, rows, sizes)
-                last_write = time.monotonic()
+        with progress_bar(len(todo), "sweep:", counter="{done}/{total} cases", quiet=not progress) as bar:
+            for future in as_completed(futures):
+                row = future.result()
+                rows[row["case"]] = row
+                if not row["error"]:
+                    sizes[row["case"]] = file_sizes(folder, row["case"])
+                bar.advance()
+                if time.monotonic() - last_write > 2.0:
+                    write_state(folder, plan, rows, sizes)
+                    last_write = time.monotonic()
     except BaseException as error:
         # an interrupted client: keep the rows done, leave no partial file, say one line (the caller's)
         quiet_dask_logs()

@@ -14,7 +14,7 @@ from imageform.sensor.emva1288 import dn_moments
 from imageform.sensor.rawfile import read_raw, write_raw
 from imageform.validate.bounds import k_factor
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCENE = str(ROOT / "scenes" / "sensor_example6.toml")
 BASE = dict(exposure_time=1e-3, quantum_efficiency=0.6, gain=0.25, dark_noise=6.0, full_well=10000, bits=12,
             black_level=40)

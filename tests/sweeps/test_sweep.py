@@ -21,7 +21,7 @@ import imageform as imf
 from imageform import sweeps as sw
 from imageform.keys import KeyPathError, get_key, set_key
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BASE = {"render": {"spp": 16, "integrator": "ptracer", "max_depth": 2},
         "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 2.8, "focus_distance": 550,
                    "film": {"width": 0.06, "height": 0.06, "pixels": [24, 24]}},

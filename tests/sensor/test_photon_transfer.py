@@ -17,7 +17,7 @@ from imageform.sensor import Sensor
 from imageform.sensor import emva1288 as pt
 from imageform.validate.bounds import k_factor
 
-from .sensor_helpers import (
+from .helpers import (
     expected_series,
     reference_python,
     reference_results,
@@ -25,7 +25,7 @@ from .sensor_helpers import (
     standard_errors,
 )
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 SENSORS = {
     # a 12-bit machine-vision sensor: the full well (2564 DN) saturates first
@@ -73,7 +73,7 @@ class TestRecovery:
     analysis of anything) within k SE plus the method's own error: zero for K, QE and sigma_d (away from clipping,
     sigma_y.dark >= 1.5 DN keeps the 1/12 quantisation term exact to e^-(2 pi^2 1.5^2)), and for the saturation
     capacity the distance from the variance's peak to the capacity (:func:`saturation_model_error`). The SE are
-    propagated from the model's variances (tests/sensor_helpers.py). k for 4 quantities x 3 sensors at a
+    propagated from the model's variances (tests/sensor/helpers.py). k for 4 quantities x 3 sensors at a
     family-wise rate of 1 %."""
 
     K = k_factor(10**6, 12)

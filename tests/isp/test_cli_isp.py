@@ -5,42 +5,12 @@ import json
 import numpy as np
 import pytest
 
-SCENE = """
-[render]
-spp = 4
-variant = "auto"
+from ..scenes import scene_text, small_scene
 
-[camera]
-type = "thin_lens"
-focal_length = 50
-f_number = 2.8
-image_distance = 50
-
-[camera.film]
-width = 0.1104
-height = 0.1104
-pixels = [32, 32]
-
-[[objects]]
-type = "plane"
-center = [0, 0, 5000]
-size = [20000, 20000]
-reflectance = 0.5
-
-[[lights]]
-type = "uniform"
-illuminance = 1000
-
-[sensor]
-exposure_time = 2
-quantum_efficiency = 0.6
-gain = 0.25
-dark_noise = 6.0
-full_well = 10000
-bits = 12
-black_level = 64
-cfa = "RGGB"
-"""
+PICTURE = {"render": {"spp": 4, "variant": "auto"}, "film": {"width": 0.1104, "height": 0.1104, "pixels": [32, 32]},
+           "plane": {"reflectance": 0.5}, "lights": [{"type": "uniform", "illuminance": 1000}]}
+SENSOR = {"black_level": 64, "cfa": "RGGB"}
+SCENE = scene_text(small_scene(**PICTURE, sensor=SENSOR))
 
 ISP = """
 [isp]
@@ -106,6 +76,6 @@ def test_refusals_come_before_the_render(tmp_path, cli_in_process, extra, args, 
 
 
 def test_isp_needs_a_sensor(tmp_path, cli_in_process):
-    scene = _scene(tmp_path, SCENE.split("[sensor]")[0] + ISP)
+    scene = _scene(tmp_path, scene_text(small_scene(**PICTURE, sensor=False)) + ISP)
     run = cli_in_process("render", scene, "-o", tmp_path / "s.exr", "--isp", tmp_path / "p.png")
     assert run.returncode == 2 and "isp needs a [sensor] table" in run.stderr

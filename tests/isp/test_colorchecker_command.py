@@ -4,38 +4,17 @@ import json
 
 import pytest
 
-CAMERA = """
-[render]
-spp = 16
+from ..scenes import scene_text, small_scene
 
-[camera]
-type = "thin_lens"
-focal_length = 50
-f_number = 4
-focus_distance = 5000
-
-[camera.film]
-width = 1.2
-height = 0.8
-pixels = [180, 120]
-
-[[objects]]
-type = "plane"
-center = [0, 0, 5000]
-size = [100, 100]
-reflectance = 0.5
-
-[sensor]
-exposure_time = 10
-quantum_efficiency = 0.6
-gain = 0.1
-dark_noise = 3.0
-full_well = 40000
-bits = 12
-black_level = 64
-cfa = "RGGB"
-spectral_sensitivity = "Nikon 5100 (NPL)"
-"""
+CHART_CAMERA = {
+    "render": {"spp": 16},
+    "camera": {"f_number": 4, "image_distance": None, "focus_distance": 5000},
+    "film": {"width": 1.2, "height": 0.8, "pixels": [180, 120]},
+    "plane": {"size": [100, 100], "reflectance": 0.5},
+    "sensor": {"exposure_time": 10, "gain": 0.1, "dark_noise": 3.0, "full_well": 40000, "black_level": 64,
+               "cfa": "RGGB", "spectral_sensitivity": "Nikon 5100 (NPL)"},
+}
+CAMERA = scene_text(small_scene(**CHART_CAMERA))
 
 
 def _camera(tmp_path, text=CAMERA):
@@ -66,14 +45,14 @@ def test_colorchecker_writes_its_three_files_near_the_floor(tmp_path, cli_in_pro
 
 
 @pytest.mark.parametrize("edit,args,message", [
-    (lambda t: t.split("[sensor]")[0], [], "a [sensor] table is required"),
-    (lambda t: t.replace('spectral_sensitivity = "Nikon 5100 (NPL)"\n', ""), [],
+    ({"sensor": False}, [], "a [sensor] table is required"),
+    ({"sensor": CHART_CAMERA["sensor"] | {"spectral_sensitivity": None}}, [],
      "sensor.spectral_sensitivity is required"),
-    (lambda t: t, ["--illuminant", "D99"], "illuminant = 'D99' is invalid"),
-    (lambda t: t.replace("pixels = [180, 120]", "pixels = [30, 20]"), [], "is out of range for the chart"),
+    ({}, ["--illuminant", "D99"], "illuminant = 'D99' is invalid"),
+    ({"film": CHART_CAMERA["film"] | {"pixels": [30, 20]}}, [], "is out of range for the chart"),
 ])
 def test_refusals_come_before_the_render(tmp_path, cli_in_process, edit, args, message):
-    camera = _camera(tmp_path, edit(CAMERA))
+    camera = _camera(tmp_path, scene_text(small_scene(**CHART_CAMERA | edit)))
     run = cli_in_process("colorchecker", camera, "-o", tmp_path / "out", *args)
     assert run.returncode == 2 and message in run.stderr, run.stderr
     assert not (tmp_path / "out").exists()

@@ -9,6 +9,8 @@ import pytest
 import imageform as imf
 from imageform.scene.schema import SceneError
 
+from ..scenes import small_scene, write_scene
+
 ROOT = Path(__file__).resolve().parents[2]
 INVALID = sorted((ROOT / "tests" / "data" / "invalid").glob("*.toml"))
 SCENES = sorted((ROOT / "scenes").glob("*.toml"))
@@ -82,36 +84,21 @@ class TestValidScenes:
 
 
 # ---------------------------------------------------------------------------------------------- input files
-COLOUR_SCENE = """[camera]
-type = "pinhole"
-aperture_diameter = 0.5
-image_distance = 50
-[camera.film]
-width = 4
-height = 4
-pixels = [4, 4]
-[[objects]]
-type = "plane"
-center = [0, 0, 1000]
-size = [100, 100]
-luminance = 10
-[sensor]
-exposure_time = 1
-quantum_efficiency = 0.5
-gain = 0.1
-dark_noise = 1
-cfa = "RGGB"
-spectral_sensitivity = "{curves}"
-"""
+COLOUR_SCENE = {  # a pinhole camera, a luminous plane 1 m away, a colour sensor
+    "camera": {"type": "pinhole", "focal_length": None, "f_number": None, "aperture_diameter": 0.5},
+    "film": {"width": 4, "height": 4, "pixels": [4, 4]},
+    "plane": {"center": [0, 0, 1000], "size": [100, 100], "luminance": 10},
+    "sensor": {"exposure_time": 1, "quantum_efficiency": 0.5, "gain": 0.1, "dark_noise": 1, "full_well": None,
+               "bits": None, "cfa": "RGGB"},
+}
 
 
 def _colour_scene_file(folder: Path, curves: str, isp: str = "") -> Path:
     """A scene with a colour sensor in ``folder``, its curves ``curves`` (a CSV beside it or a camera name)."""
     (folder / "curves").mkdir(exist_ok=True)
     (folder / "curves" / "camera.txt").write_text("wavelength_nm,r,g,b\n400,0,1,2\n500,2,4,1\n700,4,1,0\n")
-    path = folder / "s.toml"
-    path.write_text(COLOUR_SCENE.format(curves=curves) + isp)
-    return path
+    sensor = COLOUR_SCENE["sensor"] | {"spectral_sensitivity": curves}
+    return write_scene(folder / "s.toml", small_scene(**COLOUR_SCENE | {"sensor": sensor}), isp)
 
 
 class TestInputFiles:

@@ -8,32 +8,10 @@ import pytest
 
 import imageform as imf
 
-SENSOR_SCENE = """
-[render]
-spp = 2
-integrator = "path"
-[camera]
-type = "thin_lens"
-focal_length = 50
-f_number = 2.8
-image_distance = 50
-[camera.film]
-width = 0.0552
-height = 0.0552
-pixels = [16, 16]
-[[objects]]
-type = "plane"
-center = [0, 0, 5000]
-size = [20000, 20000]
-luminance = 100
-[sensor]
-exposure_time = 2
-quantum_efficiency = 0.6
-gain = 0.25
-dark_noise = 6.0
-full_well = 10000
-bits = 12
-"""
+from ..scenes import scene_text, small_scene, write_scene
+
+SCENE = {"render": {"spp": 2, "integrator": "path"}, "film": {"width": 0.0552, "height": 0.0552, "pixels": [16, 16]}}
+SENSOR_SCENE = scene_text(small_scene(**SCENE, plane={"luminance": 100}))
 
 
 def one_line_error(result, *fragments):
@@ -89,14 +67,8 @@ class TestBeforeAnyWork:
         picture = tmp_path / "o.png"
         picture.write_bytes(png_bytes(np.full((4, 4), 128, np.uint8)))
         scene = tmp_path / "p.toml"
-        scene.write_text(SENSOR_SCENE.split("[[objects]]")[0] + """
-[[objects]]
-type = "plane"
-center = [0, 0, 5000]
-size = [20000, 20000]
-emissive = true
-pattern = { type = "image", path = "o.png", low = 0, high = 100 }
-""")
+        pattern = {"type": "image", "path": "o.png", "low": 0, "high": 100}
+        write_scene(scene, small_scene(**SCENE, plane={"emissive": True, "pattern": pattern}, sensor=False))
         before = picture.read_bytes()
         one_line_error(cli_in_process("render", scene, "-o", tmp_path / "o.exr", "--preview", "--force"),
                        "is an input of this command")

@@ -1,5 +1,5 @@
-"""Refusals found by a hostile test of the issue-19 surfaces: values that used to reach Mitsuba (overflow, NaN
-pixels, black films, tracebacks) are refused before any render, in one line naming the key and the valid range.
+"""Hostile values for meshes, patterns, simulate and their keys: values that would reach Mitsuba as overflow, NaN
+pixels, black films or tracebacks are refused before any render, in one line naming the key and the valid range.
 The ranges are Mitsuba's float32 limits (:mod:`imageform.units`)."""
 
 from pathlib import Path
@@ -112,8 +112,8 @@ def test_a_plain_plugin_refuses_a_non_finite_pose():
 
 
 def test_no_magnification_or_illuminance_is_claimed_for_a_mesh():
-    """An edge-on or turned mesh rendered black on the axis while the sidecar claimed the illuminance of a plane
-    facing the camera: a mesh's surfaces have no one depth or facing, so both are reported missing."""
+    """A mesh's surfaces have no one depth or facing (an edge-on or turned mesh renders black on the axis), so the
+    sidecar claims neither a magnification nor the illuminance of a plane facing the camera: both are missing."""
     from imageform.scene.predict import predictions
 
     scene = imf.load_scene({"render": {"spp": 4}, "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 8,

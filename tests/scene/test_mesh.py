@@ -1,4 +1,4 @@
-"""Mesh objects (issue 19): every key, every refusal (one line, before any render), placement, rows."""
+"""Mesh objects: every key, every refusal (one line, before any render), placement, rows."""
 
 import hashlib
 import math
@@ -249,7 +249,7 @@ class TestRenders:
     def test_image_pattern_is_upright_through_the_texture_coordinates(self, tmp_path, name):
         """A picture bright in its top-left quadrant, on a square whose u runs right and v up seen from its front
         (the files' convention), is bright in the top-left quadrant of the upright image: Mitsuba's obj loader
-        turns v over, its ply loader does not (before the fix the PLY picture stood on its head)."""
+        turns v over, its ply loader does not (a PLY picture left unturned stands on its head)."""
         import matplotlib.image
 
         picture = np.zeros((8, 8))

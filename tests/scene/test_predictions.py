@@ -1,8 +1,8 @@
 """The sidecar's predictions: made for what the user set up, before the render, and never a reason to stop it.
 
-Issue 18 #1: a film in front of or behind focus (the docs' compound example, a thin lens at S_I < f, a diverging
-lens, the double Gauss at 30 mm, focus at 1e30 mm) failed after the whole render with a key the user never gave.
-Issue 17 section 2: one datum per focus distance, no hand patch.
+A film in front of or behind focus (the docs' compound example, a thin lens at S_I < f, a diverging lens, the
+double Gauss at 30 mm, focus at 1e30 mm) renders and gets its predictions, with no error naming a key the user
+never gave. One datum per focus distance.
 """
 
 from pathlib import Path

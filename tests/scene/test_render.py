@@ -40,7 +40,7 @@ class TestEveryScene:
         image = imf.render(scene, spp=2, seed=1)
         w, h = scene.camera.model.film.pixels
         expected = ("Y",) if scene.sensor is None else ("Y", "DN")
-        if scene.sensor is not None and scene.sensor.sensitivity is not None:     # a colour sensor (issue 20)
+        if scene.sensor is not None and scene.sensor.sensitivity is not None:     # a colour sensor
             expected = ("S.R", "S.G", "S.B", "Y", "DN")
         assert image.data.shape[:2] == (h, w) and image.channels == expected
         assert np.all(np.isfinite(image.data)) and image.channel("Y").max() > 0
@@ -218,7 +218,7 @@ class TestIrradianceScenes:
 
 
 class TestMonteCarloAdvice:
-    """Issue 18 #22: the advice once asked for 4e15 spp, beyond the 2^24 a render takes."""
+    """The advice asks for a reachable spp (at most the 2^24 a render takes), or says what to do instead."""
 
     def test_reachable(self):
         from imageform.scene.render import monte_carlo_advice

@@ -1,4 +1,4 @@
-"""The render command's outputs: every path checked before any work (issue 18 #2, #20 and the first principle).
+"""The render command's outputs: every path checked before any work.
 
 The command runs in this process (``cli_in_process``, ``imageform.cli.main``); the program itself is tested in
 ``test_safety.py``.

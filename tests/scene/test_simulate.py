@@ -1,4 +1,4 @@
-"""``imageform simulate`` / ``imf.simulate``: pictures and RGB-D through the camera (issue 19).
+"""``imageform simulate`` / ``imf.simulate``: pictures and RGB-D through the camera.
 
 Fast tests: every option and every error path (one line naming the parameter, before any render), the
 sRGB decoding against the standard's own values, the default distance and width. Small renders: the picture

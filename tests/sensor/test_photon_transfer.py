@@ -146,7 +146,7 @@ class TestSpatial:
 
 class TestInvalid:
     """Degenerate sensors: the results the measurement cannot stand behind are marked invalid, with the reason,
-    instead of being reported as numbers (issue 18 #16, #17)."""
+    instead of being reported as numbers."""
 
     BASE = dict(exposure_time=1e-3, quantum_efficiency=0.6, gain=0.25, dark_noise=6.0, full_well=10000, bits=12,
                 black_level=40)
@@ -239,7 +239,7 @@ class TestCommand:
         assert folder.stat().st_mode & 0o777 == default_folder_mode()           # not mkdtemp's 0700
 
     def test_foreign_descriptor_and_image_are_not_replaced(self, tmp_path):
-        """Issue 18 #5: a foreign EMVA1288descriptor.txt or a colliding image needs --force."""
+        """A foreign EMVA1288descriptor.txt or a colliding image needs --force."""
         for name in ("EMVA1288descriptor.txt", "images/step000_bright_00.tif"):
             folder = tmp_path / name.replace("/", "_")
             (folder / name).parent.mkdir(parents=True)
@@ -249,7 +249,7 @@ class TestCommand:
             assert (folder / name).read_text() == "someone else's\n"
 
     def test_interrupted_rerun_keeps_the_previous_run_whole(self, first_run, monkeypatch, tmp_path):
-        """Issue 18 #6: a rerun that fails part-way through the images leaves the previous run as it was."""
+        """A rerun that fails part-way through the images leaves the previous run as it was."""
         import shutil
 
         from imageform.sensor import rawfile
@@ -288,7 +288,7 @@ class TestCommand:
         assert (folder / "notes.txt").read_text() == "mine\n"
 
     def test_memory_and_disk_are_estimated_before_work(self, tmp_path, monkeypatch):
-        """Issue 18 #13: the series' own memory (SERIES_BYTES_PER_PIXEL, measured) and disk, before any work."""
+        """The series' own memory (SERIES_BYTES_PER_PIXEL, measured) and disk, before any work."""
         import imageform.scene.render as render_module
 
         calls = []
@@ -310,13 +310,13 @@ class TestCommand:
         assert images <= estimate <= 2 * images + 1e6
 
     def test_black_level_at_the_adc_maximum_names_the_black_level(self, tmp_path):
-        """Issue 18 #19: not `sensor.exposure_time = 0.0`, which the user never gave."""
+        """The message names sensor.black_level, the key the user gave (not sensor.exposure_time)."""
         with pytest.raises(ValueError, match=r"^sensor.black_level = 4095\.0 is out of range for EMVA 1288"):
             pt.run(tiny_scene(black_level=4095), tmp_path / "o", steps=50, progress=None)
         assert not (tmp_path / "o").exists()
 
     def test_dark_current_beyond_the_poisson_limit_is_refused_at_load(self):
-        """Issue 18 #18: before any work, with the valid range."""
+        """Refused before any work, with the valid range."""
         with pytest.raises(imf.SceneError, match=r"sensor.dark_current = 1e\+30 is out of range: .* must be <= "):
             tiny_scene(dark_current=1e30)
 

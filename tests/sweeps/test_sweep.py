@@ -115,7 +115,7 @@ class TestExpand:
 
 
 class TestLimits:
-    """Issue 18 #10: the cases are counted from the lengths, before anything is built or validated."""
+    """The cases are counted from the lengths, before anything is built or validated."""
 
     def test_count_without_expanding(self):
         assert sw.count_cases({"a": [1, 2, 3], "b": {"from": 0, "to": 1, "steps": 7}}, {"c": [1, 2], "d": [3, 4]}) \
@@ -147,7 +147,7 @@ class TestLoad:
             sw.load_sweep(path)
 
     def test_swept_seed_and_batches_are_the_cases_own(self):
-        """Issue 18 #8: a swept render.seed and render.batches reach the case; others get the sweep's."""
+        """A swept render.seed and render.batches reach the case; others get the sweep's."""
         plan = sw.load_sweep({"scene": BASE, "batches": 5, "grid": {"render.seed": [11, 12], "render.batches": [2, 3]}})
         renders = [raw["render"] for _, raw in plan.resolved]
         assert [(r["seed"], r["batches"]) for r in renders] == [(11, 2), (11, 3), (12, 2), (12, 3)]
@@ -161,7 +161,7 @@ class TestLoad:
 
 
 def test_pure_helpers_import_without_dask():
-    """Issue 17 §6: dask and distributed blocked, the sweep file's helpers still import and work."""
+    """With dask and distributed blocked, the sweep file's helpers still import and work."""
     code = ("import sys\n"
             "for name in ('dask', 'distributed'):\n"
             "    sys.modules[name] = None\n"
@@ -287,7 +287,7 @@ class TestRun:
         assert {p: p.stat().st_mtime_ns for p in (out / "cases").glob("*.exr")} == stamps
 
     def test_resume_verifies_the_case_files(self, reference, tmp_path, cluster):
-        """Issue 18 #22: a truncated EXR and a deleted sidecar are rendered again, the other cases are not."""
+        """A truncated EXR and a deleted sidecar are rendered again, the other cases are not."""
         _, ref_out, frame = reference
         out = tmp_path / "out"
         shutil.copytree(ref_out, out)
@@ -323,7 +323,7 @@ def varied(tmp_path_factory, cluster):
 
 class TestSweptKeys:
     def test_seed_and_batches_are_honoured(self, varied):
-        """Issue 18 #8: 8 cases are 8 different renders, each with the seed and batches its row names."""
+        """8 cases are 8 different renders, each with the seed and batches its row names."""
         _, _, frame = varied
         assert len(frame) == 8 and not frame["error"].astype(bool).any()
         films = []
@@ -336,7 +336,7 @@ class TestSweptKeys:
         assert len(set(films)) == 8
 
     def test_list_valued_key(self, varied):
-        """Issue 18 #21: a list-valued key renders, tabulates (as its JSON text) and draws end to end."""
+        """A list-valued key renders, tabulates (as its JSON text) and draws end to end."""
         _, out, frame = varied
         assert sorted(set(frame["camera.film.pixels"])) == ["[16, 16]", "[24, 24]"]
         for _, row in frame.iterrows():
@@ -410,7 +410,7 @@ class TestMeasurements:
 
 
 class TestOutputFolder:
-    """Issue 18 #4 and #7: a sweep folder is recognised by its manifest; the table is the current sweep's."""
+    """A sweep folder is recognised by its manifest; the table is the current sweep's."""
 
     @pytest.mark.parametrize("cases_folder", [False, True])
     def test_foreign_results_parquet_is_not_replaced(self, tmp_path, cases_folder):
@@ -472,7 +472,7 @@ class TestOutputFolder:
 
 
 class TestWorkers:
-    """Issue 18 #11: --workers is bounded by the cores and the memory, before any work."""
+    """--workers is bounded by the cores and the memory, before any work."""
 
     def test_more_workers_than_cores(self, tmp_path):
         cores = len(os.sched_getaffinity(0))
@@ -522,7 +522,7 @@ class TestScheduler:
         assert len(frame) == 2 and not frame["error"].astype(bool).any()
 
     def test_a_silent_port_fails_in_bounded_time(self, tmp_path, monkeypatch):
-        """Issue 18 #9: a port that accepts and says nothing is refused after the connect timeout (1 s here)."""
+        """A port that accepts and says nothing is refused after the connect timeout (1 s here)."""
         from imageform.sweeps import cluster
 
         monkeypatch.setattr(cluster, "CONNECT_TIMEOUT", 1.0)
@@ -616,7 +616,7 @@ class TestFaults:
 
     @pytest.mark.slow    # a process killed, interrupted or re-imported: seconds each (the fast tier's budget)
     def test_ctrl_c_to_the_process_group_then_resume(self, reference, tmp_path, cluster):
-        """Issue 18 #22: Ctrl-C at a terminal signals the whole process group: one line, status 130."""
+        """Ctrl-C at a terminal signals the whole process group: one line, status 130."""
         path, _, ref_frame = reference
         out = tmp_path / "out"
         proc = start_sweep(path, out)
@@ -653,7 +653,7 @@ class TestFaults:
 
     @pytest.mark.slow    # a process killed, interrupted or re-imported: seconds each (the fast tier's budget)
     def test_a_script_without_a_main_guard_runs_once(self, tmp_path):
-        """Issue 18 #22: the workers start from a clean __main__, so an unguarded script is not run again."""
+        """The workers start from a clean __main__, so an unguarded script is not run again."""
         log = tmp_path / "runs.txt"
         script = tmp_path / "unguarded.py"
         script.write_text("import imageform as imf\n"

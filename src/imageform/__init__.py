@@ -23,7 +23,7 @@ Python API (contract)::
 from ._version import __version__
 
 # imported on first use (PEP 562): ``imageform render`` and ``--help`` do not pay for the scene schema, the
-# camera model and the image module before they need them; ``imf.load_scene`` and the rest work as before
+# camera model and the image module before they need them
 _LAZY = {"Image": ".image", "read_exr": ".image", "SceneError": ".scene.schema", "load_scene": ".scene.schema",
          "simulate": ".scene.simulate"}       # simulate: pictures and RGB-D through the camera
 

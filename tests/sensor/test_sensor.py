@@ -210,7 +210,7 @@ class TestVarianceModel:
         variance of a sample variance of N near-normal values is 2 sigma^4 / (N - 1); k for 2 checks at a
         family-wise rate of 1 %). Model error: the Poisson charge's excess kurtosis 1/mu adds mu^-1 sigma^4 / N to
         that variance (below 0.1 % of it here), and the max(1 + prnu P, 0) clip is 25 sigma away: both neglected.
-        PRNU applied to the dark charge too (a model error this test catches) adds K^2 prnu^2 (2 mu_e mu_d + mu_d^2): 30 SE here."""
+        PRNU applied to the dark charge too (a wrong model) would add K^2 prnu^2 (2 mu_e mu_d + mu_d^2): 30 SE here."""
         s = sm.Sensor(exposure_time=1.0, quantum_efficiency=1.0, gain=0.5, dark_noise=4.0, dark_current=5000.0,
                       full_well=1e6, bits=16, black_level=100, prnu=0.04, dsnu=3.0)
         mu_e = 1000.0

@@ -79,7 +79,7 @@ class TestKeys:
             lens.prescription_from_table({"surfaces": [{"stop": True, "diameter": 5, "conic": -1},
                                                        {"radius": 20, "n": 1.5, "diameter": 10}]})
         with pytest.raises(ValueError, match=r"surfaces\[0\]: the stop must be flat"):
-            lens.Prescription((lens.Surface(0.0, 0.0, lens.prescription.AIR, 1e-3, True, conic=-1.0),))
+            lens.Prescription((lens.Surface(0.0, 0.0, lens.prescription.AIR, 1e-3, True, conic=-1.0),)).validated()
 
     def test_crossing_uses_the_true_sag(self):
         """Two planes 1 mm apart that do not cross, but the front's r^4 term (5 mm of sag at the 10 mm rim) bends
@@ -496,20 +496,24 @@ def test_a_front_conic_beyond_its_vertex_sphere_renders():
         assert np.all(np.isfinite(films)) and films[0, 2:6, 2:6].mean() > 0, integrator
 
 
-def test_the_asphere_shape_is_built_once(monkeypatch):
-    """Surface.sag and the kernel surfaces reuse one EvenAsphere (its criteria come from a 257-point loop), and a
-    shape at another vertex is the same asphere moved."""
-    calls = []
-    original = kernel.EvenAsphere.for_aperture.__func__
+def test_a_moved_asphere_is_the_same_surface():
+    """``Surface.shape(z)`` is the even asphere derived afresh for the surface's aperture at vertex ``z`` (the same
+    convergence criteria), and a ray meets it where the ray moved back by ``z`` meets the shape at vertex 0, moved
+    by ``z``; ``Surface.sag`` is that shape's sag."""
+    from drjit.llvm.ad import Float64
 
-    def counting(cls, *args):
-        calls.append(args)
-        return original(cls, *args)
-
-    monkeypatch.setattr(kernel.EvenAsphere, "for_aperture", classmethod(counting))
     s = lens.prescription_from_table(SINGLET).surfaces[1]
-    first = s.sag(np.linspace(0, 6e-3, 5))
-    assert np.array_equal(s.sag(np.linspace(0, 6e-3, 5)), first)
-    moved = s.shape(0.01)
-    assert sum(args[0] == s.curvature for args in calls) == 1          # the prescription's check built it
-    assert moved.vertex_z == 0.01 and moved.tolerance64 == s.shape().tolerance64 and moved.conic == -1.2
+    z = 0.01
+    moved = s.shape(z)
+    assert moved == kernel.EvenAsphere.for_aperture(s.curvature, s.conic, s.aspheric, z, s.semi_diameter)
+    h = np.linspace(0, 6e-3, 5)
+    assert np.array_equal(s.sag(h), np.asarray(moved.sag(Float64(h)), float))
+    ys = np.linspace(-5e-3, 5e-3, 7)
+    d = np.stack([np.zeros_like(ys), -0.05 * np.ones_like(ys), np.ones_like(ys)])
+    d /= np.linalg.norm(d, axis=0)
+    direction = tuple(Float64(c) for c in d)
+    (x0, y0, z0), ok0 = s.shape().intersect((Float64(0 * ys), Float64(ys), Float64(0 * ys - 2e-3)), direction)
+    (x1, y1, z1), ok1 = moved.intersect((Float64(0 * ys), Float64(ys), Float64(0 * ys - 2e-3 + z)), direction)
+    assert np.all(np.asarray(ok0)) and np.all(np.asarray(ok1))
+    assert np.allclose(np.asarray(y1), np.asarray(y0), rtol=0, atol=1e-15)
+    assert np.allclose(np.asarray(z1) - z, np.asarray(z0), rtol=0, atol=1e-15)

@@ -4,7 +4,7 @@ Lens optimisation by gradients of the real-ray trace
 
 :func:`optimize` changes chosen radii, thicknesses and conics of a prescription so that the RMS spot radius of
 real rays, over fields and wavelengths, is smallest: the rays are traced by the ray-surface kernel the ``lens`` camera
-renders with (:func:`~imageform.optics.lens.surfaces.trace_surfaces`) in ``drjit.llvm.ad.Float64``, and Dr.Jit's
+renders with (:func:`~imageform.optics.lens.surfaces.trace`) in ``drjit.llvm.ad.Float64``, and Dr.Jit's
 reverse mode gives the merit's gradient, which drives scipy's L-BFGS-B. SI throughout (radii, thicknesses, focal
 length and wavelengths in m, fields in radians, objects at infinity).
 
@@ -88,9 +88,10 @@ import drjit as dr
 import numpy as np
 
 from ..glass import D_LINE, TABLE_WAVELENGTHS_NM
+from .kernel import eta_ratios, parametrised_surfaces
 from .paraxial import entrance_pupil_from, first_order, paraxial_back_focus, paraxial_ray, solve_last_curvature
 from .prescription import Prescription, stop_diameter_for_f_number
-from .surfaces import EvenAsphere, KernelSurface, Plane, Sphere, trace_surfaces
+from .surfaces import EvenAsphere, KernelSurface, Plane, trace
 
 __all__ = ["PUPILS", "MERITS", "DEFAULT_RINGS", "DEFAULT_AZIMUTHS", "START_GAP", "GRADIENT_TOLERANCE",
            "FUNCTION_TOLERANCE", "MAX_ITERATIONS", "STALL_GRADIENT", "NEWTON_STEP", "Variable", "Optimization",
@@ -305,7 +306,10 @@ class SpotMerit:
         self.conics = [float(s.conic) for s in p.surfaces]
         # the r^2 terms: the paraxial curvature is c + 2 a_1 (Surface.paraxial_curvature)
         self.r2_terms = [float(s.aspheric[0]) if s.aspheric else 0.0 for s in p.surfaces]
-        self._shapes = [self._base_shape(k) for k in range(len(p.surfaces))]
+        # the kernel's surfaces (their aspheric terms and convergence criteria), whose curvature, conic and vertex
+        # _surfaces sets at every evaluation; a surface whose conic is free is an even asphere
+        self._base = tuple(KernelSurface(self._base_shape(k), float(s.semi_diameter), bool(s.stop), 0)
+                           for k, s in enumerate(p.surfaces))
         self.x0 = np.array([self._start_value(v) for v in self.variables])
         self.bounds = [self._bound(v) for v in self.variables]
         for v, x, (low, high) in zip(self.variables, self.x0, self.bounds, strict=True):
@@ -389,15 +393,10 @@ class SpotMerit:
                      owned(Float64, np.cos(theta)))
         self._field_index = owned(UInt32, (np.arange(len(px)) // self.block).astype(np.uint32))
         before, after = p.media()
-        etas = []
-        for k, s in enumerate(p.surfaces):
-            if s.stop or (before[k].is_air and after[k].is_air):
-                etas.append(1.0)
-                continue
-            nb = np.asarray(before[k].index(lam), float)
-            na = np.asarray(after[k].index(lam), float)
-            etas.append(owned(Float64, nb / na))
-        self._etas = etas
+        etas = eta_ratios([m.index(lam) for m in before], [m.index(lam) for m in after], [s.stop for s in p.surfaces])
+        # per ray (one wavelength each), 1 where the ray does not refract
+        self._etas = [1.0 if s.stop or (before[k].is_air and after[k].is_air) else owned(Float64, etas[k])
+                      for k, s in enumerate(p.surfaces)]
         # Python floats: a numpy scalar times a Dr.Jit array would become a numpy array
         self._indices_d = tuple([float(n) for n in a] for a in p.indices(D_LINE))
         # in front of the front surface: of its sphere at any curvature (|c| <= 1 / semi_diameter) and of its sag
@@ -437,21 +436,16 @@ class SpotMerit:
         """The kernel surfaces at the current values: every surface's own shape (:attr:`Prescription.kernel_surfaces`,
         so conic and aspheric terms are traced) with its curvature, conic and vertex replaced; a plane whose radius
         is free becomes a sphere."""
-        p = self.prescription_in
         free = {v.surface for v in self.variables if v.kind == "radius"} | {self.solved}
-        z, out = 0.0, []
-        for k, s in enumerate(p.surfaces):
+        z, vertices = 0.0, []
+        for k in range(len(self._base)):
             if k:
                 z = z + thick[k - 1]
-            shape = self._shapes[k]
-            if isinstance(shape, EvenAsphere):
-                shape = replace(shape, curvature=curv[k], conic=conic[k], vertex_z=z)
-            elif isinstance(shape, Sphere) or k in free:
-                shape = Sphere(curv[k], z)
-            else:
-                shape = Plane(z)
-            out.append(KernelSurface(shape, float(s.semi_diameter), bool(s.stop), 0))
-        return out, z
+            vertices.append(z)
+        shapes = [s.shape for s in self._base]
+        curvatures = [None if isinstance(shape, Plane) and k not in free else curv[k] for k, shape in enumerate(shapes)]
+        conics = [conic[k] if isinstance(shape, EvenAsphere) else None for k, shape in enumerate(shapes)]
+        return parametrised_surfaces(self._base, curvatures=curvatures, vertices=vertices, conics=conics), z
 
     def _trace(self, x):
         """Mean-square spot radius at the best focus (Dr.Jit), the best focus behind the last vertex, the rays'
@@ -464,7 +458,7 @@ class SpotMerit:
         tx, ty = self._pupil[0] * r_ep, self._pupil[1] * r_ep
         back = (z_ep - self._start_z) / dz             # from the start plane to the pupil point, along the ray
         origin = (tx - back * dx, ty - back * dy, Float64(self._start_z) + 0.0 * tx)
-        o, d, valid, _, _ = trace_surfaces(surfaces, origin, (dx, dy, dz), Bool(True), self._etas, clip=False)
+        o, d, valid = trace(surfaces, origin, (dx, dy, dz), self._etas, valid=Bool(True), clip=False)[:3]
         # the reference plane: the paraxial focus, where the spot is small (A - B^2 / C does not cancel)
         z_ref = z_last + bfd
         t = (z_ref - o[2]) / d[2]
@@ -543,7 +537,7 @@ class SpotMerit:
             k, kind = _KEY.match(key).groups()
             surfaces[int(k)] = replace(surfaces[int(k)], **{kind: value})
         try:
-            out = replace(p, surfaces=tuple(surfaces))
+            out = replace(p, surfaces=tuple(surfaces)).validated()
         except ValueError as error:
             raise ValueError(f"the optimised lens is not physical: {error}") from None
         if self.f_number is not None:

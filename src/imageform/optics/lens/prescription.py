@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import tomli_w
 
 from ... import _atomic
 from ...outputs import Output, check_outputs
@@ -39,11 +40,13 @@ from ...units import MM
 from .. import glass as _glass
 from ..glass import AIR, D_LINE, Medium
 from . import paraxial as _paraxial
-from .surfaces import EvenAsphere, KernelSurface, Plane, Sphere, trace_surfaces
+from .kernel import trace_lens
+from .surfaces import EvenAsphere, KernelSurface, Plane, Sphere
 
 __all__ = ["MAX_SURFACES", "MAX_ASPHERIC_TERMS", "STOP_RIM_TOLERANCE", "Surface", "Prescription", "load_prescription",
            "prescription_from_table",
-           "prescription_from_dat", "largest_stop_diameter", "check_stop_fits", "stop_diameter_for_f_number",
+           "prescription_from_dat", "validate_surfaces", "largest_stop_diameter", "check_stop_fits",
+           "stop_diameter_for_f_number",
            "TOML_HEADER", "prescription_to_toml", "write_prescription"]
 
 MAX_SURFACES = 128
@@ -128,16 +131,24 @@ class Surface:
 
 @dataclass(frozen=True)
 class Prescription:
-    """A validated lens: surfaces front first, one stop, optional polygonal stop (``stop_blades >= 3``)."""
+    """A lens: surfaces front first, one stop, optional polygonal stop (``stop_blades >= 3``).
+
+    A plain value: making one (or :func:`dataclasses.replace` of one) checks nothing. The readers
+    (:func:`prescription_from_table`, :func:`prescription_from_dat`, :meth:`from_json`, the Zemax reader) return
+    :meth:`validated` lenses; code that builds a lens from a user's numbers calls it too."""
 
     surfaces: tuple
     name: str = "lens"
     stop_blades: int = 0
     fresnel: bool = False
 
-    def __post_init__(self):
-        _validate(self.surfaces, self.stop_blades)
+    def validated(self, labels=None) -> "Prescription":
+        """This prescription, once it is physical: every surface (:func:`validate_surfaces`, ``labels`` naming
+        surfaces in the messages, such as the line of a lens file) and the stop against the rims
+        (:func:`check_stop_fits`); otherwise a one-line ``ValueError``."""
+        validate_surfaces(self.surfaces, self.stop_blades, labels)
         check_stop_fits(self, f"surfaces[{self.stop_index}] (the stop).diameter = {self.stop_diameter / MM:.6g} mm")
+        return self
 
     @functools.cached_property
     def kernel_surfaces(self) -> tuple:
@@ -211,8 +222,9 @@ class Prescription:
             k = self.stop_index
             check_stop_fits(self, what, d)
             surfaces[k] = dataclasses.replace(surfaces[k], semi_diameter=d / 2)
-        return dataclasses.replace(self, surfaces=tuple(surfaces),
-                                   stop_blades=self.stop_blades if blades is None else int(blades))
+        blades = self.stop_blades if blades is None else int(blades)
+        _check_blades(blades)
+        return dataclasses.replace(self, surfaces=tuple(surfaces), stop_blades=blades)
 
     def to_json(self) -> dict:
         """A JSON-able dict (SI, media tabulated) that :meth:`from_json` restores exactly."""
@@ -226,7 +238,8 @@ class Prescription:
         return cls(tuple(Surface(float(s["radius"]), float(s["thickness"]), Medium.from_json(s["medium"]),
                                  float(s["semi_diameter"]), bool(s["stop"]), float(s.get("conic", 0.0)),
                                  tuple(float(a) for a in s.get("aspheric", ()))) for s in data["surfaces"]),
-                   name=str(data["name"]), stop_blades=int(data["stop_blades"]), fresnel=bool(data["fresnel"]))
+                   name=str(data["name"]), stop_blades=int(data["stop_blades"]),
+                   fresnel=bool(data["fresnel"])).validated()
 
     def table(self) -> list[dict]:
         """The prescription in mm, one row per surface (for reports)."""
@@ -241,9 +254,15 @@ def _where(i, label=None):
     return f"surfaces[{i}]" + (f" ({label})" if label else "")
 
 
-def _validate(surfaces, stop_blades=0, labels=None):
-    """Refuse a prescription that is not physical, naming the surface (``labels``: extra names, such as the line
-    of a lens file)."""
+def _check_blades(stop_blades):
+    if isinstance(stop_blades, bool) or not isinstance(stop_blades, int) or \
+            not (stop_blades == 0 or 3 <= stop_blades <= 64):
+        raise ValueError(f"stop_blades = {stop_blades!r} is out of range: must be 0 (circular) or 3..64")
+
+
+def validate_surfaces(surfaces, stop_blades=0, labels=None):
+    """Refuse surfaces that are not physical, naming the surface (``labels``: extra names, such as the line of a
+    lens file): the checks of :meth:`Prescription.validated` but the stop's fit against the rims."""
     labels = labels or {}
     if not surfaces:
         raise ValueError("surfaces = [] is invalid: a lens needs at least one surface")
@@ -255,9 +274,7 @@ def _validate(surfaces, stop_blades=0, labels=None):
                          "pbrt row with radius 0 and index 0)")
     if len(stops) > 1:
         raise ValueError(f"surfaces {stops} are all stops: exactly one surface must be the aperture stop")
-    if isinstance(stop_blades, bool) or not isinstance(stop_blades, int) or \
-            not (stop_blades == 0 or 3 <= stop_blades <= 64):
-        raise ValueError(f"stop_blades = {stop_blades!r} is out of range: must be 0 (circular) or 3..64")
+    _check_blades(stop_blades)
     before = [AIR] + [s.medium for s in surfaces[:-1]]
     for i, s in enumerate(surfaces):
         w = _where(i, labels.get(i))
@@ -398,7 +415,7 @@ def prescription_from_table(data: dict, *, name: str | None = None) -> Prescript
     if not isinstance(fresnel, bool):
         raise ValueError(f"fresnel = {fresnel!r} is invalid: must be true or false")
     title = data.get("name", name or "lens")
-    return Prescription(tuple(surfaces), name=str(title), fresnel=fresnel)
+    return Prescription(tuple(surfaces), name=str(title), fresnel=fresnel).validated()
 
 
 def prescription_from_dat(text: str, *, name: str = "lens") -> Prescription:
@@ -435,8 +452,7 @@ def prescription_from_dat(text: str, *, name: str = "lens") -> Prescription:
         surfaces.append(Surface(radius * MM, thickness * MM, medium, aperture * MM / 2))
     if not surfaces:
         raise ValueError("the lens file has no surface rows")
-    _validate(tuple(surfaces), 0, labels)        # first with the file's line numbers in the messages
-    return Prescription(tuple(surfaces), name=name)
+    return Prescription(tuple(surfaces), name=name).validated(labels)     # the file's line numbers in the messages
 
 
 def load_prescription(path) -> Prescription:
@@ -481,35 +497,24 @@ def largest_stop_diameter(p) -> float:
     through the kernel with the stop opened, up to the first height that a rim stops; the stop height of the last
     one that passes (refined by bisection to 1e-6 of the front aperture). ``inf`` when no rim limits the beam
     before the front surface's own rim."""
-    import drjit as dr  # noqa: PLC0415
-    from drjit.llvm.ad import Bool, Float64  # noqa: PLC0415
-
     k_stop = p.stop_index
     opened = list(p.kernel_surfaces)
     opened[k_stop] = dataclasses.replace(opened[k_stop], semi_diameter=math.inf, blades=0)
-    before, after = p.media()
-    etas = [1.0 if s.stop else float(before[k].n_d) / float(after[k].n_d) for k, s in enumerate(p.surfaces)]
-    stop_z = float(p.vertices[k_stop])
     front = p.surfaces[0].semi_diameter
     z0 = p.surfaces[0].sag_extent[0] - 1e-3
 
     def passing(heights):
         """Whether each axial ray at ``heights`` passes every rim, and its height at the stop."""
         h = np.asarray(heights, float)
-        zero = Float64(np.zeros_like(h))
-        o = (zero, Float64(h), zero + z0)
-        d = (zero, zero, zero + 1.0)
-        path = trace_surfaces(opened, o, d, Bool(True), etas, record=True)
-        valid = path[2] | Bool(False)
-        at_stop = path[4][k_stop][1] + 0.0 * zero
-        dr.eval(valid, at_stop)
-        return np.asarray(valid, bool), np.asarray(at_stop, float), stop_z
+        t = trace_lens(p, np.stack([np.zeros_like(h), h, np.full_like(h, z0)], axis=-1), np.array([0.0, 0.0, 1.0]),
+                       surfaces=opened, record=True)
+        return t.valid, t.path[k_stop][:, 1]
 
     h = np.linspace(0.0, front, 2049)[1:]
     # the ray exactly on the front rim grazes every later rim as wide (a thin lens's rear surface), where the last
     # bit of rounding decides: it is taken 1e-9 of the front aperture inside, below the bisection's resolution
     h[-1] = front * (1.0 - 1e-9)
-    ok, at_stop, _ = passing(h)
+    ok, at_stop = passing(h)
     if ok.all():
         return math.inf
     i = int(np.argmin(ok))
@@ -564,27 +569,22 @@ TOML_HEADER = "# lens prescription written by imageform (mm)"
 """The first line of every prescription file :func:`write_prescription` writes (it may replace such a file)."""
 
 
-def _toml_number(x: float) -> str:
-    text = repr(float(x))
-    return text if ("." in text or "e" in text or "inf" in text or "nan" in text) else text + ".0"
-
-
-def _medium_keys(medium, where) -> list[str]:
+def _medium_keys(medium, where) -> dict:
     """The TOML keys of a medium: a catalogue name, ``n`` (and ``abbe``), or nothing for air."""
     if medium.is_air:
-        return []
+        return {}
     name = medium.name
     if ":" in name and not name.startswith("n="):
-        return [f'material = "{name}"']
+        return {"material": name}
     if not medium.dispersive:
         if _glass.fixed_index(medium.n_d).table == medium.table:
-            return [f"n = {_toml_number(medium.n_d)}"]
+            return {"n": float(medium.n_d)}
     else:
         abbe = _abbe_from_name(name)
         for candidate in ([abbe] if abbe else []) + [medium.abbe_number()]:
             try:
                 if _glass.abbe_glass(medium.n_d, candidate).table == medium.table:
-                    return [f"n = {_toml_number(medium.n_d)}", f"abbe = {_toml_number(candidate)}"]
+                    return {"n": float(medium.n_d), "abbe": float(candidate)}
             except ValueError:
                 continue
     raise ValueError(f"{where}: medium {name!r} cannot be written as TOML: it is neither a catalogue glass, a fixed "
@@ -600,7 +600,8 @@ def prescription_to_toml(p: Prescription) -> str:
     """The prescription as the contract's TOML (mm): ``name``, ``fresnel`` and ``[[surfaces]]`` rows that
     :func:`prescription_from_table` reads back to the same lens (lengths to the last bit of their mm values;
     ``conic`` as it is and ``aspheric`` as ``a_i / MM^(1-2i)``, the reader's :func:`_aspheric` inverted; media by
-    catalogue name or exact ``n``, ``abbe``). A polygonal stop's blade count is a camera key and is not written.
+    catalogue name or exact ``n``, ``abbe``; written by tomli-w, floats as their shortest round-trip ``repr``). A
+    polygonal stop's blade count is a camera key and is not written.
 
     >>> lens = prescription_from_table({"name": "singlet", "surfaces": [{"stop": True, "diameter": 10},
     ...     {"radius": 60, "thickness": 2, "material": "N-BK7", "diameter": 12}, {"radius": -300, "diameter": 12}]})
@@ -609,27 +610,19 @@ def prescription_to_toml(p: Prescription) -> str:
     >>> "radius = 60.0" in text.splitlines() and prescription_from_table(tomllib.loads(text)) == lens
     True
     """
-    lines = [TOML_HEADER, f'name = "{_escape(p.name)}"', f"fresnel = {'true' if p.fresnel else 'false'}"]
+    rows = []
     for i, s in enumerate(p.surfaces):
-        where = f"surfaces[{i}]"
-        lines += ["", "[[surfaces]]"]
         if s.stop:
-            lines += ["stop = true", f"thickness = {_toml_number(s.thickness / MM)}",
-                      f"diameter = {_toml_number(2 * s.semi_diameter / MM)}"]
+            rows.append({"stop": True, "thickness": s.thickness / MM, "diameter": 2 * s.semi_diameter / MM})
             continue
-        lines += [f"radius = {_toml_number(s.radius / MM)}", f"thickness = {_toml_number(s.thickness / MM)}"]
-        lines += _medium_keys(s.medium, where)
-        lines.append(f"diameter = {_toml_number(2 * s.semi_diameter / MM)}")
+        row = {"radius": s.radius / MM, "thickness": s.thickness / MM, **_medium_keys(s.medium, f"surfaces[{i}]"),
+               "diameter": 2 * s.semi_diameter / MM}
         if s.conic != 0:
-            lines.append(f"conic = {_toml_number(s.conic)}")
+            row["conic"] = float(s.conic)
         if s.aspheric:
-            terms = ", ".join(_toml_number(a / MM ** (1 - 2 * i)) for i, a in enumerate(s.aspheric, 1))
-            lines.append(f"aspheric = [{terms}]")
-    return "\n".join(lines) + "\n"
-
-
-def _escape(text: str) -> str:
-    return text.replace("\\", "\\\\").replace('"', '\\"')
+            row["aspheric"] = [a / MM ** (1 - 2 * j) for j, a in enumerate(s.aspheric, 1)]
+        rows.append(row)
+    return TOML_HEADER + "\n" + tomli_w.dumps({"name": p.name, "fresnel": p.fresnel, "surfaces": rows})
 
 
 def _ours(path: Path) -> bool:

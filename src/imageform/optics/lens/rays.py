@@ -3,7 +3,8 @@ Real rays through a lens: the trace, chief-ray aiming, spots, distortion, field 
 ==============================================================================================
 
 The trace is the ray-surface kernel of :mod:`~imageform.optics.lens.surfaces` (plain Dr.Jit, the routine the
-``lens`` camera renders with), run here on ``drjit.llvm.ad.Float64`` arrays: numpy in, numpy out. Fields are
+``lens`` camera renders with), run on ``drjit.llvm.ad.Float64`` arrays by
+:func:`~imageform.optics.lens.kernel.trace_lens`: numpy in, numpy out. Fields are
 ``("angle", theta)`` (radians, an object at infinity above the axis, rays running towards ``-y``) or ``("point",
 (x, y, z))`` (lens frame, m; :func:`object_field` builds both). Chief rays are aimed at the centre of the stop
 in direction space: the search window on the entrance-pupil plane depends on the angle at which the object is
@@ -19,14 +20,13 @@ from __future__ import annotations
 
 import math
 
-import drjit as dr
 import numpy as np
 
 from ...units import MM
 from ..glass import C_LINE, D_LINE, F_LINE
+from .kernel import trace_lens
 from .paraxial import first_order, image_distance, magnification
 from .prescription import Prescription
-from .surfaces import trace_surfaces
 
 __all__ = ["RayAimingError", "front_cap_z", "rear_plane_z", "trace", "to_plane", "object_rays", "object_field",
            "aim_chief_ray", "pupil_rays", "spot_diagram", "spot_rms_radius", "disk_diameter_from_rms",
@@ -63,35 +63,10 @@ def rear_plane_z(p: Prescription) -> float:
     return float(p.last_vertex + p.surfaces[-1].sag_extent[1])
 
 
-def _float64(values):
-    from drjit.llvm.ad import Float64  # noqa: PLC0415
-
-    return Float64(np.ascontiguousarray(values, dtype=np.float64))
-
-
-def _etas(p, wavelength, n_rays, reverse):
-    """``n_from / n_to`` at every surface in the direction of the trace: floats at one wavelength, Dr.Jit arrays
-    per ray for several (1.0 at the stop, which lies in air)."""
-    lam = np.broadcast_to(np.asarray(wavelength, float), (n_rays,))
-    lam_values = np.unique(lam)
-    before, after = p.media()
-    out = []
-    for k, s in enumerate(p.surfaces):
-        n_from, n_to = (after[k], before[k]) if reverse else (before[k], after[k])
-        if s.stop:
-            out.append(1.0)
-        elif len(lam_values) <= 1:
-            lam0 = float(lam_values[0]) if len(lam_values) else D_LINE
-            out.append(float(n_from.index(lam0)) / float(n_to.index(lam0)))
-        else:
-            out.append(_float64(np.asarray(n_from.index(lam), float) / np.asarray(n_to.index(lam), float)))
-    return out
-
-
 def trace(p: Prescription, origins, directions, wavelength=D_LINE, *, reverse=False, record=False, clip=True,
           unconverged=False):
-    """Trace real rays through every surface: the ray-surface kernel (:func:`.surfaces.trace_surfaces`, the one
-    the ``lens`` camera renders with) on ``drjit.llvm.ad.Float64`` arrays.
+    """Trace real rays through every surface: the ray-surface kernel (:func:`.surfaces.trace`, the one the
+    ``lens`` camera renders with) on ``drjit.llvm.ad.Float64`` arrays (:func:`.kernel.trace_lens`).
 
     Parameters
     ----------
@@ -117,48 +92,9 @@ def trace(p: Prescription, origins, directions, wavelength=D_LINE, *, reverse=Fa
         that misses a surface, meets it from behind or is totally reflected is dead; its numbers are not
         meaningful).
     """
-    return _kernel_trace(p, origins, directions, wavelength, reverse=reverse, record=record, clip=clip,
-                         unconverged=unconverged)
-
-
-def _kernel_trace(p, origins, directions, wavelength, *, reverse=False, record=False, clip=True, upto=None,
-                  unconverged=False):
-    """:func:`trace` through the surfaces ``0..upto-1`` (all by default): numpy to ``Float64`` and back."""
-    from drjit.llvm.ad import Bool  # noqa: PLC0415
-
-    surfaces = p.kernel_surfaces if upto is None else p.kernel_surfaces[:upto]
-    pts = np.array(origins, float)
-    d = np.array(directions, float)
-    shape = np.broadcast_shapes(pts.shape, d.shape)
-    pts = np.broadcast_to(pts, shape).reshape(-1, 3)
-    d = np.broadcast_to(d, shape).reshape(-1, 3)
-    d = d / np.linalg.norm(d, axis=-1, keepdims=True)
-    n = len(pts)
-    if n == 0:
-        empty = (np.zeros(shape), np.zeros(shape), np.zeros(shape[:-1], bool)) + \
-            ((np.zeros((len(surfaces),) + shape),) if record else ()) + \
-            ((np.zeros(shape[:-1], bool),) if unconverged else ())
-        return empty
-    origin = tuple(_float64(pts[:, i]) for i in range(3))
-    direction = tuple(_float64(d[:, i]) for i in range(3))
-    etas = _etas(p, wavelength, n, reverse)[:len(surfaces)]
-    o, dd, valid, _, path, failed = trace_surfaces(surfaces, origin, direction, Bool(True), etas, reverse=reverse,
-                                                   clip=clip, record=record, unconverged=True)
-    valid = valid | Bool(False)       # a full-size mask even when every test was a constant
-    failed = failed | Bool(False)
-    arrays = [*o, *dd, valid, failed] + ([c for point in path for c in point] if record else [])
-    arrays = [a + 0.0 * origin[0] if isinstance(a, float) else a for a in arrays]
-    dr.eval(*arrays)
-    flat = [np.broadcast_to(np.asarray(a), (n,)) for a in arrays]
-    points = np.stack(flat[0:3], axis=-1).reshape(shape)
-    out_d = np.stack(flat[3:6], axis=-1).reshape(shape)
-    alive = np.asarray(flat[6], bool).reshape(shape[:-1])
-    extra = (np.asarray(flat[7], bool).reshape(shape[:-1]),) if unconverged else ()
-    if record:
-        stacked = np.stack([np.stack(flat[8 + 3 * k:11 + 3 * k], axis=-1).reshape(shape)
-                            for k in range(len(path))])
-        return (points, out_d, alive, stacked) + extra
-    return (points, out_d, alive) + extra
+    t = trace_lens(p, origins, directions, wavelength, reverse=reverse, record=record, clip=clip)
+    return (t.position, t.direction, t.valid) + ((t.path,) if record else ()) + \
+        ((t.unconverged,) if unconverged else ())
 
 
 def to_plane(points, directions, z):
@@ -253,8 +189,8 @@ def aim_chief_ray(p: Prescription, field, wavelength=D_LINE):
 
 def _trace_unclipped(p, origins, directions, wavelength, upto):
     """Trace through surfaces ``0..upto-1`` ignoring apertures (for ray aiming; a ray that misses gives NaN)."""
-    pts, dd, ok = _kernel_trace(p, origins, directions, wavelength, clip=False, upto=upto)[:3]
-    return np.where(ok[..., None], pts, np.nan), np.where(ok[..., None], dd, np.nan)
+    t = trace_lens(p, origins, directions, wavelength, clip=False, surfaces=p.kernel_surfaces[:upto])
+    return np.where(t.valid[..., None], t.position, np.nan), np.where(t.valid[..., None], t.direction, np.nan)
 
 
 def pupil_rays(p: Prescription, field, wavelength=D_LINE, *, samples=201, pupil="real"):

@@ -6,7 +6,7 @@ One definition of every surface operation a real lens needs, used by the ``lens`
 ``mi.Float``) and by the analysis (:mod:`~imageform.optics.lens.rays`, on ``drjit.llvm.ad.Float64``): the
 surface classes (:class:`Plane`, :class:`Sphere`, :class:`EvenAsphere`: ``sag``, ``normal``, ``intersect``), Snell's law
 (:func:`refract`), the Fresnel transmittance, the rim test and the stop test (circle or regular polygon), and
-:func:`trace_surfaces`, the one routine that carries rays through the surfaces in either direction.
+:func:`trace`, the one routine that carries rays through the surfaces in either direction (one :class:`Trace` out).
 
 Every function takes and returns tuples ``(x, y, z)`` of Dr.Jit arrays (or Python floats) and uses ``dr.*``
 operations only, so it is generic over the array type it is given (single or double precision, scalar or
@@ -39,7 +39,7 @@ block of vectorised code per surface, inside Mitsuba's symbolic loops too), unti
 the array's precision (:meth:`EvenAsphere.for_aperture`: ``1e-13`` of the clear aperture in double, the derived
 float32 rounding floor of the sag near the rim in single). The steps run without derivatives; one last step with
 them gives the implicit function's derivative at the root. A ray that has not converged is not valid, and
-:func:`trace_surfaces` counts it (``unconverged=True``).
+:func:`trace` counts it (:attr:`Trace.unconverged`).
 
 References
 ----------
@@ -57,12 +57,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import drjit as dr
 
 __all__ = ["RAY_TOLERANCE", "UNIT_ROUNDOFF", "NEWTON_ITERATIONS", "NEWTON_ITERATIONS_SINGLE",
            "NEWTON_LOOP", "DOUBLE_RELATIVE_TOLERANCE", "ROUNDING_SAFETY", "Plane", "Sphere", "EvenAsphere",
-           "KernelSurface", "refract", "fresnel_transmittance", "inside_rim", "inside_stop", "trace_surfaces"]
+           "KernelSurface", "refract", "fresnel_transmittance", "inside_rim", "inside_stop", "Trace", "trace",
+           "trace_surfaces"]
 
 RAY_TOLERANCE = 1e-9
 """How far (m) behind its start a ray may meet a surface and still count as meeting it: the one tolerance of the
@@ -372,8 +374,25 @@ def inside_stop(point, semi_diameter, blades):
     return dr.sqrt(x * x + y * y) * dr.cos(psi) <= semi_diameter * math.cos(math.pi / blades)
 
 
-def trace_surfaces(surfaces, origin, direction, valid, etas, *, reverse=False, clip=True, start_on_first=False,
-                   weight=None, fresnel=False, at_stop=None, record=False, unconverged=False):
+class Trace(NamedTuple):
+    """What :func:`trace` returns, the same fields whatever it is asked (Dr.Jit arrays, lens frame, m):
+
+    ``position`` and ``direction``: the point on the last surface traced and the direction leaving it (tuples of
+    three arrays); ``valid``: whether the ray passed every test; ``throughput``: the weight it started with, times
+    the Fresnel transmittance of every refraction with ``fresnel``; ``unconverged``: whether an even asphere's
+    Newton iteration failed for it (a ray alive until then; it is not valid); ``path``: the point on every surface
+    traced, front first (Dr.Jit evaluates only what is used, so an unused path costs nothing)."""
+
+    position: tuple
+    direction: tuple
+    valid: object
+    throughput: object
+    unconverged: object
+    path: tuple
+
+
+def trace(surfaces, origin, direction, etas, *, valid=True, reverse=False, clip=True, start_on_first=False,
+          throughput=1.0, fresnel=False, at_stop=None) -> Trace:
     """Carry rays through ``surfaces`` (front first), front to back or (``reverse``) back to front.
 
     Parameters
@@ -381,32 +400,26 @@ def trace_surfaces(surfaces, origin, direction, valid, etas, *, reverse=False, c
     surfaces : sequence of KernelSurface
     origin, direction : tuple of three arrays
         Lens frame (m); ``direction`` unit, pointing along the trace (``+z`` forwards, ``-z`` with ``reverse``).
-    valid : bool array
-        Rays already dead stay dead.
     etas : sequence
-        ``n_from / n_to`` at each surface in the direction of the trace (floats, or arrays per ray).
+        ``n_from / n_to`` at each surface in the direction of the trace (floats, or arrays per ray:
+        :func:`~imageform.optics.lens.kernel.surface_eta_ratios`).
+    valid : bool or bool array
+        Rays already dead stay dead.
     clip : bool
         Apply the clear apertures and the stop (``False``: each surface extends over its vertex hemisphere).
     start_on_first : bool
         ``origin`` already lies on the first surface traced (no intersection there).
-    weight, fresnel :
-        With ``fresnel``, ``weight`` is multiplied by the Fresnel transmittance of every refraction.
+    throughput, fresnel :
+        With ``fresnel``, ``throughput`` is multiplied by the Fresnel transmittance of every refraction.
     at_stop : callable or None
         ``direction -> direction`` applied where the ray crosses the stop (diffraction).
-    record : bool
-        Also return the point on every surface traced, front first.
-    unconverged : bool
-        Also return, per ray, whether an even asphere's Newton iteration failed to converge for it (a ray alive
-        until then; such a ray is not valid).
 
     Returns
     -------
-    origin, direction, valid, weight, path[, failed]
-        The point on the last surface traced, the direction leaving it, whether the ray passed every test, the
-        weight, the points per surface (``None`` unless ``record``), and (with ``unconverged``) the failure mask.
+    Trace
     """
     order = range(len(surfaces) - 1, -1, -1) if reverse else range(len(surfaces))
-    path = [] if record else None
+    path = []
     failed = valid & False
     for step, k in enumerate(order):
         s = surfaces[k]
@@ -431,11 +444,19 @@ def trace_surfaces(surfaces, origin, direction, valid, etas, *, reverse=False, c
             direction, cos_i, cos_t, ok = refract(direction, normal, etas[k])
             valid = valid & ok
             if fresnel:
-                weight = weight * fresnel_transmittance(etas[k], cos_i, cos_t)
-        if record:
-            path.append(origin)
-    if record and reverse:
+                throughput = throughput * fresnel_transmittance(etas[k], cos_i, cos_t)
+        path.append(origin)
+    if reverse:
         path = path[::-1]
-    if unconverged:
-        return origin, direction, valid, weight, path, failed
-    return origin, direction, valid, weight, path
+    return Trace(origin, direction, valid, throughput, failed, tuple(path))
+
+
+def trace_surfaces(surfaces, origin, direction, valid, etas, *, reverse=False, clip=True, start_on_first=False,
+                   weight=None, fresnel=False, at_stop=None, record=False, unconverged=False):
+    """:func:`trace` with the older calling convention, kept while the cameras move to :func:`trace`: returns
+    ``origin, direction, valid, weight, path`` (``path`` ``None`` unless ``record``) and, with ``unconverged``, the
+    failure mask as a sixth value."""
+    t = trace(surfaces, origin, direction, etas, valid=valid, reverse=reverse, clip=clip,
+              start_on_first=start_on_first, throughput=weight, fresnel=fresnel, at_stop=at_stop)
+    out = (t.position, t.direction, t.valid, t.throughput, list(t.path) if record else None)
+    return out + (t.unconverged,) if unconverged else out

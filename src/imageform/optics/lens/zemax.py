@@ -522,7 +522,7 @@ def zemax_from_text(text: str, *, name: str = "lens") -> ZemaxLens:
         surfaces[placeholder] = dataclasses.replace(surfaces[placeholder], semi_diameter=small)
     title = settings["name"] or name
     try:
-        p = Prescription(tuple(surfaces), name=title)
+        p = Prescription(tuple(surfaces), name=title).validated()
     except ValueError as error:
         raise _labelled(error, labels) from None
     if aperture is not None and aperture[0] == "FNUM":

@@ -33,6 +33,7 @@ import warnings
 import numpy as np
 
 from ...optics import lens as real_lens
+from ...optics.lens import kernel as lens_kernel
 from ...optics.lens import surfaces as kernel
 from ...scene.schema import load_scene
 from .. import bounds
@@ -61,24 +62,15 @@ _OPTILAND_EPS_MULTIPLIER = 8.0      # optiland raises its tolerance to 8 eps max
 
 def _trace_with_shift(p, origins, directions, shift=None):
     """Real rays through ``p`` (numpy, SI) with surface ``shift = (k, dz)`` moved along the axis by ``dz`` (m)."""
-    import dataclasses  # noqa: PLC0415
-
     import drjit as dr  # noqa: PLC0415
-    from drjit.llvm.ad import Bool, Float64  # noqa: PLC0415
+    from drjit.llvm.ad import Float64  # noqa: PLC0415
 
     # every vertex an opaque array (not a literal), so that one compiled kernel serves every shift
-    surfaces = []
-    for k, s in enumerate(p.kernel_surfaces):
-        z = s.shape.vertex_z + (shift[1] if shift is not None and shift[0] == k else 0.0)
-        surfaces.append(dataclasses.replace(s, shape=dataclasses.replace(s.shape, vertex_z=dr.opaque(Float64, z))))
-    before, after = p.media()
-    etas = [1.0 if s.stop else float(before[k].n_d) / float(after[k].n_d) for k, s in enumerate(p.surfaces)]
-    o = tuple(Float64(np.ascontiguousarray(origins[:, i])) for i in range(3))
-    d = tuple(Float64(np.ascontiguousarray(directions[:, i])) for i in range(3))
-    po, dd, valid, _, _ = kernel.trace_surfaces(surfaces, o, d, Bool(True), etas)
-    dr.eval(*po, *dd, valid)
-    return (np.stack([np.asarray(c, float) for c in po], -1), np.stack([np.asarray(c, float) for c in dd], -1),
-            np.asarray(valid | Bool(False), bool))
+    vertices = [dr.opaque(Float64, s.shape.vertex_z + (shift[1] if shift is not None and shift[0] == k else 0.0))
+                for k, s in enumerate(p.kernel_surfaces)]
+    t = lens_kernel.trace_lens(p, origins, directions,
+                               surfaces=lens_kernel.parametrised_surfaces(p.kernel_surfaces, vertices=vertices))
+    return t.position, t.direction, t.valid
 
 
 def set_optiland_tolerance(op):

@@ -43,6 +43,7 @@ import numpy as np
 
 from ...optics import diffraction
 from ...optics import lens as real_lens
+from ...optics.lens import kernel as lens_kernel
 from ...optics.lens.psf import (
     encircled_energy,
     psf,
@@ -311,9 +312,7 @@ def _deflection_film(p, object_z, film_z, u, v, rays, seed, wavelength=LAMBDA):
     stop by a slope drawn from the stop's Fraunhofer pattern (``sin theta = v lambda / (pi D)``, ``v`` from the
     inverse Airy encircled energy, azimuth uniform: the ``lens`` camera's deflection), traced to the film and
     binned into its pixels. Returns the binned film (rays per pixel)."""
-    from drjit.llvm.ad import Bool, Float64  # noqa: PLC0415
-
-    from ...optics.lens.surfaces import trace_surfaces  # noqa: PLC0415
+    from drjit.llvm.ad import Float64  # noqa: PLC0415
 
     rng = np.random.default_rng(seed)
     fo = real_lens.first_order(p, wavelength)
@@ -336,14 +335,8 @@ def _deflection_film(p, object_z, film_z, u, v, rays, seed, wavelength=LAMBDA):
         norm = 1.0 / (x * x + y * y + z * z) ** 0.5
         return x * norm, y * norm, z * norm
 
-    n_before, n_after = p.indices(wavelength)
-    etas = [1.0 if s.stop else float(n_before[k] / n_after[k]) for k, s in enumerate(p.surfaces)]
-    origin = tuple(Float64(np.ascontiguousarray(o[:, j])) for j in range(3))
-    direction = tuple(Float64(np.ascontiguousarray(d[:, j])) for j in range(3))
-    pts, dd, alive, _, _ = trace_surfaces(p.kernel_surfaces, origin, direction, Bool(True), etas, at_stop=at_stop)
-    pts = np.stack([np.asarray(c) for c in pts], axis=-1)
-    dd = np.stack([np.asarray(c) for c in dd], axis=-1)
-    alive = np.asarray(alive | Bool(False), bool)
+    t = lens_kernel.trace_lens(p, o, d, wavelength, at_stop=at_stop)
+    pts, dd, alive = t.position, t.direction, t.valid
     hit = real_lens.to_plane(pts[alive], dd[alive], film_z)[:, :2] / MM_M
     du, dv = abs(u[1] - u[0]), abs(v[1] - v[0])
     edges_u = np.concatenate([np.sort(u) - du / 2, [np.max(u) + du / 2]])

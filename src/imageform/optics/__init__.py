@@ -11,7 +11,9 @@ reference optics notes, and the models that go beyond them:
 - :mod:`~imageform.optics.tilted_planes`: eqs. (23)-(26), Example 4;
 - :mod:`~imageform.optics.imaging_3d`: eqs. (20)-(22);
 - :mod:`~imageform.optics.illuminance`: eqs. (27)-(30), Examples 5-6, exact forms;
-- :mod:`~imageform.optics.compound`: eqs. (31)-(35), thick lens, ray transfer;
+- :mod:`~imageform.optics.compound`: eqs. (31)-(35), thick lens, thin-lens systems;
+- :mod:`~imageform.optics.ray_transfer`: the one paraxial engine (elements of power ``phi``, reduced gaps),
+  of thin-lens systems and of real lenses' surfaces;
 - :mod:`~imageform.optics.photometry`: lux and cd/m^2 <-> W/m^2 and W m^-2 sr^-1;
 - :mod:`~imageform.optics.examples`: the worked examples, computed;
 - :mod:`~imageform.optics.diffraction`: the wave-optics limit: Airy pattern, encircled energy, the
@@ -19,7 +21,7 @@ reference optics notes, and the models that go beyond them:
 - :mod:`~imageform.optics.glass`: optical media, refractive index against wavelength (catalogue glasses);
 - :mod:`~imageform.optics.lens`: real lenses: prescriptions, first-order data, real-ray analysis.
 
-The first eight are imported with the package; ``examples``, ``diffraction``,
+The first nine are imported with the package; ``examples``, ``diffraction``,
 ``glass`` and ``lens`` on first use (``imageform.optics.lens`` or ``from
 imageform.optics import lens`` both work), so that ``import imageform.optics``
 stays cheap.
@@ -46,12 +48,13 @@ from . import (
     imaging_3d,
     photometry,
     pinhole,
+    ray_transfer,
     thin_lens,
     tilted_planes,
 )
 
-__all__ = ["compound", "depth_of_field", "illuminance", "imaging_3d", "photometry", "pinhole", "thin_lens",
-           "tilted_planes", "examples", "diffraction", "glass", "lens"]
+__all__ = ["compound", "depth_of_field", "illuminance", "imaging_3d", "photometry", "pinhole", "ray_transfer",
+           "thin_lens", "tilted_planes", "examples", "diffraction", "glass", "lens"]
 
 LAZY = ("examples", "diffraction", "glass", "lens")
 """The modules imported on first use (attribute access or ``from imageform.optics import ...``)."""

@@ -9,8 +9,10 @@ paraxial ray-transfer (ABCD) model of any number of thin lenses.
 Conventions. Positions along the axis increase towards the image. Elements
 are given front (scene side) first with positions ``z_k`` in metres. A
 paraxial ray is ``(y, u)``: height and slope. Transfer over a gap ``d`` is
-``[[1, d], [0, 1]]``; a thin lens of focal length ``f`` is
-``[[1, 0], [-1/f, 1]]`` (Notes eq. 11). The system matrix
+``[[1, d], [0, 1]]``; a thin lens of focal length ``f`` is an element of
+power ``1/f``, ``[[1, 0], [-1/f, 1]]`` (Notes eq. 11): the ray-transfer
+engine of :mod:`~imageform.optics.ray_transfer`, the one a real lens's
+surfaces use. The system matrix
 ``[[A, B], [C, D]]`` maps a ray at the first element (just before it) to the
 ray at the last element (just after it). Then
 
@@ -41,8 +43,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import thin_lens
+from . import ray_transfer, thin_lens
 from ._validation import as_float_array, check, finite, nonzero, positive, positive_or_infinite, result
+from .ray_transfer import step_matrix, system_matrix
 
 __all__ = [
     "two_lens_focal_length",
@@ -181,14 +184,6 @@ def thick_lens_image_distance(focal_length, object_distance_from_front_plane, *,
                                     allow_infinite=allow_infinite)
 
 
-def _transfer(distance):
-    return np.array([[1.0, distance], [0.0, 1.0]])
-
-
-def _lens(focal_length):
-    return np.array([[1.0, 0.0], [-1.0 / focal_length, 1.0]])
-
-
 @dataclass(frozen=True)
 class ThinLensSystem:
     """Paraxial model of thin lenses on a common axis.
@@ -222,12 +217,20 @@ class ThinLensSystem:
         object.__setattr__(self, "positions", tuple(float(x) for x in z))
 
     @property
+    def powers(self) -> list:
+        """The elements' powers ``1 / f_k`` (1/m)."""
+        return [1.0 / f for f in self.focal_lengths]
+
+    @property
+    def gaps(self) -> list:
+        """The gaps between neighbouring elements (m; in air, so also the reduced gaps)."""
+        return [b - a for a, b in zip(self.positions[:-1], self.positions[1:], strict=True)]
+
+    @property
     def matrix(self) -> np.ndarray:
-        """System matrix from just before the first element to just after the last."""
-        m = _lens(self.focal_lengths[0])
-        for k in range(1, len(self.focal_lengths)):
-            m = _lens(self.focal_lengths[k]) @ _transfer(self.positions[k] - self.positions[k - 1]) @ m
-        return m
+        """System matrix from just before the first element to just after the last
+        (:func:`~imageform.optics.ray_transfer.system_matrix`)."""
+        return system_matrix(self.powers, self.gaps)
 
     def _power(self) -> float:
         c = self.matrix[1, 0]
@@ -288,13 +291,7 @@ class ThinLensSystem:
         y = finite(height, "height")
         u = finite(slope, "slope")
         y, u = np.broadcast_arrays(y, u)
-        heights, slopes = [], []
-        for k, f in enumerate(self.focal_lengths):
-            if k:
-                y = y + u * (self.positions[k] - self.positions[k - 1])
-            u = u - y / f
-            heights.append(y)
-            slopes.append(u)
+        heights, slopes = ray_transfer.ray(self.powers, self.gaps, y, u)
         return np.array(heights), np.array(slopes)
 
     # ------------------------------------------------------------------ aperture stop and pupils
@@ -307,18 +304,14 @@ class ThinLensSystem:
 
     def _front_matrix(self, stop: int) -> np.ndarray:
         """Matrix from just before the first element to just before element ``stop``."""
-        m = np.eye(2)
-        for k in range(stop):
-            m = _lens(self.focal_lengths[k]) @ m
-            m = _transfer(self.positions[k + 1] - self.positions[k]) @ m
-        return m
+        if stop == 0:
+            return np.eye(2)
+        return step_matrix(ray_transfer.transfer, self.gaps[stop - 1]) @ system_matrix(self.powers, self.gaps, 0,
+                                                                                       stop - 1)
 
     def _rear_matrix(self, stop: int) -> np.ndarray:
         """Matrix from just before element ``stop`` (its lens included) to just after the last element."""
-        m = _lens(self.focal_lengths[stop])
-        for k in range(stop + 1, len(self.focal_lengths)):
-            m = _lens(self.focal_lengths[k]) @ _transfer(self.positions[k] - self.positions[k - 1]) @ m
-        return m
+        return system_matrix(self.powers, self.gaps, stop)
 
     def aperture_stop(self, radii, object_distance=float("inf")) -> int:
         """Index of the element whose rim limits the axial cone from an object at ``object_distance``.

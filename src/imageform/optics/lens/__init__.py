@@ -57,7 +57,6 @@ from .paraxial import (
     image_distance,
     lagrange_invariant,
     magnification,
-    marginal_heights,
     marginal_ray,
     source_image_diameter,
     system_power,
@@ -108,7 +107,7 @@ __all__ = ["Surface", "Prescription", "FirstOrder", "load_prescription", "prescr
            # also public
            "MAX_SURFACES", "STOP_RIM_TOLERANCE", "RAY_TOLERANCE", "RayAimingError", "check_stop_fits",
            "largest_stop_diameter",
-           "focus_image_distance", "system_power", "entrance_pupil", "marginal_ray", "marginal_heights",
+           "focus_image_distance", "system_power", "entrance_pupil", "marginal_ray",
            "chief_ray", "lagrange_invariant", "entrance_pupil_solid_angle", "pupil_region", "object_field",
            "object_rays", "to_plane", "disk_diameter_from_rms", "source_image_diameter", "C_LINE", "D_LINE", "F_LINE",
            "read_zemax", "ZemaxLens", "ZemaxWarning",

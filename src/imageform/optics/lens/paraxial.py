@@ -2,9 +2,11 @@
 Paraxial (first-order) optics of a real lens: one engine
 ========================================================
 
-Paraxial rays are ``(y, n u)`` (height, reduced slope); refraction by ``[[1, 0], [-phi, 1]]`` with ``phi = c (n' -
-n)`` (``c`` the paraxial curvature, ``1/radius + 2 a_1`` for an even asphere whose r^2 coefficient is ``a_1``:
-:attr:`~.prescription.Surface.paraxial_curvature`) and transfer by ``[[1, t/n], [0, 1]]`` (unit determinant). With
+Paraxial rays are ``(y, n u)`` (height, reduced slope), carried by the ray-transfer engine of
+:mod:`~imageform.optics.ray_transfer` (the one that thin-lens systems use too): each surface is an element of
+power ``phi = c (n' - n)`` (``c`` the paraxial curvature, ``1/radius + 2 a_1`` for an even asphere whose r^2
+coefficient is ``a_1``: :attr:`~.prescription.Surface.paraxial_curvature`), refracting by ``[[1, 0], [-phi, 1]]``,
+followed by the transfer ``[[1, t/n'], [0, 1]]`` (unit determinant; :func:`surface_powers`). With
 the system matrix ``M = [[A, B], [C, D]]`` from the front vertex (in air) to the last vertex (in air), a ray from
 infinity ``(1, 0)`` leaves as ``(A, C)``: ``f = -1/C``, the rear focal point lies ``-A/C`` behind the last vertex
 and the rear principal plane ``f`` in front of it. A ray leaving parallel came through the front focal point at ``z
@@ -34,31 +36,38 @@ import numpy as np
 
 from ...units import MM
 from ..glass import D_LINE
+from ..ray_transfer import ray, step_matrix, system_matrix, transfer
 
 __all__ = ["FirstOrder", "first_order", "system_power", "entrance_pupil", "image_distance",
-           "focus_image_distance", "magnification", "working_f_number", "marginal_ray", "marginal_heights",
+           "focus_image_distance", "magnification", "working_f_number", "marginal_ray",
            "chief_ray", "lagrange_invariant", "source_image_diameter", "paraxial_ray", "paraxial_back_focus",
-           "solve_last_curvature", "entrance_pupil_from"]
+           "solve_last_curvature", "entrance_pupil_from",
+           "surface_powers"]
 
 
-def _refraction(c, n, n_after):
-    return np.array([[1.0, 0.0], [-c * (n_after - n), 1.0]])
+def surface_powers(curvatures, thicknesses, n_before, n_after):
+    """The surfaces as elements of the ray-transfer engine (:mod:`~imageform.optics.ray_transfer`): powers ``phi =
+    c (n' - n)`` and reduced gaps ``t / n'`` (``c`` the paraxial curvatures). Generic over floats and Dr.Jit
+    arrays.
+
+    >>> surface_powers([20.0, -20.0], [0.005, 0.0], [1.0, 1.5], [1.5, 1.0])
+    ([10.0, 10.0], [0.0033333333333333335, 0.0])
+    """
+    powers = [c * (na - nb) for c, nb, na in zip(curvatures, n_before, n_after, strict=True)]
+    return powers, [t / na for t, na in zip(thicknesses, n_after, strict=True)]
 
 
-def _transfer(t, n):
-    return np.array([[1.0, t / n], [0.0, 1.0]])
+def _elements(p, wavelength):
+    n_before, n_after = p.indices(wavelength)
+    return surface_powers([s.paraxial_curvature for s in p.surfaces], [s.thickness for s in p.surfaces], n_before,
+                          n_after)
 
 
 def _matrix(p, first: int, last: int, wavelength) -> np.ndarray:
     """System matrix from just before surface ``first`` to just after surface ``last`` (``(y, n u)``), computed
     once per prescription, surface range and wavelength (read-only)."""
     def compute():
-        n_before, n_after = p.indices(wavelength)
-        m = np.eye(2)
-        for k in range(first, last + 1):
-            if k > first:
-                m = _transfer(p.surfaces[k - 1].thickness, n_after[k - 1]) @ m
-            m = _refraction(p.surfaces[k].paraxial_curvature, n_before[k], n_after[k]) @ m
+        m = system_matrix(*_elements(p, wavelength), first, last)
         m.flags.writeable = False
         return m
 
@@ -201,7 +210,7 @@ def _first_order(p, wavelength):
     if k == len(p.surfaces) - 1:
         xp_z, xp_d = z_last, 2 * r_stop
     else:
-        m2 = _matrix(p, k + 1, len(p.surfaces) - 1, wavelength) @ _transfer(p.surfaces[k].thickness, 1.0)
+        m2 = _matrix(p, k + 1, len(p.surfaces) - 1, wavelength) @ step_matrix(transfer, p.surfaces[k].thickness)
         _, b2, _, d2 = (float(v) for v in m2.ravel())
         xp_z = math.inf if d2 == 0 else z_last - b2 / d2
         xp_d = math.inf if d2 == 0 else 2 * r_stop / abs(d2)
@@ -251,9 +260,10 @@ def magnification(p, object_distance: float, wavelength: float = D_LINE) -> floa
 def paraxial_ray(curvatures, thicknesses, n_before, n_after, y, nu):
     """Heights at every surface and reduced slopes after it of the paraxial ray ``(y, nu)`` at the front vertex.
 
-    The module docstring's refraction ``nu' = nu - y c (n' - n)`` and transfer ``y' = y + t nu' / n'``, surface by
-    surface. Generic over the numbers it is given (floats, numpy or Dr.Jit arrays: differentiable, so
-    :mod:`~imageform.optics.lens.optimize` differentiates first-order data with it). Returns two lists.
+    The ray-transfer engine (:func:`~imageform.optics.ray_transfer.ray`) on the surfaces' powers and reduced gaps
+    (:func:`surface_powers`), surface by surface. Generic over the numbers it is given (floats, numpy or Dr.Jit
+    arrays: differentiable, so :mod:`~imageform.optics.lens.optimize` differentiates first-order data with it).
+    Returns two lists.
 
     A thick lens (``R = +-50 mm``, ``t = 5 mm``, ``n = 1.5``): the ray from infinity leaves with slope ``-1/f``,
     ``1/f = (n-1)(c_1 - c_2) + (n-1)^2 t c_1 c_2 / n``:
@@ -261,13 +271,7 @@ def paraxial_ray(curvatures, thicknesses, n_before, n_after, y, nu):
     >>> round(-paraxial_ray([20.0, -20.0], [0.005, 0.0], [1.0, 1.5], [1.5, 1.0], 1.0, 0.0)[1][-1], 9)
     19.666666667
     """
-    heights, slopes = [], []
-    for k, c in enumerate(curvatures):
-        heights.append(y)
-        nu = nu - y * c * (n_after[k] - n_before[k])
-        slopes.append(nu)
-        y = y + thicknesses[k] * nu / n_after[k]
-    return heights, slopes
+    return ray(*surface_powers(curvatures, thicknesses, n_before, n_after), y, nu)
 
 
 def _trace_paraxial(p, y, nu, wavelength):
@@ -289,11 +293,6 @@ def marginal_ray(p, object_distance: float = math.inf, wavelength: float = D_LIN
         return _trace_paraxial(p, r, 0.0, wavelength)
     u = r / (s + ep_z)       # slope from the axial object to the EP rim
     return _trace_paraxial(p, u * s, u, wavelength)
-
-
-def marginal_heights(p, object_distance: float = math.inf, wavelength: float = D_LINE) -> np.ndarray:
-    """Heights (m) of the paraxial marginal ray (filling the stop) at every surface."""
-    return np.abs(marginal_ray(p, object_distance, wavelength)[0])
 
 
 def chief_ray(p, field_angle: float, object_distance: float = math.inf, wavelength: float = D_LINE):

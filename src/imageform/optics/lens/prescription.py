@@ -622,7 +622,9 @@ def prescription_to_toml(p: Prescription) -> str:
         if s.aspheric:
             row["aspheric"] = [a / MM ** (1 - 2 * j) for j, a in enumerate(s.aspheric, 1)]
         rows.append(row)
-    return TOML_HEADER + "\n" + tomli_w.dumps({"name": p.name, "fresnel": p.fresnel, "surfaces": rows})
+    # one [[surfaces]] table per row (tomli-w would write short rows as one inline array)
+    return "\n".join([TOML_HEADER + "\n" + tomli_w.dumps({"name": p.name, "fresnel": p.fresnel})] +
+                     ["[[surfaces]]\n" + tomli_w.dumps(row) for row in rows])
 
 
 def _ours(path: Path) -> bool:

@@ -57,7 +57,8 @@ The optima are checked (:mod:`imageform.validate.experiments.lens_optimize`) aga
   ``q_min = -2 (n^2 - 1) p / (n + 2)`` (:func:`minimum_spherical_shape`); since a singlet's ``S_I`` never
   vanishes, this also minimises the RMS spot at best focus (which is proportional to ``|S_I|`` in third order);
 - a thick lens: Seidel's sum ``S_I = -sum A^2 y Delta(u / n)`` with the refraction invariant ``A = n (u + y c)``
-  over the paraxial marginal ray (:func:`seidel_spherical`);
+  over the paraxial marginal ray (:func:`~imageform.optics.lens.aberrations.seidel_spherical`, with the aspheric
+  terms; the merit itself is the real rays' spot, which traces every aspheric term);
 - a thin cemented achromat of power ``phi``: the F and C foci coincide when ``phi_1 / V_1 + phi_2 / V_2 = 0``, so
   ``phi_1 = phi V_1 / (V_1 - V_2)`` and ``phi_2 = -phi V_2 / (V_1 - V_2)`` (:func:`achromat_powers`).
 
@@ -88,6 +89,7 @@ import drjit as dr
 import numpy as np
 
 from ..glass import D_LINE, TABLE_WAVELENGTHS_NM
+from .aberrations import seidel_spherical
 from .kernel import eta_ratios, parametrised_surfaces
 from .paraxial import entrance_pupil_from, first_order, paraxial_back_focus, paraxial_ray, solve_last_curvature
 from .prescription import Prescription, stop_diameter_for_f_number
@@ -701,30 +703,6 @@ def minimum_spherical_shape(n: float, position_factor: float = -1.0) -> float:
     0.7143
     """
     return -2.0 * (n * n - 1.0) * position_factor / (n + 2.0)
-
-
-def seidel_spherical(curvatures, thicknesses, n_before, n_after, height: float = 1.0) -> float:
-    """Seidel's spherical-aberration sum ``S_I = -sum A^2 y Delta(u / n)`` (m, for ``height`` in m; Welford ch.
-    8) of the paraxial marginal ray from infinity at ``height``, with the refraction invariant ``A = n (u + y c)``
-    and ``Delta`` the change across each surface. Surfaces as for
-    :func:`~imageform.optics.lens.paraxial.paraxial_ray` (air in front). Its third-order transverse spherical
-    aberration is ``S_I / (2 n' u')``.
-
-    >>> s = seidel_spherical([1 / 0.05, -1 / 0.05], [0.0, 0.0], [1.0, 1.5], [1.5, 1.0], 0.005)   # thin, equiconvex
-    >>> n, y, phi, q = 1.5, 0.005, 1 / 0.05, 0.0       # Welford's thin-lens form (module docstring), p = -1
-    >>> welford = y**4 * phi**3 / 4 * ((n / (n - 1))**2 + (n + 2) / (n * (n - 1)**2) * q**2 + (3 * n + 2) / n)
-    >>> round(s / welford, 12)
-    1.0
-    """
-    heights, slopes = paraxial_ray(curvatures, thicknesses, n_before, n_after, height, 0.0)
-    total, nu_before = 0.0, 0.0
-    for k, c in enumerate(curvatures):
-        y, n, n2 = heights[k], float(n_before[k]), float(n_after[k])
-        u, u2 = nu_before / n, slopes[k] / n2
-        a = n * (u + y * c)
-        total -= a * a * y * (u2 / n2 - u / n)
-        nu_before = slopes[k]
-    return float(total)
 
 
 def achromat_powers(power: float, abbe_1: float, abbe_2: float) -> tuple[float, float]:

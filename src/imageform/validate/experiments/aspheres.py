@@ -35,6 +35,7 @@ import numpy as np
 from ...optics import lens as real_lens
 from ...optics.lens import kernel as lens_kernel
 from ...optics.lens import surfaces as kernel
+from ...optics.lens.aberrations import spherical_aberration_sum
 from ...scene.schema import load_scene
 from .. import bounds
 from ..claims import Outcome, claim
@@ -161,24 +162,15 @@ def cartesian_singlet(conic: float, n: float = 1.5, stop_mm: float = 8.0) -> rea
 def seidel_spherical_rms(p) -> float:
     """Third-order RMS spot radius (m) at the paraxial focus of an object at infinity, from the Seidel sum.
 
-    ``S_I = -sum A^2 h Delta(u/n)`` over the surfaces (Welford ch. 7; ``A = n i = n (h c + u)``, the paraxial
-    marginal ray's refraction invariant, ``c`` the paraxial curvature; a conic adds ``-k c^3 h^4 (n' - n)``, the
-    fourth-order sag term ``k c^3 r^4 / 8`` of the figure). The transverse aberration at the pupil's rim is
+    ``S_I`` (:func:`~imageform.optics.lens.aberrations.spherical_aberration_sum`: Welford ch. 7, with the aspheric
+    term ``-8 delta h^4 (n' - n)`` of the figure's fourth-order sag ``delta r^4`` beyond the paraxial sphere, ``k c^3 /
+    8`` for a conic). The transverse aberration at the pupil's rim is
     ``eps = -S_I / (2 n' u')`` and grows as ``rho^3``; over a uniformly filled pupil ``<rho^6> = 1/4``, so the RMS
     radius about the axis (the centroid, by symmetry) is ``|eps| / 2``.
     """
-    heights, slopes = real_lens.marginal_ray(p)
-    n_before, n_after = p.indices()
-    s_sum, u = 0.0, 0.0
-    for k, s in enumerate(p.surfaces):
-        h, c = heights[k], s.paraxial_curvature
-        u_after = slopes[k] / n_after[k]
-        if not s.stop:
-            a = n_before[k] * (h * c + u)
-            s_sum += -a * a * h * (u_after / n_after[k] - u / n_before[k])
-            s_sum += -s.conic * c ** 3 * h ** 4 * (n_after[k] - n_before[k])
-        u = u_after
-    eps = -s_sum / (2 * n_after[-1] * u)
+    n_image = p.indices()[1][-1]
+    u = real_lens.marginal_ray(p)[1][-1] / n_image
+    eps = -spherical_aberration_sum(p) / (2 * n_image * u)
     return abs(eps) / 2
 
 

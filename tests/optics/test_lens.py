@@ -404,8 +404,8 @@ class TestRealRays:
 
 
 class TestFirstOrderCache:
-    """First-order data, index tables and the on-axis quadrature are computed once per prescription (issue 17 §5:
-    the sidecar rebuilt the paraxial matrices about 1,100 times per render)."""
+    """First-order data, index tables and the on-axis quadrature are computed once per prescription (the
+    sidecar would otherwise rebuild the paraxial matrices about 1,100 times per render)."""
 
     def test_first_order_computed_once(self, monkeypatch):
         p = lens.load_prescription(LENSES / "dgauss.50mm.dat")

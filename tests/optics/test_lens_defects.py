@@ -1,5 +1,5 @@
 """Defects of the real-lens analysis, each with a test that failed before its fix, and the behaviours of the lens
-package that had no test (issue 17 sec. 2/4, issue 18 #3, #12, #14, #22)."""
+package that had no test."""
 
 import json
 import math
@@ -46,8 +46,8 @@ class TestFieldCurves:
 class TestDistantObjects:
     @pytest.mark.parametrize("distance_m, degrees", [(200.0, 5.0), (20.0, 15.0), (2.0, 5.0)])
     def test_chief_ray_of_a_distant_point_passes_the_stop_centre(self, dgauss, distance_m, degrees):
-        """Issue 18 #3: a point 200 m away at 5 deg, or 20 m at 15 deg, was refused ("no real chief ray reaches
-        the stop"). Aimed in direction space, its chief ray crosses the stop plane within 1 nm of the axis, and
+        """A point 200 m away at 5 deg, or 20 m at 15 deg, must not be refused ("no real chief ray reaches
+        the stop"): aimed in direction space, its chief ray crosses the stop plane within 1 nm of the axis, and
         its spot is predicted."""
         h = distance_m * math.tan(math.radians(degrees))
         field = ("point", (0.0, h, -distance_m))
@@ -81,7 +81,7 @@ def dgauss_text(stop_diameter_mm=None, rows=None):
 
 class TestStopAgainstTheRims:
     def test_a_prescribed_stop_wider_than_the_rims_is_refused(self):
-        """Issue 18 #14: the double Gauss with a 40 mm stop was accepted (f/0.868). The largest stop whose axial
+        """The double Gauss with a 40 mm stop must not be accepted (f/0.868). The largest stop whose axial
         beam passes every rim is 16.99 mm (real rays; independently, the axial rays 1 um inside and outside that
         height at the stop are traced below), and the message names it."""
         with pytest.raises(ValueError, match=r"out of range: a rim would clip the axial beam.*at most 16\.99 mm"):
@@ -113,7 +113,7 @@ class TestStopAgainstTheRims:
 
 class TestSurfaceLimit:
     def test_a_million_rows_are_refused_before_work(self):
-        """Issue 18 #12: a 10^6-row lens file ran for minutes. It is refused at row MAX_SURFACES + 1, at once."""
+        """A 10^6-row lens file must not run for minutes: It is refused at row MAX_SURFACES + 1, at once."""
         row = "50.0 5.0 1.5 20.0\n-50.0 5.0 1.0 20.0\n"
         text = "0 1.0 0 5.0\n" + row * 500_000
         start = time.perf_counter()
@@ -146,7 +146,7 @@ class TestSurfaceLimit:
 
 class TestAfocal:
     def test_an_afocal_lens_gives_its_error_without_a_warning(self, tmp_path, capsys):
-        """Issue 18 #22: a glass plate (zero power) printed numpy's "divide by zero" before its error."""
+        """A glass plate (zero power) is refused in one line, with no numpy "divide by zero" printed before it."""
         from imageform.cli import main
 
         path = tmp_path / "plate.toml"

@@ -1,6 +1,5 @@
 """One ray-surface kernel: the camera's code path and the analysis trace the same rays to the same answer."""
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +8,7 @@ import pytest
 from imageform.cameras import model as camera_model
 from imageform.cameras.lens_sensor import camera_region, d_line_etas, trace_camera_rays
 from imageform.optics import lens
+from imageform.optics.lens import kernel as lens_kernel
 
 LENSES = Path(__file__).resolve().parents[2] / "scenes" / "lenses"
 MM = 1e-3
@@ -148,30 +148,100 @@ def test_the_kernel_is_differentiable():
     AD equals the paraxial ray-transfer element A (the ratio of heights at the back focal plane is 0 for a ray
     from infinity, so take the last vertex): the kernel carries derivatives."""
     import drjit as dr
-    from drjit.llvm.ad import Bool, Float64
+    from drjit.llvm.ad import Float64
 
     p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
     h = Float64(1e-7)
     dr.enable_grad(h)
     zero = Float64(0.0)
-    o, d, valid, _, _ = lens.surfaces.trace_surfaces(p.kernel_surfaces, (zero, h, zero - 1e-3),
-                                                     (zero, zero, zero + 1.0), Bool(True), d_line_etas(p, False))
+    t = lens.surfaces.trace(p.kernel_surfaces, (zero, h, zero - 1e-3), (zero, zero, zero + 1.0),
+                            lens_kernel.surface_eta_ratios(p))
+    o, d = t.position, t.direction
     height_at_last = o[1] + (p.last_vertex - o[2]) * d[1] / d[2]
     dr.forward(h)
     derivative = float(dr.grad(height_at_last)[0])
     heights, _ = lens.marginal_ray(p)
     assert derivative == pytest.approx(heights[-1] / heights[0], rel=1e-6)
-    assert bool(valid[0])
+    assert bool(t.valid[0])
 
 
-def test_one_tolerance():
-    assert lens.RAY_TOLERANCE == lens.surfaces.RAY_TOLERANCE and math.isfinite(lens.RAY_TOLERANCE)
+@pytest.mark.parametrize("shape", [lens.surfaces.Plane(0.01), lens.surfaces.Sphere(25.0, 0.01)])
+def test_rays_may_start_up_to_the_tolerance_behind_a_surface(shape):
+    """A ray starting on the axis a little behind a surface (towards the film) still meets it within
+    RAY_TOLERANCE (the kernel's one tolerance, which the camera's rear-plane samples need), and not beyond."""
+    from drjit.llvm.ad import Float64
+
+    for behind, meets in ((0.5, True), (2.0, False)):
+        z = Float64(0.01 + behind * lens.RAY_TOLERANCE)
+        _, ok = shape.intersect((Float64(0.0), Float64(0.0), z), (Float64(0.0), Float64(0.0), Float64(1.0)))
+        assert bool(ok[0]) is meets, behind
+
+
+# ------------------------------------------------------------------------------------------ the facade
+def test_eta_ratios_per_ray_are_the_media_indices():
+    """One wavelength per ray gives per-ray n / n' at every surface equal to the media's own indices at that
+    wavelength, 1 at the stop; one shared wavelength gives floats; reversed, the reciprocals."""
+    p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+    lams = np.array([450e-9, 587.5618e-9, 650e-9])
+    per_ray = lens_kernel.surface_eta_ratios(p, lams)
+    before, after = p.media()
+    for k, s in enumerate(p.surfaces):
+        for j, lam in enumerate(lams):
+            expected = 1.0 if s.stop else before[k].index(lam) / after[k].index(lam)
+            value = per_ray[k] if isinstance(per_ray[k], float) else np.asarray(per_ray[k])[j]
+            assert value == pytest.approx(float(expected), rel=1e-15)
+        shared = lens_kernel.surface_eta_ratios(p, lams[1])[k]
+        assert isinstance(shared, float) and shared == pytest.approx(
+            1.0 if s.stop else before[k].n_d / after[k].n_d, rel=1e-15)
+        assert lens_kernel.surface_eta_ratios(p, lams[1], reverse=True)[k] == pytest.approx(1 / shared, rel=1e-15)
+
+
+def test_parametrised_surfaces_trace_as_the_changed_prescription():
+    """The kernel surfaces rebuilt with the vertices and curvatures of a lens whose thickness and radius changed
+    trace rays exactly as that lens's own kernel surfaces."""
+    import dataclasses
+
+    p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+    surfaces = list(p.surfaces)
+    surfaces[2] = dataclasses.replace(surfaces[2], thickness=surfaces[2].thickness + 2e-4)
+    surfaces[3] = dataclasses.replace(surfaces[3], radius=surfaces[3].radius * 1.01)
+    q = dataclasses.replace(p, surfaces=tuple(surfaces))
+    moved = lens_kernel.parametrised_surfaces(p.kernel_surfaces, vertices=list(q.vertices),
+                                              curvatures=[s.shape.curvature for s in q.kernel_surfaces])
+    heights = np.linspace(-8e-3, 8e-3, 33)
+    o = np.stack([np.zeros_like(heights), heights, np.full_like(heights, -1e-3)], -1)
+    d = np.array([0.0, -0.1, 1.0])
+    ours, theirs = lens_kernel.trace_lens(p, o, d, surfaces=moved), lens_kernel.trace_lens(q, o, d)
+    assert theirs.valid.sum() > 10 and np.array_equal(ours.valid, theirs.valid)
+    assert np.array_equal(ours.position[ours.valid], theirs.position[theirs.valid])
+    assert not np.array_equal(theirs.position[theirs.valid], lens_kernel.trace_lens(p, o, d).position[theirs.valid])
+
+
+def test_one_trace_result_in_both_directions():
+    """The trace returns the same fields whatever it is asked: a ray traced forwards and back (reversed, from
+    where it left) returns to its start, its path holds a point per surface front first in both directions, and
+    the Fresnel throughput is below 1 for glass and 1 without Fresnel."""
+    from drjit.llvm.ad import Float64
+
+    p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+    f = [Float64(v) for v in (0.0, 2e-3, -1e-3)]
+    d = [Float64(v) for v in (0.0, 0.0, 1.0)]
+    fwd = lens.surfaces.trace(p.kernel_surfaces, tuple(f), tuple(d), lens_kernel.surface_eta_ratios(p),
+                              fresnel=True)
+    assert len(fwd.path) == len(p.surfaces) and bool(fwd.valid[0]) and not bool(fwd.unconverged[0])
+    assert 0.5 < float(fwd.throughput[0]) < 1.0
+    start = tuple(c + 1e-3 * e for c, e in zip(fwd.position, fwd.direction, strict=True))
+    back = lens.surfaces.trace(p.kernel_surfaces, start, tuple(-c for c in fwd.direction),
+                               lens_kernel.surface_eta_ratios(p, reverse=True), reverse=True)
+    assert back.throughput == 1.0 and bool(back.valid[0])
+    for k in range(len(p.surfaces)):
+        assert np.allclose([float(c[0]) for c in back.path[k]], [float(c[0]) for c in fwd.path[k]], atol=1e-12)
 
 
 @pytest.mark.parametrize("forward", [True, False])
 @pytest.mark.parametrize("curvature", [25.0, -40.0, 1e-3])
 def test_sphere_intersection_against_the_centre_form(forward, curvature):
-    """``Sphere.intersect`` (one reciprocal per surface, issue 17 §5) against the textbook form, solved here
+    """``Sphere.intersect`` (one reciprocal per surface) against the textbook form, solved here
     independently in numpy: the centre ``C = (0, 0, z_v + 1/c)``, ``|o + t d - C|^2 = 1/c^2``, the root on the
     vertex cap (``t`` of the smaller ``|z - z_v|``). Double precision: the two agree to 1e-12 m."""
     from drjit.llvm.ad import Float64

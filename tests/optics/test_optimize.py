@@ -178,19 +178,26 @@ def test_pupil_samples_integrate_the_disk():
 
 
 def test_hexapolar_pattern_is_optilands():
-    """The hexapolar pattern: 1 + 3 N (N + 1) points, ring i at rho = i / N with 6 i points, equal weights; its
-    <rho^2> is biased high (the rim ring counts fully) against the disk's 1/2."""
+    """The hexapolar pattern against optiland's own ``"hexapolar"`` distribution: the same points in the same
+    order, to the rounding of the two programs' angles and radii (``2 pi m / (6 i)`` against ``linspace(0, 2 pi,
+    6 i + 1)``: a few ulp of 2 pi, times a radius <= 1, so 8 ulp of 2 pi bound it), with equal weights."""
+    import warnings
+
+    from optiland.distribution import create_distribution
+
     from imageform.optics.lens.optimize import hexapolar_samples
 
-    n = 5
-    xy, w = hexapolar_samples(n)
-    assert len(w) == 1 + 3 * n * (n + 1) and np.allclose(w, w[0])
-    rho = np.hypot(xy[:, 0], xy[:, 1])
-    for i in range(1, n + 1):
-        assert np.sum(np.isclose(rho, i / n)) == 6 * i
-    second = sum(6 * i * (i / n) ** 2 for i in range(1, n + 1)) / (1 + 3 * n * (n + 1))
-    assert np.sum(w * rho**2) == pytest.approx(second, rel=1e-14)
-    assert second > 0.5                      # the disk's <rho^2> is 1/2
+    for rings in (1, 3, 6):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            theirs = create_distribution("hexapolar")
+            theirs.generate_points(num_rings=rings)
+        xy, w = hexapolar_samples(rings)
+        assert xy.shape == (len(np.asarray(theirs.x)), 2)
+        bound = 8 * 2 * math.pi * 2.0 ** -53
+        assert np.max(np.abs(xy[:, 0] - np.asarray(theirs.x, float))) <= bound
+        assert np.max(np.abs(xy[:, 1] - np.asarray(theirs.y, float))) <= bound
+        assert np.all(w == w[0]) and w.sum() == pytest.approx(1.0, abs=1e-15)
 
 
 @pytest.mark.parametrize("keys, text", [

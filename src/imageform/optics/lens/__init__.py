@@ -2,23 +2,31 @@
 Real lenses: prescriptions, first-order data and real-ray analysis
 ==================================================================
 
-A lens is a sequence of refracting surfaces (spheres, and planes where the radius is 0), front (scene side)
-first, with exactly one aperture stop. The package has one module per job:
+A lens is a sequence of refracting surfaces (spheres, planes where the radius is 0, and even aspheres: a conic
+and polynomial terms on the vertex sphere), front (scene side) first, with exactly one aperture stop. The package
+has one module per job:
 
-- :mod:`~imageform.optics.lens.prescription`: :class:`Surface`, :class:`Prescription`, validation, the TOML and
-  pbrt-v4 ``.dat`` readers, the stop's fit against the rims;
-- :mod:`~imageform.optics.lens.surfaces`: the surface geometry (:class:`Plane`, :class:`Sphere`), Snell's law,
-  the rim and stop tests and the ray-surface kernel, in plain Dr.Jit (the ``lens`` camera renders with it);
+- :mod:`~imageform.optics.lens.prescription`: :class:`Surface`, :class:`Prescription` (a plain value;
+  :meth:`Prescription.validated` checks it), the TOML and pbrt-v4 ``.dat`` readers, the stop's fit against the
+  rims, and the TOML writer (:func:`prescription_to_toml`, :func:`write_prescription`);
+- :mod:`~imageform.optics.lens.surfaces`: the surface geometry (:class:`~.surfaces.Plane`,
+  :class:`~.surfaces.Sphere`, :class:`~.surfaces.EvenAsphere`), Snell's law, the rim and stop tests and the
+  ray-surface kernel (:func:`~.surfaces.trace`, one :class:`~.surfaces.Trace` out), in plain Dr.Jit (the ``lens``
+  camera renders with it);
+- :mod:`~imageform.optics.lens.kernel`: the facade around the kernel: media to ``n / n'`` per wavelength
+  (:func:`surface_eta_ratios`), surfaces rebuilt with new parameters (:func:`parametrised_surfaces`), numpy rays
+  in and out (:func:`trace_lens`);
 - :mod:`~imageform.optics.lens.zemax`: the Zemax ``.zmx`` reader (:func:`read_zemax`);
-- :mod:`~imageform.optics.lens.paraxial`: the one paraxial engine (first order, conjugates, working f-number,
-  the marginal and chief rays, the Lagrange invariant);
+- :mod:`~imageform.optics.lens.paraxial`: first-order optics on the one paraxial engine
+  (:mod:`imageform.optics.ray_transfer`): conjugates, working f-number, the marginal and chief rays, the Lagrange
+  invariant;
+- :mod:`~imageform.optics.lens.aberrations`: the Seidel spherical-aberration sum, with the aspheric terms;
 - :mod:`~imageform.optics.lens.rays`: real rays on the kernel (trace, chief-ray aiming, spots, distortion, field
   curves, longitudinal colour);
 - :mod:`~imageform.optics.lens.pupils`: the real pupils, exit-pupil bounds and the film-irradiance quadrature;
 - :mod:`~imageform.optics.lens.psf`: the wave-optics PSF from the exit-pupil wavefront of real rays (Strehl ratio,
-  MTF, encircled energy).
-- :mod:`~imageform.optics.lens.optimize`: lens optimisation by Dr.Jit gradients of the kernel's real rays, and the
-  prescription's TOML writer.
+  MTF, encircled energy);
+- :mod:`~imageform.optics.lens.optimize`: lens optimisation by Dr.Jit gradients of the kernel's real rays.
 
 It never imports mitsuba (Dr.Jit only): the ``lens`` camera (:mod:`imageform.cameras.lens_sensor`) calls the same
 kernel inside Mitsuba and asks this package for every prediction.
@@ -47,6 +55,8 @@ SIGGRAPH 1995.
 """
 
 from ..glass import C_LINE, D_LINE, F_LINE
+from .aberrations import seidel_spherical, spherical_aberration_sum
+from .kernel import LensTrace, parametrised_surfaces, surface_eta_ratios, trace_lens
 from .optimize import optimization, optimize
 from .paraxial import (
     FirstOrder,
@@ -112,4 +122,5 @@ __all__ = ["Surface", "Prescription", "FirstOrder", "load_prescription", "prescr
            "object_rays", "to_plane", "disk_diameter_from_rms", "source_image_diameter", "C_LINE", "D_LINE", "F_LINE",
            "read_zemax", "ZemaxLens", "ZemaxWarning",
            "psf", "strehl", "mtf", "wavefront", "psf_peak", "encircled_energy"]
-__all__ += ["optimize", "optimization", "prescription_to_toml", "write_prescription"]   # issue 22
+__all__ += ["optimize", "optimization", "prescription_to_toml", "write_prescription", "surface_eta_ratios",
+            "parametrised_surfaces", "trace_lens", "LensTrace", "seidel_spherical", "spherical_aberration_sum"]

@@ -420,6 +420,8 @@ def trace(surfaces, origin, direction, etas, *, valid=True, reverse=False, clip=
     """
     order = range(len(surfaces) - 1, -1, -1) if reverse else range(len(surfaces))
     path = []
+    if valid is True and dr.is_array_v(origin[2]):
+        valid = dr.mask_t(origin[2])(True)
     failed = valid & False
     for step, k in enumerate(order):
         s = surfaces[k]

@@ -201,6 +201,18 @@ def image_distance_at_blur_limit_as_printed(film_distance, blur_diameter, apertu
     return result(s_i / (1.0 - s * c / d))
 
 
+def _image_tolerance(focal_length, aperture_diameter, focus_distance, blur_diameter):
+    """The checked inputs of eq. (18b) as ``(Delta S_I, M)``: ``Delta S_I = S_I C / D`` and ``M = -S_I / S_O``."""
+    f = positive(focal_length, "focal_length")
+    d = positive(aperture_diameter, "aperture_diameter")
+    s_o = positive(focus_distance, "focus_distance")
+    check(s_o, s_o > f, "focus_distance", "> focal_length")
+    c = positive(blur_diameter, "blur_diameter")
+    s_i = np.asarray(thin_lens.image_distance(f, s_o))
+    m = -s_i / s_o
+    return s_i * c / d, m
+
+
 def object_distance_tolerance(focal_length, aperture_diameter, focus_distance, blur_diameter):
     """First-order half-width ``Delta S_O`` of the depth of field.
 
@@ -223,14 +235,8 @@ def object_distance_tolerance(focal_length, aperture_diameter, focus_distance, b
     >>> round(object_distance_tolerance(0.05, 0.05 / 2.8, 0.55, 20e-6) * 1e3, 2)
     6.16
     """
-    f = positive(focal_length, "focal_length")
-    d = positive(aperture_diameter, "aperture_diameter")
-    s_o = positive(focus_distance, "focus_distance")
-    check(s_o, s_o > f, "focus_distance", "> focal_length")
-    c = positive(blur_diameter, "blur_diameter")
-    s_i = np.asarray(thin_lens.image_distance(f, s_o))
-    m = -s_i / s_o
-    return result((s_i * c / d) / m**2)
+    delta_si, m = _image_tolerance(focal_length, aperture_diameter, focus_distance, blur_diameter)
+    return result(delta_si / m**2)
 
 
 def object_distance_tolerance_as_printed(focal_length, aperture_diameter, focus_distance, blur_diameter):
@@ -241,14 +247,8 @@ def object_distance_tolerance_as_printed(focal_length, aperture_diameter, focus_
     >>> round(object_distance_tolerance_as_printed(0.05, 0.05 / 2.8, 0.55, 20e-6) * 1e3, 3)
     0.616
     """
-    f = positive(focal_length, "focal_length")
-    d = positive(aperture_diameter, "aperture_diameter")
-    s_o = positive(focus_distance, "focus_distance")
-    check(s_o, s_o > f, "focus_distance", "> focal_length")
-    c = positive(blur_diameter, "blur_diameter")
-    s_i = np.asarray(thin_lens.image_distance(f, s_o))
-    m = -s_i / s_o
-    return result(-(s_i * c / d) / m)
+    delta_si, m = _image_tolerance(focal_length, aperture_diameter, focus_distance, blur_diameter)
+    return result(-delta_si / m)
 
 
 def depth_of_field_limits_approximate(focal_length, aperture_diameter, focus_distance, blur_diameter):

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 
 from ..glass import D_LINE
-from .paraxial import entrance_pupil, paraxial_ray
+from .paraxial import entrance_pupil, paraxial_ray, surface_data
 
 __all__ = ["quartic_departure", "seidel_spherical", "spherical_aberration_sum"]
 
@@ -75,11 +75,9 @@ def seidel_spherical(curvatures, thicknesses, n_before, n_after, height: float =
 def spherical_aberration_sum(p, wavelength: float = D_LINE) -> float:
     """``S_I`` (m) of the prescription ``p`` for an object at infinity, the marginal ray filling the paraxial
     entrance pupil, with every surface's aspheric departure (:func:`quartic_departure`)."""
-    n_before, n_after = p.indices(wavelength)
     _, diameter = entrance_pupil(p, wavelength)
     if not math.isfinite(diameter):
         raise ValueError(f"prescription {p.name!r}: the stop is imaged to infinity; there is no marginal ray")
-    return seidel_spherical([s.paraxial_curvature for s in p.surfaces], [s.thickness for s in p.surfaces], n_before,
-                            n_after, diameter / 2,
+    return seidel_spherical(*surface_data(p, wavelength), diameter / 2,
                             [0.0 if s.stop else quartic_departure(s.curvature, s.conic, s.aspheric)
                              for s in p.surfaces])

@@ -42,7 +42,7 @@ __all__ = ["FirstOrder", "first_order", "system_power", "entrance_pupil", "image
            "focus_image_distance", "magnification", "working_f_number", "marginal_ray",
            "chief_ray", "lagrange_invariant", "source_image_diameter", "paraxial_ray", "paraxial_back_focus",
            "solve_last_curvature", "entrance_pupil_from",
-           "surface_powers"]
+           "surface_powers", "surface_data"]
 
 
 def surface_powers(curvatures, thicknesses, n_before, n_after):
@@ -57,10 +57,15 @@ def surface_powers(curvatures, thicknesses, n_before, n_after):
     return powers, [t / na for t, na in zip(thicknesses, n_after, strict=True)]
 
 
-def _elements(p, wavelength):
+def surface_data(p, wavelength=D_LINE):
+    """The prescription ``p`` as the generic functions here take it: paraxial curvatures (1/m), thicknesses (m)
+    and the indices in front of and behind every surface at ``wavelength`` (m)."""
     n_before, n_after = p.indices(wavelength)
-    return surface_powers([s.paraxial_curvature for s in p.surfaces], [s.thickness for s in p.surfaces], n_before,
-                          n_after)
+    return [s.paraxial_curvature for s in p.surfaces], [s.thickness for s in p.surfaces], n_before, n_after
+
+
+def _elements(p, wavelength):
+    return surface_powers(*surface_data(p, wavelength))
 
 
 def _matrix(p, first: int, last: int, wavelength) -> np.ndarray:
@@ -125,9 +130,8 @@ def entrance_pupil(p, wavelength: float = D_LINE) -> tuple[float, float]:
     """Entrance pupil ``(position z, diameter)`` (m): the stop imaged through the surfaces in front of it (needs
     no system power, so it exists for an afocal lens too; :func:`entrance_pupil_from`)."""
     def compute():
-        n_before, n_after = p.indices(wavelength)
-        return entrance_pupil_from([s.paraxial_curvature for s in p.surfaces], [s.thickness for s in p.surfaces],
-                                   n_before, n_after, p.stop_index, 2 * p.surfaces[p.stop_index].semi_diameter)
+        return entrance_pupil_from(*surface_data(p, wavelength), p.stop_index,
+                                   2 * p.surfaces[p.stop_index].semi_diameter)
 
     return p.cached(("entrance_pupil", float(wavelength)), compute)
 
@@ -204,9 +208,7 @@ def _first_order(p, wavelength):
     k = p.stop_index
     r_stop = p.surfaces[k].semi_diameter
     ep_z, ep_d = entrance_pupil(p, wavelength)
-    n_before, n_after = p.indices(wavelength)
-    bfd = paraxial_back_focus([s.paraxial_curvature for s in p.surfaces], [s.thickness for s in p.surfaces],
-                              n_before, n_after)
+    bfd = paraxial_back_focus(*surface_data(p, wavelength))
     if k == len(p.surfaces) - 1:
         xp_z, xp_d = z_last, 2 * r_stop
     else:
@@ -276,9 +278,7 @@ def paraxial_ray(curvatures, thicknesses, n_before, n_after, y, nu):
 
 def _trace_paraxial(p, y, nu, wavelength):
     """Heights at every surface and reduced slopes after it of the paraxial ray ``(y, nu)`` at the front vertex."""
-    n_before, n_after = p.indices(wavelength)
-    heights, slopes = paraxial_ray([s.paraxial_curvature for s in p.surfaces], [s.thickness for s in p.surfaces],
-                                   n_before, n_after, y, nu)
+    heights, slopes = paraxial_ray(*surface_data(p, wavelength), y, nu)
     return np.array(heights, float), np.array(slopes, float)
 
 

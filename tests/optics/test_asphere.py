@@ -9,6 +9,7 @@ import pytest
 
 from imageform.optics import lens
 from imageform.optics.lens import surfaces as kernel
+from imageform.optics.lens.kernel import surface_eta_ratios
 
 MM = 1e-3
 U32 = 2.0 ** -24
@@ -423,7 +424,7 @@ def test_single_precision_camera_rays_through_aspheres():
     from drjit.llvm.ad import Float, Float64
 
     from imageform.cameras import model as camera_model
-    from imageform.cameras.lens_sensor import camera_region, d_line_etas, trace_camera_rays
+    from imageform.cameras.lens_sensor import camera_region, trace_camera_rays
 
     p = lens.prescription_from_table(PAIR)
     film = camera_model.Film(width=8 * MM, height=8 * MM, pixels=(8, 8))
@@ -439,7 +440,7 @@ def test_single_precision_camera_rays_through_aspheres():
         xs = tuple(float_type(np.ascontiguousarray(x[:, i], dtype)) for i in range(3))
         smp = (float_type(sample[0].astype(dtype)), float_type(sample[1].astype(dtype)))
         o, d, valid, _ = trace_camera_rays(p, camera_region(model, float_type), xs, normal, smp,
-                                           d_line_etas(p, True))
+                                           surface_eta_ratios(p, reverse=True))
         return np.stack([np.asarray(c, float) for c in o], -1), np.asarray(valid, bool)
 
     o64, alive64 = run(Float64, np.float64)

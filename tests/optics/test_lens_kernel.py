@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from imageform.cameras import model as camera_model
-from imageform.cameras.lens_sensor import camera_region, d_line_etas, trace_camera_rays
+from imageform.cameras.lens_sensor import camera_region, trace_camera_rays
 from imageform.optics import lens
 from imageform.optics.lens import kernel as lens_kernel
 
@@ -49,7 +49,7 @@ def camera_trace(setup, float_type):
     sample = (float_type(s[0].astype(dtype)), float_type(s[1].astype(dtype)))
     normal = tuple(float(v) for v in np.asarray(model.film_frame()[3]) * np.array([1.0, 1.0, -1.0]))
     o, d, valid, _ = trace_camera_rays(p, camera_region(model, float_type), xs, normal, sample,
-                                       d_line_etas(p, True))
+                                       lens_kernel.surface_eta_ratios(p, reverse=True))
     dr.eval(*o, *d, valid)
     return (np.stack([np.asarray(c, float) for c in o], -1), np.stack([np.asarray(c, float) for c in d], -1),
             np.asarray(valid, bool))

@@ -29,6 +29,8 @@ sin i'``, whose ratio ``n / n'`` the vector form takes).
 from __future__ import annotations
 
 import dataclasses
+import functools
+import math
 from dataclasses import dataclass
 
 import drjit as dr
@@ -72,9 +74,8 @@ def surface_eta_ratios(p, wavelength=D_LINE, *, reverse: bool = False, index=Non
     lam = np.asarray(wavelength, float)
     values = np.unique(lam)
     if lam.ndim == 0 or len(values) <= 1:
-        lam0 = float(values[0]) if len(values) else D_LINE
-        return eta_ratios([float(m.index(lam0)) for m in before], [float(m.index(lam0)) for m in after], stops,
-                          reverse=reverse)
+        n_before, n_after = p.indices(float(values[0]) if len(values) else D_LINE)     # kept on the prescription
+        return eta_ratios([float(n) for n in n_before], [float(n) for n in n_after], stops, reverse=reverse)
     lam = lam.ravel()
     return [eta if isinstance(eta, float) else to_float64(eta)
             for eta in eta_ratios([1.0 if m.is_air else np.asarray(m.index(lam), float) for m in before],
@@ -128,18 +129,52 @@ class LensTrace:
     ``position`` and ``direction`` ``(..., 3)``: where each ray leaves the last surface traced and its direction;
     ``valid`` ``(...)``: whether it passed every test (the numbers of a dead ray are not meaningful);
     ``unconverged`` ``(...)``: whether an even asphere's Newton iteration failed for it (it is not valid);
-    ``path`` ``(n_surfaces, ..., 3)``: the point on every surface traced, front first (``None`` unless recorded).
+    ``path`` ``(n_surfaces, ..., 3)``: the point on every surface traced, front first, or on the surfaces asked for
+    (``None`` unless recorded).
+
+    The fields are copied out of the evaluated Dr.Jit arrays when first read (a caller that reads ``valid`` alone
+    copies one array).
     """
 
-    position: np.ndarray
-    direction: np.ndarray
-    valid: np.ndarray
-    unconverged: np.ndarray
-    path: np.ndarray | None = None
+    arrays: tuple
+    """The evaluated arrays (Dr.Jit, or numpy for no rays): the position's and the direction's three components,
+    ``valid``, ``unconverged``, then three per recorded surface."""
+    shape: tuple
+    """The rays' shape ``(..., 3)``."""
+    recorded: bool = False
+
+    def _flat(self, i, dtype=float) -> np.ndarray:
+        return np.broadcast_to(np.asarray(self.arrays[i], dtype), (math.prod(self.shape[:-1]),))
+
+    def _points(self, i) -> np.ndarray:
+        return np.stack([self._flat(j) for j in range(i, i + 3)], axis=-1).reshape(self.shape)
+
+    @functools.cached_property
+    def position(self) -> np.ndarray:
+        return self._points(0)
+
+    @functools.cached_property
+    def direction(self) -> np.ndarray:
+        return self._points(3)
+
+    @functools.cached_property
+    def valid(self) -> np.ndarray:
+        return self._flat(6, bool).reshape(self.shape[:-1])
+
+    @functools.cached_property
+    def unconverged(self) -> np.ndarray:
+        return self._flat(7, bool).reshape(self.shape[:-1])
+
+    @functools.cached_property
+    def path(self) -> np.ndarray | None:
+        if not self.recorded:
+            return None
+        return np.stack([self._points(i) for i in range(8, len(self.arrays), 3)]).reshape(
+            ((len(self.arrays) - 8) // 3,) + tuple(self.shape))
 
 
 def trace_lens(p, origins, directions, wavelength=D_LINE, *, surfaces=None, reverse: bool = False, clip: bool = True,
-               record: bool = False, at_stop=None) -> LensTrace:
+               record=False, at_stop=None) -> LensTrace:
     """Trace numpy rays through the prescription ``p`` on the ray-surface kernel (:func:`~.surfaces.trace`) in
     ``drjit.llvm.ad.Float64``.
 
@@ -147,7 +182,8 @@ def trace_lens(p, origins, directions, wavelength=D_LINE, *, surfaces=None, reve
     number or one per ray (:func:`surface_eta_ratios`); ``surfaces``: the kernel surfaces to trace (default
     ``p.kernel_surfaces``; the first ``k`` of them to stop early, or :func:`parametrised_surfaces` of them);
     ``reverse``, ``clip`` and ``at_stop`` as for :func:`~.surfaces.trace`; ``record``: also return the points on
-    every surface.
+    every surface (``True``), or on the surfaces of these indices only (a sequence: ``path[j]`` is then the point
+    on surface ``record[j]``; only what is returned is computed and copied).
     """
     surfaces = p.kernel_surfaces if surfaces is None else tuple(surfaces)
     pts = np.asarray(origins, float)
@@ -157,9 +193,9 @@ def trace_lens(p, origins, directions, wavelength=D_LINE, *, surfaces=None, reve
     d = np.broadcast_to(d, shape).reshape(-1, 3)
     d = d / np.linalg.norm(d, axis=-1, keepdims=True)
     n = len(pts)
+    recorded = () if record is False else range(len(surfaces)) if record is True else tuple(record)
     if n == 0:
-        return LensTrace(np.zeros(shape), np.zeros(shape), np.zeros(shape[:-1], bool), np.zeros(shape[:-1], bool),
-                         np.zeros((len(surfaces),) + shape) if record else None)
+        return LensTrace((np.zeros(0),) * (8 + 3 * len(recorded)), shape, record is not False)
     origin = tuple(to_float64(pts[:, i]) for i in range(3))
     direction = tuple(to_float64(d[:, i]) for i in range(3))
     lam = wavelength if np.ndim(wavelength) == 0 else np.broadcast_to(np.asarray(wavelength, float), shape[:-1])
@@ -167,13 +203,7 @@ def trace_lens(p, origins, directions, wavelength=D_LINE, *, surfaces=None, reve
     t = trace(surfaces, origin, direction, etas, reverse=reverse, clip=clip, at_stop=at_stop)
     valid = t.valid | Bool(False)       # a full-size mask even when every test was a constant
     failed = t.unconverged | Bool(False)
-    arrays = [*t.position, *t.direction, valid, failed] + ([c for point in t.path for c in point] if record else [])
+    arrays = [*t.position, *t.direction, valid, failed] + [c for k in recorded for c in t.path[k]]
     arrays = [a + 0.0 * origin[0] if isinstance(a, float) else a for a in arrays]
     dr.eval(*arrays)
-    flat = [np.broadcast_to(np.asarray(a), (n,)) for a in arrays]
-    path = None
-    if record:
-        path = np.stack([np.stack(flat[8 + 3 * k:11 + 3 * k], axis=-1).reshape(shape) for k in range(len(t.path))])
-    return LensTrace(np.stack(flat[0:3], axis=-1).reshape(shape), np.stack(flat[3:6], axis=-1).reshape(shape),
-                     np.asarray(flat[6], bool).reshape(shape[:-1]), np.asarray(flat[7], bool).reshape(shape[:-1]),
-                     path)
+    return LensTrace(tuple(arrays), shape, record is not False)

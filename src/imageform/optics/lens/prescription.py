@@ -504,17 +504,17 @@ def largest_stop_diameter(p) -> float:
     z0 = p.surfaces[0].sag_extent[0] - 1e-3
 
     def passing(heights):
-        """Whether each axial ray at ``heights`` passes every rim, and its height at the stop."""
+        """The axial rays at ``heights``: ``valid`` (whether each passes every rim) and ``path[0]`` (its point at
+        the stop)."""
         h = np.asarray(heights, float)
-        t = trace_lens(p, np.stack([np.zeros_like(h), h, np.full_like(h, z0)], axis=-1), np.array([0.0, 0.0, 1.0]),
-                       surfaces=opened, record=True)
-        return t.valid, t.path[k_stop][:, 1]
+        return trace_lens(p, np.stack([np.zeros_like(h), h, np.full_like(h, z0)], axis=-1),
+                          np.array([0.0, 0.0, 1.0]), surfaces=opened, record=(k_stop,))
 
     h = np.linspace(0.0, front, 2049)[1:]
     # the ray exactly on the front rim grazes every later rim as wide (a thin lens's rear surface), where the last
     # bit of rounding decides: it is taken 1e-9 of the front aperture inside, below the bisection's resolution
     h[-1] = front * (1.0 - 1e-9)
-    ok, at_stop = passing(h)
+    ok = passing(h).valid
     if ok.all():
         return math.inf
     i = int(np.argmin(ok))
@@ -523,11 +523,11 @@ def largest_stop_diameter(p) -> float:
     lo, hi = h[i - 1], h[i]
     for _ in range(20):
         mid = 0.5 * (lo + hi)
-        if passing([mid])[0][0]:
+        if passing([mid]).valid[0]:
             lo = mid
         else:
             hi = mid
-    return 2.0 * abs(float(passing([lo])[1][0]))
+    return 2.0 * abs(float(passing([lo]).path[0, 0, 1]))
 
 
 def check_stop_fits(p, what: str, diameter: float | None = None):

@@ -1,5 +1,6 @@
 """Tests of imageform.optics.lens and imageform.optics.glass: prescriptions, first order, real rays."""
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -408,7 +409,8 @@ class TestFirstOrderCache:
     sidecar would otherwise rebuild the paraxial matrices about 1,100 times per render)."""
 
     def test_first_order_computed_once(self, monkeypatch):
-        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        # a new value of the loaded lens: its store is empty (the reader's checks filled the loaded one's)
+        p = dataclasses.replace(lens.load_prescription(LENSES / "dgauss.50mm.dat"))
         calls = []
         original = glass.Medium.index
         monkeypatch.setattr(glass.Medium, "index", lambda self, w: calls.append(1) or original(self, w))

@@ -201,16 +201,14 @@ def image_distance_at_blur_limit_as_printed(film_distance, blur_diameter, apertu
     return result(s_i / (1.0 - s * c / d))
 
 
-def _image_tolerance(focal_length, aperture_diameter, focus_distance, blur_diameter):
-    """The checked inputs of eq. (18b) as ``(Delta S_I, M)``: ``Delta S_I = S_I C / D`` and ``M = -S_I / S_O``."""
+def _focused_inputs(focal_length, aperture_diameter, focus_distance, blur_diameter):
+    """The checked inputs of eqs. (18): ``(S_O, S_I, C, D)``, ``S_I`` the film distance that focuses ``S_O``."""
     f = positive(focal_length, "focal_length")
     d = positive(aperture_diameter, "aperture_diameter")
     s_o = positive(focus_distance, "focus_distance")
     check(s_o, s_o > f, "focus_distance", "> focal_length")
     c = positive(blur_diameter, "blur_diameter")
-    s_i = np.asarray(thin_lens.image_distance(f, s_o))
-    m = -s_i / s_o
-    return s_i * c / d, m
+    return s_o, np.asarray(thin_lens.image_distance(f, s_o)), c, d
 
 
 def object_distance_tolerance(focal_length, aperture_diameter, focus_distance, blur_diameter):
@@ -235,8 +233,9 @@ def object_distance_tolerance(focal_length, aperture_diameter, focus_distance, b
     >>> round(object_distance_tolerance(0.05, 0.05 / 2.8, 0.55, 20e-6) * 1e3, 2)
     6.16
     """
-    delta_si, m = _image_tolerance(focal_length, aperture_diameter, focus_distance, blur_diameter)
-    return result(delta_si / m**2)
+    s_o, s_i, c, d = _focused_inputs(focal_length, aperture_diameter, focus_distance, blur_diameter)
+    m = -s_i / s_o
+    return result((s_i * c / d) / m**2)
 
 
 def object_distance_tolerance_as_printed(focal_length, aperture_diameter, focus_distance, blur_diameter):
@@ -247,8 +246,9 @@ def object_distance_tolerance_as_printed(focal_length, aperture_diameter, focus_
     >>> round(object_distance_tolerance_as_printed(0.05, 0.05 / 2.8, 0.55, 20e-6) * 1e3, 3)
     0.616
     """
-    delta_si, m = _image_tolerance(focal_length, aperture_diameter, focus_distance, blur_diameter)
-    return result(-delta_si / m)
+    s_o, s_i, c, d = _focused_inputs(focal_length, aperture_diameter, focus_distance, blur_diameter)
+    m = -s_i / s_o
+    return result(-(s_i * c / d) / m)
 
 
 def depth_of_field_limits_approximate(focal_length, aperture_diameter, focus_distance, blur_diameter):
@@ -291,12 +291,7 @@ def depth_of_field_limits_exact(focal_length, aperture_diameter, focus_distance,
     >>> round(near * 1e3, 3), round(far * 1e3, 3)
     (543.908, 556.23)
     """
-    f = positive(focal_length, "focal_length")
-    d = positive(aperture_diameter, "aperture_diameter")
-    s_o = positive(focus_distance, "focus_distance")
-    check(s_o, s_o > f, "focus_distance", "> focal_length")
-    c = positive(blur_diameter, "blur_diameter")
-    s_i = np.asarray(thin_lens.image_distance(f, s_o))
+    s_o, s_i, c, d = _focused_inputs(focal_length, aperture_diameter, focus_distance, blur_diameter)
     m0 = -s_i / s_o
     k = c / (d * np.abs(m0))
     near = s_o / (1.0 + k)

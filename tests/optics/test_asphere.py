@@ -9,6 +9,7 @@ import pytest
 
 from imageform.optics import lens
 from imageform.optics.lens import surfaces as kernel
+from imageform.optics.lens.kernel import surface_eta_ratios
 
 MM = 1e-3
 U32 = 2.0 ** -24
@@ -79,7 +80,7 @@ class TestKeys:
             lens.prescription_from_table({"surfaces": [{"stop": True, "diameter": 5, "conic": -1},
                                                        {"radius": 20, "n": 1.5, "diameter": 10}]})
         with pytest.raises(ValueError, match=r"surfaces\[0\]: the stop must be flat"):
-            lens.Prescription((lens.Surface(0.0, 0.0, lens.prescription.AIR, 1e-3, True, conic=-1.0),))
+            lens.Prescription((lens.Surface(0.0, 0.0, lens.prescription.AIR, 1e-3, True, conic=-1.0),)).validated()
 
     def test_crossing_uses_the_true_sag(self):
         """Two planes 1 mm apart that do not cross, but the front's r^4 term (5 mm of sag at the 10 mm rim) bends
@@ -423,7 +424,7 @@ def test_single_precision_camera_rays_through_aspheres():
     from drjit.llvm.ad import Float, Float64
 
     from imageform.cameras import model as camera_model
-    from imageform.cameras.lens_sensor import camera_region, d_line_etas, trace_camera_rays
+    from imageform.cameras.lens_sensor import camera_region, trace_camera_rays
 
     p = lens.prescription_from_table(PAIR)
     film = camera_model.Film(width=8 * MM, height=8 * MM, pixels=(8, 8))
@@ -439,7 +440,7 @@ def test_single_precision_camera_rays_through_aspheres():
         xs = tuple(float_type(np.ascontiguousarray(x[:, i], dtype)) for i in range(3))
         smp = (float_type(sample[0].astype(dtype)), float_type(sample[1].astype(dtype)))
         o, d, valid, _ = trace_camera_rays(p, camera_region(model, float_type), xs, normal, smp,
-                                           d_line_etas(p, True))
+                                           surface_eta_ratios(p, reverse=True))
         return np.stack([np.asarray(c, float) for c in o], -1), np.asarray(valid, bool)
 
     o64, alive64 = run(Float64, np.float64)
@@ -496,20 +497,24 @@ def test_a_front_conic_beyond_its_vertex_sphere_renders():
         assert np.all(np.isfinite(films)) and films[0, 2:6, 2:6].mean() > 0, integrator
 
 
-def test_the_asphere_shape_is_built_once(monkeypatch):
-    """Surface.sag and the kernel surfaces reuse one EvenAsphere (its criteria come from a 257-point loop), and a
-    shape at another vertex is the same asphere moved."""
-    calls = []
-    original = kernel.EvenAsphere.for_aperture.__func__
+def test_a_moved_asphere_is_the_same_surface():
+    """``Surface.shape(z)`` is the even asphere derived afresh for the surface's aperture at vertex ``z`` (the same
+    convergence criteria), and a ray meets it where the ray moved back by ``z`` meets the shape at vertex 0, moved
+    by ``z``; ``Surface.sag`` is that shape's sag."""
+    from drjit.llvm.ad import Float64
 
-    def counting(cls, *args):
-        calls.append(args)
-        return original(cls, *args)
-
-    monkeypatch.setattr(kernel.EvenAsphere, "for_aperture", classmethod(counting))
     s = lens.prescription_from_table(SINGLET).surfaces[1]
-    first = s.sag(np.linspace(0, 6e-3, 5))
-    assert np.array_equal(s.sag(np.linspace(0, 6e-3, 5)), first)
-    moved = s.shape(0.01)
-    assert sum(args[0] == s.curvature for args in calls) == 1          # the prescription's check built it
-    assert moved.vertex_z == 0.01 and moved.tolerance64 == s.shape().tolerance64 and moved.conic == -1.2
+    z = 0.01
+    moved = s.shape(z)
+    assert moved == kernel.EvenAsphere.for_aperture(s.curvature, s.conic, s.aspheric, z, s.semi_diameter)
+    h = np.linspace(0, 6e-3, 5)
+    assert np.array_equal(s.sag(h), np.asarray(moved.sag(Float64(h)), float))
+    ys = np.linspace(-5e-3, 5e-3, 7)
+    d = np.stack([np.zeros_like(ys), -0.05 * np.ones_like(ys), np.ones_like(ys)])
+    d /= np.linalg.norm(d, axis=0)
+    direction = tuple(Float64(c) for c in d)
+    (x0, y0, z0), ok0 = s.shape().intersect((Float64(0 * ys), Float64(ys), Float64(0 * ys - 2e-3)), direction)
+    (x1, y1, z1), ok1 = moved.intersect((Float64(0 * ys), Float64(ys), Float64(0 * ys - 2e-3 + z)), direction)
+    assert np.all(np.asarray(ok0)) and np.all(np.asarray(ok1))
+    assert np.allclose(np.asarray(y1), np.asarray(y0), rtol=0, atol=1e-15)
+    assert np.allclose(np.asarray(z1) - z, np.asarray(z0), rtol=0, atol=1e-15)

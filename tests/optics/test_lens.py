@@ -1,5 +1,6 @@
 """Tests of imageform.optics.lens and imageform.optics.glass: prescriptions, first order, real rays."""
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -404,11 +405,12 @@ class TestRealRays:
 
 
 class TestFirstOrderCache:
-    """First-order data, index tables and the on-axis quadrature are computed once per prescription (issue 17 §5:
-    the sidecar rebuilt the paraxial matrices about 1,100 times per render)."""
+    """First-order data, index tables and the on-axis quadrature are computed once per prescription (the
+    sidecar would otherwise rebuild the paraxial matrices about 1,100 times per render)."""
 
     def test_first_order_computed_once(self, monkeypatch):
-        p = lens.load_prescription(LENSES / "dgauss.50mm.dat")
+        # a new value of the loaded lens: its store is empty (the reader's checks filled the loaded one's)
+        p = dataclasses.replace(lens.load_prescription(LENSES / "dgauss.50mm.dat"))
         calls = []
         original = glass.Medium.index
         monkeypatch.setattr(glass.Medium, "index", lambda self, w: calls.append(1) or original(self, w))

@@ -33,7 +33,9 @@ import warnings
 import numpy as np
 
 from ...optics import lens as real_lens
+from ...optics.lens import kernel as lens_kernel
 from ...optics.lens import surfaces as kernel
+from ...optics.lens.aberrations import spherical_aberration_sum
 from ...scene.schema import load_scene
 from .. import bounds
 from ..claims import Outcome, claim
@@ -62,24 +64,15 @@ _OPTILAND_EPS_MULTIPLIER = 8.0      # optiland raises its tolerance to 8 eps max
 
 def _trace_with_shift(p, origins, directions, shift=None):
     """Real rays through ``p`` (numpy, SI) with surface ``shift = (k, dz)`` moved along the axis by ``dz`` (m)."""
-    import dataclasses  # noqa: PLC0415
-
     import drjit as dr  # noqa: PLC0415
-    from drjit.llvm.ad import Bool, Float64  # noqa: PLC0415
+    from drjit.llvm.ad import Float64  # noqa: PLC0415
 
     # every vertex an opaque array (not a literal), so that one compiled kernel serves every shift
-    surfaces = []
-    for k, s in enumerate(p.kernel_surfaces):
-        z = s.shape.vertex_z + (shift[1] if shift is not None and shift[0] == k else 0.0)
-        surfaces.append(dataclasses.replace(s, shape=dataclasses.replace(s.shape, vertex_z=dr.opaque(Float64, z))))
-    before, after = p.media()
-    etas = [1.0 if s.stop else float(before[k].n_d) / float(after[k].n_d) for k, s in enumerate(p.surfaces)]
-    o = tuple(Float64(np.ascontiguousarray(origins[:, i])) for i in range(3))
-    d = tuple(Float64(np.ascontiguousarray(directions[:, i])) for i in range(3))
-    po, dd, valid, _, _ = kernel.trace_surfaces(surfaces, o, d, Bool(True), etas)
-    dr.eval(*po, *dd, valid)
-    return (np.stack([np.asarray(c, float) for c in po], -1), np.stack([np.asarray(c, float) for c in dd], -1),
-            np.asarray(valid | Bool(False), bool))
+    vertices = [dr.opaque(Float64, s.shape.vertex_z + (shift[1] if shift is not None and shift[0] == k else 0.0))
+                for k, s in enumerate(p.kernel_surfaces)]
+    t = lens_kernel.trace_lens(p, origins, directions,
+                               surfaces=lens_kernel.parametrised_surfaces(p.kernel_surfaces, vertices=vertices))
+    return t.position, t.direction, t.valid
 
 
 def set_optiland_tolerance(op):
@@ -170,24 +163,15 @@ def cartesian_singlet(conic: float, n: float = 1.5, stop_mm: float = 8.0) -> rea
 def seidel_spherical_rms(p) -> float:
     """Third-order RMS spot radius (m) at the paraxial focus of an object at infinity, from the Seidel sum.
 
-    ``S_I = -sum A^2 h Delta(u/n)`` over the surfaces (Welford ch. 7; ``A = n i = n (h c + u)``, the paraxial
-    marginal ray's refraction invariant, ``c`` the paraxial curvature; a conic adds ``-k c^3 h^4 (n' - n)``, the
-    fourth-order sag term ``k c^3 r^4 / 8`` of the figure). The transverse aberration at the pupil's rim is
+    ``S_I`` (:func:`~imageform.optics.lens.aberrations.spherical_aberration_sum`: Welford ch. 7, with the aspheric
+    term ``-8 delta h^4 (n' - n)`` of the figure's fourth-order sag ``delta r^4`` beyond the paraxial sphere, ``k c^3 /
+    8`` for a conic). The transverse aberration at the pupil's rim is
     ``eps = -S_I / (2 n' u')`` and grows as ``rho^3``; over a uniformly filled pupil ``<rho^6> = 1/4``, so the RMS
     radius about the axis (the centroid, by symmetry) is ``|eps| / 2``.
     """
-    heights, slopes = real_lens.marginal_ray(p)
-    n_before, n_after = p.indices()
-    s_sum, u = 0.0, 0.0
-    for k, s in enumerate(p.surfaces):
-        h, c = heights[k], s.paraxial_curvature
-        u_after = slopes[k] / n_after[k]
-        if not s.stop:
-            a = n_before[k] * (h * c + u)
-            s_sum += -a * a * h * (u_after / n_after[k] - u / n_before[k])
-            s_sum += -s.conic * c ** 3 * h ** 4 * (n_after[k] - n_before[k])
-        u = u_after
-    eps = -s_sum / (2 * n_after[-1] * u)
+    n_image = p.indices()[1][-1]
+    u = real_lens.marginal_ray(p)[1][-1] / n_image
+    eps = -spherical_aberration_sum(p) / (2 * n_image * u)
     return abs(eps) / 2
 
 

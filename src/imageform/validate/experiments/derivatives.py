@@ -150,13 +150,13 @@ def lens_rim_residual(camera: dict, step_mm: float, rays: int = 200_001) -> floa
     leaves: the derivative holds the sample fixed on the paraxial exit pupil's plane, on which the real stop's rim
     (pupil aberration) still moves as the film moves. On the axis the passing set there is a disk of radius
     ``r_e``; found for the film at ``S_I +- step`` by tracing ``rays`` radii through the camera's own kernel
-    (:func:`imageform.optics.lens.surfaces.trace_surfaces`), its motion misses ``2 (dr_e/dS_I) / r_e`` of the
+    (:func:`imageform.optics.lens.surfaces.trace`), its motion misses ``2 (dr_e/dS_I) / r_e`` of the
     irradiance per mm (a rim of uniform weight). Returns that, relative to the irradiance."""
     from drjit.llvm.ad import Bool, Float  # noqa: PLC0415
 
-    from ...cameras.lens_sensor import d_line_etas  # noqa: PLC0415
     from ...optics.lens import rear_plane_z  # noqa: PLC0415
-    from ...optics.lens.surfaces import trace_surfaces  # noqa: PLC0415
+    from ...optics.lens.kernel import surface_eta_ratios  # noqa: PLC0415
+    from ...optics.lens.surfaces import trace  # noqa: PLC0415
     from ...scene.schema import camera_from_table  # noqa: PLC0415
 
     model = camera_from_table({**camera, "film": dict(FILM)}).model
@@ -174,9 +174,9 @@ def lens_rim_residual(camera: dict, step_mm: float, rays: int = 200_001) -> floa
         seg = np.stack([radii * k, np.zeros(rays), np.full(rays, z_r - x_z)])
         seg /= np.linalg.norm(seg, axis=0)
         d = tuple(Float(c.astype(np.float32)) for c in seg)
-        _, _, valid, _, _ = trace_surfaces(p.kernel_surfaces, y, d, Bool(np.ones(rays, bool)), d_line_etas(p, True),
-                                           reverse=True)
-        passing = radii[np.asarray(valid, bool)]
+        out = trace(p.kernel_surfaces, y, d, surface_eta_ratios(p, reverse=True), valid=Bool(np.ones(rays, bool)),
+                    reverse=True)
+        passing = radii[np.asarray(out.valid, bool)]
         return float(passing.max()) if passing.size else 0.0
 
     r_plus, r_minus, r_0 = rim(step_mm), rim(-step_mm), rim(0.0)

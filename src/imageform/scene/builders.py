@@ -115,6 +115,8 @@ class Colour:
         from .. import spectra  # noqa: PLC0415
 
         shape = shape or self.white
+        if float(value) == 0.0:    # black whatever its shape: a regular spectrum of all zeros cannot be sampled
+            return {"type": "uniform", "value": 0.0}
         if self.quantity != "illuminance" or shape == "E" and self.kind == "spectral":
             return {"type": "uniform", "value": float(value)}
         if self.kind == "spectral":

@@ -365,6 +365,17 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
         raise ValueError("render.integrator = \"ptracer\" is invalid with sensor.spectral_sensitivity: Mitsuba's "
                          "light tracer samples wavelengths at the emitters, not from the colour film's bands; use "
                          "\"path\" (or \"auto\")")
+    if needs_colour and not colour_sensor and kind == "spectral":   # its R, G, B would go negative: refused here
+        what = [f"objects[{i}]" for i, o in enumerate(scene.objects) if o.type == "colorchecker" or
+                o.reflectance_spectrum is not None or o.luminance_spectrum is not None]
+        why = f"render.variant = \"auto\" picks one for {', '.join(what) or 'the lights'}'s spectra" \
+            if requested == "auto" else f"render.variant = {requested!r}"
+        raise ValueError(f"sensor.cfa = {scene.sensor.cfa!r} without sensor.spectral_sensitivity is invalid in a "
+                         f"spectral variant ({why}): the mosaic's filters are then the film's linear Rec. 709 R, G, "
+                         "B, a matrix of the XYZ film with negative lobes, so colours outside the Rec. 709 gamut and "
+                         "single sampled wavelengths give negative values that no sensor can expose; give "
+                         "sensor.spectral_sensitivity (a camera's curves, e.g. \"Nikon 5100 (NPL)\") or an rgb "
+                         "render.variant (e.g. \"llvm_ad_rgb\": the spectra become sRGB colours)")
     need = memory_estimate(w * h, "colour" if colour_sensor else kind)
     have = available_memory()
     from .mesh import check_mesh_memory  # noqa: PLC0415

@@ -28,6 +28,7 @@ PNG: ISO/IEC 15948:2004 (W3C PNG 2nd ed.), chunks IHDR, tEXt, IDAT, IEND.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -229,12 +230,41 @@ def read_exr(path) -> Image:
     u = v = None
     camera = metadata.get("imageform:camera")
     if camera:
-        cam = json.loads(camera)
-        film = cam.get("film", cam)
-        u, v = pixel_centres(film["width"], film["height"], (w, h), film.get("shift", [0.0, 0.0]))
+        width, height, shift = _camera_film(camera, path)
+        u, v = pixel_centres(width, height, (w, h), shift)
     if u is None:
         u, v = np.arange(w) + 0.5, -(np.arange(h) + 0.5)
     return Image(data=data, channels=tuple(order), u=u, v=v, metadata=metadata)
+
+
+def _camera_film(text, path) -> tuple:
+    """The film's ``(width, height, shift)`` (mm) of an ``imageform:camera`` header attribute (a camera table,
+    or its ``film`` table, as JSON); a malformed one (a damaged or foreign file) in one line naming it."""
+    import json  # noqa: PLC0415
+
+    shown = repr(text) if len(str(text)) <= 80 else repr(str(text)[:77] + "...")
+
+    def bad(why):
+        return ValueError(f"imageform:camera = {shown} in {str(path)!r} is invalid: {why} (the header attribute "
+                          "of a damaged or foreign file)")
+
+    try:
+        camera = json.loads(text)
+    except (TypeError, ValueError):
+        raise bad("not JSON") from None
+    film = camera.get("film", camera) if isinstance(camera, dict) else None
+    if not isinstance(film, dict):
+        raise bad("must be a JSON object with a film table {width, height} (mm)")
+    width, height, shift = film.get("width"), film.get("height"), film.get("shift", [0.0, 0.0])
+
+    def number(x):
+        return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+    if not (number(width) and number(height) and width > 0 and height > 0):
+        raise bad(f"film width = {width!r} and height = {height!r} must be numbers > 0 (mm)")
+    if not (isinstance(shift, list) and len(shift) == 2 and all(number(x) for x in shift)):
+        raise bad(f"film shift = {shift!r} must be two finite numbers (mm)")
+    return float(width), float(height), [float(x) for x in shift]
 
 
 _LINES_PER_CHUNK = {0: 1, 1: 1, 2: 1, 3: 16, 4: 32, 5: 16, 6: 32, 7: 32, 8: 32, 9: 256}

@@ -53,6 +53,7 @@ def test_colorchecker_writes_its_three_files_near_the_floor(tmp_path, cli_in_pro
     ccm = json.loads((tmp_path / "out" / "ccm.json").read_text())
     report = json.loads((tmp_path / "out" / "report.json").read_text())
     assert {"matrix", "white_balance", "illuminant", "sensitivity"} <= set(ccm) and ccm["illuminant"] == "A"
+    assert ccm["valid"] is True and report["valid"] is True and report["reason"] is None
     assert [sum(row) for row in ccm["matrix"]] == pytest.approx([1, 1, 1], abs=1e-9)
     assert len(report["patches"]) == 24 and report["patches"][0]["name"] == "dark skin"
     assert set(report["patches"][0]) == {"name", "reference_lab", "measured_lab", "delta_e_2000"}

@@ -20,7 +20,8 @@ def main(args) -> int:
     floor = report["floor"]
     print(f"Delta E 2000 through {report['sensitivity']} under {report['illuminant']}: mean {report['mean']:.3f}, "
           f"max {report['max']:.3f} (the 3x3 floor of these curves: mean {floor['mean']:.3f}, max "
-          f"{floor['max']:.3f})")
+          f"{floor['max']:.3f})" + ("" if report["valid"] else " -- invalid: the patches are not resolved "
+                                     "(report.json says why)"))
     for path in report["files"]:
         print(f"wrote {os.path.relpath(path)}")
     return 0

@@ -199,5 +199,8 @@ def read_ccm(path, where: str = "isp.ccm") -> dict:
     if not isinstance(data, dict) or "matrix" not in data:
         raise ValueError(f"{where} = {str(path)!r} is invalid: a ccm.json must be an object with a \"matrix\" "
                          "(3x3)")
+    if data.get("valid") is False:           # a calibration that says it is invalid is not applied
+        raise ValueError(f"{where} = {str(path)!r} is invalid: the file says valid = false "
+                         f"({data.get('reason') or 'no reason given'})")
     data["matrix"] = check_matrix(data["matrix"], f"{where} ({path.name}).matrix")
     return data

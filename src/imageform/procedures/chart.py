@@ -11,6 +11,8 @@ What ``imageform colorchecker CAMERA.toml`` does, in functions the validation ca
 2. :func:`patch_windows`: each patch's square on the film, through the camera's pinhole mapping (OpenCV
    intrinsics of the sidecar: the chief ray through the principal points), :data:`WINDOW` of the patch's side
    (the patch interior: the lens blur and the demosaicing's reach stay outside it);
+   :func:`chart_blur` checks, before the render, that the camera's blur leaves each measured square seeing
+   only its patch; a calibration from unresolved patches is written with ``valid: false`` and the reason;
 3. :func:`expose_for_chart`: the render's electron rates (``S.R``, ``S.G``, ``S.B``) are linear in the light, so
    they are scaled to put the white patch's largest channel at :data:`WHITE_LEVEL` of the full well and exposed
    again through the sensor (the same noise model, no new render);
@@ -37,11 +39,12 @@ import numpy as np
 from .. import spectra
 from ..isp import colorchecker
 from ..isp.ccm import fit_ccm
+from ..optics import depth_of_field, diffraction, pinhole, thin_lens
 
 __all__ = ["chart_scene", "patch_windows", "expose_for_chart", "measure_chart", "ChartMeasurement",
            "write_colorchecker", "FILL", "WINDOW", "WHITE_LEVEL", "CHART_SIZE_MM", "FALLBACK_FOCAL_LENGTHS",
            "chart_report", "CHART_FILES", "render_chart", "spectral_floor", "WRITTEN_BY", "patch_means",
-           "fit_patches"]
+           "fit_patches", "chart_blur", "BLUR_WAVELENGTH", "DEMOSAIC_REACH"]
 
 CHART_SIZE_MM = (279.0, 190.0)
 """The chart's outside size (mm), the contract's example: aspect 1.47 (a 6 x 4 patch grid on its black ground)."""
@@ -58,6 +61,12 @@ FALLBACK_FOCAL_LENGTHS = 100
 CHART_FILES = ("ccm.json", "report.json", "chart.png")
 WRITTEN_BY = "imageform colorchecker"
 """The ``written_by`` of the command's JSON files: how an existing file is recognised as its own."""
+BLUR_WAVELENGTH = 700e-9
+"""The wavelength (m) of the diffraction blur :func:`chart_blur` counts: the red end of the visible band the
+chart's colours are measured over (the largest Airy pattern of it)."""
+DEMOSAIC_REACH = 2
+"""Pixels a demosaiced pixel reaches on each side (Malvar's and Menon's filters,
+:data:`imageform.isp.pipeline.EDGE_PAD`; bilinear reaches 1)."""
 
 
 def _resolve(raw: dict, base: Path | None) -> dict:
@@ -91,7 +100,14 @@ def chart_scene(camera, illuminant: str = "D65", *, illuminance: float = 1000.0,
         raw, base = dict(camera), None
     else:
         path = Path(camera)
-        load_scene(path)                                   # the loader's one-line errors, file and keys
+        try:
+            raw = tomllib.loads(path.read_text(encoding="utf-8-sig"))
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+            raw = None
+        # the loader's one-line errors for the file, its keys and its objects; a camera file needs no
+        # [[objects]] (the chart replaces them): its other tables are checked with the chart below
+        if raw is None or raw.get("objects") or "mitsuba" in raw:
+            load_scene(path)
         raw, base = tomllib.loads(path.read_text(encoding="utf-8-sig")), path.resolve().parent
     data = _resolve(raw, base)
     if "sensor" not in data:
@@ -130,6 +146,72 @@ def _focal_length(model) -> float:
         if value:
             return float(value)
     return float(model.rear_image_distance())
+
+
+def chart_blur(scene) -> dict:
+    """Whether the camera resolves the chart's patches: its blur on the film against a patch's image, before
+    the render.
+
+    The bound. A patch's image has side ``s`` (its side times ``S_I / z``, the chief-ray scale of
+    :func:`patch_windows`, ``z`` the chart's depth); its measured square is :data:`WINDOW` ``s`` around its
+    centre, so the square's edge is ``(1 - WINDOW) s / 2`` from the patch's edge. A pixel of pitch ``p`` in it
+    integrates ``p / 2`` beyond its centre, demosaicing mixes in :data:`DEMOSAIC_REACH` pixels on each side
+    (none for ``cfa = "none"``), and the camera spreads a point over a disk of diameter ``b``. The supports of a
+    convolution add, so every measured pixel sees only its patch when
+
+        b / 2 + (DEMOSAIC_REACH + 1/2) p <= (1 - WINDOW) s / 2,   i.e.   b <= b_max = (1 - WINDOW) s - (2 R + 1) p.
+
+    ``b`` is the geometric blur of a point of the chart's plane (on the axis) plus, where the camera renders
+    diffraction (``camera.diffraction = true``), the diameter of the Airy pattern's first dark ring
+    ``2 x 1.21967 lambda N_w`` at :data:`BLUR_WAVELENGTH` (83.8 % of its power,
+    :func:`imageform.optics.diffraction.airy_first_zero_radius`), ``N_w`` the working f-number of the cone from
+    the exit pupil to the film: the sum bounds the support of their convolution. The geometric blur: the
+    pinhole's ``d (1 + S_I / S_O)`` (:func:`imageform.optics.pinhole.blur_circle_diameter`); a lens's paraxial
+    defocus blur through its exit pupil (:func:`imageform.optics.depth_of_field.blur_circle_diameter`), 0 for
+    the chart at the focus distance (a real lens's aberrations are not counted: the bound is necessary, not
+    sufficient). A calibration from patches with ``b > b_max`` is a mix of each patch with the black ground
+    and its neighbours: it is marked invalid.
+
+    Returns ``geometric_m``, ``diffraction_m``, ``blur_m`` (``b``), ``patch_m`` (``s``), ``pixel_m`` (``p``),
+    ``allowed_m`` (``b_max``), ``valid`` and ``reason`` (None, or one line).
+    """
+    from ..scene.builders import colorchecker_patches  # noqa: PLC0415
+
+    model = scene.camera.model
+    chart = next(o for o in scene.objects if o.type == "colorchecker")
+    position = np.asarray(scene.camera.position, float)
+    forward = np.asarray(scene.camera.look_at, float) - position
+    forward /= np.linalg.norm(forward)
+    depth = float(np.dot(np.asarray(chart.center, float) - position, forward))
+    if model.kind == "pinhole":
+        geometric = 0.0 if model.ideal else float(pinhole.blur_circle_diameter(
+            model.aperture_diameter, depth, model.image_distance))
+        cone = (model.image_distance, model.aperture_diameter)
+    else:
+        s_o = model.object_distance_from_front_principal_plane(depth)
+        z_image = model.principal_planes()[1] - float(thin_lens.image_distance(model.focal_length, s_o))
+        z_pupil, pupil = model.exit_pupil()
+        geometric = float(depth_of_field.blur_circle_diameter(pupil, z_pupil - model.film_z, z_pupil - z_image))
+        cone = (z_pupil - model.film_z, pupil)
+    spread = 0.0
+    if model.diffraction:
+        working_f = diffraction.working_f_number(cone[1] / (2.0 * cone[0]))
+        spread = 2.0 * float(diffraction.airy_first_zero_radius(BLUR_WAVELENGTH, working_f))
+    film = model.film
+    pitch = film.width / film.pixels[0]
+    side = colorchecker_patches(chart)[0]["side"] * model.rear_image_distance() / depth
+    reach = DEMOSAIC_REACH if scene.sensor is not None and scene.sensor.cfa != "none" else 0
+    allowed = (1.0 - WINDOW) * side - (2 * reach + 1) * pitch
+    blur = geometric + spread
+    valid = blur <= allowed
+    reason = None if valid else (
+        f"the patches are not resolved: the camera's blur on the film is {blur / 1e-3:.3g} mm (geometric "
+        f"{geometric / 1e-3:.3g} mm + diffraction {spread / 1e-3:.3g} mm) against at most {allowed / 1e-3:.3g} mm "
+        f"for the measured {WINDOW:g} of a patch's {side / 1e-3:.3g} mm image to see only the patch (with the "
+        f"pixel and {reach} pixels of demosaicing); a sharper camera (a lens focused on the chart, a smaller "
+        "pinhole) or a larger film resolves them")
+    return {"geometric_m": geometric, "diffraction_m": spread, "blur_m": blur, "patch_m": side, "pixel_m": pitch,
+            "allowed_m": allowed, "valid": bool(valid), "reason": reason}
 
 
 def patch_windows(scene) -> list[tuple[slice, slice]]:
@@ -269,6 +351,11 @@ def render_chart(camera, illuminant: str = "D65", *, spp=None, seed=None, pixels
 
     scene = chart_scene(camera, illuminant, pixels=pixels)
     patch_windows(scene)                                   # a film too coarse for the patches: refused first
+    blur = chart_blur(scene)                               # a camera too blurred for them: warned first
+    if not blur["valid"]:
+        import warnings  # noqa: PLC0415
+
+        warnings.warn(f"{blur['reason']}: the calibration is marked invalid (valid = false)", stacklevel=2)
     image = render(scene, spp, seed, progress=False)
     dn, scale = expose_for_chart(image, scene, seed=scene.render.seed if seed is None else seed)
     return scene, image, dn, scale
@@ -318,7 +405,10 @@ def write_colorchecker(camera, folder, illuminant: str = "D65", *, spp=None, see
     m = measure_chart(dn, scene, illuminant)
     floor = spectral_floor(scene.sensor.sensitivity, illuminant)
     name = str(camera) if not isinstance(camera, dict) else "(dict)"
-    report = chart_report(m, floor) | {"written_by": WRITTEN_BY, "camera": name,
+    blur = chart_blur(scene)
+    validity = {"valid": blur["valid"], "reason": blur["reason"]}
+    report = validity | chart_report(m, floor) | {"written_by": WRITTEN_BY, "camera": name,
+                                       "resolution": {k: v for k, v in blur.items() if k.endswith("_m")},
                                        "sensitivity": scene.sensor.sensitivity.name,
                                        "render": {"spp": int(image.metadata["imageform:spp"]),
                                                   "seed": int(image.metadata["imageform:seed"]),
@@ -328,7 +418,7 @@ def write_colorchecker(camera, folder, illuminant: str = "D65", *, spp=None, see
     fitted_on = "the rendered ColorChecker (patch means), constrained least squares in linear sRGB, rows summing to one"
     files = [str(write_ccm(ccm_path, m.matrix, m.gains, illuminant, scene.sensor.sensitivity.name, force=force,
                            written_by=WRITTEN_BY, fitted_on=fitted_on,
-                           delta_e_2000={"mean": report["mean"], "max": report["max"]}))]
+                           delta_e_2000={"mean": report["mean"], "max": report["max"]}, **validity))]
     from .._atomic import write_text_atomic  # noqa: PLC0415
     from ..figures.colorchecker import draw_chart  # noqa: PLC0415
 

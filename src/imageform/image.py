@@ -28,6 +28,7 @@ PNG: ISO/IEC 15948:2004 (W3C PNG 2nd ed.), chunks IHDR, tEXt, IDAT, IEND.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -194,8 +195,6 @@ def is_imageform_exr(path) -> bool:
 
 def read_exr(path) -> Image:
     """Read an imageform EXR (data, channels, coordinates and metadata)."""
-    import json  # noqa: PLC0415
-
     import OpenEXR  # noqa: PLC0415
 
     path = Path(path)
@@ -240,8 +239,6 @@ def read_exr(path) -> Image:
 def _camera_film(text, path) -> tuple:
     """The film's ``(width, height, shift)`` (mm) of an ``imageform:camera`` header attribute (a camera table,
     or its ``film`` table, as JSON); a malformed one (a damaged or foreign file) in one line naming it."""
-    import json  # noqa: PLC0415
-
     shown = repr(text) if len(str(text)) <= 80 else repr(str(text)[:77] + "...")
 
     def bad(why):

@@ -7,6 +7,9 @@ Order of work (nothing is rendered before every check passed):
 3. the output folder and every output path (:func:`~imageform.sweeps.store.check_sweep_folder`);
 4. rows of an earlier sweep file are moved to ``DIR/previous``; the cases whose files verify are kept;
 5. the other cases render as Dask tasks; the table and manifest are rewritten atomically as rows arrive.
+
+Steps 4 and 5 hold the folder's lock (:func:`~imageform.sweeps.store.lock_sweep_folder`): a second run into the
+same folder meanwhile is refused in one line, and the folder is checked again under the lock.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from .store import (
     check_sweep_folder,
     clean_partials,
     file_sizes,
+    lock_sweep_folder,
     read_manifest,
     read_table,
     retire_rows,
@@ -111,19 +115,28 @@ def sweep(source, output=None, *, workers: int | None = None, scheduler: str | N
         ``attrs``: ``folder``, ``errors`` (cases that failed), ``previous`` (rows of an earlier sweep file
         moved to ``DIR/previous`` by this run).
     """
-    import pandas as pd  # noqa: PLC0415
-
-    from ..variants import channel_kind, select_variant  # noqa: PLC0415
+    from ..variants import channel_kind  # noqa: PLC0415
 
     plan = load_sweep(source)
     kind = "mono" if variant == "auto" else channel_kind(variant)
     n_workers = check_workers(workers, scheduler, plan, kind)
     folder = Path(output) if output else Path("renders") / "sweeps" / plan.name
-    ours = check_sweep_folder(folder, plan, force)
+    check_sweep_folder(folder, plan, force)
     if scheduler is not None:
         from .cluster import probe_scheduler  # noqa: PLC0415
 
         probe_scheduler(scheduler)
+    with lock_sweep_folder(folder):     # one run at a time writes the folder; checked again under the lock
+        return _sweep_locked(plan, folder, check_sweep_folder(folder, plan, force), kind, variant, n_workers,
+                             scheduler, progress, force, figures)
+
+
+def _sweep_locked(plan, folder, ours, kind, variant, n_workers, scheduler, progress, force, figures):
+    """:func:`sweep` from step 4 on, with the folder locked (``ours``: it holds an earlier imageform sweep)."""
+    import pandas as pd  # noqa: PLC0415
+
+    from ..variants import select_variant  # noqa: PLC0415
+
     (folder / "cases").mkdir(parents=True, exist_ok=True)
     clean_partials(folder)
     current = {cid for cid, _ in plan.resolved}

@@ -8,6 +8,7 @@ A sweep folder ``DIR`` holds::
     DIR/cases/case-ID.exr       each case's render, and its sidecar case-ID.json
     DIR/figures/                one figure per measurement
     DIR/previous/               rows and case files of earlier sweep files run into this folder
+    DIR/.sweep.lock             held by the run writing into the folder (:func:`lock_sweep_folder`)
 
 A folder is recognised as a sweep's by its manifest alone (a ``results.parquet`` or a ``cases/`` folder
 may be anyone's). A case counts as done when its row has no error, and its EXR and sidecar exist with
@@ -17,7 +18,10 @@ rendered again).
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
+import time
 from pathlib import Path
 
 from ..jsonio import write_json_atomic
@@ -27,10 +31,11 @@ from .plan import Sweep, SweepError, input_files
 
 __all__ = ["MANIFEST", "TABLE", "PREVIOUS", "MANIFEST_FORMAT", "FIGURE_NAMES", "read_manifest",
            "check_sweep_folder", "write_state", "read_table", "write_table", "verified_rows", "retire_rows",
-           "file_sizes", "clean_partials"]
+           "file_sizes", "clean_partials", "LOCK", "lock_sweep_folder"]
 
 MANIFEST = "sweep.json"
 TABLE = "results.parquet"
+LOCK = ".sweep.lock"
 PREVIOUS = "previous"
 MANIFEST_FORMAT = "imageform sweep"
 FIGURE_NAMES = ("spot_diameter", "spot_u", "spot_v", "spot_flux", "mean_value", "edge_diameter")
@@ -50,6 +55,38 @@ def read_manifest(folder: Path) -> dict | None:
     return data
 
 
+@contextlib.contextmanager
+def lock_sweep_folder(folder):
+    """Hold the sweep folder ``folder`` for one run (created if new): an exclusive ``flock`` on ``DIR/.sweep.lock``,
+    which holds the run's pid. Another run into the folder while one holds it is refused in one line naming the
+    folder and the holder's pid (:class:`SweepError`): two sweeps writing one table would lose one's rows. The
+    kernel drops the lock when its process ends, however it ends, so a lock file left behind blocks no one."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    handle = open(folder / LOCK, "a+", encoding="utf-8")      # held open for the run
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = ""
+        for _ in range(20):                   # the holder writes its pid just after it takes the lock
+            handle.seek(0)
+            holder = handle.read().strip()
+            if holder:
+                break
+            time.sleep(0.05)
+        handle.close()
+        raise SweepError(f"output = {str(folder)!r} is in use by another sweep (pid {holder or 'unknown'}): wait "
+                         "for it to end, or give another folder") from None
+    try:
+        handle.seek(0)
+        handle.truncate()
+        handle.write(f"{os.getpid()}\n")
+        handle.flush()
+        yield folder
+    finally:
+        handle.close()                        # releases the lock
+
+
 def check_sweep_folder(folder: Path, plan: Sweep, force: bool) -> bool:
     """Refuse an output folder before any work; returns whether it holds an earlier imageform sweep.
 
@@ -60,7 +97,7 @@ def check_sweep_folder(folder: Path, plan: Sweep, force: bool) -> bool:
     if folder.exists() and not folder.is_dir():
         raise SweepError(f"output = {str(folder)!r} is not a directory")
     ours = read_manifest(folder) is not None
-    if folder.is_dir() and not ours and not force and any(folder.iterdir()):
+    if folder.is_dir() and not ours and not force and any(p.name != LOCK for p in folder.iterdir()):
         raise SweepError(f"output = {str(folder)!r} is a non-empty folder without an imageform sweep manifest "
                          f"({MANIFEST}): not used (use --force to write into it, or an empty or new folder)")
 

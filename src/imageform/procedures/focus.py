@@ -187,7 +187,7 @@ def _lookup(table, key):
     return node
 
 
-def key_value(scene: Scene, key: str) -> float:
+def key_value(scene: Scene, key: str, where: str = "--key") -> float:
     """The current value of the scalar scene key ``key`` (dotted, as in sweeps), in the scene file's unit.
 
     Camera keys are read from the resolved camera table, so ``camera.image_distance`` is known also when the
@@ -200,14 +200,14 @@ def key_value(scene: Scene, key: str) -> float:
     55.0
     """
     if not isinstance(key, str) or not key:
-        raise ValueError(f"--key = {key!r} is invalid: must be a dotted scene key such as {DEFAULT_KEY!r}")
+        raise ValueError(f"{where} = {key!r} is invalid: must be a dotted scene key such as {DEFAULT_KEY!r}")
     value = None
     if key.startswith("camera."):
         value = _lookup(scene.camera.table, key[len("camera."):])
     if value is None:
         value = _lookup(scene.raw, key)
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"--key = {key!r} is invalid: it is not a number of this scene (keys are dotted names such "
+        raise ValueError(f"{where} = {key!r} is invalid: it is not a number of this scene (keys are dotted names such "
                          f"as {DEFAULT_KEY!r}, 'camera.f_number' or 'objects.0.center.2')")
     return float(value)
 

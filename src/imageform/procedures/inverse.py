@@ -151,7 +151,8 @@ def fit(photo, scene, keys, *, start=None, spp: int | None = None, seed: int | N
     for name in start:
         if name not in keys:
             raise ValueError(f"start names {name!r}, which is not one of keys = {keys!r}")
-    x0 = np.array([float(start[k]) if k in start else key_value(scene, k) for k in keys])
+    values = [key_value(scene, k, f"keys[{i}]") for i, k in enumerate(keys)]   # each key named as given
+    x0 = np.array([float(start[k]) if k in start else v for k, v in zip(keys, values, strict=True)])
     if not np.all(x0 != 0):
         raise ValueError(f"start = {dict(zip(keys, x0.tolist(), strict=True))!r} is invalid: the fit moves each "
                          "key relative to its start, which must not be 0")

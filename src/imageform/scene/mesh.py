@@ -141,8 +141,9 @@ def read_stl(path) -> tuple[np.ndarray, np.ndarray]:
             return facets["vertices"].astype(np.float64), facets["normal"].astype(np.float64)
     head = data[:512].lstrip().lower()
     if not head.startswith(b"solid"):
-        raise ValueError(f"neither binary STL (size {len(data)} B is not 84 + 50 x {len(data) >= 84 and count}) "
-                         "nor ASCII STL (no 'solid' at the start)")
+        size = (f"size {len(data)} B is not 84 + 50 x {count}, the {count} triangles its header counts"
+                if len(data) >= 84 else f"size {len(data)} B is less than its 84-byte header")
+        raise ValueError(f"neither binary STL ({size}) nor ASCII STL (no 'solid' at the start)")
     words = data.split()
     vertex_at = [i for i, w in enumerate(words) if w.lower() == b"vertex"]
     normal_at = [i for i, w in enumerate(words) if w.lower() == b"normal"]

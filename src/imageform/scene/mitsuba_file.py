@@ -169,11 +169,18 @@ def _location(parser, state, node) -> str:
 
 
 def _one_line(error) -> str:
+    """Mitsuba's error as one line without its ``[parser.cpp:1087]`` source tags; a nesting of the same level
+    (an include of an include of ... itself) is said once, with how many times it repeats."""
     lines = [line.strip() for line in str(error).splitlines() if line.strip()]
     text = " ".join(lines) if lines else type(error).__name__
-    if text.startswith("[") and "] " in text:          # Mitsuba's "[parser.cpp:1087] " source tag
-        text = text.split("] ", 1)[1]
-    return text
+    levels = [level.strip() for level in re.split(r"\[[\w.]+:\d+\] ", text) if level.strip()]
+    kept = []
+    for level in levels:
+        if kept and kept[-1][0] == level:
+            kept[-1][1] += 1
+        else:
+            kept.append([level, 1])
+    return " ".join(level + (f" (x{count}, nested)" if count > 1 else "") for level, count in kept)
 
 
 def _parse(path: Path, parameters, variant: str):

@@ -124,3 +124,14 @@ def test_a_pinhole_calibration_is_marked_invalid_and_refused_by_scenes(tmp_path,
     with pytest.raises(ValueError) as error:
         imf.load_scene(scene)
     assert "valid = false" in str(error.value) and "\n" not in str(error.value)
+
+
+def test_a_lens_focused_at_infinity_sees_the_chart_defocused(tmp_path):
+    """The chart at 100 focal lengths (5 m) in front of a thin lens focused at infinity: the defocus disk
+    D |1 - S_I / S_I'| (similar triangles, the lens equation for S_I')."""
+    text = THIN_LENS.replace("focus_distance = 5000", "image_distance = 50").replace("f_number = 4", "f_number = 2")
+    blur = chart.chart_blur(chart.chart_scene(_file(tmp_path, text)))
+    f, s_o, d = 0.05, 5.0, 0.025
+    s_image = 1 / (1 / f - 1 / s_o)
+    assert blur["geometric_m"] == pytest.approx(d * abs(1 - f / s_image), rel=1e-9)
+    assert blur["valid"] is False                       # 0.25 mm against patches of 0.13 mm

@@ -77,6 +77,11 @@ def lock_sweep_folder(folder):
         handle.close()
         raise SweepError(f"output = {str(folder)!r} is in use by another sweep (pid {holder or 'unknown'}): wait "
                          "for it to end, or give another folder") from None
+    except OSError as error:                  # a file system without locks (some network mounts)
+        handle.close()
+        raise SweepError(f"output = {str(folder)!r} cannot be locked for the run ({error.strerror}): a second "
+                         "sweep into it could not be refused and would lose rows; give a folder on a local disk") \
+            from None
     try:
         handle.seek(0)
         handle.truncate()

@@ -163,35 +163,50 @@ def test_a_colorchecker_moves_with_all_its_shapes():
 
 
 def test_a_relative_prescription_is_resolved_as_the_loader_did(tmp_path, monkeypatch):
-    """The camera's tangent reloads the camera from its table: its relative prescription is the scene folder's
-    file, not the first input file whose name ends with it (here the scene file itself, 'big.dat')."""
+    """A key the loader derives camera parameters from reloads the camera from its table: its relative
+    prescription is the scene folder's file, not the first input file whose name ends with it (here the scene
+    file itself, 'big.dat', which is no prescription: reading it would fail)."""
     import shutil
 
     from imageform.resources import scenes_folder
-    from imageform.scene.gradient import camera_tangent
+    from imageform.scene.gradient import camera_parameter_tangent
 
     shutil.copy(scenes_folder() / LENS_FILE, tmp_path / "g.dat")
     scene_file = tmp_path / "big.dat"
-    scene_file.write_text('[camera]\ntype = "lens"\nprescription = "g.dat"\nf_number = 4\nimage_distance = 40\n'
+    scene_file.write_text('[camera]\ntype = "lens"\nprescription = "g.dat"\nf_number = 4\nfocus_distance = 1000\n'
                           '[camera.film]\nwidth = 2\nheight = 2\npixels = [4, 4]\n'
                           '[[objects]]\ntype = "disk"\ncenter = [0, 0, 1000]\nradius = 3000\nreflectance = 0.5\n')
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)
     scene = load_scene(scene_file)
-    tangent = camera_tangent(scene, "camera.image_distance")
-    # the film moves 1 mm back per mm of image distance: the film centre's tangent is 1e-3 m/mm along the axis
-    assert np.abs(tangent["centre"]).max() == pytest.approx(1e-3, rel=1e-6)
+    tangent = camera_parameter_tangent(scene, "camera.focus_distance")
+    # a farther focus brings the film nearer: dS_I/dS < 0, of the order of the square of the magnification
+    f = scene.camera.model.focal_length
+    assert set(tangent) == {"image_distance"}
+    assert -1e-3 * 10 * (f / 1.0) ** 2 < tangent["image_distance"] < 0
 
 
-def test_camera_tangent_of_f_number_is_the_aperture_radius_derivative():
-    """d(radius)/dN = -f / (2 N^2) through the loader (f = 50 mm, N = 2.8), to 1e-9."""
-    from imageform.scene.gradient import camera_tangent
+def test_camera_parameter_tangent_of_f_number_is_the_aperture_derivative():
+    """d(aperture diameter)/dN = -f / N^2 through the loader (f = 50 mm, N = 2.8), to 1e-9; nothing else moves."""
+    from imageform.scene.gradient import camera_parameter_tangent
 
-    tangent = camera_tangent(load_scene(_small(smooth_scene(THIN))), "camera.f_number")
-    expected = -50e-3 / (2 * 2.8**2)
-    assert tangent["elements"][0, 3] == pytest.approx(expected, rel=1e-9)
-    assert np.all(tangent["centre"] == 0)
+    tangent = camera_parameter_tangent(load_scene(_small(smooth_scene(THIN))), "camera.f_number")
+    assert set(tangent) == {"aperture_diameter"}
+    assert tangent["aperture_diameter"] == pytest.approx(-50e-3 / 2.8**2, rel=1e-9)
+
+
+def test_a_camera_parameter_key_is_the_plugin_parameter():
+    """``camera.image_distance`` (mm) is the plugin's ``image_distance`` (m): 1e-3 per mm, no finite difference;
+    its chain with the plugin's kernel tangent moves the film centre 1e-3 m per mm along the axis, nothing else."""
+    from imageform.scene.gradient import GradientSetup, camera_parameter_tangent
+
+    scene = load_scene(_small(smooth_scene(THIN)))
+    assert camera_parameter_tangent(scene, "camera.image_distance") == {"image_distance": 1e-3}
+    setup = GradientSetup(scene, ["camera.image_distance"], 1, 0)
+    tangent = setup.tangents["camera.image_distance"]
+    assert tangent["centre"] == pytest.approx([0.0, 0.0, -1e-3], abs=1e-12)
+    assert all(np.all(v == 0) for k, v in tangent.items() if k != "centre")
 
 
 # ---------------------------------------------------------------------------------------------- slow: every camera

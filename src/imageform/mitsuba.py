@@ -33,13 +33,26 @@ irradiance in W/m² for emitters in W·m⁻²·sr⁻¹.
 
 How it works
 ------------
-Each plugin is the internal sensor of :mod:`imageform.cameras.sensors` (SI properties), with
-its camera model built from these keys. The model stays in metres; the camera frame is mapped
+Each plugin is the class of the internal one (:mod:`imageform.cameras.plugins`), constructed with
+another properties reader (:func:`plain_properties`): its camera model is built from these keys. The model stays in metres; the camera frame is mapped
 to the world by ``to_world · diag(-1, 1, 1) · (1000/unit)``: the reflection turns Mitsuba's
 camera frame (``x`` to the image's left) into the contract's (``x`` to the right), the scale
 turns metres into scene units. Camera tracing weights are projected solid angles (unitless),
 so camera-traced pixels need no further factor; light tracing's importance is per unit area,
 so its weights and area densities are converted from m⁻² to scene units⁻² (× (unit/1000)²).
+
+Parameters and derivatives
+--------------------------
+``mi.traverse`` gives each camera's parameters (:func:`imageform.cameras.sensors.camera_parameters`) in these
+units, mm and degrees (a curvature in 1/mm): ``image_distance``, ``aperture_diameter``, ``focal_length``,
+``shift_u`` ... (differentiable), and ``to_world``. Setting one and calling ``params.update()`` rebuilds the camera
+(validated as the keys are); one with a gradient carries it through the camera, so ``dr.forward``,
+``dr.backward`` and ``mi.ad.Adam`` optimise imageform's cameras as they do Mitsuba's own::
+
+    params = mi.traverse(scene)
+    opt = mi.ad.Adam(lr=0.05)
+    opt["sensor.image_distance"] = params["sensor.image_distance"]
+    params.update(opt)
 
 References
 ----------
@@ -61,12 +74,11 @@ import math
 import re
 from pathlib import Path
 
-import numpy as np
-
 from .cameras import sensors as _sensors
+from .cameras.sensors import CameraProperties
 from .scene.schema import CAMERA_KEYS, SceneError, camera_from_table
 
-__all__ = ["PLAIN_PLUGINS", "register", "camera_table_from_properties"]
+__all__ = ["PLAIN_PLUGINS", "register", "camera_table_from_properties", "plain_properties"]
 
 PLAIN_PLUGINS = {kind: f"imageform_{kind}" for kind in _sensors.PLUGINS}
 
@@ -174,92 +186,44 @@ def _plugin_message(plugin: str, error: Exception) -> str:
     return f"{plugin}: {text}"
 
 
-def _make_plain_class(mi, kind: str, base: type) -> type:
-    import drjit as dr  # noqa: PLC0415
+def plain_properties(kind: str, props, pixels) -> CameraProperties:
+    """The plain plugins' reader (:class:`imageform.cameras.sensors.CameraProperties`): the keys of a ``[camera]``
+    table (mm, degrees) and ``unit``, validated by the scene file's camera validation; the traversed parameters
+    in mm and degrees, the camera frame Mitsuba's (mirrored)."""
+    import mitsuba as mi  # noqa: PLC0415
 
     plugin = PLAIN_PLUGINS[kind]
-
-    class PlainSensor(base):
-        """``imageform_<type>``: the internal sensor with user-facing keys (see the module docstring)."""
-
-        def _model_from(self, props, pixels):
-            values = {}
-            for key in props.keys():
-                value = props[key]
-                if key in _MITSUBA_KEYS or isinstance(value, mi.Object):
-                    continue
-                values[key] = value
-            table, unit = camera_table_from_properties(kind, values, pixels)
-            self._unit = unit
-            self._plain_table = table
-            try:
-                spec = camera_from_table(table, base_folder=Path.cwd())
-            except SceneError as error:
-                raise ValueError(_plugin_message(plugin, error)) from None
-            self._props = {k: v for k, v in values.items()}
-            return spec.model
-
-        def _update_film(self):
-            frame = super()._update_film()
-            scale = 1000.0 / self._unit                 # scene units per metre
-            self._inverse_area_scale = (self._unit / 1000.0) ** 2   # m^-2 -> scene unit^-2
-            matrix = np.array(self.m_to_world.matrix, dtype=np.float64).reshape(4, 4)
-            matrix = matrix @ np.diag([-scale, scale, scale, 1.0])
-            self._world_from_camera = type(self.m_to_world)(matrix)
-            return frame
-
-        def sample_ray(self, time, sample1, sample2, sample3, active=True):
-            ray, weight = super().sample_ray(time, sample1, sample2, sample3, active)
-            ray.d = dr.normalize(ray.d)
-            return ray, weight
-
-        def sample_ray_differential(self, time, sample1, sample2, sample3, active=True):
-            ray, weight = self.sample_ray(time, sample1, sample2, sample3, active)
-            return mi.RayDifferential3f(ray), weight
-
-        def sample_direction(self, it, sample, active=True):
-            ds, weight = super().sample_direction(it, sample, active)
-            return ds, weight * self._inverse_area_scale
-
-        def pdf_direction(self, it, ds, active=True):
-            return super().pdf_direction(it, ds, active) * self._inverse_area_scale
-
-        def eval_direction(self, it, ds, active=True):
-            return super().eval_direction(it, ds, active) * self._inverse_area_scale
-
-        def sample_position(self, time, sample, active=True):
-            ps, weight = super().sample_position(time, sample, active)
-            if not self._ideal:                          # a delta position keeps its unit pdf
-                ps.pdf = ps.pdf * self._inverse_area_scale
-            return ps, weight
-
-        def pdf_position(self, ps, active=True):
-            return super().pdf_position(ps, active) * self._inverse_area_scale
-
-        def to_string(self):
-            return f"{plugin}[unit={self._unit!r}, {self._plain_table!r}]"
-
-    PlainSensor.__name__ = f"PlainSensor_{kind}"
-    return PlainSensor
+    values = {}
+    for key in props.keys():
+        value = props[key]
+        if key in _MITSUBA_KEYS or isinstance(value, mi.Object):
+            continue
+        values[key] = value
+    table, unit = camera_table_from_properties(kind, values, pixels)
+    try:
+        spec = camera_from_table(table, base_folder=Path.cwd())
+    except SceneError as error:
+        raise ValueError(_plugin_message(plugin, error)) from None
+    return CameraProperties(spec.model, f"{plugin}[unit={unit!r}, {table!r}]", metres_per_unit=unit * 1e-3,
+                            mirrored=True, length_unit=1e-3, angle_unit=math.pi / 180.0)
 
 
 def register(variant: str | None = None) -> dict[str, type]:
     """Register the five plain plugins (and imageform's internal ones) for the current Mitsuba variant.
 
     Call it again after ``mi.set_variant``; idempotent per variant. ``variant``, if given, is set
-    first. Returns ``{camera type: sensor class}``.
+    first. Returns ``{camera type: sensor class}``: the plugin classes of :mod:`imageform.cameras.plugins`,
+    which the plain plugins construct with :func:`plain_properties`.
     """
     import mitsuba as mi  # noqa: PLC0415
 
-    internal = _sensors.register(variant)
+    classes = _sensors.register(variant)
     current = mi.variant()
-    if current in _REGISTERED:
-        return _REGISTERED[current]
-    classes = {kind: _make_plain_class(mi, kind, internal[kind]) for kind in PLAIN_PLUGINS}
-    for kind, cls in classes.items():
-        mi.register_sensor(PLAIN_PLUGINS[kind], lambda props, cls=cls: cls(props))
-    _REGISTERED[current] = classes
-    return classes
+    if current not in _REGISTERED:
+        for kind, cls in classes.items():
+            mi.register_sensor(PLAIN_PLUGINS[kind], lambda props, cls=cls: cls(props, plain_properties))
+        _REGISTERED[current] = dict(classes)
+    return _REGISTERED[current]
 
 
 def _register_on_import():

@@ -1,85 +1,53 @@
 """
-Film-plane irradiance sensors for Mitsuba 3
-===========================================
+The camera plugins' properties, parameters and registration
+===========================================================
 
-One sensor class traces every physical camera of :mod:`imageform.cameras.model`
-(pinhole, thin lens, thick lens, compound lens) in both directions of
-transport. It is registered under four internal plugin names (and the real ``lens``
-camera, :mod:`imageform.cameras.lens_sensor`, under a fifth), which take SI properties
-from :func:`imageform.cameras.sensor_dict`; the plain Mitsuba plugins of the contract
-(``imageform_pinhole`` ..., in mm with ``unit``) are :mod:`imageform.mitsuba`, built on these:
+imageform's cameras are Mitsuba sensor plugins, one class per file in :mod:`imageform.cameras.plugins` (the
+estimator: :mod:`imageform.cameras.plugins.film`). This module holds what they share and what the layers
+above call, in numpy (no Mitsuba import):
+
+- :data:`PLUGINS` and :func:`register`: the internal plugin names (SI properties, written by
+  :func:`imageform.cameras.sensor_dict`; the user-facing ``imageform_pinhole`` ... in mm are
+  :mod:`imageform.mitsuba`'s) and their registration per variant;
+- :func:`properties_from_model`, :func:`model_from_properties`, :func:`si_properties`: a camera model to the SI
+  properties and back;
+- :func:`camera_parameters` and :func:`model_with`: the parameters a plugin traverses, and the model with new
+  values; :func:`kernel_parameters` and :func:`kernel_tangent`: the numbers the kernels read and their
+  derivative with respect to a parameter;
+- :func:`world_from_camera_matrix`: a pose from position, look-at and up.
 
 ==========================  ========================================================
-plugin                       parameters (SI: metres, radians)
+plugin                       properties (SI: metres, radians)
 ==========================  ========================================================
 ``imageform_si_pinhole``     ``aperture_diameter`` (0: the ideal pinhole limit), ``image_distance``
 ``imageform_si_thin_lens``   ``focal_length``, ``aperture_diameter``, ``image_distance``
 ``imageform_si_thick_lens``  as thin lens, plus ``principal_plane_separation``
 ``imageform_si_compound``    ``elements`` ("f,behind,diameter; ..." front first), ``image_distance``
+``imageform_si_lens``        ``prescription`` (JSON), ``image_distance``
 all                          ``film_width``, ``film_height``, ``shift_u``, ``shift_v``,
                              ``tilt_0``, ``tilt_1``, ``readout`` ("upright" | "as_formed"),
+                             ``diffraction``, ``wavelength``,
                              ``to_world`` (columns: right, up, forward, position), ``film``, ``sampler``
 ==========================  ========================================================
 
-The film (``hdrfilm``) must have ``W x H`` pixels matching the camera; use
-float32 and a box filter (:func:`imageform.cameras.film_dict`).
-
-Measurement
------------
-A pixel ``j`` measures the film irradiance averaged over its area::
-
-    I_j = (1/A_pix) int_{pixel j} dA(x) int_{rear element} dA(y)  L(x <- y) cos(th_x) cos(th_y) / |x - y|^2
-
-with ``th_x`` the angle of the ray ``x -> y`` to the film normal and ``th_y`` its angle to the
-element's axis. Radiance ``L`` is carried unchanged through ideal lenses.
-
-**Camera tracing** (``sample_ray``): ``x`` uniform in the pixel (the integrator's position
-sample), ``y`` uniform on the rear element by area (``pdf = 1/A_rear``), so the
-Monte Carlo weight is ``A_rear cos(th_x) cos(th_y) / |x - y|^2``. On an untilted film
-``th_x = th_y = th`` and ``|x - y| = S_I / cos(th)``, so a small aperture gives
-``A cos^4(th) / S_I^2``: the cos^4 law emerges, it is never applied. The ray is then
-traced through the elements to the scene, and rays outside any clear aperture get
-weight 0 (vignetting).
-
-**Light tracing** (``sample_direction``, for ``ptracer``): a scene point ``p`` is connected
-through a point ``y_0`` sampled uniformly on the *front* element, the ray is traced
-through the elements to the film, and its pixel is returned in ``ds.uv``. The same
-``I_j`` written over scene points needs the Jacobian between the two ray
-parametrisations. Each paraxial transfer and thin lens is a unit-determinant map of
-(height, slope) per axis, so ``d^2h_rear d^2t_film = d^2h_front d^2t_scene``; and the
-projected solid-angle measure is ``cos(th) dw dA = cos^4(th) d^2t d^2h``. Hence
-
-    cos(th_y) dw_film dA(y_rear) = (cos^4 th_film / cos^4 th_scene) cos(th_s) dw_scene dA(y_0)
-
-and the sensor's importance per unit scene-side throughput is
-``J / A_pix`` with ``J = cos^4(th_film)/cos^4(th_scene)`` (1 for the pinhole). The
-returned weight is ``J cos(th_s) / |p - y_0|^2 * A_front / A_film`` (``ptracer`` splats
-``W x H x spp`` paths with ``sample_scale = 1/spp``, which turns ``1/A_film`` into
-``1/A_pix``). The foreshortening at ``p`` is Mitsuba's (BSDF or emitter cosine).
-
-The ideal pinhole (``aperture_diameter = 0``) is the explicit limit: ``y = 0``, no
-aperture area factor (pixels hold irradiance per unit hole area), a delta
-position in light tracing.
-
-References
-----------
-:cite:`Veach1997` E. Veach, *Robust Monte Carlo Methods for Light Transport Simulation*,
-PhD thesis, Stanford (1997), ch. 4 (importance, measurement equation).
-:cite:`Pharr2023` M. Pharr, W. Jakob, G. Humphreys, *Physically Based Rendering*, 4th ed.,
-sec. 5.4 (the camera measurement equation, cos^4 weighting).
+The film (``hdrfilm``) must have ``W x H`` pixels matching the camera; use float32 and a box filter
+(:func:`imageform.cameras.film_dict`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
-import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..jsonio import json_text
 from .model import CameraModel, Film
 
-__all__ = ["register", "PLUGINS", "model_from_properties", "properties_from_model", "kernel_parameters"]
+__all__ = ["register", "PLUGINS", "model_from_properties", "properties_from_model", "kernel_parameters",
+           "CameraProperties", "si_properties", "camera_parameters", "model_with", "kernel_tangent",
+           "PARAMETER_DIMENSIONS", "TANGENT_STEP", "world_from_camera_matrix"]
 
 # the internal plugins (SI properties, written by ``sensor_dict``); the user-facing names
 # ``imageform_pinhole`` ... (mm, degrees, ``unit``) are those of :mod:`imageform.mitsuba`
@@ -145,8 +113,7 @@ def kernel_parameters(model: CameraModel) -> dict:
     camera); ``surfaces``: the ``lens`` camera's ``(curvature, vertex_z)`` per surface and ``planes`` its
     paraxial exit pupil's ``z``, its rear sampling plane's ``z`` and the exit pupil's diameter (lens frame;
     zeros for the other cameras).
-    :mod:`imageform.scene.gradient` differentiates a render along the change of these numbers
-    (:meth:`FilmSensor.differentiate`).
+    A plugin attaches them to its differentiable parameters (:func:`kernel_tangent`).
     """
     centre, e_a, e_b, normal = model.film_frame()
     rows = [(e.z_front, e.z_back, e.power, e.radius) for e in model.elements]
@@ -199,7 +166,7 @@ def model_from_properties(kind: str, get, pixels) -> CameraModel:
 
 
 def register(variant: str | None = None) -> dict[str, type]:
-    """Register the four sensor plugins for the current (or given) Mitsuba variant.
+    """Register the sensor plugins (:mod:`imageform.cameras.plugins`) for the current (or given) Mitsuba variant.
 
     Idempotent per variant. Returns ``{camera type: sensor class}``.
     """
@@ -208,353 +175,150 @@ def register(variant: str | None = None) -> dict[str, type]:
     if variant is not None and mi.variant() != variant:
         mi.set_variant(variant)
     variant = mi.variant()
-    if variant in _REGISTERED:
-        return _REGISTERED[variant]
-    classes = {kind: _make_sensor_class(mi, kind) for kind in PLUGINS}
-    for kind, cls in classes.items():
-        mi.register_sensor(PLUGINS[kind], lambda props, cls=cls: cls(props))
-    _REGISTERED[variant] = classes
-    return classes
+    if variant not in _REGISTERED:
+        from . import plugins  # noqa: PLC0415  (imports mitsuba: only once a variant is set)
+
+        _REGISTERED[variant] = plugins.load()
+    return _REGISTERED[variant]
 
 
-def _make_sensor_class(mi, kind: str):
-    import drjit as dr  # noqa: PLC0415
+# ---------------------------------------------------------------------------------------------- plugin parameters
+@dataclass(frozen=True)
+class CameraProperties:
+    """What a plugin's properties give it: the camera ``model`` (SI), a ``description`` for ``to_string``, and
+    how the plugin's numbers relate to SI. ``metres_per_unit``: the scene unit (the pose's ``to_world``);
+    ``mirrored``: the camera frame is Mitsuba's (``x`` to the image's left) and is reflected into imageform's;
+    ``length_unit`` / ``angle_unit``: metres and radians per unit of the traversed parameters (1 for the SI
+    plugins; 1e-3 and pi/180 for :mod:`imageform.mitsuba`'s, in mm and degrees)."""
 
-    class FilmSensor(mi.Sensor):
-        """Film-plane irradiance sensor (see the module docstring for the estimator)."""
+    model: CameraModel
+    description: str
+    metres_per_unit: float = 1.0
+    mirrored: bool = False
+    length_unit: float = 1.0
+    angle_unit: float = 1.0
 
-        KIND = kind
 
-        def __init__(self, props):
-            mi.Sensor.__init__(self, props)
-            self.m_needs_sample_3 = True  # the aperture sample
-            size = self.m_film.size()
-            self.model = self._model_from(props, (size[0], size[1]))
-            self.update()
+_SI_NAMES = ("aperture_diameter", "image_distance", "focal_length", "principal_plane_separation", "film_width",
+             "film_height", "shift_u", "shift_v", "tilt_0", "tilt_1", "readout", "elements", "diffraction",
+             "wavelength", "prescription")
 
-        def _model_from(self, props, pixels):
-            """The camera model from the plugin's SI properties (:mod:`imageform.mitsuba` overrides it)."""
-            self._props = {}
-            for name in ("aperture_diameter", "image_distance", "focal_length", "principal_plane_separation",
-                         "film_width", "film_height", "shift_u", "shift_v", "tilt_0", "tilt_1", "readout",
-                         "elements", "diffraction", "wavelength", "prescription"):
-                if name in props:
-                    self._props[name] = props[name]
-            return model_from_properties(kind, self._props.get, pixels)
 
-        # ---------------------------------------------------------------- Mitsuba interface
-        def traverse(self, callback):
-            mi.Sensor.traverse(self, callback)
-            callback.put("to_world", self.m_to_world, mi.ParamFlags.NonDifferentiable)
+def si_properties(kind: str, props, pixels) -> CameraProperties:
+    """The SI plugins' reader (``imageform_si_<type>``): their properties (:func:`properties_from_model`) as a
+    :class:`CameraProperties`. ``props``: Mitsuba's ``Properties`` (or a dict); ``pixels``: the film's ``(W, H)``."""
+    values = {name: props[name] for name in _SI_NAMES if name in props}
+    model = model_from_properties(kind, values.get, pixels)
+    return CameraProperties(model, f"{PLUGINS[kind]}[{json.dumps(values, default=str)}]")
 
-        def parameters_changed(self, keys):
-            mi.Sensor.parameters_changed(self, keys)
-            self.update()
 
-        def _update_film(self):
-            """The film's frame, size and pixels and the pose, as the kernels use them (every camera).
+PARAMETER_DIMENSIONS = ("length", "angle", "curvature")
 
-            A ``to_world`` with a scale (``M M^T != I`` beyond 1e-3, Mitsuba's ``Transform::has_scale``) is
-            refused, as Mitsuba's ``thinlens`` refuses it: the film area, pixel area and aperture area that
-            normalise the estimate are those of the model, in metres, and a scaled pose would stretch rays
-            away from them (silently wrong irradiance).
-            """
-            matrix = np.array(self.m_to_world.matrix, dtype=np.float64).reshape(4, 4)
-            if not np.all(np.isfinite(matrix)):
-                raise ValueError("to_world is not finite (NaN or inf in the transform): the pose must be a finite "
-                                 "rigid transform")
-            if dr.any(self.m_to_world.has_scale()):
-                linear = np.array(self.m_to_world.matrix, dtype=np.float64).reshape(4, 4)[:3, :3]
-                scales = ", ".join(f"{x:.6g}" for x in np.linalg.norm(linear, axis=0))
-                raise ValueError(f"to_world has scale factors (column lengths {scales}): it must be a rigid "
-                                 "transform (rotation, translation, reflection); a scaled pose breaks the film-"
-                                 "area normalisation of the physical cameras")
-            model = self.model
-            centre, e_a, e_b, normal = model.film_frame()
-            self._centre = mi.ScalarPoint3f(*centre)
-            self._e_a = mi.ScalarVector3f(*e_a)
-            self._e_b = mi.ScalarVector3f(*e_b)
-            self._normal = mi.ScalarVector3f(*normal)
-            self._readout_sign = model.film.readout_sign
-            self._film_size = (float(model.film.width), float(model.film.height))
-            self._pixels = model.film.pixels
-            self._film_area = model.film.area
-            self._ideal = model.ideal
-            self._world_from_camera = self.m_to_world
-            return centre, e_a, e_b, normal
 
-        def update(self):
-            """Precompute everything the kernels need from the model (one place)."""
-            model = self.model
-            self._update_film()
-            self._elements = [(float(e.z_front), float(e.z_back), float(e.power), float(e.radius))
-                              for e in model.elements]
-            # diffraction: a deflection at the aperture stop drawn from its Fraunhofer pattern
-            self._diffraction = bool(model.diffraction)
-            if self._diffraction:
-                from ..optics.diffraction import fraunhofer_angle_quantiles  # noqa: PLC0415
+def camera_parameters(model: CameraModel) -> dict[str, tuple[float, str]]:
+    """The camera's parameters as its plugin traverses them: ``{name: (SI value, dimension)}``, ``dimension`` one
+    of :data:`PARAMETER_DIMENSIONS`. Every camera has ``image_distance``, ``shift_u``, ``shift_v``, ``tilt_0``,
+    ``tilt_1``; one-element cameras their ``aperture_diameter`` (and ``focal_length``, the thick lens its
+    ``principal_plane_separation``); the compound camera ``elements.K.focal_length``, ``elements.K.behind`` (K >
+    0) and ``elements.K.diameter``; the real lens its ``stop_diameter`` and, per surface K (front first),
+    ``surfaces.K.curvature`` (curved surfaces) and ``surfaces.K.thickness`` (all but the last).
+    :func:`model_with` is the inverse."""
+    film = model.film
+    out: dict[str, tuple[float, str]] = {"image_distance": (float(model.image_distance), "length")}
+    kind = model.kind
+    if kind in ("pinhole", "thin_lens", "thick_lens"):
+        element = model.elements[0]
+        out["aperture_diameter"] = (2.0 * float(element.radius), "length")
+        if kind != "pinhole":
+            out["focal_length"] = (float(model.focal_lengths[0]), "length")
+        if kind == "thick_lens":
+            out["principal_plane_separation"] = (float(element.z_front - element.z_back), "length")
+    elif kind == "compound":
+        for k, (element, f) in enumerate(zip(model.elements, model.focal_lengths, strict=True)):
+            out[f"elements.{k}.focal_length"] = (float(f), "length")
+            if k > 0:
+                out[f"elements.{k}.behind"] = (float(-element.z_front), "length")
+            out[f"elements.{k}.diameter"] = (2.0 * float(element.radius), "length")
+    elif kind == "lens":
+        p = model.prescription
+        out["stop_diameter"] = (float(p.stop_diameter), "length")
+        for k, surface in enumerate(p.surfaces):
+            if surface.radius != 0:
+                out[f"surfaces.{k}.curvature"] = (float(surface.curvature), "curvature")
+            if k < len(p.surfaces) - 1:
+                out[f"surfaces.{k}.thickness"] = (float(surface.thickness), "length")
+    out["shift_u"], out["shift_v"] = ((float(s), "length") for s in film.shift)
+    out["tilt_0"], out["tilt_1"] = ((float(t), "angle") for t in film.tilt)
+    return out
 
-                table, _ = fraunhofer_angle_quantiles()
-                self._quantiles = mi.Float(table.astype(np.float32))
-                self._quantile_count = len(table) - 1
-                self._stop = model.aperture_stop()
-                self._stop_diameter = 2.0 * float(model.elements[self._stop].radius)
-                self._wavelength_nm = float(model.wavelength) * 1e9
 
-        def differentiate(self, terms=()):
-            """Make the kernel's numbers (:func:`kernel_parameters`) ``value + sum_k theta_k tangent_k[name]`` for
-            ``terms = [(theta_k, tangent_k), ...]``: Dr.Jit arrays attached to the differentiable ``mi.Float``
-            ``theta_k``, so that rays and weights carry their derivatives; no terms restores the plain numbers.
-            The aperture point stays ``radius * (unit-disk sample)``: the disk maps onto the aperture, so a
-            changing radius needs no rim term. Element rims other than the sampled one stay masks (their motion
-            is not differentiated)."""
-            self.update()
-            if not terms:
-                return
-            base = kernel_parameters(self.model)
+def model_with(model: CameraModel, values: dict) -> CameraModel:
+    """``model`` with some of its :func:`camera_parameters` (``{name: SI value}``) changed, validated as a plugin's
+    properties are (a value out of range fails with one line naming it)."""
+    current = {name: value for name, (value, _) in camera_parameters(model).items()}
+    unknown = sorted(set(values) - set(current))
+    if unknown:
+        raise ValueError(f"{unknown[0]} is not a parameter of the {model.kind} camera; parameters: "
+                         f"{', '.join(current)}")
+    v = current | {name: float(x) for name, x in values.items()}
+    film = dataclasses.replace(model.film, shift=(v["shift_u"], v["shift_v"]), tilt=(v["tilt_0"], v["tilt_1"]))
+    kind = model.kind
+    if kind == "pinhole":
+        out = CameraModel.pinhole(v["aperture_diameter"], v["image_distance"], film)
+    elif kind == "thin_lens":
+        out = CameraModel.thin_lens(v["focal_length"], v["aperture_diameter"], v["image_distance"], film)
+    elif kind == "thick_lens":
+        out = CameraModel.thick_lens(v["focal_length"], v["aperture_diameter"], v["image_distance"],
+                                     v["principal_plane_separation"], film)
+    elif kind == "compound":
+        rows = [(v[f"elements.{k}.focal_length"], v.get(f"elements.{k}.behind", 0.0), v[f"elements.{k}.diameter"])
+                for k in range(len(model.elements))]
+        out = CameraModel.compound(rows, v["image_distance"], film)
+    else:
+        p = model.prescription
+        surfaces = []
+        for k, surface in enumerate(p.surfaces):
+            changes = {}
+            if f"surfaces.{k}.curvature" in v and v[f"surfaces.{k}.curvature"] != surface.curvature:
+                c = v[f"surfaces.{k}.curvature"]
+                changes["radius"] = 0.0 if c == 0 else 1.0 / c
+            if f"surfaces.{k}.thickness" in v and v[f"surfaces.{k}.thickness"] != surface.thickness:
+                changes["thickness"] = v[f"surfaces.{k}.thickness"]
+            if surface.stop and v["stop_diameter"] != p.stop_diameter:
+                changes["semi_diameter"] = v["stop_diameter"] / 2.0
+            surfaces.append(dataclasses.replace(surface, **changes) if changes else surface)
+        if any(a is not b for a, b in zip(surfaces, p.surfaces, strict=True)):
+            p = dataclasses.replace(p, surfaces=tuple(surfaces))
+        out = CameraModel.lens(p, v["image_distance"], film)
+    if model.diffraction:
+        out = out.with_diffraction(model.wavelength)
+    return out
 
-            def attached(name, index):
-                value = mi.Float(float(base[name][index]))
-                for theta, tangent in terms:
-                    step = float(tangent[name][index])
-                    if step != 0.0:
-                        value = value + theta * step
-                return value
 
-            self._centre = mi.Point3f(*(attached("centre", i) for i in range(3)))
-            self._e_a = mi.Vector3f(*(attached("e_a", i) for i in range(3)))
-            self._e_b = mi.Vector3f(*(attached("e_b", i) for i in range(3)))
-            self._normal = mi.Vector3f(*(attached("normal", i) for i in range(3)))
-            self._elements = [tuple(attached("elements", (k, j)) for j in range(4))
-                              for k in range(len(base["elements"]))]
+TANGENT_STEP = 1e-4
+"""Relative step of :func:`kernel_tangent`'s central difference (times the parameter's value, or times a
+millimetre, a milliradian or a per-metre when it is 0), halved once for Richardson's extrapolation."""
 
-        # ---------------------------------------------------------------- geometry helpers
-        def _film_point(self, position_sample):
-            """Camera-frame film point for a position sample in [0,1]^2 (x: columns, y: rows from the top)."""
-            width, height = self._film_size
-            s = self._readout_sign
-            # readout offsets from the film centre, then upright offsets (a, b)
-            a = s * (position_sample.x - 0.5) * width
-            b = s * (0.5 - position_sample.y) * height
-            return mi.Point3f(self._centre) + self._e_a * a + self._e_b * b
+_ZERO_SCALE = {"length": 1e-3, "angle": 1e-3, "curvature": 1.0}
 
-        def _camera_from_world(self):
-            return self._world_from_camera.inverse()
 
-        def film_ray_points(self, position_sample, aperture_sample):
-            """The two camera-frame points that set a camera ray's film-side segment, as ``sample_ray`` draws them
-            from the same samples: the film point ``x`` and the point ``y`` on the last element (the ``lens``
-            camera: on its rear sampling plane). Used by :mod:`imageform.scene.gradient` to move a ray's landing
-            point with the film."""
-            _, z_b, _, radius = self._elements[-1]
-            r, _ = self._aperture_point(radius, aperture_sample)
-            return self._film_point(position_sample), mi.Point3f(r.x, r.y, z_b)
+def kernel_tangent(model: CameraModel, name: str) -> dict:
+    """d(:func:`kernel_parameters`)/d(parameter ``name``), per SI unit of the parameter.
 
-        def _aperture_point(self, radius, sample):
-            """A point uniform by area on an element's disk, and the disk's area (1 for the ideal pinhole,
-            whose pixels hold irradiance per unit hole area)."""
-            if self._ideal:
-                return mi.Point2f(0.0, 0.0), 1.0
-            return radius * mi.warp.square_to_uniform_disk_concentric(sample), math.pi * radius**2
+    The kernel's numbers are the camera model's geometry (one definition, in numpy: the film frame, the
+    elements' planes, the real lens's vertices and paraxial pupil); their derivative is the central difference
+    of that deterministic map, with Richardson's extrapolation over two steps (:data:`TANGENT_STEP`; no Monte
+    Carlo in it: below 1e-9 of the tangent for these smooth maps, exact for the linear ones)."""
+    value, dimension = camera_parameters(model)[name]
+    h = TANGENT_STEP * (abs(value) if value != 0 else _ZERO_SCALE[dimension])
 
-        # ---------------------------------------------------------------- diffraction
-        @staticmethod
-        def _hash(x):
-            """A 32-bit integer hash (lowbias32, C. Wellons): decorrelated uniforms from sample bits."""
-            x = x ^ (x >> 16)
-            x = x * 0x7FEB352D
-            x = x ^ (x >> 15)
-            x = x * 0x846CA68B
-            return x ^ (x >> 16)
+    def central(step):
+        plus = kernel_parameters(model_with(model, {name: value + step}))
+        minus = kernel_parameters(model_with(model, {name: value - step}))
+        return {k: (plus[k] - minus[k]) / (2 * step) for k in plus}
 
-        def _deflection(self, seed_a, seed_b, wavelengths):
-            """A slope deflection drawn from the aperture stop's Fraunhofer pattern (Airy): ``|delta| =
-            sin(theta) = v lambda / (pi D)``, ``v`` from the inverse of the Airy encircled energy
-            (optics.diffraction.fraunhofer_angle_quantiles), azimuth uniform. The two uniforms come from a
-            hash of the ray's own samples (the sampler has no further dimensions for a sensor).
-
-            Returns ``(delta, spectral_weight)``: spectral variants deflect by their first wavelength
-            ("hero") and carry the others with weight 0 (the first with weight n), so each wavelength is
-            diffracted on its own; mono and rgb variants use ``camera.wavelength``."""
-            bits_a = dr.reinterpret_array(mi.UInt32, seed_a.x) ^ self._hash(dr.reinterpret_array(mi.UInt32, seed_a.y))
-            h1 = self._hash(bits_a ^ self._hash(dr.reinterpret_array(mi.UInt32, mi.Float(seed_b)) + 0x9E3779B9))
-            h2 = self._hash(h1 + 0x85EBCA6B)
-            u1 = mi.Float(h1 >> 8) * (1.0 / 16777216.0)
-            u2 = mi.Float(h2 >> 8) * (1.0 / 16777216.0)
-            f = u1 * self._quantile_count
-            i = mi.UInt32(dr.floor(f))
-            t = f - mi.Float(i)
-            v = dr.lerp(dr.gather(mi.Float, self._quantiles, i), dr.gather(mi.Float, self._quantiles, i + 1), t)
-            if mi.is_spectral:
-                lam = wavelengths[0]
-                n = dr.size_v(mi.UnpolarizedSpectrum)
-                weights = mi.UnpolarizedSpectrum(0.0)
-                weights[0] = float(n)
-                spectral = mi.Spectrum(weights)
-            else:
-                lam = mi.Float(self._wavelength_nm)
-                spectral = mi.Spectrum(1.0)
-            sin_theta = v * lam * 1e-9 / (math.pi * self._stop_diameter)
-            phi = 2.0 * math.pi * u2
-            return mi.Vector2f(sin_theta * dr.cos(phi), sin_theta * dr.sin(phi)), spectral
-
-        # ---------------------------------------------------------------- camera tracing
-        def sample_ray(self, time, sample1, sample2, sample3, active=True):
-            wavelengths, wav_weight = self.sample_wavelengths(dr.zeros(mi.SurfaceInteraction3f), sample1, active)
-            x = self._film_point(sample2)
-            _, z_b, _, radius = self._elements[-1]
-            r, area = self._aperture_point(radius, sample3)
-            # film-side segment x -> y (y on the last element's back plane)
-            seg = mi.Vector3f(r.x - x.x, r.y - x.y, z_b - x.z)
-            dist2 = dr.squared_norm(seg)
-            inv_dist = dr.rsqrt(dist2)
-            cos_film = dr.abs(dr.dot(seg, self._normal)) * inv_dist
-            cos_axis = seg.z * inv_dist
-            weight = area * cos_film * cos_axis / dist2
-            valid = active & (seg.z > 0)
-            # trace through the elements towards the scene: slope t = dr/dz (rays move to +z)
-            t = mi.Vector2f(seg.x, seg.y) / seg.z
-            h = mi.Vector2f(r.x, r.y)
-            spectral = mi.Spectrum(1.0)
-            for k in range(len(self._elements) - 1, -1, -1):
-                zk_front, _, power_k, _ = self._elements[k]
-                t = t - h * power_k                          # Notes eq. (11)
-                if self._diffraction and k == self._stop:
-                    delta, spectral = self._deflection(sample3, sample2.x, wavelengths)
-                    t = t + delta                            # the stop's Fraunhofer spread, scene-wards
-                if k > 0:
-                    z_prev_front, z_prev_back, _, radius_prev = self._elements[k - 1]
-                    h = h + t * (z_prev_back - zk_front)      # free flight to the previous element
-                    valid &= dr.squared_norm(h) <= radius_prev**2
-            z0 = self._elements[0][0]
-            origin = mi.Point3f(h.x, h.y, z0)
-            direction = dr.normalize(mi.Vector3f(t.x, t.y, 1.0))
-            world = self._world_from_camera
-            ray = mi.Ray3f(world @ origin, world @ direction, time, wavelengths)
-            weight = dr.select(valid, weight, 0.0)
-            return ray, wav_weight * spectral * mi.Spectrum(weight)
-
-        def sample_ray_differential(self, time, sample1, sample2, sample3, active=True):
-            ray, weight = self.sample_ray(time, sample1, sample2, sample3, active)
-            return mi.RayDifferential3f(ray), weight
-
-        # ---------------------------------------------------------------- light tracing
-        def _trace_to_film(self, p_cam, sample, active, wavelengths=None):
-            """Connect a camera-frame point through the front element to the film.
-
-            Returns ``(y0, uv, weight, pdf_solid_angle, valid, spectral)``. With diffraction the ray is
-            deflected at the stop by a draw from its Fraunhofer pattern: the film then records the geometric
-            image convolved with that pattern (the kernel integrates to 1, so the weight is unchanged).
-            """
-            spectral = mi.Spectrum(1.0)
-            z0, _, _, radius0 = self._elements[0]
-            r, area = self._aperture_point(radius0, sample)
-            y0 = mi.Point3f(r.x, r.y, z0)
-            seg = p_cam - y0
-            dist2 = dr.squared_norm(seg)
-            dist = dr.sqrt(dist2)
-            valid = active & (seg.z > 0)
-            t_scene = mi.Vector2f(seg.x, seg.y) / seg.z    # slope of the scene-side ray
-            cos_scene = seg.z / dist
-            t = mi.Vector2f(t_scene)
-            h = mi.Vector2f(r.x, r.y)
-            n = len(self._elements)
-            for k in range(n):
-                _, zk_back, power_k, _ = self._elements[k]
-                t = t + h * power_k                              # eq. (11), traversed film-wards
-                if self._diffraction and k == self._stop:
-                    delta, spectral = self._deflection(sample, p_cam.z, wavelengths)
-                    t = t + delta
-                if k < n - 1:
-                    z_next_front, _, _, radius_next = self._elements[k + 1]
-                    h = h + t * (z_next_front - zk_back)
-                    valid &= dr.squared_norm(h) <= radius_next**2
-            z_b = self._elements[-1][1]
-            # film-side line Q(z) = (h + t (z - z_b), z); intersect the film plane n.(Q - C) = 0
-            nrm, c = self._normal, self._centre
-            denom = nrm.x * t.x + nrm.y * t.y + nrm.z
-            numer = nrm.x * (c.x - h.x) + nrm.y * (c.y - h.y) + nrm.z * (c.z - z_b)
-            dz = numer / denom
-            valid &= (dz < 0) & (denom != 0)
-            q = mi.Vector3f(h.x + t.x * dz - c.x, h.y + t.y * dz - c.y, z_b + dz - c.z)
-            a = dr.dot(q, self._e_a)
-            b = dr.dot(q, self._e_b)
-            s = self._readout_sign
-            width, height = self._film_size
-            col = (s * a / width + 0.5) * self._pixels[0]
-            row = (0.5 - s * b / height) * self._pixels[1]
-            valid &= (col >= 0) & (col < self._pixels[0]) & (row >= 0) & (row < self._pixels[1])
-            cos_film2 = dr.rcp(1.0 + dr.squared_norm(t))
-            cos_scene2 = cos_scene * cos_scene
-            jacobian = dr.square(cos_film2 / cos_scene2)    # cos^4(th_film) / cos^4(th_scene)
-            weight = jacobian * cos_scene / dist2 * (area / self._film_area)
-            pdf = dist2 / (cos_scene * area) if not self._ideal else dr.full(mi.Float, 1.0, dr.width(dist2))
-            return y0, mi.Point2f(col, row), weight, pdf, valid, spectral
-
-        def sample_direction(self, it, sample, active=True):
-            world = self._world_from_camera
-            p_cam = self._camera_from_world() @ it.p
-            y0, uv, weight, pdf, valid, spectral = self._trace_to_film(p_cam, sample, active, it.wavelengths)
-            ds = dr.zeros(mi.DirectionSample3f)
-            ds.p = world @ y0
-            ds.n = dr.normalize(world @ mi.Vector3f(0.0, 0.0, 1.0))
-            ds.uv = uv
-            ds.time = it.time
-            d = ds.p - it.p
-            ds.dist = dr.norm(d)
-            ds.d = d / ds.dist
-            ds.delta = mi.Bool(self._ideal)
-            ds.pdf = dr.select(valid, pdf, 0.0)
-            return ds, spectral * mi.Spectrum(dr.select(valid, weight, 0.0))
-
-        def pdf_direction(self, it, ds, active=True):
-            if self._ideal:
-                return dr.zeros(mi.Float, dr.width(ds.dist))
-            area = math.pi * self._elements[0][3] ** 2
-            cos_scene = dr.abs(dr.dot(ds.d, ds.n))
-            return dr.select(active & (cos_scene > 0), ds.dist * ds.dist / (cos_scene * area), 0.0)
-
-        def eval_direction(self, it, ds, active=True):
-            # Importance times the geometry term for a given connection (used by no Mitsuba
-            # integrator we support); recomputed by tracing the connection again.
-            p_cam = self._camera_from_world() @ it.p
-            y0_cam = self._camera_from_world() @ ds.p
-            radius0 = max(self._elements[0][3], 1e-300)
-            sample = mi.warp.uniform_disk_to_square_concentric(mi.Point2f(y0_cam.x, y0_cam.y) / radius0)
-            _, _, weight, pdf, valid, spectral = self._trace_to_film(p_cam, sample, active, it.wavelengths)
-            return spectral * mi.Spectrum(dr.select(valid, weight / pdf, 0.0))
-
-        def sample_position(self, time, sample, active=True):
-            z0, _, _, radius0 = self._elements[0]
-            r = radius0 * mi.warp.square_to_uniform_disk_concentric(sample)
-            ps = dr.zeros(mi.PositionSample3f)
-            ps.p = self._world_from_camera @ mi.Point3f(r.x, r.y, z0)
-            ps.n = dr.normalize(self._world_from_camera @ mi.Vector3f(0.0, 0.0, 1.0))
-            ps.time = time
-            ps.delta = mi.Bool(self._ideal)
-            ps.pdf = 1.0 if self._ideal else 1.0 / (math.pi * radius0**2)
-            return ps, mi.Float(1.0)
-
-        def pdf_position(self, ps, active=True):
-            radius0 = self._elements[0][3]
-            return mi.Float(0.0 if self._ideal else 1.0 / (math.pi * radius0**2))
-
-        def eval(self, si, active=True):
-            return dr.zeros(mi.Spectrum)  # the sensor is not part of the scene geometry
-
-        def bbox(self):
-            p = self.m_to_world.translation() if hasattr(self.m_to_world, "translation") else mi.ScalarPoint3f(0)
-            return mi.ScalarBoundingBox3f(mi.ScalarPoint3f(p), mi.ScalarPoint3f(p))
-
-        def to_string(self):
-            return f"{PLUGINS[kind]}[{json.dumps(self._props, default=str)}]"
-
-    FilmSensor.__name__ = f"FilmSensor_{kind}"
-    if kind == "lens":
-        from .lens_sensor import make_lens_sensor_class  # noqa: PLC0415
-
-        return make_lens_sensor_class(mi, FilmSensor)
-    return FilmSensor
+    coarse, fine = central(h), central(h / 2)
+    return {k: (4 * fine[k] - coarse[k]) / 3 for k in fine}
 
 
 def world_from_camera_matrix(position, look_at, up) -> np.ndarray:

@@ -10,18 +10,20 @@ How a key reaches the render
 ----------------------------
 Every key is moved along one scalar ``theta`` (a differentiable ``mi.Float`` of value 0):
 
-- **camera keys**: the film sensor's kernel reads a few numbers from the camera model (the film frame and, per
-  element, its planes, power and radius: :func:`imageform.cameras.sensors.kernel_parameters`). They become
-  ``value + theta * t`` with ``t`` their derivative with respect to the key, taken through the scene loader
-  itself (the one place a key becomes a camera: ``f_number -> aperture radius f / (2 N)``, ``focus_distance ->
-  image distance`` by the thin-lens equation or the real lens's paraxial solve ...), by a central difference
-  of that deterministic map with Richardson's extrapolation over two steps (no Monte Carlo in it; error below
-  1e-9 of ``t`` for these smooth maps). The sampling is parameterised so that the integrand is smooth in
-  ``theta`` where the camera is: the film point is ``centre + a e_a + b e_b`` (moves with the image distance),
-  the aperture point ``radius * (unit-disk sample)`` (the disk maps onto the aperture: a changing f-number
-  needs no rim term);
+- **camera keys**: the camera plugin's traversed parameters (``mi.traverse``: ``image_distance``,
+  ``aperture_diameter``, the film's ``shift_u`` ..., :func:`imageform.cameras.sensors.camera_parameters`) become
+  ``value + theta * dparameter/dkey`` (:func:`camera_parameter_tangent`: the unit where the key is a parameter;
+  through the scene loader where the loader derives parameters from it, ``f_number -> aperture f / N``,
+  ``focus_distance -> image distance`` ...), and the plugin's ``parameters_changed`` attaches the numbers its
+  kernel reads to them, as any Mitsuba scene parameter is differentiated. The sampling is parameterised so that
+  the integrand is smooth in ``theta`` where the camera is: the film point is ``centre + a e_a + b e_b`` (moves
+  with the image distance), the aperture point ``radius * (unit-disk sample)`` (the disk maps onto the
+  aperture: a changing f-number needs no rim term);
 - **object keys** (``objects.N.center.K``): the object's shapes translate by ``theta`` along axis ``K``
   (``vertex_positions`` or ``to_world`` through ``mi.traverse``).
+
+What Mitsuba's automatic differentiation cannot give, this module adds: the edge term of scene edges seen through
+the camera (:func:`edge_term`) and the flux of landing points of a moving film (:func:`film_flux_term`).
 
 The render is then the image of the ``imageform_ad_direct`` integrator (:func:`register_integrator`):
 emission seen by the camera plus one bounce of direct light, sampled at the emitters (``max_depth = 2``).
@@ -69,7 +71,7 @@ from ..image import Image
 from ..units import MM
 
 __all__ = ["gradient", "primal", "forward_films", "reverse", "GradientSetup", "differentiable_keys",
-           "camera_tangent", "register_integrator", "edge_term", "mesh_edges", "visible_edges", "EDGE_MARGIN",
+           "camera_tangent", "camera_parameter_tangent", "register_integrator", "edge_term", "mesh_edges", "visible_edges", "EDGE_MARGIN",
            "DISK_RIM_SEGMENTS",
            "BOUNDARY_CAMERAS", "BOUNDARY_OFFSET", "EDGE_SAMPLE_RATIO", "REVERSE_BY_FORWARD_KEYS", "film_flux_term",
            "is_film_key", "FLUX_CAMERAS", "FLUX_SAMPLE_RATIO",
@@ -86,7 +88,8 @@ pass +53 MB forward, +62 MB reverse (three keys); 16 M samples in 16 passes +139
 INTEGRATOR_PLUGIN = "imageform_ad_direct"
 
 RICHARDSON_STEP = 1e-4
-"""Relative step of the loader's central difference (the key's value times this, or this in the file's unit
+"""Relative step of the loader's central difference (:func:`camera_parameter_tangent`, keys the loader derives
+camera parameters from) (the key's value times this, or this in the file's unit
 when the value is 0), halved once for Richardson's extrapolation."""
 
 CAMERA_KEYS_DIFFERENTIABLE = {
@@ -245,28 +248,74 @@ def _camera_table(scene) -> dict:
     return table
 
 
-def camera_tangent(scene, key: str) -> dict:
-    """d(kernel parameters)/d(key), per unit of the key in the file (see the module docstring)."""
-    from ..cameras.sensors import kernel_parameters  # noqa: PLC0415
+def _direct_parameter(kind: str, table: dict, sub: str):
+    """``(plugin parameter, SI per unit of the key)`` where the key ``camera.<sub>`` is itself a parameter of the
+    camera plugin (:func:`imageform.cameras.sensors.camera_parameters`) that no other key derives anything from;
+    None where the loader derives parameters from it (``f_number``, ``focus_distance``, a surface's radius, or a
+    focal length, an element or a surface that a focus distance or an f-number is solved with)."""
+    parts = sub.split(".")
+    if sub in ("image_distance", "aperture_diameter"):
+        return sub, MM
+    if parts[0] == "film" and len(parts) == 3 and parts[1] in ("shift", "tilt"):
+        name = f"shift_{'uv'[int(parts[2])]}" if parts[1] == "shift" else f"tilt_{parts[2]}"
+        return name, MM if parts[1] == "shift" else math.pi / 180.0
+    if "focus_distance" in table or "f_number" in table:
+        return None
+    if sub in ("focal_length", "principal_plane_separation") and kind in ("thin_lens", "thick_lens"):
+        return sub, MM
+    if kind == "compound" and parts[0] == "elements" and len(parts) == 3:
+        return sub, MM
+    if kind == "lens" and parts[0] == "surfaces" and len(parts) == 3 and parts[2] == "thickness":
+        return sub, MM
+    return None
+
+
+def camera_parameter_tangent(scene, key: str) -> dict[str, float]:
+    """d(camera plugin parameter)/d(key): ``{parameter: SI per unit of the key in the file}`` for a camera key.
+
+    Where the key is a parameter of the camera plugin (``image_distance``, ``aperture_diameter``, the film's
+    shift and tilt, ...), that parameter alone, by its unit (mm or degrees to SI). Where the loader derives the
+    parameters from it (``f_number -> aperture f / N``, ``focus_distance -> image distance`` by the thin-lens
+    equation or the real lens's paraxial solve, a surface's radius to its curvature ...), the central difference
+    of that deterministic map (the scene loader's ``[camera]`` table to the plugin's parameters), with
+    Richardson's extrapolation over two steps (:data:`RICHARDSON_STEP`; no Monte Carlo in it; error below 1e-9 for
+    these smooth maps)."""
+    from ..cameras.sensors import camera_parameters  # noqa: PLC0415
     from ..keys import get_key, set_key  # noqa: PLC0415
     from .schema import camera_from_table  # noqa: PLC0415
 
     table = _camera_table(scene)
     sub = key[len("camera."):]
+    direct = _direct_parameter(scene.camera.model.kind, table, sub)
+    if direct is not None:
+        return {direct[0]: direct[1]}
     x0 = float(get_key(table, sub))
     h = RICHARDSON_STEP * (abs(x0) if x0 != 0 else 1.0)
 
     def params_at(x):
         t = copy.deepcopy(table)
         set_key(t, sub, x)
-        return kernel_parameters(camera_from_table(t).model)
+        return {k: v for k, (v, _) in camera_parameters(camera_from_table(t).model).items()}
 
     def central(step):
         plus, minus = params_at(x0 + step), params_at(x0 - step)
         return {k: (plus[k] - minus[k]) / (2 * step) for k in plus}
 
     coarse, fine = central(h), central(h / 2)
-    return {k: (4 * fine[k] - coarse[k]) / 3 for k in fine}
+    return {k: v for k in fine if (v := (4 * fine[k] - coarse[k]) / 3) != 0.0}
+
+
+def camera_tangent(setup, key: str) -> dict:
+    """d(kernel numbers)/d(key) of a loaded :class:`GradientSetup`'s camera key, per unit of the key in the file:
+    the chain of :func:`camera_parameter_tangent` and the plugin's own
+    :meth:`~imageform.cameras.plugins.film.FilmSensor.kernel_tangent` (the film frame, the elements, the real
+    lens's surfaces and planes: :func:`imageform.cameras.sensors.kernel_parameters`)."""
+    out = None
+    for parameter, step in setup.parameter_tangents[key].items():
+        tangent = setup.sensor.kernel_tangent(parameter)
+        out = ({k: v * step for k, v in tangent.items()} if out is None
+               else {k: out[k] + v * step for k, v in tangent.items()})
+    return out
 
 
 # ---------------------------------------------------------------------------------------------- rendering
@@ -317,11 +366,14 @@ class GradientSetup:
         self.sensor = self.mi_scene.sensors()[0]
         self.params = mi.traverse(self.mi_scene)
         self.keys = parameters
-        self.tangents = {}
+        self.parameter_tangents = {}      # camera key -> {plugin parameter: d parameter / d key}
+        self.tangents = {}                # camera key -> d(kernel numbers)/d key (film flux, is_film_key)
         self.shape_keys = {}
+        prefix = f"{self.sensor.id()}."
         for name in parameters:
             if name.startswith("camera."):
-                self.tangents[name] = camera_tangent(scene, name)
+                self.parameter_tangents[name] = camera_parameter_tangent(scene, name)
+                self.tangents[name] = camera_tangent(self, name)
             else:
                 _, index, _, axis = name.split(".")
                 prefix = f"object_{index}"
@@ -333,6 +385,8 @@ class GradientSetup:
                                      "vertex positions or to_world in the Mitsuba scene")
                 self.shape_keys[name] = (found, int(axis))
         self.base = {k: type(self.params[k])(self.params[k]) for ks, _ in self.shape_keys.values() for k in ks}
+        self.camera_keys = {prefix + p for tangent in self.parameter_tangents.values() for p in tangent}
+        self.camera_base = {k: float(np.asarray(self.params[k]).ravel()[0]) for k in self.camera_keys}
         self.edges = visible_edges(mesh_edges(self.mi_scene, self.params), self.model, camera)
         self.boundary_cameras = self.model.kind in BOUNDARY_CAMERAS
         self.passes = _passes(w * h, self.spp)
@@ -343,9 +397,7 @@ class GradientSetup:
 
         mi = self.mi
         thetas = thetas or {}
-        terms = [(thetas[name], self.tangents[name]) for name in self.tangents if name in thetas]
-        self.sensor.differentiate(terms)
-        changed = False
+        changed = self._set_camera(thetas)
         for name, (keys, axis) in self.shape_keys.items():
             for key in keys:
                 value = type(self.base[key])(self.base[key])
@@ -362,6 +414,25 @@ class GradientSetup:
                 self.params[key] = value
                 changed = True
         if changed:
+            self.params.update()
+
+    def _set_camera(self, thetas) -> bool:
+        """Set the camera plugin's traversed parameters to ``value + sum_k theta_k dparameter/dkey_k`` (the plain
+        values where no theta moves them); whether any was set (``params.update()`` then rebuilds the camera and
+        attaches its kernel numbers)."""
+        prefix = f"{self.sensor.id()}."
+        for key in self.camera_keys:
+            value = self.mi.Float(self.camera_base[key])
+            for name, theta in thetas.items():
+                step = self.parameter_tangents.get(name, {}).get(key[len(prefix):], 0.0)
+                if step != 0.0:
+                    value = value + theta * step
+            self.params[key] = value
+        return bool(self.camera_keys)
+
+    def attach_camera(self, thetas=None):
+        """Attach the camera's numbers alone to ``thetas`` ({key: mi.Float}; ``None``: plain)."""
+        if self._set_camera(thetas or {}):
             self.params.update()
 
     def thetas(self, names=None):
@@ -520,7 +591,7 @@ def edge_term(setup, names, samples: int, seed: int) -> dict:
         theta = mi.Float(0.0)
         s_ad = mi.Float(s_values)
         dr.enable_grad(s_ad if name is None else theta)
-        setup.sensor.differentiate([(theta, setup.tangents[name])] if name in setup.tangents else [])
+        setup.attach_camera({name: theta} if name in setup.tangents else None)
         coords = [start[i] + s_ad * step[i] for i in range(3)]
         if name is not None and moves[name] is not None:
             index, axis = moves[name]
@@ -535,7 +606,7 @@ def edge_term(setup, names, samples: int, seed: int) -> dict:
 
     uv, tangent, valid = project(None)
     velocities = {name: project(name)[1] for name in moves}
-    setup.sensor.differentiate([])
+    setup.attach_camera(None)
     length = dr.norm(tangent)
     normal = mi.Vector2f(tangent.y, -tangent.x) / dr.maximum(length, 1e-30)
     scale = mi.Vector2f(1.0 / w, 1.0 / h)
@@ -629,7 +700,7 @@ def film_flux_term(setup, name: str, samples: int, seed: int) -> np.ndarray:
     sampler = mi.load_dict({"type": "independent"})
     sampler.seed(seed, samples)
     with dr.suspend_grad():
-        setup.sensor.differentiate([])
+        setup.attach_camera(None)
         ray, weight = setup.sensor.sample_ray(0.0, mi.Float(0.5), position, u, mi.Bool(True))
         radiance, _, _, _ = setup.integrator.sample(dr.ADMode.Primal, setup.mi_scene, sampler, ray,
                                                     active=mi.Bool(True))

@@ -34,12 +34,13 @@ irradiance in W/m² for emitters in W·m⁻²·sr⁻¹.
 How it works
 ------------
 Each plugin is the class of the internal one (:mod:`imageform.cameras.plugins`), constructed with
-another properties reader (:func:`plain_properties`): its camera model is built from these keys. The model stays in metres; the camera frame is mapped
-to the world by ``to_world · diag(-1, 1, 1) · (1000/unit)``: the reflection turns Mitsuba's
-camera frame (``x`` to the image's left) into the contract's (``x`` to the right), the scale
-turns metres into scene units. Camera tracing weights are projected solid angles (unitless),
-so camera-traced pixels need no further factor; light tracing's importance is per unit area,
-so its weights and area densities are converted from m⁻² to scene units⁻² (× (unit/1000)²).
+another properties reader (:func:`plain_properties`): its camera model is built from these keys. The
+model stays in metres; the camera frame is mapped to the world by ``to_world · diag(-1, 1, 1) ·
+(1000/unit)``: the reflection turns Mitsuba's camera frame (``x`` to the image's left) into the
+contract's (``x`` to the right), the scale turns metres into scene units. Camera tracing weights are
+projected solid angles (unitless), so camera-traced pixels need no further factor; light tracing's
+importance is per unit area, so its weights and area densities are converted from m⁻² to scene
+units⁻² (× (unit/1000)²).
 
 Parameters and derivatives
 --------------------------

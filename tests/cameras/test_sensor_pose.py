@@ -1,4 +1,4 @@
-"""A scaled ``to_world`` is refused by every imageform sensor, as Mitsuba's ``thinlens`` refuses it (issue 17 §2)."""
+"""A scaled ``to_world`` is refused by every imageform sensor, as Mitsuba's ``thinlens`` refuses it."""
 
 import numpy as np
 import pytest

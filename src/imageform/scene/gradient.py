@@ -71,7 +71,8 @@ from ..image import Image
 from ..units import MM
 
 __all__ = ["gradient", "primal", "forward_films", "reverse", "GradientSetup", "differentiable_keys",
-           "camera_tangent", "camera_parameter_tangent", "register_integrator", "edge_term", "mesh_edges", "visible_edges", "EDGE_MARGIN",
+           "camera_tangent", "camera_parameter_tangent", "register_integrator", "edge_term",
+           "mesh_edges", "visible_edges", "EDGE_MARGIN",
            "DISK_RIM_SEGMENTS",
            "BOUNDARY_CAMERAS", "BOUNDARY_OFFSET", "EDGE_SAMPLE_RATIO", "REVERSE_BY_FORWARD_KEYS", "film_flux_term",
            "is_film_key", "FLUX_CAMERAS", "FLUX_SAMPLE_RATIO",

@@ -2,22 +2,21 @@
 ``imageform_si_lens``: the real lens camera, refracting surfaces in Dr.Jit
 =========================================================================
 
-=============================  ===========  ========  ===============================================================
-parameter                      type         default   meaning
-=============================  ===========  ========  ===============================================================
-``prescription``               string       required  the lens as JSON (:meth:`imageform.optics.lens.Prescription.to_json`:
-                                                      surfaces front first, media tabulated 360-830 nm, ``stop_blades``,
-                                                      ``fresnel``)
-``image_distance``             float (m)    required  film distance behind the last vertex (traversed, differentiable)
-``film_width``, ``film_height``  float (m)  required  the film's size
-``shift_u`` ... ``readout``    as every imageform camera (:mod:`~imageform.cameras.plugins.thin_lens`)
-traversed: ``stop_diameter``   float (m)              the stop's diameter (differentiable: it scales the paraxial
-                                                      exit pupil the rear-plane sample is held on; the rim is a mask)
-``surfaces.K.curvature``       float (1/m)            vertex curvature of curved surface K, front first
-                                                      (differentiable)
-``surfaces.K.thickness``       float (m)              distance to the next vertex, K < last (differentiable)
-``to_world``, ``film``, ``sampler``                   as every imageform camera
-=============================  ===========  ========  ===============================================================
+==========================  ===========  ========  ==========================================================
+parameter                   type         default   meaning
+==========================  ===========  ========  ==========================================================
+``prescription``            string       required  the lens as JSON (:meth:`~imageform.optics.lens.Prescription.
+                                                   to_json`: surfaces front first, media, ``stop_blades``,
+                                                   ``fresnel``)
+``image_distance``          float (m)    required  film behind the last vertex (traversed)
+``stop_diameter``           float (m)              the stop's diameter (traversed: it scales the paraxial exit
+                                                   pupil the rear-plane sample is held on; its rim is a mask)
+``surfaces.K.curvature``    float (1/m)            curved surface K's vertex curvature, front first (traversed)
+``surfaces.K.thickness``    float (m)              surface K's distance to the next vertex (traversed)
+``film_width`` ...          as every imageform camera (:mod:`~imageform.cameras.plugins.thin_lens`): the film's
+                            size, shift and tilt (traversed), ``readout``, ``diffraction``, ``wavelength``,
+                            ``to_world``, ``film``, ``sampler``
+==========================  ===========  ========  ==========================================================
 
 ``parameters_changed`` rebuilds the prescription from the traversed values and with it the kernel's surface
 data, the exit-pupil sampling region and the index tables; a differentiable surface parameter attaches the kernel
@@ -27,67 +26,25 @@ reader.
 
 Examples
 --------
->>> import mitsuba as mi                                                        # doctest: +SKIP
->>> import imageform.mitsuba                                                    # doctest: +SKIP
->>> sensor = mi.load_dict({"type": "imageform_lens", "unit": 1000.0,             # doctest: +SKIP
-...                        "prescription": "scenes/lenses/achromat100.toml", "focus_distance": 1000.0,
-...                        "film_width": 10.0, "film_height": 10.0,
-...                        "film": {"type": "hdrfilm", "width": 16, "height": 16, "rfilter": {"type": "box"}}})
->>> params = mi.traverse(sensor)                                                # doctest: +SKIP
->>> params["surfaces.0.curvature"]                                              # doctest: +SKIP
-
-The surfaces are traced by the one ray-surface kernel of :mod:`imageform.optics.lens.surfaces` (sphere
-intersection from the vertex's tangent plane, Snell's law in vector form, the rim and stop tests), the routine
-the analysis traces with in double precision; a ray outside a clear aperture, off the hemisphere or totally
-reflected carries nothing and leaves with no length (``maxt = 0``), so the integrator does not trace it.
-Every surface is one unrolled block of vectorised Dr.Jit code (no per-ray branching) on ``llvm_ad_*`` and
-``cuda_ad_*`` (``scalar_*`` variants are not supported: the pupil bounds and index tables are arrays).
-
-Frames
-------
-The camera frame has ``z`` towards the scene; the lens frame of :mod:`imageform.optics.lens` has ``z``
-towards the film. The kernels work in the lens frame, ``(x, y, z_lens) = (x, y, -z_camera)``: a mirror
-through the front vertex's plane, which leaves the rotationally symmetric surfaces and the stop polygon
-(a vertex on ``+y``, up) unchanged.
-
-Radiance
---------
-``L / n^2`` is invariant along a ray through refraction; object and image space are both air, so a ray
-leaves the lens with the radiance it entered with (times the Fresnel transmittances when the prescription
-asks for ``fresnel = true``; without it no reflection loss is modelled).
-
-Camera tracing (``sample_ray``)
--------------------------------
-A pixel measures ``E = int L cos(th_film) dw``. A film point ``x`` is uniform in the pixel; a point ``y`` is
-uniform by area on a rectangle of the *rear plane* (the plane touching the last surface's rim or vertex,
-whichever is further back), so ``dw = cos(th_y) dA / |x - y|^2`` and the weight is
-``A_rect cos(th_film) cos(th_y) / |x - y|^2``. The rectangle is the exit-pupil bound of
-:func:`imageform.optics.lens.exit_pupil_bounds` for the film point's radius, rotated to its azimuth: it
-contains every ray that passes the lens, so the estimate is exact in expectation, and at ``f/8`` few
-rays are wasted. A tilted film uses one square covering the whole rear element instead.
-
-Light tracing (``sample_direction``)
-------------------------------------
-A scene point ``p`` connects to a point ``y_0`` uniform by area on the *front surface's* cap (the first
-surface within its clear aperture) and the ray ``p -> y_0`` is traced to the film. The étendue
-``n^2 cos(th) dA dw`` of a ray pencil is conserved through refraction and transfer, and ``n = 1`` at both
-ends, so the film-side measure ``cos(th_film) dA_film dw_film`` equals ``cos(th_0) dA_0 dw_0`` at the cap
-(``th_0`` to the cap's local normal). The pixel's importance per unit film measure is ``1 / A_pix``, hence
-per unit cap measure as well, with no Jacobian: the sensor returns ``ds.pdf = |p - y_0|^2 / (cos(th_0)
-A_cap)`` (solid angle at ``p``) and the weight ``cos(th_0) / |p - y_0|^2 * A_cap / A_film`` (``ptracer``'s
-``1/spp`` sample scale turns ``1/A_film`` into ``1/A_pix``); the cosine at ``p`` is Mitsuba's. A sample on
-the back of the cap as seen from ``p`` is not a first hit and carries nothing. An even-asphere front surface
-is sampled uniformly on its projection onto the vertex plane (the disk of its clear aperture) instead, and its
-``A_cap`` is ``1 / pdf`` at the sample, ``pi R^2 / |n_z|`` (``n`` the unit normal there: ``dA = dA_disk /
-|n_z|``).
-
-Spectral variants
------------------
-Each ray refracts with its own wavelength's index: the first ("hero") wavelength of the four a Mitsuba
-ray carries sets the path and carries weight 4, the others weight 0, so every wavelength is sampled on
-its own (unbiased). Mono and rgb variants use the d-line index. Mitsuba's ``ptracer`` connects an emitter
-to the sensor before it samples the emitter's wavelengths, so a dispersive lens cannot be light-traced
-in spectral variants (refused before rendering); a lens without dispersion can.
+>>> import mitsuba as mi
+>>> import imageform.mitsuba as plain
+>>> from imageform.resources import scenes_folder
+>>> from imageform.variants import select_variant
+>>> mi.set_variant(select_variant("mono"))
+>>> _ = plain.register()
+>>> sensor = mi.load_dict({"type": "imageform_lens", "unit": 1000.0,
+...                        "prescription": str(scenes_folder() / "lenses" / "achromat100.toml"),
+...                        "focus_distance": 1000.0, "film_width": 10.0, "film_height": 10.0,
+...                        "film": {"type": "hdrfilm", "width": 16, "height": 16, "pixel_format": "luminance",
+...                                 "rfilter": {"type": "box"}}})
+>>> params = mi.traverse(sensor)
+>>> sorted(k for k in params.keys() if k.startswith("surfaces."))[:3]    # surface 0, the stop, is flat
+['surfaces.0.thickness', 'surfaces.1.curvature', 'surfaces.1.thickness']
+>>> before = sensor.model.prescription.vertices[-1]
+>>> params["surfaces.1.thickness"] = params["surfaces.1.thickness"] + 0.5     # mm
+>>> _ = params.update()
+>>> round(float(sensor.model.prescription.vertices[-1] - before) * 1e3, 4)   # m -> mm
+0.5
 """
 
 from __future__ import annotations

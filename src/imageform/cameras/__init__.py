@@ -4,10 +4,14 @@ imageform.cameras: physical cameras for Mitsuba 3
 
 - :mod:`~imageform.cameras.model`: the camera geometry (pure numpy) and its
   predictions, asked of :mod:`imageform.optics`;
-- :mod:`~imageform.cameras.sensors`: the film-plane irradiance sensors
-  (``mi.register_sensor``), camera and light tracing;
-- :mod:`~imageform.cameras.lens_sensor`: the ``lens`` camera, real refracting
-  surfaces traced in Dr.Jit (imported when a ``lens`` camera is registered);
+- :mod:`~imageform.cameras.plugins`: the Mitsuba sensor plugins, one class per file
+  (:class:`~imageform.cameras.plugins.film.FilmSensor`, the film-plane irradiance estimator, camera and
+  light tracing; ``pinhole``, ``thin_lens``, ``thick_lens``, ``compound``, ``lens``), with ``traverse`` and
+  ``parameters_changed`` (imported once a Mitsuba variant is set);
+- :mod:`~imageform.cameras.sensors`: what the plugins share, in numpy: their properties, their traversed
+  parameters and the kernel's numbers, and their registration per variant;
+- :mod:`~imageform.cameras.lens_sensor`: the ``lens`` camera's sampling region and camera-ray trace,
+  generic over the Dr.Jit array type (the plugin and the analysis share them);
 - :mod:`~imageform.cameras.render`: renders of a camera model in independent
   batches, for measurements (imported on use).
 

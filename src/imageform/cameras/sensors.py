@@ -256,6 +256,9 @@ def model_with(model: CameraModel, values: dict) -> CameraModel:
     """``model`` with some of its :func:`camera_parameters` (``{name: SI value}``) changed, validated as a plugin's
     properties are (a value out of range fails with one line naming it)."""
     current = {name: value for name, (value, _) in camera_parameters(model).items()}
+    if model.kind == "lens":       # a flat surface made curved (a curvature set to 0 made it flat)
+        current |= {f"surfaces.{k}.curvature": 0.0 for k, s in enumerate(model.prescription.surfaces)
+                    if s.radius == 0 and not s.stop}
     unknown = sorted(set(values) - set(current))
     if unknown:
         raise ValueError(f"{unknown[0]} is not a parameter of the {model.kind} camera; parameters: "

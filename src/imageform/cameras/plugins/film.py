@@ -151,9 +151,11 @@ class FilmSensor(mi.Sensor):
         values = {}
         for name, value in self._parameters.items():
             dr.make_opaque(value)
-            si = float(dr.detach(value)[0]) * self._unit(self._dimensions[name])
-            if si != current[name][0]:
-                values[name] = si
+            unit = self._unit(self._dimensions[name])
+            stored = float(dr.detach(value)[0])
+            # the traversed value is a float32: the model keeps its own (float64) value until the float32 changes
+            if np.float32(stored) != np.float32(current[name][0] / unit if name in current else 0.0):
+                values[name] = stored * unit
         if values:
             self.model = model_with(self.model, values)
             self._tangents = {}

@@ -154,6 +154,62 @@ def render(mi, sensor, shapes, spp=16, seed=0, integrator="path"):
     return np.array(mi.render(scene, seed=seed, spp=spp), dtype=np.float64)[..., 0]
 
 
+class TestParameters:
+    """``mi.traverse`` gives each plugin's parameters in the keys' units (mm, degrees), differentiable; setting one
+    rebuilds the camera, checked as the keys are."""
+
+    def test_thin_lens_parameters_in_mm(self, plain):
+        sensor = plain.load_dict(thin_lens(film_shift="1.5, 0", film_tilt="0, 2"))
+        params = plain.traverse(sensor)
+        model = sensor.model
+        f32 = 1e-7                                                          # the parameters are float32
+        assert params["image_distance"][0] == pytest.approx(model.image_distance * 1e3, rel=f32)
+        assert params["aperture_diameter"][0] == pytest.approx(50.0 / 2.8, rel=f32)
+        assert params["focal_length"][0] == pytest.approx(50.0, rel=f32)
+        assert params["shift_u"][0] == pytest.approx(1.5, rel=f32) and params["tilt_1"][0] == pytest.approx(2.0)
+        flags = {key: params.properties[key][3] for key in params.keys()}
+        non_differentiable = int(plain.ParamFlags.NonDifferentiable)
+        assert all(not flags[k] & non_differentiable for k in ("image_distance", "aperture_diameter", "focal_length",
+                                                                "shift_u", "shift_v", "tilt_0", "tilt_1"))
+        assert flags["to_world"] & non_differentiable
+
+    def test_setting_a_parameter_rebuilds_the_camera(self, plain):
+        sensor = plain.load_dict(thin_lens())
+        params = plain.traverse(sensor)
+        params["image_distance"] = 60.0
+        params["tilt_0"] = 3.0
+        params.update()
+        assert sensor.model.image_distance == pytest.approx(0.06, rel=1e-7)
+        assert sensor.model.film.tilt[0] == pytest.approx(math.radians(3.0), rel=1e-7)
+        params["aperture_diameter"] = -1.0
+        refusal = r"^imageform_thin_lens: aperture_diameter = -1 is out of range: must be > 0"     # in mm, as set
+        with pytest.raises(ValueError, match=refusal):
+            params.update()
+
+    def test_ideal_pinhole_aperture_is_not_differentiable(self, plain):
+        sensor = plain.load_dict({"type": "imageform_pinhole", "unit": 1.0, "aperture_diameter": 0.0,
+                                  "image_distance": 20.0, "film_width": 10.0, "film_height": 10.0, "film": film()})
+        params = plain.traverse(sensor)
+        assert params.properties["aperture_diameter"][3] & int(plain.ParamFlags.NonDifferentiable)
+
+    def test_compound_and_lens_parameters(self, plain):
+        compound = plain.load_dict({"type": "imageform_compound", "unit": 1000.0,
+                                    "elements": "100, 0, 40; 100, 50, 40", "image_distance": 30.0,
+                                    "film_width": 10.0, "film_height": 10.0, "film": film()})
+        keys = set(plain.traverse(compound).keys())
+        assert {"elements.0.focal_length", "elements.0.diameter", "elements.1.focal_length", "elements.1.behind",
+                "elements.1.diameter"} <= keys and "elements.0.behind" not in keys
+        lens = plain.load_dict({"type": "imageform_lens", "unit": 1000.0, "prescription": str(LENS),
+                                "focus_distance": 1000.0, "film_width": 10.0, "film_height": 10.0, "film": film()})
+        params = plain.traverse(lens)
+        surfaces = lens.model.prescription.surfaces
+        curved = [k for k, s in enumerate(surfaces) if s.radius != 0]
+        assert {f"surfaces.{k}.curvature" for k in curved} <= set(params.keys())
+        k = curved[0]
+        assert params[f"surfaces.{k}.curvature"][0] == pytest.approx(1e-3 / surfaces[k].radius, rel=1e-6)  # 1/mm
+        assert params["stop_diameter"][0] == pytest.approx(lens.model.prescription.stop_diameter * 1e3, rel=1e-7)
+
+
 class TestPose:
     def test_framing_is_that_of_perspective(self, plain):
         """An off-axis source lands in the same pixel as with Mitsuba's ``perspective`` of the same field of view

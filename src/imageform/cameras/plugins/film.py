@@ -157,12 +157,27 @@ class FilmSensor(mi.Sensor):
             if np.float32(stored) != np.float32(current[name][0] / unit if name in current else 0.0):
                 values[name] = stored * unit
         if values:
-            self.model = model_with(self.model, values)
+            try:
+                self.model = model_with(self.model, values)
+            except ValueError as error:
+                raise ValueError(self._refusal(values, error)) from None
             self._tangents = {}
         self.update()
         attached = [name for name, value in self._parameters.items() if dr.grad_enabled(value)]
         if attached:
             self._attach(attached)
+
+    def _refusal(self, values, error) -> str:
+        """The model's one-line refusal of new parameter values, in the plugin's units and named by its plugin: the
+        model checks SI values, ``aperture_diameter = -0.001 is out of range ...`` reads
+        ``imageform_thin_lens: aperture_diameter = -1 is out of range ...`` for a plugin in mm."""
+        text = str(error)
+        for name, si in values.items():
+            if text.startswith(f"{name} = "):
+                rest = text[len(f"{name} = "):].split(" ", 1)
+                text = f"{name} = {si / self._unit(self._dimensions[name]):.6g} {rest[1] if len(rest) > 1 else ''}"
+                break
+        return f"{self._setup.description.split('[', 1)[0]}: {text.rstrip()}"
 
     def kernel_tangent(self, name: str) -> dict:
         """d(kernel numbers)/d(parameter ``name``), per unit of the traversed parameter

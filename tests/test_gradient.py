@@ -209,6 +209,19 @@ def test_a_camera_parameter_key_is_the_plugin_parameter():
     assert all(np.all(v == 0) for k, v in tangent.items() if k != "centre")
 
 
+def test_a_camera_key_beside_an_object_key_gives_its_own_derivative():
+    """Forward mode differentiates each key on its own passes: the camera key's film beside an object key is the
+    film it has alone (same seed, same samples: equal up to float32 rounding, 1e-5 being a hundred ulps, as the
+    kernels that hold the object's vertices differ), and the object key moves the object, not the camera."""
+    from imageform.scene.gradient import gradient
+
+    scene = load_scene(_small(smooth_scene(THIN)))
+    alone = gradient(scene, ["camera.image_distance"], spp=2, seed=5)["camera.image_distance"].data
+    both = gradient(scene, ["objects.0.center.2", "camera.image_distance"], spp=2, seed=5)
+    assert np.allclose(both["camera.image_distance"].data, alone, rtol=1e-5, atol=0) and np.abs(alone).max() > 0
+    assert not np.allclose(both["objects.0.center.2"].data, alone, rtol=1e-2)
+
+
 # ---------------------------------------------------------------------------------------------- slow: every camera
 CAMERAS = {
     "pinhole": ({"type": "pinhole", "aperture_diameter": 1.0, "image_distance": 50.0}, 1.0, None),

@@ -67,8 +67,11 @@ import time
 
 import numpy as np
 
+from ..cameras.sensors import camera_parameters, world_from_camera_matrix
 from ..image import Image
+from ..keys import get_key, set_key
 from ..units import MM
+from .schema import MAX_SPP, Scene, camera_from_table, load_scene
 
 __all__ = ["gradient", "primal", "forward_films", "reverse", "GradientSetup", "differentiable_keys",
            "camera_tangent", "camera_parameter_tangent", "register_integrator", "edge_term",
@@ -185,7 +188,6 @@ def _is_number(value) -> bool:
 def differentiable_keys(scene) -> list[str]:
     """The keys :func:`gradient` differentiates for this scene: the camera's scalar keys its file gives (see
     :data:`CAMERA_KEYS_DIFFERENTIABLE`) and ``objects.N.center.K`` of every object with a centre."""
-    from ..keys import get_key  # noqa: PLC0415
 
     raw = scene.raw
     camera = raw.get("camera", {})
@@ -281,10 +283,6 @@ def camera_parameter_tangent(scene, key: str) -> dict[str, float]:
     of that deterministic map (the scene loader's ``[camera]`` table to the plugin's parameters), with
     Richardson's extrapolation over two steps (:data:`RICHARDSON_STEP`; no Monte Carlo in it; error below 1e-9 for
     these smooth maps)."""
-    from ..cameras.sensors import camera_parameters  # noqa: PLC0415
-    from ..keys import get_key, set_key  # noqa: PLC0415
-    from .schema import camera_from_table  # noqa: PLC0415
-
     table = _camera_table(scene)
     sub = key[len("camera."):]
     direct = _direct_parameter(scene.camera.model.kind, table, sub)
@@ -327,7 +325,6 @@ class GradientSetup:
     def __init__(self, scene, parameters, spp, seed, integrator=None):
         from .._signals import sigint_deferred  # noqa: PLC0415
         from ..variants import select_variant  # noqa: PLC0415
-        from .schema import MAX_SPP  # noqa: PLC0415
 
         self.spp = _count(scene.render.spp if spp is None else spp, "spp", 1, MAX_SPP)
         self.seed = _count(scene.render.seed if seed is None else seed, "seed", 0, 2**31 - 1)
@@ -370,7 +367,7 @@ class GradientSetup:
         self.parameter_tangents = {}      # camera key -> {plugin parameter: d parameter / d key}
         self.tangents = {}                # camera key -> d(kernel numbers)/d key (film flux, is_film_key)
         self.shape_keys = {}
-        prefix = f"{self.sensor.id()}."
+        sensor_prefix = f"{self.sensor.id()}."
         for name in parameters:
             if name.startswith("camera."):
                 self.parameter_tangents[name] = camera_parameter_tangent(scene, name)
@@ -386,7 +383,7 @@ class GradientSetup:
                                      "vertex positions or to_world in the Mitsuba scene")
                 self.shape_keys[name] = (found, int(axis))
         self.base = {k: type(self.params[k])(self.params[k]) for ks, _ in self.shape_keys.values() for k in ks}
-        self.camera_keys = {prefix + p for tangent in self.parameter_tangents.values() for p in tangent}
+        self.camera_keys = {sensor_prefix + p for tangent in self.parameter_tangents.values() for p in tangent}
         self.camera_base = {k: float(np.asarray(self.params[k]).ravel()[0]) for k in self.camera_keys}
         self.edges = visible_edges(mesh_edges(self.mi_scene, self.params), self.model, camera)
         self.boundary_cameras = self.model.kind in BOUNDARY_CAMERAS
@@ -504,7 +501,6 @@ def visible_edges(edges, model, camera, points: int = 513):
     its points whose image through the lens centre (camera frame) falls on the film widened by twice the aperture
     radius plus :data:`EDGE_MARGIN` half-diagonals (``points`` points per edge, one step of padding); edges
     behind the camera or wholly off the film are dropped. A tilted film keeps every edge."""
-    from ..cameras.sensors import world_from_camera_matrix  # noqa: PLC0415
 
     p0, p1, owner = edges
     if not len(p0) or any(model.film.tilt) or model.kind == "lens":
@@ -750,7 +746,6 @@ def _image(setup, data: np.ndarray, info: dict, metadata: dict) -> Image:
 
 
 def _load(scene):
-    from .schema import Scene, load_scene  # noqa: PLC0415
 
     return scene if isinstance(scene, Scene) else load_scene(scene)
 

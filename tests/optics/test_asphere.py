@@ -439,9 +439,9 @@ def test_single_precision_camera_rays_through_aspheres():
     def run(float_type, dtype):
         xs = tuple(float_type(np.ascontiguousarray(x[:, i], dtype)) for i in range(3))
         smp = (float_type(sample[0].astype(dtype)), float_type(sample[1].astype(dtype)))
-        o, d, valid, _ = trace_camera_rays(p, camera_region(model, float_type), xs, normal, smp,
-                                           surface_eta_ratios(p, reverse=True))
-        return np.stack([np.asarray(c, float) for c in o], -1), np.asarray(valid, bool)
+        out = trace_camera_rays(p, camera_region(model, float_type), xs, normal, smp,
+                                surface_eta_ratios(p, reverse=True))
+        return np.stack([np.asarray(c, float) for c in out.position], -1), np.asarray(out.valid, bool)
 
     o64, alive64 = run(Float64, np.float64)
     o32, alive32 = run(Float, np.float32)

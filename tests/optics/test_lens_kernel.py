@@ -48,8 +48,9 @@ def camera_trace(setup, float_type):
     xs = tuple(float_type(np.ascontiguousarray(x[:, i], dtype)) for i in range(3))
     sample = (float_type(s[0].astype(dtype)), float_type(s[1].astype(dtype)))
     normal = tuple(float(v) for v in np.asarray(model.film_frame()[3]) * np.array([1.0, 1.0, -1.0]))
-    o, d, valid, _ = trace_camera_rays(p, camera_region(model, float_type), xs, normal, sample,
-                                       lens_kernel.surface_eta_ratios(p, reverse=True))
+    out = trace_camera_rays(p, camera_region(model, float_type), xs, normal, sample,
+                            lens_kernel.surface_eta_ratios(p, reverse=True))
+    o, d, valid = out.position, out.direction, out.valid
     dr.eval(*o, *d, valid)
     return (np.stack([np.asarray(c, float) for c in o], -1), np.stack([np.asarray(c, float) for c in d], -1),
             np.asarray(valid, bool))

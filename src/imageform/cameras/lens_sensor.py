@@ -6,7 +6,7 @@ What the ``lens`` camera plugin (:mod:`imageform.cameras.plugins.lens`, its esti
 analysis share: the exit-pupil sampling region (:func:`pupil_bounds`, :func:`camera_region`,
 :func:`rear_point`), the camera rays' sampling and trace through the one ray-surface kernel
 (:func:`trace_camera_rays`, :mod:`imageform.optics.lens.surfaces`), the surfaces' index ratios at the d line
-(:func:`d_line_etas`) and the counts of rays that pass (:func:`sampling_efficiency`,
+(:func:`imageform.optics.lens.kernel.surface_eta_ratios`) and the counts of rays that pass (:func:`sampling_efficiency`,
 :func:`unconverged_fraction`). Lens frame (``z`` towards the film), SI.
 """
 
@@ -18,10 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..optics import lens as real_lens
-from ..optics.lens.surfaces import trace_surfaces
+from ..optics.lens.kernel import surface_eta_ratios
+from ..optics.lens.surfaces import trace
 
 __all__ = ["pupil_bounds", "sampling_efficiency", "unconverged_fraction", "CameraRegion",
-           "camera_region", "trace_camera_rays", "rear_point", "d_line_etas", "clear_bounds_cache"]
+           "camera_region", "trace_camera_rays", "rear_point", "clear_bounds_cache"]
 
 
 @functools.lru_cache(maxsize=32)
@@ -122,15 +123,16 @@ def rear_point(region: CameraRegion, x, sample, valid=True, rear_z=None):
 
 
 def trace_camera_rays(p, region: CameraRegion, x, film_normal, sample, etas, *, fresnel=False, at_stop=None,
-                      valid=True, pupil_z=None, surfaces=None, rear_z=None, pupil_scale=None, unconverged=False):
+                      valid=True, pupil_z=None, surfaces=None, rear_z=None, pupil_scale=None):
     """The camera's ray sampling and trace (``sample_ray``), generic over the Dr.Jit array type.
 
     ``x``: film points (lens frame, a tuple of three arrays); ``film_normal``: the film's unit normal (three
     floats); ``sample``: two uniform arrays for the rear plane; ``etas``: ``n_from / n_to`` per surface for a
     reversed trace. A point ``y`` uniform on the film point's rectangle of the rear plane is joined to ``x`` and
-    traced through the kernel to the scene. Returns ``(origin, direction, valid, weight)`` in the lens frame,
-    ``weight = A_rect cos(th_film) cos(th_y) / |x - y|^2`` (times the Fresnel transmittances). With
-    ``unconverged``, also the mask of rays an even asphere's Newton iteration failed for.
+    traced through the kernel to the scene. Returns the kernel's :class:`~imageform.optics.lens.surfaces.Trace`
+    in the lens frame: ``position``, ``direction``, ``valid``, ``throughput`` (the weight ``A_rect cos(th_film)
+    cos(th_y) / |x - y|^2`` times the Fresnel transmittances) and ``unconverged`` (the rays an even asphere's
+    Newton iteration failed for).
 
     ``pupil_z`` (derivatives only, :mod:`imageform.scene.gradient`): the sample is held fixed on the plane
     ``z = pupil_z`` (the paraxial exit pupil) instead of the rear plane, so that a moving film point ``x`` carries
@@ -162,19 +164,9 @@ def trace_camera_rays(p, region: CameraRegion, x, film_normal, sample, etas, *, 
     weight = area * jacobian * cos_film * dr.abs(d[2]) * (inv_dist * inv_dist)
     valid = valid & (seg[2] < 0)
     surfaces = p.kernel_surfaces if surfaces is None else surfaces
-    out = trace_surfaces(surfaces, y, d, valid, etas, reverse=True, weight=weight, fresnel=fresnel,
-                         at_stop=at_stop, unconverged=unconverged)
-    origin, direction, valid, weight = out[:4]
-    if unconverged:
-        return origin, direction, valid, weight, out[5]
-    return origin, direction, valid, weight
+    return trace(surfaces, y, d, etas, valid=valid, reverse=True, throughput=weight, fresnel=fresnel,
+                 at_stop=at_stop)
 
-
-def d_line_etas(p, reverse: bool) -> list[float]:
-    """``n_from / n_to`` at every surface at the d line (mono and rgb variants), in the direction of the trace."""
-    before, after = p.media()
-    return [1.0 if s.stop else (float(after[k].n_d) / float(before[k].n_d) if reverse else
-                                float(before[k].n_d) / float(after[k].n_d)) for k, s in enumerate(p.surfaces)]
 
 
 def sampling_efficiency(model, rays: int = 200_000, seed: int = 1) -> float:
@@ -210,7 +202,7 @@ def _camera_ray_counts(model, rays, seed):
     s = rng.random((2, rays))
     xs = tuple(Float(np.ascontiguousarray(x[:, i], np.float32)) for i in range(3))
     sample = (Float(s[0].astype(np.float32)), Float(s[1].astype(np.float32)))
-    _, _, valid, _, failed = trace_camera_rays(model.prescription, region, xs, tuple(float(c) for c in normal),
-                                               sample, d_line_etas(model.prescription, True), unconverged=True)
-    failed = failed | (valid & False)
+    out = trace_camera_rays(model.prescription, region, xs, tuple(float(c) for c in normal), sample,
+                            surface_eta_ratios(model.prescription, reverse=True))
+    valid, failed = out.valid, out.unconverged | (out.valid & False)
     return float(dr.count(valid)[0]) / rays, float(dr.count(failed)[0]) / rays

@@ -49,7 +49,6 @@ Examples
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import drjit as dr
@@ -57,8 +56,9 @@ import mitsuba as mi
 import numpy as np
 
 from ...optics.glass import TABLE_WAVELENGTHS_NM
-from ...optics.lens.surfaces import EvenAsphere, trace_surfaces
-from ..lens_sensor import camera_region, d_line_etas, rear_point, trace_camera_rays
+from ...optics.lens.kernel import eta_ratios, parametrised_surfaces, surface_eta_ratios
+from ...optics.lens.surfaces import EvenAsphere, trace
+from ..lens_sensor import camera_region, rear_point, trace_camera_rays
 from ..sensors import kernel_parameters
 from .film import FilmSensor
 
@@ -104,7 +104,7 @@ class LensCamera(FilmSensor):
         self._media = [dict(m_before=index_of[before[k].name], m_after=index_of[s.medium.name],
                             air_before=before[k].is_air, air_after=s.medium.is_air, stop=bool(s.stop))
                        for k, s in enumerate(p.surfaces)]
-        self._etas_d = {True: d_line_etas(p, True), False: d_line_etas(p, False)}
+        self._etas_d = {True: surface_eta_ratios(p, reverse=True), False: surface_eta_ratios(p)}
         self._spectral_lens = bool(mi.is_spectral and p.dispersive)
         if self._spectral_lens:
             self._index_table = mi.Float(np.concatenate([np.asarray(m.index(_GRID_M), np.float32)
@@ -146,14 +146,12 @@ class LensCamera(FilmSensor):
         self._pupil_z, self._rear_z, diameter = (self._attached(names, base, "planes", j) for j in (0, 1, 2))
         self._pupil_scale = diameter / float(base["planes"][2])
         if any(np.any(self.kernel_tangent(name)["surfaces"] != 0) for name in names):
-            surfaces = []
-            for k, ks in enumerate(self._lens.kernel_surfaces):
-                c, z = (self._attached(names, base, "surfaces", (k, j)) for j in (0, 1))
-                fields = {f.name for f in dataclasses.fields(ks.shape)}
-                shape = dataclasses.replace(ks.shape, vertex_z=z, **({"curvature": c} if "curvature" in fields
-                                                                       else {}))
-                surfaces.append(dataclasses.replace(ks, shape=shape))
-            self._surfaces = tuple(surfaces)
+            kernel = self._lens.kernel_surfaces
+            attached = [[self._attached(names, base, "surfaces", (k, j)) for j in (0, 1)] for k in range(len(kernel))]
+            self._surfaces = parametrised_surfaces(
+                kernel, curvatures=[c if hasattr(ks.shape, "curvature") else None
+                                    for (c, _), ks in zip(attached, kernel, strict=True)],
+                vertices=[z for _, z in attached])
 
     def film_ray_points(self, position_sample, aperture_sample):
         """As every film sensor: the film point and the rear-plane point ``sample_ray`` joins (camera
@@ -176,15 +174,9 @@ class LensCamera(FilmSensor):
         variants with a dispersive lens)."""
         if not self._spectral_lens:
             return self._etas_d[reverse]
-        out = []
-        for m in self._media:
-            if m["stop"]:
-                out.append(1.0)
-                continue
-            n_before = 1.0 if m["air_before"] else self._index(m["m_before"], lam_nm)
-            n_after = 1.0 if m["air_after"] else self._index(m["m_after"], lam_nm)
-            out.append((n_after / n_before) if reverse else (n_before / n_after))
-        return out
+        return eta_ratios([1.0 if m["air_before"] else self._index(m["m_before"], lam_nm) for m in self._media],
+                          [1.0 if m["air_after"] else self._index(m["m_after"], lam_nm) for m in self._media],
+                          [m["stop"] for m in self._media], reverse=reverse)
 
     def _stop_deflector(self, deflect):
         """``direction -> direction`` at the stop: the diffraction deflection (slope change), or None."""
@@ -219,12 +211,11 @@ class LensCamera(FilmSensor):
         x_cam = self._film_point(sample2)
         x = (x_cam.x, x_cam.y, -x_cam.z)
         deflect = self._stop_deflector(self._deflector(sample3, sample2.x, wavelengths))
-        p, d, valid, weight = trace_camera_rays(self._lens, self._region, x, self._normal_tuple,
-                                                (sample3.x, sample3.y), self._etas(True, lam_nm),
-                                                fresnel=self._fresnel, at_stop=deflect, valid=mi.Bool(active),
-                                                pupil_z=self._pupil_z, surfaces=self._surfaces,
-                                                rear_z=self._rear_z, pupil_scale=self._pupil_scale)
-        p, d = mi.Point3f(*p), mi.Vector3f(*d)
+        out = trace_camera_rays(self._lens, self._region, x, self._normal_tuple, (sample3.x, sample3.y),
+                                self._etas(True, lam_nm), fresnel=self._fresnel, at_stop=deflect,
+                                valid=mi.Bool(active), pupil_z=self._pupil_z, surfaces=self._surfaces,
+                                rear_z=self._rear_z, pupil_scale=self._pupil_scale)
+        p, d, valid, weight = mi.Point3f(*out.position), mi.Vector3f(*out.direction), out.valid, out.throughput
         # a ray the lens stopped carries nothing: it leaves from the front vertex along the axis with no
         # length (maxt = 0), so the integrator's scene intersection rejects it at once instead of tracing it
         origin = dr.select(valid, mi.Point3f(p.x, p.y, -p.z), mi.Point3f(0.0, 0.0, 0.0))
@@ -277,10 +268,9 @@ class LensCamera(FilmSensor):
         weight = cos0 / dist2 * (cap_area / self._film_area)
         pdf = dist2 / (dr.maximum(cos0, 1e-30) * cap_area)
         deflect = self._stop_deflector(self._deflector(seed, p_l.z, wavelengths))
-        p, d, valid, weight, _ = trace_surfaces(self._lens.kernel_surfaces, (y0.x, y0.y, y0.z), (d.x, d.y, d.z),
-                                                valid, self._etas(False, lam_nm), start_on_first=True,
-                                                weight=weight, fresnel=self._fresnel, at_stop=deflect)
-        p, d = mi.Point3f(*p), mi.Vector3f(*d)
+        out = trace(self._lens.kernel_surfaces, (y0.x, y0.y, y0.z), (d.x, d.y, d.z), self._etas(False, lam_nm),
+                    valid=valid, start_on_first=True, throughput=weight, fresnel=self._fresnel, at_stop=deflect)
+        p, d, valid, weight = mi.Point3f(*out.position), mi.Vector3f(*out.direction), out.valid, out.throughput
         nrm, c = mi.Vector3f(self._normal_l), mi.Point3f(self._centre_l)
         denom = dr.dot(nrm, d)
         t = dr.dot(nrm, c - p) / denom

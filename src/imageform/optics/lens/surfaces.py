@@ -63,8 +63,7 @@ import drjit as dr
 
 __all__ = ["RAY_TOLERANCE", "UNIT_ROUNDOFF", "NEWTON_ITERATIONS", "NEWTON_ITERATIONS_SINGLE",
            "NEWTON_LOOP", "DOUBLE_RELATIVE_TOLERANCE", "ROUNDING_SAFETY", "Plane", "Sphere", "EvenAsphere",
-           "KernelSurface", "refract", "fresnel_transmittance", "inside_rim", "inside_stop", "Trace", "trace",
-           "trace_surfaces"]
+           "KernelSurface", "refract", "fresnel_transmittance", "inside_rim", "inside_stop", "Trace", "trace"]
 
 RAY_TOLERANCE = 1e-9
 """How far (m) behind its start a ray may meet a surface and still count as meeting it: the one tolerance of the
@@ -452,13 +451,3 @@ def trace(surfaces, origin, direction, etas, *, valid=True, reverse=False, clip=
         path = path[::-1]
     return Trace(origin, direction, valid, throughput, failed, tuple(path))
 
-
-def trace_surfaces(surfaces, origin, direction, valid, etas, *, reverse=False, clip=True, start_on_first=False,
-                   weight=None, fresnel=False, at_stop=None, record=False, unconverged=False):
-    """:func:`trace` with the older calling convention, kept while the cameras move to :func:`trace`: returns
-    ``origin, direction, valid, weight, path`` (``path`` ``None`` unless ``record``) and, with ``unconverged``, the
-    failure mask as a sixth value."""
-    t = trace(surfaces, origin, direction, etas, valid=valid, reverse=reverse, clip=clip,
-              start_on_first=start_on_first, throughput=weight, fresnel=fresnel, at_stop=at_stop)
-    out = (t.position, t.direction, t.valid, t.throughput, list(t.path) if record else None)
-    return out + (t.unconverged,) if unconverged else out

@@ -56,6 +56,7 @@ SIGGRAPH 1995.
 
 from ..glass import C_LINE, D_LINE, F_LINE
 from .aberrations import seidel_spherical, spherical_aberration_sum
+from .files import load_prescription
 from .kernel import LensTrace, parametrised_surfaces, surface_eta_ratios, trace_lens
 from .optimize import optimization, optimize
 from .paraxial import (
@@ -79,7 +80,6 @@ from .prescription import (
     Surface,
     check_stop_fits,
     largest_stop_diameter,
-    load_prescription,
     prescription_from_dat,
     prescription_from_table,
     prescription_to_toml,

@@ -27,7 +27,6 @@ import dataclasses
 import functools
 import math
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,7 +42,7 @@ from . import paraxial as _paraxial
 from .kernel import trace_lens
 from .surfaces import EvenAsphere, KernelSurface, Plane, Sphere
 
-__all__ = ["MAX_SURFACES", "MAX_ASPHERIC_TERMS", "STOP_RIM_TOLERANCE", "Surface", "Prescription", "load_prescription",
+__all__ = ["MAX_SURFACES", "MAX_ASPHERIC_TERMS", "STOP_RIM_TOLERANCE", "Surface", "Prescription",
            "prescription_from_table",
            "prescription_from_dat", "validate_surfaces", "largest_stop_diameter", "check_stop_fits",
            "stop_diameter_for_f_number",
@@ -454,33 +453,6 @@ def prescription_from_dat(text: str, *, name: str = "lens") -> Prescription:
         raise ValueError("the lens file has no surface rows")
     return Prescription(tuple(surfaces), name=name).validated(labels)     # the file's line numbers in the messages
 
-
-def load_prescription(path) -> Prescription:
-    """Read a prescription file: TOML (contract), a pbrt-v4 ``.dat`` lens file or a Zemax ``.zmx`` file
-    (:mod:`~imageform.optics.lens.zemax`; its stop sized to the file's aperture), by extension."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"prescription = {str(path)!r} is not a file")
-    if path.suffix.lower() == ".zmx":                   # a Zemax file: its own encodings and messages
-        from .zemax import read_zemax  # noqa: PLC0415
-
-        return read_zemax(path).prescription
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as error:
-        raise ValueError(f"prescription = {str(path)!r} cannot be read: {error}") from None
-    try:
-        if path.suffix.lower() == ".dat":
-            return prescription_from_dat(text, name=path.name)
-        if path.suffix.lower() != ".toml":
-            raise ValueError("must end in .toml (a prescription), .dat (a pbrt-v4 lens file) or .zmx (Zemax)")
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as error:
-            raise ValueError(f"not valid TOML: {error}") from None
-        return prescription_from_table(data, name=path.stem)
-    except ValueError as error:
-        raise ValueError(f"prescription {path.name}: {error}") from None
 
 
 

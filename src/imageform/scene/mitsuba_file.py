@@ -52,9 +52,12 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..tables import Table, decode, number, text
 from ..units import MAX_SCENE_LENGTH, MIN_SCENE_LENGTH, MM
+from .errors import SceneError
 
-__all__ = ["MitsubaFile", "read_mitsuba_table", "mitsuba_entries", "content_digest", "ENVIRONMENT_EMITTERS"]
+__all__ = ["MitsubaFile", "MitsubaTable", "read_mitsuba_table", "mitsuba_entries", "content_digest",
+           "ENVIRONMENT_EMITTERS"]
 
 ENVIRONMENT_EMITTERS = ("constant", "envmap")
 """Emitters at infinity: a scene holds at most one (a ``uniform`` light is one)."""
@@ -104,10 +107,17 @@ class MitsubaFile:
         return self.unit * 1e-3
 
 
-def _error(text):
-    from .schema import SceneError  # noqa: PLC0415
+def _error(message):
+    return SceneError(message)
 
-    return SceneError(text)
+
+class MitsubaTable(Table):
+    """``[mitsuba]``: the XML file (relative to the scene file's folder), its unit (mm per unit of the file) and
+    values of its ``$name`` defaults."""
+
+    file: text("the path of a Mitsuba 3 XML scene file")
+    unit: number("mm per unit of the file", gt=0)
+    parameters: dict = {}
 
 
 def _parameter_text(name, value):
@@ -269,26 +279,19 @@ def read_mitsuba_table(table, base_folder) -> MitsubaFile:
     SceneError
         One line naming the key and its value, or the XML file, line and what is wrong.
     """
-    from .schema import _check_keys, _fmt, _number  # noqa: PLC0415
-
-    _check_keys(table, "mitsuba", {"file", "unit", "parameters"}, {"file", "unit"})
-    name = table["file"]
-    if not isinstance(name, str) or not name:
-        raise _error(f"mitsuba.file = {_fmt(name)} is invalid: must be the path of a Mitsuba 3 XML scene file")
+    spec = decode(table, MitsubaTable, "mitsuba", error=SceneError)
+    name = spec.file
     path = Path(name)
     if not path.is_absolute():
         path = (Path(base_folder) if base_folder is not None else Path.cwd()) / path
     path = path.resolve()
     if not path.is_file():
         raise _error(f"mitsuba.file = {name!r} is invalid: {str(path)!r} is not a file")
-    unit = _number(table, "unit", "mitsuba", positive=True)
-    if not (math.isfinite(unit) and MIN_SCENE_LENGTH <= unit * MM <= MAX_SCENE_LENGTH):
-        raise _error(f"mitsuba.unit = {unit!r} is out of range: must be {MIN_SCENE_LENGTH / MM:.3g} to "
+    unit = spec.unit
+    if not MIN_SCENE_LENGTH <= unit * MM <= MAX_SCENE_LENGTH:
+        raise _error(f"mitsuba.unit = {table['unit']!r} is out of range: must be {MIN_SCENE_LENGTH / MM:.3g} to "
                      f"{MAX_SCENE_LENGTH / MM:.3g} (mm per unit; Mitsuba's geometry is float32)")
-    raw_parameters = table.get("parameters", {})
-    if not isinstance(raw_parameters, dict):
-        raise _error(f"mitsuba.parameters = {_fmt(raw_parameters)} is invalid: must be a table of name = value")
-    parameters = tuple((str(k), _parameter_text(k, v)) for k, v in raw_parameters.items())
+    parameters = tuple((str(k), _parameter_text(k, v)) for k, v in spec.parameters.items())
 
     import mitsuba as mi  # noqa: PLC0415
 

@@ -41,7 +41,7 @@ from typing import Annotated, Any, Literal
 
 import msgspec
 
-__all__ = ["Table", "decode", "check_value", "number", "integer", "vector", "text", "flag", "fmt",
+__all__ = ["Table", "decode", "check_value", "number", "integer", "vector", "array", "text", "flag", "fmt",
            "exclusive", "choice", "keys_of", "field_info", "FieldInfo", "describe"]
 
 
@@ -72,6 +72,11 @@ def vector(length: int, unit: str = "mm", *, must: str | None = None) -> Any:
     """A list of ``length`` finite numbers (a tuple after decoding); ``unit`` names them in messages."""
     return Annotated[tuple[(float,) * length], msgspec.Meta(extra=_extra(
         unit, must or f"a list of {length} numbers ({unit})"))]
+
+
+def array(item: Any = Any, *, must: str | None = None, **bounds) -> Any:
+    """A list of ``item`` (``min_length``, ``max_length`` bounds); ``must`` words the whole key in messages."""
+    return Annotated[list[item], msgspec.Meta(**bounds, extra=_extra("", must))]
 
 
 def text(must: str = "a string") -> Any:
@@ -142,8 +147,9 @@ def field_info(model: type[Table]) -> dict[str, FieldInfo]:
     ``T | None`` (an optional key without a default value) reads as T."""
     out = {}
     for f in msgspec.structs.fields(model):
-        kind, bounds, extra = _unwrap(_optional(_unwrap(f.type)[0]) if _union_args(_unwrap(f.type)[0])
-                                      else f.type)
+        outer, outer_bounds, outer_extra = _unwrap(f.type)
+        kind, bounds, extra = _unwrap(_optional(outer))
+        bounds, extra = outer_bounds | bounds, outer_extra | extra
         required = f.required
         default = f.default if f.default is not msgspec.NODEFAULT else (
             f.default_factory() if f.default_factory is not msgspec.NODEFAULT else msgspec.NODEFAULT)
@@ -162,6 +168,8 @@ def fmt(value, quote='"') -> str:
     """A value as the user wrote it: strings in TOML's double quotes (``quote="'"``: Python's repr)."""
     if isinstance(value, str):
         return f'"{value}"' if quote == '"' else repr(value)
+    if isinstance(value, bool) and quote == '"':
+        return "true" if value else "false"
     if isinstance(value, float) and math.isnan(value):
         return "nan"
     if isinstance(value, (list, tuple)):
@@ -332,6 +340,13 @@ def _precheck_value(value, kind, name, error, quote, must):
                 _precheck(value, arg, name, error, quote, "a table", "key")
 
 
+def _holds_tables(kind) -> bool:
+    """Whether a key's value is a table or a list of tables (whose own keys are then reported)."""
+    if typing.get_origin(kind) is list:
+        kind = _unwrap(typing.get_args(kind)[0])[0] if typing.get_args(kind) else Any
+    return _struct_of(kind) is not None
+
+
 def _takes_float(kind) -> bool:
     return kind is float or any(_unwrap(a)[0] is float for a in _union_args(kind))
 
@@ -356,7 +371,7 @@ def _message(text, table, model, where, quote) -> str:
             kind = leaf.type
             name = _join(name, step)
             value = value.get(step) if isinstance(value, dict) else None
-            if leaf.must:                 # a key with its own wording (a vector, pixels): report the whole key
+            if leaf.must and not _holds_tables(kind):   # a key with its own wording (a vector): the whole key
                 break
             if _struct_of(kind) is not None:
                 continue
@@ -380,7 +395,7 @@ def _message(text, table, model, where, quote) -> str:
 def _render(body, name, value, leaf: FieldInfo, quote) -> str:
     shown = fmt(value, quote)
     if leaf.must:
-        bad_range = re.search(r"Expected `\w+` [<>]=? ", body)
+        bad_range = re.search(r"Expected `\w+` [<>]=? ", body) and not _union_args(leaf.type)
         return f"{name} = {shown} is {'out of range' if bad_range else 'invalid'}: must be {leaf.must}"
     ranged = re.match(r"Expected `(\w+)` ([<>]=?) (\S+)$", body)
     if ranged:

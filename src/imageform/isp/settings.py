@@ -21,16 +21,17 @@ in one line naming the key, the value and what is valid.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated, Literal
 
-import numpy as np
+import msgspec
+
+from ..tables import Table, decode, field_info, number
 
 __all__ = ["IspSettings", "isp_from_table", "ISP_KEYS", "DEMOSAIC_METHODS", "OUTPUTS", "DEFAULT_DEMOSAIC",
-           "DEFAULT_WHITE_BALANCE", "AUTO_ILLUMINANT", "GRAY_WORLD", "AUTO"]
+           "DEFAULT_WHITE_BALANCE", "AUTO_ILLUMINANT", "GRAY_WORLD", "AUTO", "IspTable"]
 
-ISP_KEYS = ("white_balance", "demosaic", "ccm", "exposure", "output")
 DEMOSAIC_METHODS = ("bilinear", "malvar2004", "menon2007")
 OUTPUTS = ("srgb", "linear")
 GRAY_WORLD = "gray_world"
@@ -43,11 +44,23 @@ AUTO_ILLUMINANT = "D65"
 """The illuminant an ``"auto"`` CCM is fitted under when the white balance names no illuminant."""
 
 
-def _positive(value, where):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-            or not math.isfinite(float(value)) or not float(value) > 0:
-        return None
-    return float(value)
+_GAINS = tuple[(number(gt=0),) * 3]
+
+
+class IspTable(Table):
+    """The ``[isp]`` table (the module table): its keys, forms and defaults."""
+
+    white_balance: Annotated[str | _GAINS, msgspec.Meta(extra={"must": (
+        'an illuminant name, "gray_world" or [gain_r, gain_g, gain_b] (gains must be three finite numbers > 0)')})] = DEFAULT_WHITE_BALANCE
+    demosaic: Literal[DEMOSAIC_METHODS] = DEFAULT_DEMOSAIC
+    ccm: Annotated[str | list, msgspec.Meta(extra={"must": (
+        '"auto", a 3x3 list (rows: sRGB R, G, B) or the path of a ccm.json file')})] = AUTO
+    exposure: Annotated[Literal["auto"] | number(gt=0), msgspec.Meta(extra={"must": (
+        '"auto" or a finite factor > 0')})] = AUTO
+    output: Literal[OUTPUTS] = "srgb"
+
+
+ISP_KEYS = tuple(field_info(IspTable))
 
 
 @dataclass(frozen=True)
@@ -104,31 +117,15 @@ def isp_from_table(table, base_folder=None) -> IspSettings:
     from .ccm import check_matrix, read_ccm  # noqa: PLC0415
     from .colorchecker import check_illuminant  # noqa: PLC0415
 
-    if not isinstance(table, dict):
-        raise ValueError(f"isp = {table!r} is invalid: must be a table ([isp])")
-    for key in table:
-        if key not in ISP_KEYS:
-            raise ValueError(f"isp.{key} is not a valid key; allowed keys: {', '.join(ISP_KEYS)}")
-    wb = table.get("white_balance", DEFAULT_WHITE_BALANCE)
-    if isinstance(wb, (list, tuple)):
-        gains = [_positive(g, "") for g in wb]
-        if len(wb) != 3 or any(g is None for g in gains):
-            raise ValueError(f"isp.white_balance = {wb!r} is invalid: gains must be three finite numbers > 0 "
-                             "[gain_r, gain_g, gain_b]")
-        wb = tuple(gains)
-    elif wb != GRAY_WORLD:
-        if not isinstance(wb, str):
-            raise ValueError(f"isp.white_balance = {wb!r} is invalid: must be an illuminant name, \"gray_world\" "
-                             "or [gain_r, gain_g, gain_b]")
+    keys = decode(table, IspTable, "isp", quote="'", what="a table ([isp])")
+    wb = keys.white_balance
+    if isinstance(wb, str) and wb != GRAY_WORLD:
         try:
             check_illuminant(wb)
         except ValueError as error:
             raise ValueError(f"isp.white_balance = {wb!r} is invalid: must be \"gray_world\", three gains or "
                              f"an illuminant{str(error).split('must be an illuminant', 1)[1]}") from None
-    demosaic = table.get("demosaic", DEFAULT_DEMOSAIC)
-    if demosaic not in DEMOSAIC_METHODS:
-        raise ValueError(f"isp.demosaic = {demosaic!r} is invalid: must be one of {', '.join(DEMOSAIC_METHODS)}")
-    ccm, matrix, ccm_file = table.get("ccm", AUTO), None, None
+    ccm, matrix, ccm_file = keys.ccm, None, None
     if isinstance(ccm, str) and ccm != AUTO:
         path = Path(ccm)
         if not path.is_absolute() and base_folder is not None:
@@ -139,14 +136,5 @@ def isp_from_table(table, base_folder=None) -> IspSettings:
     elif ccm != AUTO:
         matrix = tuple(tuple(float(x) for x in row) for row in check_matrix(ccm, "isp.ccm"))
         ccm = matrix
-    exposure = table.get("exposure", AUTO)
-    if exposure != AUTO:
-        factor = _positive(exposure, "")
-        if factor is None:
-            raise ValueError(f"isp.exposure = {exposure!r} is invalid: must be \"auto\" or a finite factor > 0")
-        exposure = factor
-    output = table.get("output", "srgb")
-    if output not in OUTPUTS:
-        raise ValueError(f"isp.output = {output!r} is invalid: must be one of {', '.join(OUTPUTS)}")
-    return IspSettings(white_balance=wb, demosaic=demosaic, ccm=ccm, exposure=exposure, output=output,
+    return IspSettings(white_balance=wb, demosaic=keys.demosaic, ccm=ccm, exposure=keys.exposure, output=keys.output,
                        ccm_matrix=matrix, ccm_file=ccm_file)

@@ -84,12 +84,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
+from ..tables import Table, check_value, decode, field_info, integer, number, text
+
 __all__ = ["CFA_PATTERNS", "Sensor", "expose", "photons_per_pixel", "electrons_per_pixel", "mean_dn", "dn_variance",
            "cfa_channels", "MC_NOISE_FRACTION", "monte_carlo_noise_ratio", "MAX_MEAN_ELECTRONS", "MAX_PRNU", "digitise",
-           "check_mean_electrons", "COLOUR_CHANNELS", "spectral_sensitivity_file"]
+           "check_mean_electrons", "COLOUR_CHANNELS", "spectral_sensitivity_file", "SensorTable"]
 
 CFA_PATTERNS = ("none", "RGGB", "BGGR", "GRBG", "GBRG")
 
@@ -108,24 +111,46 @@ MC_NOISE_FRACTION = 0.1
 (then its variance is below 1 % of the photon variance) for DN statistics to be those of the sensor."""
 
 
-def _number(name, value, *, low=None, high=None, low_open=False, integer=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"sensor.{name} = {value!r} is invalid: must be a number")
-    x = float(value)
-    if math.isnan(x):
-        raise ValueError(f"sensor.{name} = nan is invalid: NaN is not allowed")
-    if not math.isfinite(x):
-        raise ValueError(f"sensor.{name} = {x!r} is out of range: must be finite")
-    if integer and x != int(x):
-        raise ValueError(f"sensor.{name} = {value!r} is invalid: must be an integer")
-    if low is not None and (x <= low if low_open else x < low):
-        rng = f"> {low:g}" if low_open else f">= {low:g}"
-        raise ValueError(f"sensor.{name} = {value!r} is out of range: must be {rng}"
-                         + (f" and <= {high:g}" if high is not None else ""))
-    if high is not None and x > high:
-        raise ValueError(f"sensor.{name} = {value!r} is out of range: must be <= {high:g}"
-                         + (f" and >= {low:g}" if low is not None else ""))
-    return int(x) if integer else x
+class SensorTable(Table):
+    """The ``[sensor]`` table (the module table; ``exposure_time`` in ms): its keys, defaults and ranges, for the
+    file and for :class:`Sensor`'s keyword arguments alike."""
+
+    exposure_time: number("ms", gt=0)
+    quantum_efficiency: number(ge=0, le=1) | list      # or rows [wavelength_nm, qe] (checked by _qe)
+    gain: number("DN per electron", gt=0)
+    dark_noise: number("electrons", ge=0)
+    dark_current: number("electrons per second", ge=0) = 0.0
+    full_well: number("electrons", gt=0) = 10000.0
+    bits: integer(ge=1, le=16) = 12
+    black_level: number("DN", ge=0) = 0.0             # and <= 2^bits - 1 (checked by Sensor)
+    prnu: number(ge=0, le=MAX_PRNU) = 0.0
+    dsnu: number("electrons", ge=0) = 0.0
+    cfa: Literal[CFA_PATTERNS] = "none"
+    spectral_sensitivity: text("a camera name or a CSV file path") | None = None
+    ir_cut: number("nm") | None = None                 # in (360, 830] nm (checked by load_sensitivity)
+
+
+_FIELDS = field_info(SensorTable)
+
+
+def _number(name, value, *, unit=None):
+    """One keyword argument of :class:`Sensor` checked against its key of :class:`SensorTable`."""
+    if type(value).__module__ == "numpy" and hasattr(value, "item"):
+        value = value.item()                     # numpy scalars are numbers
+    if name == "bits" and isinstance(value, float) and value.is_integer():
+        value = int(value)
+    return check_value(value, SensorTable, name.split("[")[0], "sensor", quote="'", unit=unit)
+
+
+def _row_number(name, value, *, low, high=None, low_open=False):
+    if type(value).__module__ == "numpy" and hasattr(value, "item"):
+        value = value.item()
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"sensor.{name} = {value!r} is invalid: must be a finite number")
+    if (value <= low if low_open else value < low) or (high is not None and value > high):
+        rng = (f"> {low:g}" if low_open else f">= {low:g}") + (f" and <= {high:g}" if high is not None else "")
+        raise ValueError(f"sensor.{name} = {value!r} is out of range: must be {rng}")
+    return float(value)
 
 
 def _qe(value):
@@ -138,15 +163,15 @@ def _qe(value):
         for i, row in enumerate(rows):
             if not isinstance(row, (list, tuple, np.ndarray)) or len(row) != 2:
                 raise ValueError(f"sensor.quantum_efficiency[{i}] = {row!r} is invalid: must be [wavelength_nm, qe]")
-            nm = _number(f"quantum_efficiency[{i}][0]", row[0], low=0, low_open=True)
-            qe = _number(f"quantum_efficiency[{i}][1]", row[1], low=0, high=1)
+            nm = _row_number(f"quantum_efficiency[{i}][0]", row[0], low=0, low_open=True)
+            qe = _row_number(f"quantum_efficiency[{i}][1]", row[1], low=0, high=1)
             table.append((nm, qe))
         for i in range(1, len(table)):
             if not table[i][0] > table[i - 1][0]:
                 raise ValueError(f"sensor.quantum_efficiency[{i}][0] = {table[i][0]!r} is out of range: "
                                  f"wavelengths must increase (previous {table[i - 1][0]!r} nm)")
         return tuple(table)
-    return _number("quantum_efficiency", value, low=0, high=1)
+    return float(_number("quantum_efficiency", value))
 
 
 @dataclass(frozen=True)
@@ -157,13 +182,13 @@ class Sensor:
     quantum_efficiency: float | tuple
     gain: float
     dark_noise: float
-    dark_current: float = 0.0
-    full_well: float = 10000.0
-    bits: int = 12
-    black_level: float = 0.0
-    prnu: float = 0.0
-    dsnu: float = 0.0
-    cfa: str = "none"
+    dark_current: float = _FIELDS["dark_current"].default
+    full_well: float = _FIELDS["full_well"].default
+    bits: int = _FIELDS["bits"].default
+    black_level: float = _FIELDS["black_level"].default
+    prnu: float = _FIELDS["prnu"].default
+    dsnu: float = _FIELDS["dsnu"].default
+    cfa: str = _FIELDS["cfa"].default
     white: str = "E"
     extra: dict = field(default_factory=dict, compare=False)
     sensitivity: object = field(default=None, compare=False)
@@ -171,18 +196,14 @@ class Sensor:
 
     def __post_init__(self):
         set_ = object.__setattr__
-        set_(self, "exposure_time", _number("exposure_time", self.exposure_time, low=0, low_open=True))
+        for name in ("exposure_time", "gain", "dark_noise", "dark_current", "full_well", "bits", "prnu", "dsnu",
+                     "cfa", "black_level"):
+            value = _number(name, getattr(self, name), unit="s" if name == "exposure_time" else None)
+            set_(self, name, value if isinstance(value, str) else (int(value) if name == "bits" else float(value)))
         set_(self, "quantum_efficiency", _qe(self.quantum_efficiency))
-        set_(self, "gain", _number("gain", self.gain, low=0, low_open=True))
-        set_(self, "dark_noise", _number("dark_noise", self.dark_noise, low=0))
-        set_(self, "dark_current", _number("dark_current", self.dark_current, low=0))
-        set_(self, "full_well", _number("full_well", self.full_well, low=0, low_open=True))
-        set_(self, "bits", _number("bits", self.bits, low=1, high=16, integer=True))
-        set_(self, "black_level", _number("black_level", self.black_level, low=0, high=self.max_dn))
-        set_(self, "prnu", _number("prnu", self.prnu, low=0, high=MAX_PRNU))
-        set_(self, "dsnu", _number("dsnu", self.dsnu, low=0))
-        if self.cfa not in CFA_PATTERNS:
-            raise ValueError(f"sensor.cfa = {self.cfa!r} is invalid: must be one of {', '.join(CFA_PATTERNS)}")
+        if self.black_level > self.max_dn:
+            raise ValueError(f"sensor.black_level = {self.black_level:g} is out of range: must be <= {self.max_dn} "
+                             f"(2^bits - 1) and >= 0")
         if self.dark_current * self.exposure_time > MAX_MEAN_ELECTRONS:
             raise ValueError(f"sensor.dark_current = {self.dark_current!r} is out of range: at exposure_time = "
                              f"{self.exposure_time!r} s it gives {self.dark_current * self.exposure_time:.3g} dark "
@@ -200,28 +221,16 @@ class Sensor:
         ``spectral_sensitivity`` (a camera name or a CSV path, relative to ``base_folder``: the scene file's
         folder, :func:`spectral_sensitivity_file`) and ``ir_cut`` (nm) make it a colour sensor
         (:func:`imageform.sensor.spectral.load_sensitivity`)."""
-        allowed = {"exposure_time", "quantum_efficiency", "gain", "dark_noise", "dark_current", "full_well",
-                   "bits", "black_level", "prnu", "dsnu", "cfa", "spectral_sensitivity", "ir_cut"}
-        if not isinstance(table, dict):
-            raise ValueError(f"sensor = {table!r} is invalid: must be a table ([sensor])")
-        for key in table:
-            if key not in allowed:
-                raise ValueError(f"sensor.{key} is not a valid key; allowed keys: {', '.join(sorted(allowed))}")
-        for key in ("exposure_time", "quantum_efficiency", "gain", "dark_noise"):
-            if key not in table:
-                raise ValueError(f"sensor.{key} is missing: it is required")
-        values = dict(table)
-        values["exposure_time"] = _number("exposure_time", values["exposure_time"], low=0, low_open=True) * 1e-3
+        keys = decode(table, SensorTable, "sensor", quote="'", what="a table ([sensor])")
+        values = {k: getattr(keys, k) for k in table}
+        values["exposure_time"] = keys.exposure_time * 1e-3
         spec, ir_cut = values.pop("spectral_sensitivity", None), values.pop("ir_cut", None)
         if spec is None and ir_cut is not None:
-            raise ValueError(f"sensor.ir_cut = {ir_cut!r} is only valid with sensor.spectral_sensitivity (the curves "
-                             "it cuts)")
+            raise ValueError(f"sensor.ir_cut = {table['ir_cut']!r} is only valid with sensor.spectral_sensitivity "
+                             "(the curves it cuts)")
         if spec is not None:
             from .spectral import load_sensitivity  # noqa: PLC0415
 
-            if not isinstance(spec, str) or not spec:
-                raise ValueError(f"sensor.spectral_sensitivity = {spec!r} is invalid: must be a camera name or a "
-                                 "CSV file path")
             path = spectral_sensitivity_file(spec, base_folder)
             if path is not None and not path.is_file():
                 from .spectral import camera_names  # noqa: PLC0415

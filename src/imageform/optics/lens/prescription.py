@@ -35,6 +35,7 @@ import numpy as np
 
 from ... import _atomic
 from ...outputs import Output, check_outputs
+from ...tables import Table, array, decode, number, text
 from ...units import MM
 from .. import glass as _glass
 from ..glass import AIR, D_LINE, Medium
@@ -310,43 +311,49 @@ def _validate(surfaces, stop_blades=0, labels=None):
                              "of it (increase the thickness or reduce a diameter)")
 
 
-_SURFACE_KEYS = {"radius", "thickness", "material", "n", "abbe", "diameter", "stop", "conic", "aspheric"}
+class SurfaceTable(Table):
+    """One ``[[surfaces]]`` row of a prescription file (mm; front first): a refracting surface, or the stop
+    (``stop = true``: ``diameter`` and ``thickness`` only)."""
+
+    radius: number("mm") | None = None       # required but for the stop; 0 is a plane
+    thickness: number("mm") = 0.0
+    material: text('a glass name or "air"') | None = None    # the default: air; or n [abbe]
+    n: number() | None = None
+    abbe: number() | None = None
+    diameter: number("mm")
+    stop: bool = False
+    conic: number() = 0.0
+    aspheric: array(float, max_length=MAX_ASPHERIC_TERMS, must=(
+        f"an array of at most {MAX_ASPHERIC_TERMS} finite numbers (coefficients of r^2, r^4, ... in mm^(1-2i))")) = []
 
 
-def _aspheric(row, where) -> tuple:
+class PrescriptionTable(Table):
+    """A prescription file (TOML): its name, ``fresnel`` and the surfaces."""
+
+    name: str | None = None
+    surfaces: array(SurfaceTable, min_length=1, must="a non-empty array of tables ([[surfaces]])")
+    fresnel: bool = False
+
+
+def _aspheric(values) -> tuple:
     """The ``aspheric`` key (mm^(1-2i), coefficients of r^2, r^4, ...) in SI: ``a_i MM^(1-2i)`` (m^(1-2i)), since
     ``z = a r^(2i)`` in mm is ``a MM^(1-2i) r^(2i)`` in m."""
-    values = row.get("aspheric", [])
-    if not isinstance(values, list) or len(values) > MAX_ASPHERIC_TERMS or not all(
-            isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a) for a in values):
-        raise ValueError(f"{where}.aspheric = {values!r} is invalid: must be an array of at most "
-                         f"{MAX_ASPHERIC_TERMS} finite numbers (coefficients of r^2, r^4, ... in mm^(1-2i))")
     return tuple(float(a) * MM ** (1 - 2 * i) for i, a in enumerate(values, 1))
 
 
-def _number(table, key, where, default=None):
-    value = table.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{where}.{key} = {value!r} is invalid: must be a finite number")
-    return float(value)
-
-
-def _medium(table, where) -> Medium:
-    if "material" in table and ("n" in table or "abbe" in table):
+def _medium(row: SurfaceTable, where) -> Medium:
+    if row.material is not None and (row.n is not None or row.abbe is not None):
         raise ValueError(f"{where}: give either material or n (and abbe), not both")
-    if "abbe" in table and "n" not in table:
+    if row.abbe is not None and row.n is None:
         raise ValueError(f"{where}.abbe needs {where}.n (the d-line index)")
-    if "n" in table:
-        n = _number(table, "n", where)
+    if row.n is not None:
         try:
-            if "abbe" in table:
-                return _glass.abbe_glass(n, _number(table, "abbe", where), name=f"{where}.n")
-            return _glass.fixed_index(n, name=f"{where}.n")
+            if row.abbe is not None:
+                return _glass.abbe_glass(row.n, row.abbe, name=f"{where}.n")
+            return _glass.fixed_index(row.n, name=f"{where}.n")
         except ValueError as error:
             raise ValueError(str(error).replace("abbe =", f"{where}.abbe =")) from None
-    material = table.get("material", "air")
-    if not isinstance(material, str):
-        raise ValueError(f"{where}.material = {material!r} is invalid: must be a glass name or \"air\"")
+    material = row.material if row.material is not None else "air"
     if material.strip().lower() == "air":
         return AIR
     try:
@@ -361,43 +368,25 @@ def prescription_from_table(data: dict, *, name: str | None = None) -> Prescript
     mm^(1-2i)); also ``fresnel = true`` for Fresnel losses at every glass surface."""
     if not isinstance(data, dict):
         raise ValueError(f"prescription = {data!r} is invalid: must be a table with [[surfaces]]")
-    unknown = set(data) - {"name", "surfaces", "fresnel"}
-    if unknown:
-        raise ValueError(f"prescription has unknown key(s) {sorted(unknown)}: allowed are name, surfaces, fresnel")
     rows = data.get("surfaces")
-    if not isinstance(rows, list) or not rows:
-        raise ValueError(f"surfaces = {rows!r} is invalid: must be a non-empty array of tables ([[surfaces]])")
-    if len(rows) > MAX_SURFACES:
+    if isinstance(rows, list) and len(rows) > MAX_SURFACES:        # before any row is read
         raise ValueError(f"surfaces has {len(rows)} rows: out of range, a lens may have at most {MAX_SURFACES}")
+    table = decode(data, PrescriptionTable, "", quote="'", what="a table with [[surfaces]]")
     surfaces = []
-    for i, row in enumerate(rows):
+    for i, (raw, row) in enumerate(zip(rows, table.surfaces, strict=True)):
         where = f"surfaces[{i}]"
-        if not isinstance(row, dict):
-            raise ValueError(f"{where} = {row!r} is invalid: must be a table")
-        extra = set(row) - _SURFACE_KEYS
-        if extra:
-            raise ValueError(f"{where} has unknown key(s) {sorted(extra)}: allowed are {sorted(_SURFACE_KEYS)}")
-        stop = row.get("stop", False)
-        if not isinstance(stop, bool):
-            raise ValueError(f"{where}.stop = {stop!r} is invalid: must be true or false")
-        if "diameter" not in row:
-            raise ValueError(f"{where}.diameter is missing: every surface needs its clear aperture (mm)")
-        if stop:
-            extra = set(row) - {"stop", "diameter", "thickness"}
+        if row.stop:
+            extra = set(raw) - {"stop", "diameter", "thickness"}
             if extra:
                 raise ValueError(f"{where} is the stop: it takes diameter and thickness only, not {sorted(extra)}")
-            surfaces.append(Surface(0.0, _number(row, "thickness", where, 0.0) * MM, AIR,
-                                    _number(row, "diameter", where) * MM / 2, True))
+            surfaces.append(Surface(0.0, row.thickness * MM, AIR, row.diameter * MM / 2, True))
             continue
-        if "radius" not in row:
+        if row.radius is None:
             raise ValueError(f"{where}.radius is missing (mm, signed; 0 for a plane)")
-        surfaces.append(Surface(_number(row, "radius", where) * MM, _number(row, "thickness", where, 0.0) * MM,
-                                _medium(row, where), _number(row, "diameter", where) * MM / 2,
-                                conic=_number(row, "conic", where, 0.0), aspheric=_aspheric(row, where)))
-    fresnel = data.get("fresnel", False)
-    if not isinstance(fresnel, bool):
-        raise ValueError(f"fresnel = {fresnel!r} is invalid: must be true or false")
-    title = data.get("name", name or "lens")
+        surfaces.append(Surface(row.radius * MM, row.thickness * MM, _medium(row, where), row.diameter * MM / 2,
+                                conic=row.conic, aspheric=_aspheric(row.aspheric)))
+    fresnel = table.fresnel
+    title = table.name if table.name is not None else (name or "lens")
     return Prescription(tuple(surfaces), name=str(title), fresnel=fresnel)
 
 

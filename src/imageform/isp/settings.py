@@ -51,7 +51,8 @@ class IspTable(Table):
     """The ``[isp]`` table (the module table): its keys, forms and defaults."""
 
     white_balance: Annotated[str | _GAINS, msgspec.Meta(extra={"must": (
-        'an illuminant name, "gray_world" or [gain_r, gain_g, gain_b] (gains must be three finite numbers > 0)')})] = DEFAULT_WHITE_BALANCE
+        'an illuminant name, "gray_world" or [gain_r, gain_g, gain_b] (gains must be three finite numbers > 0)'
+    )})] = DEFAULT_WHITE_BALANCE
     demosaic: Literal[DEMOSAIC_METHODS] = DEFAULT_DEMOSAIC
     ccm: Annotated[str | list, msgspec.Meta(extra={"must": (
         '"auto", a 3x3 list (rows: sRGB R, G, B) or the path of a ccm.json file')})] = AUTO

@@ -22,14 +22,18 @@ import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated, Literal
 
+import msgspec
 import numpy as np
 
 from ..jsonio import json_text
 from ..keys import KeyPathError, get_key, set_key
+from ..tables import Table, array, check_value, decode, integer, number, vector
 
 __all__ = ["MEASUREMENTS", "DEFAULT_BATCHES", "MAX_CASES", "BATCHES_RANGE", "SweepError", "Sweep", "load_sweep",
-           "count_cases", "expand", "set_key", "get_key", "case_seed", "case_id", "absolute_paths", "input_files"]
+           "count_cases", "expand", "set_key", "get_key", "case_seed", "case_id", "absolute_paths", "input_files",
+           "SweepTable", "RangeTable"]
 
 MEASUREMENTS = ("spot", "mean", "edge")
 DEFAULT_BATCHES = 4
@@ -43,6 +47,30 @@ into several sweeps, or a grid of coarser steps."""
 
 class SweepError(ValueError):
     """A sweep file that cannot run (one line: the key, the case, the loader's message)."""
+
+
+class RangeTable(Table):
+    """A swept key's ``{ from, to, steps }``: ``steps`` values from ``from`` to ``to`` (a linspace)."""
+
+    start: number() = msgspec.field(name="from")
+    to: number()
+    steps: integer(ge=1, le=MAX_CASES, must=f"an integer in [1, {MAX_CASES}] (the most cases a sweep may have)")
+
+
+_KEYS_TABLE = Annotated[dict, msgspec.Meta(extra={"must": "a table of dotted keys"})]
+
+
+class SweepTable(Table):
+    """A sweep file: the base scene (a path relative to the sweep file, or a table), what to measure, the keys
+    varied (``[grid]``: every combination; ``[zip]``: together) and the batches per case."""
+
+    scene: str | dict
+    measure: array(Literal[MEASUREMENTS], min_length=1, must=f"a list of {', '.join(MEASUREMENTS)}") = ("spot",)
+    grid: _KEYS_TABLE = {}
+    zip: _KEYS_TABLE = {}
+    batches: integer(ge=BATCHES_RANGE[0], le=BATCHES_RANGE[1],
+                     must=f"an integer in [{BATCHES_RANGE[0]}, {BATCHES_RANGE[1]}] (for the SE)") = DEFAULT_BATCHES
+    window: vector(4, "mm", must="[u_min, v_min, u_max, v_max] in mm") | None = None
 
 
 @dataclass
@@ -72,14 +100,7 @@ def _length(key, spec, where) -> int:
     if isinstance(spec, dict):
         if set(spec) != {"from", "to", "steps"}:
             raise SweepError(f"{where}.{key!r} = {spec!r} is invalid: a range needs exactly from, to and steps")
-        steps = spec["steps"]
-        if isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= MAX_CASES:
-            raise SweepError(f"{where}.{key!r}.steps = {steps!r} is out of range: must be an integer in "
-                             f"[1, {MAX_CASES}] (the most cases a sweep may have)")
-        for name in ("from", "to"):
-            if isinstance(spec[name], bool) or not isinstance(spec[name], (int, float)) or \
-                    not math.isfinite(spec[name]):
-                raise SweepError(f"{where}.{key!r}.{name} = {spec[name]!r} is invalid: must be a finite number")
+        steps = decode(spec, RangeTable, f"{where}.{key!r}", error=SweepError, quote="'").steps
         return steps
     raise SweepError(f"{where}.{key!r} = {spec!r} is invalid: must be a list of values or {{ from, to, steps }}")
 
@@ -165,39 +186,25 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
             raise SweepError(f"{sweep_path}: not a valid TOML sweep file: {error}") from None
         folder, name = sweep_path.resolve().parent, sweep_path.stem
-    allowed = {"scene", "measure", "grid", "zip", "batches", "window"}
-    for key in data:
-        if key not in allowed:
-            raise SweepError(f"{key} is not a valid sweep key; allowed keys: {', '.join(sorted(allowed))}")
-    if "scene" not in data:
-        raise SweepError("scene is missing: a sweep needs a base scene")
-    for table in ("grid", "zip"):
-        if not isinstance(data.get(table, {}), dict):
-            raise SweepError(f"{table} is invalid: must be a table of dotted keys")
-    expand_args = (data.get("grid", {}), data.get("zip", {}))
+    plan = decode(data, SweepTable, "", error=SweepError, quote="'", label="sweep key")
+    expand_args = (plan.grid, plan.zip)
     count_cases(*expand_args)          # a bad or oversized grid is refused before the base scene is read
-    base_ref, scene_file = data["scene"], None
+    base_ref, scene_file = plan.scene, None
     if isinstance(base_ref, dict):
         base = copy.deepcopy(base_ref)
     else:
         scene_file = (folder / base_ref) if not Path(base_ref).is_absolute() else Path(base_ref)
         base = copy.deepcopy(load_scene(scene_file).raw)
         folder = scene_file.resolve().parent     # image patterns resolve against the base scene's folder
-    measure = data.get("measure", ["spot"])
-    if not isinstance(measure, list) or any(m not in MEASUREMENTS for m in measure) or not measure:
-        raise SweepError(f"measure = {measure!r} is invalid: a list of {', '.join(MEASUREMENTS)}")
-    b = data.get("batches", DEFAULT_BATCHES) if batches is None else batches
+    b = plan.batches if batches is None else check_value(batches, SweepTable, "batches", "", error=SweepError)
     low, high = BATCHES_RANGE
-    if isinstance(b, bool) or not isinstance(b, int) or not low <= b <= high:
-        raise SweepError(f"batches = {b!r} is out of range: must be an integer in [{low}, {high}] (for the SE)")
-    window = data.get("window")
-    if window is not None and (not isinstance(window, list) or len(window) != 4
-                               or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in window)
-                               or not (window[0] < window[2] and window[1] < window[3])):
-        raise SweepError(f"window = {window!r} is invalid: must be [u_min, v_min, u_max, v_max] in mm")
+    window = plan.window
+    if window is not None and not (window[0] < window[2] and window[1] < window[3]):
+        raise SweepError(f"window = {data['window']!r} is invalid: must be [u_min, v_min, u_max, v_max] in mm "
+                         "(u_min < u_max, v_min < v_max)")
     keys, cases = expand(*expand_args)
-    sweep = Sweep(base=base, folder=folder, measure=tuple(measure), keys=keys, cases=cases, batches=b,
-                  window=tuple(window) if window else None, name=name, source=sweep_path, scene_file=scene_file)
+    sweep = Sweep(base=base, folder=folder, measure=tuple(plan.measure), keys=keys, cases=cases, batches=b,
+                  window=window, name=name, source=sweep_path, scene_file=scene_file)
     digests: dict = {}                       # one hash per [mitsuba] table in this load (files can be large)
     file_hashes: dict = {}                   # one hash per CSV or ccm json file in this load
     for index, case in enumerate(cases):
@@ -227,7 +234,7 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
         except SceneError as error:
             raise SweepError(f"case {index} ({text}): {error}") from None
         sweep.max_pixels = max(sweep.max_pixels, int(np.prod(scene.raw["camera"]["film"]["pixels"])))
-        contents = tuple(o.mesh.digest for o in scene.objects if o.mesh is not None)   # issue 19: mesh files
+        contents = tuple(o.mesh.digest for o in scene.objects if o.mesh is not None)   # the mesh files
         contents += tuple(_file_digest(p, file_hashes) for p in (_sensitivity_file(absolute, None), _ccm_file(absolute))
                           if p is not None)                 # a colour sensor's CSV, a ccm json
         sweep.resolved.append((case_id(index, identity, contents), raw))

@@ -33,6 +33,7 @@ decoding, in one place per table (:func:`exclusive` helps).
 Base layer: imports only msgspec and the standard library.
 """
 
+import functools
 import math
 import re
 import types
@@ -142,6 +143,7 @@ def _struct_of(kind):
     return None
 
 
+@functools.cache
 def field_info(model: type[Table]) -> dict[str, FieldInfo]:
     """The keys of a table's Struct, in declaration order (for messages, the docs check and callers).
     ``T | None`` (an optional key without a default value) reads as T."""

@@ -49,7 +49,7 @@ class CameraTable(Table):
     film: FilmTable
     position: vector(3, "mm") = (0.0, 0.0, 0.0)
     look_at: vector(3, "mm") = (0.0, 0.0, 1000.0)
-    up: vector(3, "mm") = (0.0, 1.0, 0.0)
+    up: vector(3, "direction") = (0.0, 1.0, 0.0)
     diffraction: bool = False
     wavelength: number("nm", ge=100.0, le=10000.0) = 550.0
 

@@ -97,7 +97,7 @@ class _Surface(_Object):
     luminance: number(ge=0) | SpectralLuminanceTable | None = None
     reflectance: number(ge=0, le=1) | dict | None = None     # dict: { colorchecker } or { spectrum } (spectra)
     pattern: dict | None = None                               # decoded by its type (PATTERN_TABLES)
-    emissive: bool | None = None
+    emissive: bool = False
 
 
 class PlaneTable(_Surface):

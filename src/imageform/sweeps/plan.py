@@ -197,7 +197,6 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
         base = copy.deepcopy(load_scene(scene_file).raw)
         folder = scene_file.resolve().parent     # image patterns resolve against the base scene's folder
     b = plan.batches if batches is None else check_value(batches, SweepTable, "batches", "", error=SweepError)
-    low, high = BATCHES_RANGE
     window = plan.window
     if window is not None and not (window[0] < window[2] and window[1] < window[3]):
         raise SweepError(f"window = {data['window']!r} is invalid: must be [u_min, v_min, u_max, v_max] in mm "
@@ -218,11 +217,11 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
         render = raw.setdefault("render", {})
         if not isinstance(render, dict):
             raise SweepError(f"case {index} ({text}): render is invalid: must be a table")
-        if "render.batches" in case:
-            own = case["render.batches"]
-            if isinstance(own, bool) or not isinstance(own, int) or not low <= own <= high:
-                raise SweepError(f"case {index} ({text}): render.batches = {own!r} is out of range: a sweep's case "
-                                 f"needs an integer in [{low}, {high}] (for the SE)")
+        if "render.batches" in case:          # a case's own batches: the sweep's range (a standard error)
+            try:
+                check_value(case["render.batches"], SweepTable, "batches", "render", error=SweepError)
+            except SweepError as error:
+                raise SweepError(f"case {index} ({text}): {error}") from None
         else:
             render["batches"] = b
         identity = _with_file_digests(raw, folder, digests)   # a [mitsuba] file's content is part of the case
@@ -289,7 +288,7 @@ def absolute_paths(raw: dict, folder: Path) -> dict:
         if isinstance(pattern, dict) and pattern.get("type") == "image" and isinstance(pattern.get("path"), str):
             pattern["path"] = absolute(pattern["path"])
         if isinstance(obj, dict) and obj.get("type") == "mesh" and isinstance(obj.get("path"), str):
-            obj["path"] = absolute(obj["path"])                    # mesh files (issue 19)
+            obj["path"] = absolute(obj["path"])                    # mesh files
     table = out.get("mitsuba")
     if isinstance(table, dict) and isinstance(table.get("file"), str):
         table["file"] = absolute(table["file"])

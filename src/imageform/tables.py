@@ -19,7 +19,8 @@ The types:
   (``gt``, ``ge``, ``lt``, ``le``) and the unit of the message (``"mm"``); booleans are not numbers,
   NaN and infinities are refused for every float;
 - :func:`vector`: a fixed-length list of finite numbers (a tuple after decoding);
-- :func:`text`: a non-empty string (a name or a path);
+- :func:`array`: a list (of numbers, of tables), with its length bounds;
+- :func:`text`: a non-empty string (a name or a path); ``bool``: ``true`` or ``false`` (not 0 or 1);
 - ``typing.Literal``: one of the listed strings, named in the declared order;
 - a nested :class:`Table` (``film``), or a list of them (``elements``).
 
@@ -42,7 +43,7 @@ from typing import Annotated, Any, Literal
 
 import msgspec
 
-__all__ = ["Table", "decode", "check_value", "number", "integer", "vector", "array", "text", "flag", "fmt",
+__all__ = ["Table", "decode", "check_value", "number", "integer", "vector", "array", "text", "fmt",
            "exclusive", "choice", "keys_of", "field_info", "FieldInfo", "describe"]
 
 
@@ -83,11 +84,6 @@ def array(item: Any = Any, *, must: str | None = None, **bounds) -> Any:
 def text(must: str = "a string") -> Any:
     """A non-empty string: a name or a path (``must`` says which)."""
     return Annotated[str, msgspec.Meta(min_length=1, extra=_extra("", must))]
-
-
-def flag() -> Any:
-    """A boolean key: ``true`` or ``false`` (not 0 or 1)."""
-    return bool
 
 
 def _extra(unit, must):

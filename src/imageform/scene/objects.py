@@ -15,10 +15,11 @@ from dataclasses import dataclass
 from typing import Literal
 
 from .. import spectra
+from ..inputs import input_path
 from ..tables import Table, choice, decode, exclusive, fmt, integer, number, text, vector
 from ..units import MM
 from .errors import SceneError
-from .mesh import MeshSpec
+from .mesh import MeshSpec, inspect_mesh
 
 __all__ = ["ObjectSpec", "LightSpec", "object_from_table", "light_from_table", "OBJECT_TYPES", "LIGHT_TYPES",
            "PATTERN_TYPES", "TEXTURE_FILTERS", "OBJECT_TABLES", "LIGHT_TABLES", "PATTERN_TABLES",
@@ -178,9 +179,8 @@ class ObjectSpec:
     reflectance: float | None = None
     pattern: dict | None = None
     emissive: bool = False
-    mesh: MeshSpec | dict | None = None
-    """A ``mesh`` object's file and placement: the keys as given (``path``, ``unit``, ``rotate``) until the
-    loader checks the file, then its :class:`~imageform.scene.mesh.MeshSpec`."""
+    mesh: MeshSpec | None = None
+    """A ``mesh`` object's file, checked, and its placement."""
     reflectance_spectrum: dict | None = None
     """A spectral reflectance as given: ``{"colorchecker": NAME}`` or ``{"spectrum": [[nm, value], ...]}``
     (:mod:`imageform.spectra`); ``reflectance`` then holds its luminance factor Y under ``render.white``."""
@@ -273,9 +273,9 @@ def _illuminant(name, where):
         raise SceneError(str(error)) from None
 
 
-def object_from_table(table, index, white="E") -> ObjectSpec:
-    """One ``[[objects]]`` entry (mm) as an :class:`ObjectSpec` (SI); a mesh keeps its keys as given (the
-    loader checks its file)."""
+def object_from_table(table, index, white="E", base_folder=None) -> ObjectSpec:
+    """One ``[[objects]]`` entry (mm) as an :class:`ObjectSpec` (SI). A mesh's file, relative to ``base_folder``
+    (the scene file's folder; ``None``: the working folder), is checked (:func:`~imageform.scene.mesh.inspect_mesh`)."""
     where = f"objects[{index}]"
     if not isinstance(table, dict):
         raise SceneError(f"{where} = {fmt(table)} is invalid: must be a table")
@@ -291,8 +291,6 @@ def object_from_table(table, index, white="E") -> ObjectSpec:
         return ObjectSpec(**spec, **_frame(table, where, entry))
     if kind in ("disk", "sphere", "point"):
         spec["radius"] = entry.radius * MM
-    if kind == "mesh":
-        spec["mesh"] = {"path": entry.path, "unit": entry.unit, "rotate": entry.rotate}
     if kind in ("plane", "box"):
         spec |= _frame(table, where, entry)
     elif kind == "disk":
@@ -318,6 +316,12 @@ def object_from_table(table, index, white="E") -> ObjectSpec:
     if kind == "mesh" and which == "pattern" and spec["pattern"]["type"] != "image":
         raise SceneError(f"{where}.pattern.type = {fmt(spec['pattern']['type'])} is invalid on a mesh: must be "
                          "\"image\" (it uses the mesh's texture coordinates)")
+    if kind == "mesh":
+        spec["mesh"] = inspect_mesh(entry.path, input_path(entry.path, base_folder), where, entry.unit * MM,
+                                    tuple(math.radians(a) for a in entry.rotate))
+        if which == "pattern" and not spec["mesh"].has_texcoords:
+            raise SceneError(f"{where}.pattern = {{ type = \"image\" }} is invalid here: {entry.path!r} has no "
+                             "texture coordinates")
     return ObjectSpec(**spec)
 
 

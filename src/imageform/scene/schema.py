@@ -22,9 +22,8 @@ in :mod:`imageform.sensor.model`, ``[isp]`` in :mod:`imageform.isp.settings`, ``
 and checks the rules between tables.
 """
 
-import math
 import tomllib
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -38,7 +37,6 @@ from ..tables import Table, decode, fmt, integer, text
 from ..units import MM
 from .camera_table import CAMERA_KEYS, CameraSpec, camera_from_table
 from .errors import SceneError
-from .mesh import inspect_mesh
 from .mitsuba_file import MitsubaFile, read_mitsuba_table
 from .objects import (
     LIGHT_TYPES,
@@ -150,25 +148,6 @@ def _render(table) -> RenderSettings:
         except ValueError as error:
             raise SceneError(f"render.white = {settings.white!r} is invalid: {error}") from None
     return RenderSettings(**msgspec.structs.asdict(settings))
-
-
-def _resolve_meshes(specs, base_folder):
-    """Mesh paths relative to the scene file's folder (or the working folder for a dict scene), each file
-    checked (:func:`~imageform.scene.mesh.inspect_mesh`)."""
-    out = []
-    for index, spec in enumerate(specs):
-        if spec.type == "mesh":
-            keys = spec.mesh
-            path = input_path(keys["path"], base_folder)
-            where = f"objects[{index}]"
-            mesh = inspect_mesh(keys["path"], path, where, keys["unit"] * MM,
-                                tuple(math.radians(a) for a in keys["rotate"]))
-            if spec.pattern is not None and not mesh.has_texcoords:
-                raise SceneError(f"{where}.pattern = {{ type = \"image\" }} is invalid here: {keys['path']!r} "
-                                 "has no texture coordinates")
-            spec = replace(spec, mesh=mesh)
-        out.append(spec)
-    return tuple(out)
 
 
 # ---------------------------------------------------------------------------------------------- entry point
@@ -285,10 +264,9 @@ def load_scene(source, *, name: str | None = None) -> Scene:
             raise SceneError(str(error)) from None
     camera = camera_from_table(data["camera"], base_folder)
     objects, lights = data.get("objects", []), data.get("lights", [])
-    object_specs = tuple(object_from_table(o, i, settings.white) for i, o in enumerate(objects))
+    object_specs = tuple(object_from_table(o, i, settings.white, base_folder) for i, o in enumerate(objects))
     _check_checker_size(object_specs)
     _resolve_image_paths(object_specs, base_folder)
-    object_specs = _resolve_meshes(object_specs, base_folder)
     light_specs = tuple(light_from_table(x, i, settings.white) for i, x in enumerate(lights))
     _check_spectral_quantity(settings, object_specs, lights, sensor)
     mitsuba_file = None

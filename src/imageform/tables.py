@@ -44,7 +44,7 @@ from typing import Annotated, Any, Literal
 import msgspec
 
 __all__ = ["Table", "decode", "check_value", "number", "integer", "vector", "array", "text", "fmt",
-           "exclusive", "choice", "keys_of", "field_info", "FieldInfo", "describe"]
+           "exclusive", "choice", "keys_of", "defaults", "field_info", "FieldInfo", "describe"]
 
 
 class _TableMeta(msgspec.StructMeta):
@@ -156,9 +156,16 @@ def field_info(model: type[Table]) -> dict[str, FieldInfo]:
     return out
 
 
-def keys_of(model: type[Table]) -> set[str]:
-    """The keys a table takes."""
-    return set(field_info(model))
+def keys_of(model: type[Table]) -> tuple[str, ...]:
+    """The keys a table takes, in declaration order (read without resolving the annotations: cheap at import)."""
+    return model.__struct_encode_fields__
+
+
+def defaults(model: type[Table]) -> dict:
+    """The keys with a default value and their defaults (immutable ones; cheap at import, as :func:`keys_of`)."""
+    names = model.__struct_encode_fields__
+    values = model.__struct_defaults__
+    return dict(zip(names[len(names) - len(values):], values, strict=True))
 
 
 # ---------------------------------------------------------------------------------------------- messages
@@ -219,6 +226,8 @@ def describe(kind, unit: str = "", must: str | None = None, quote='"') -> str:
     if isinstance(kind, type) and issubclass(kind, msgspec.Struct):
         return "a table"
     origin = typing.get_origin(kind)
+    if kind is list:
+        return "a list"
     if origin is tuple:
         return f"a list of {len(typing.get_args(kind))} numbers{unit_text}"
     if origin is list:

@@ -27,7 +27,7 @@ from typing import Annotated, Literal
 
 import msgspec
 
-from ..tables import Table, decode, field_info, number
+from ..tables import Table, decode, keys_of, number
 
 __all__ = ["IspSettings", "isp_from_table", "ISP_KEYS", "DEMOSAIC_METHODS", "OUTPUTS", "DEFAULT_DEMOSAIC",
            "DEFAULT_WHITE_BALANCE", "AUTO_ILLUMINANT", "GRAY_WORLD", "AUTO", "IspTable"]
@@ -61,7 +61,7 @@ class IspTable(Table):
     output: Literal[OUTPUTS] = "srgb"
 
 
-ISP_KEYS = tuple(field_info(IspTable))
+ISP_KEYS = keys_of(IspTable)
 
 
 @dataclass(frozen=True)

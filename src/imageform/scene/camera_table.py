@@ -102,7 +102,7 @@ CAMERA_TABLES = {"pinhole": PinholeTable, "thin_lens": ThinLensTable, "thick_len
 """The Struct of each camera ``type``."""
 
 POSE_KEYS = ("type", "position", "look_at", "up", "film")
-CAMERA_KEYS = {kind: keys_of(model) - set(POSE_KEYS) for kind, model in CAMERA_TABLES.items()}
+CAMERA_KEYS = {kind: set(keys_of(model)) - set(POSE_KEYS) for kind, model in CAMERA_TABLES.items()}
 """The ``[camera]`` keys of each type beside ``type``, the pose (``position``, ``look_at``, ``up``) and ``film``."""
 
 
@@ -135,9 +135,10 @@ def _film(film: FilmTable) -> Film:
                 tilt=(math.radians(film.tilt[0]), math.radians(film.tilt[1])), readout=film.readout)
 
 
-def _nonzero(value, name):
+def _nonzero(value, given, name):
+    """A focal length: any number but 0 (``given``: the value as written, for the message)."""
     if value == 0:
-        raise SceneError(f"{name} = {value!r} is out of range: must be non-zero mm")
+        raise SceneError(f"{name} = {given!r} is out of range: must be non-zero mm")
     return value
 
 
@@ -214,7 +215,7 @@ def _lens_camera(table: dict, cam: LensTable, film, base_folder):
 
 
 def _thin_or_thick(table: dict, cam: ThinLensTable, kind, film):
-    f = _nonzero(cam.focal_length, "camera.focal_length")
+    f = _nonzero(cam.focal_length, table["focal_length"], "camera.focal_length")
     if exclusive(table, "camera", ("aperture_diameter", "f_number"), error=SceneError) == "aperture_diameter":
         d = cam.aperture_diameter
     else:
@@ -245,8 +246,8 @@ def _compound(table: dict, cam: CompoundTable, film):
     if not cam.elements:
         raise SceneError(f"camera.elements = {fmt(table['elements'])} is invalid: must be a non-empty list of "
                          "{ focal_length, behind, diameter } tables (mm)")
-    parsed = [(_nonzero(e.focal_length, f"camera.elements[{i}].focal_length") * MM, e.behind * MM, e.diameter * MM)
-              for i, e in enumerate(cam.elements)]
+    parsed = [(_nonzero(e.focal_length, table["elements"][i]["focal_length"], f"camera.elements[{i}].focal_length")
+               * MM, e.behind * MM, e.diameter * MM) for i, e in enumerate(cam.elements)]
     if exclusive(table, "camera", ("image_distance", "focus_distance"), error=SceneError) == "image_distance":
         s_i = cam.image_distance
     else:

@@ -88,7 +88,7 @@ from typing import Literal
 
 import numpy as np
 
-from ..tables import Table, check_value, decode, field_info, integer, number, text
+from ..tables import Table, check_value, decode, defaults, integer, number, text
 
 __all__ = ["CFA_PATTERNS", "Sensor", "expose", "photons_per_pixel", "electrons_per_pixel", "mean_dn", "dn_variance",
            "cfa_channels", "MC_NOISE_FRACTION", "monte_carlo_noise_ratio", "MAX_MEAN_ELECTRONS", "MAX_PRNU", "digitise",
@@ -130,7 +130,7 @@ class SensorTable(Table):
     ir_cut: number("nm") | None = None                 # in (360, 830] nm (checked by load_sensitivity)
 
 
-_FIELDS = field_info(SensorTable)
+_DEFAULTS = defaults(SensorTable)
 
 
 def _number(name, value, *, unit=None):
@@ -182,13 +182,13 @@ class Sensor:
     quantum_efficiency: float | tuple
     gain: float
     dark_noise: float
-    dark_current: float = _FIELDS["dark_current"].default
-    full_well: float = _FIELDS["full_well"].default
-    bits: int = _FIELDS["bits"].default
-    black_level: float = _FIELDS["black_level"].default
-    prnu: float = _FIELDS["prnu"].default
-    dsnu: float = _FIELDS["dsnu"].default
-    cfa: str = _FIELDS["cfa"].default
+    dark_current: float = _DEFAULTS["dark_current"]
+    full_well: float = _DEFAULTS["full_well"]
+    bits: int = _DEFAULTS["bits"]
+    black_level: float = _DEFAULTS["black_level"]
+    prnu: float = _DEFAULTS["prnu"]
+    dsnu: float = _DEFAULTS["dsnu"]
+    cfa: str = _DEFAULTS["cfa"]
     white: str = "E"
     extra: dict = field(default_factory=dict, compare=False)
     sensitivity: object = field(default=None, compare=False)

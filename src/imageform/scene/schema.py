@@ -33,7 +33,7 @@ from ..inputs import input_path
 from ..isp.settings import IspSettings, isp_from_table
 from ..jsonio import json_text
 from ..sensor.model import Sensor, spectral_sensitivity_file
-from ..tables import Table, decode, fmt, integer, text
+from ..tables import Table, decode, defaults, fmt, integer, text
 from ..units import MM
 from .camera_table import CAMERA_KEYS, CameraSpec, camera_from_table
 from .errors import SceneError
@@ -94,20 +94,23 @@ class SceneTable(Table):
     isp: dict | None = None
 
 
+_RENDER = defaults(RenderTable)
+
+
 @dataclass(frozen=True)
 class RenderSettings:
     """The resolved ``[render]`` table (:class:`RenderTable`'s keys and defaults)."""
 
-    spp: int = 256
-    seed: int = 0
-    variant: str = "auto"
-    integrator: str = "auto"
-    max_depth: int = 3
-    quantity: str = "illuminance"
-    sampler: str = "multijitter"
-    deterministic: bool = True
-    white: str = "E"
-    batches: int = 1
+    spp: int = _RENDER["spp"]
+    seed: int = _RENDER["seed"]
+    variant: str = _RENDER["variant"]
+    integrator: str = _RENDER["integrator"]
+    max_depth: int = _RENDER["max_depth"]
+    quantity: str = _RENDER["quantity"]
+    sampler: str = _RENDER["sampler"]
+    deterministic: bool = _RENDER["deterministic"]
+    white: str = _RENDER["white"]
+    batches: int = _RENDER["batches"]
 
 
 @dataclass(frozen=True)
@@ -209,7 +212,7 @@ def _check_spectral_quantity(settings, objects, lights, sensor):
         if "spectrum" in light:
             raise SceneError(f"lights[{i}].spectrum = {fmt(light['spectrum'])} needs render.quantity = "
                              f"\"illuminance\" (got {settings.quantity!r}): a spectral shape is scaled photometrically")
-    if sensor is not None and getattr(sensor, "sensitivity", None) is not None:
+    if sensor is not None and sensor.sensitivity is not None:
         raise SceneError(f"sensor.spectral_sensitivity needs render.quantity = \"illuminance\" (got "
                          f"{settings.quantity!r}): the film's spectral irradiance is derived from photometric inputs")
 

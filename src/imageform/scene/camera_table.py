@@ -111,9 +111,10 @@ class CameraSpec:
     """The camera: its model (SI) and pose (m), with the resolved table (mm) for the EXR header."""
 
     model: CameraModel
-    position: tuple
-    look_at: tuple
-    up: tuple
+    position: tuple[float, float, float]
+    look_at: tuple[float, float, float]
+    up: tuple[float, float, float]
+    """A unit vector."""
     table: dict
 
 

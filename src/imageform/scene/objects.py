@@ -170,11 +170,12 @@ class ObjectSpec:
     """One object (SI): geometry, frame, and exactly one surface description."""
 
     type: str
-    center: tuple
-    size: tuple | None = None
+    center: tuple[float, float, float]
+    size: tuple[float, ...] | None = None
+    """Width and height (a box: three sizes)."""
     radius: float | None = None
-    normal: tuple = (0.0, 0.0, -1.0)
-    up: tuple = (0.0, 1.0, 0.0)
+    normal: tuple[float, float, float] = (0.0, 0.0, -1.0)
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
     luminance: float | None = None
     reflectance: float | None = None
     pattern: dict | None = None
@@ -194,8 +195,8 @@ class LightSpec:
     type: str
     illuminance: float | None = None
     intensity: float | None = None
-    direction: tuple | None = None
-    position: tuple | None = None
+    direction: tuple[float, float, float] | None = None
+    position: tuple[float, float, float] | None = None
     spectrum: str = "E"
     """The light's spectral shape (an illuminant name; the file's default: ``render.white``)."""
 

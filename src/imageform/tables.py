@@ -286,14 +286,19 @@ def check_value(value, model: type[Table], key: str, where: str, *, error: type[
     info = field_info(model)[key]
     name = _join(where, key)
     _precheck_value(value, info.type, name, error, quote, info.must)
-    annotation = next(f.type for f in msgspec.structs.fields(model) if f.encode_name == key)
     try:
-        return msgspec.convert(value, annotation, strict=True)
+        return getattr(msgspec.convert({key: value}, _one_key(model, key), strict=True), key)
     except msgspec.ValidationError as failure:
-        text = str(failure)
-        text = re.sub(r" - at `\$(.*)`$", "", text)
+        text = re.sub(r" - at `\$(.*)`$", "", str(failure))
         leaf = info if unit is None else info._replace(unit=unit)
         raise error(_render(text, name, value, leaf, quote)) from None
+
+
+@functools.cache
+def _one_key(model, key) -> type:
+    """A Struct of one key of ``model`` (msgspec caches a Struct's decoder, not a bare annotation's)."""
+    annotation = next(f.type for f in msgspec.structs.fields(model) if f.encode_name == key)
+    return msgspec.defstruct(f"{model.__name__}_{key}", [(key, annotation)])
 
 
 def _join(where, key):
@@ -324,6 +329,8 @@ def _precheck(table, model, where, error, quote, what, label):
 
 def _precheck_value(value, kind, name, error, quote, must):
     """NaN and infinities in float keys and vectors; nested tables decoded with their own names."""
+    if not isinstance(value, (float, list, tuple, dict)) or (isinstance(value, float) and math.isfinite(value)):
+        return                                  # nothing msgspec does not say itself
     kind = _unwrap(_optional(_unwrap(kind)[0]))[0]
     if isinstance(value, float) and not math.isfinite(value) and _takes_float(kind):
         if math.isnan(value):
@@ -331,12 +338,12 @@ def _precheck_value(value, kind, name, error, quote, must):
         raise error(f"{name} = {value!r} is out of range: must be finite")
     if isinstance(kind, type) and issubclass(kind, msgspec.Struct) and isinstance(value, dict):
         _precheck(value, kind, name, error, quote, "a table", "key")
-    elif typing.get_origin(kind) is tuple and isinstance(value, list):
+    elif typing.get_origin(kind) is tuple and isinstance(value, (list, tuple)):
         for i, x in enumerate(value):
             if isinstance(x, float) and not math.isfinite(x):
                 raise error(f"{name} = {fmt(value, quote)} is invalid: element {i} ({fmt(x)}) must be a finite "
                             "number")
-    elif typing.get_origin(kind) is list and isinstance(value, list):
+    elif typing.get_origin(kind) is list and isinstance(value, (list, tuple)):
         item = _unwrap(typing.get_args(kind)[0])[0]
         for i, x in enumerate(value):
             _precheck_value(x, item, f"{name}[{i}]", error, quote, None)

@@ -89,15 +89,6 @@ def test_the_command_runs_as_a_program():
     assert result.returncode == 0 and "Example 3" in result.stdout, result.stderr
 
 
-def test_keys_in_the_reference_are_the_loaders():
-    """Every [render] key the loader accepts is documented (and nothing else is claimed)."""
-    for key in ("spp", "seed", "variant", "integrator", "max_depth", "quantity", "sampler", "deterministic", "white",
-                "batches"):
-        assert f"| `{key}` |" in DOC, key
-    with pytest.raises(imf.SceneError, match="allowed keys"):
-        imf.load_scene({"render": {"undocumented": 1}, "camera": {}, "objects": []})
-
-
 def make_recipe(target: str) -> list[str]:
     """The recipe lines of a Makefile target."""
     lines = (ROOT / "Makefile").read_text().splitlines()

@@ -25,7 +25,7 @@ all                         ``unit`` (mm per scene unit, required), ``film_width
 so that any Mitsuba scene, XML or dict, can use them; call :func:`register` again after
 ``mi.set_variant``. Lengths are in millimetres and angles in degrees, as in the scene file;
 the keys are validated by the scene file's own camera validation
-(:func:`imageform.scene.schema.camera_from_table`), and a bad key fails with one line naming
+(:func:`imageform.scene.camera_table.camera_from_table`), and a bad key fails with one line naming
 it, its value and the valid range. The pixel count is the Mitsuba film's; the pose is the
 sensor's ``to_world`` in scene units, read as Mitsuba's own cameras read it (a ``lookat``
 gives the same framing as ``perspective`` and ``thinlens``). A pixel holds the film
@@ -77,7 +77,8 @@ from pathlib import Path
 
 from .cameras import sensors as _sensors
 from .cameras.sensors import CameraProperties
-from .scene.schema import CAMERA_KEYS, SceneError, camera_from_table
+from .scene.camera_table import CAMERA_KEYS, camera_from_table
+from .scene.errors import SceneError
 
 __all__ = ["PLAIN_PLUGINS", "register", "camera_table_from_properties", "plain_properties"]
 

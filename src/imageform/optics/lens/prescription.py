@@ -44,7 +44,7 @@ from .kernel import trace_lens
 from .surfaces import EvenAsphere, KernelSurface, Plane, Sphere
 
 __all__ = ["MAX_SURFACES", "MAX_ASPHERIC_TERMS", "STOP_RIM_TOLERANCE", "Surface", "Prescription",
-           "prescription_from_table",
+           "SurfaceTable", "PrescriptionTable", "prescription_from_table",
            "prescription_from_dat", "validate_surfaces", "largest_stop_diameter", "check_stop_fits",
            "stop_diameter_for_f_number",
            "TOML_HEADER", "prescription_to_toml", "write_prescription"]

@@ -84,6 +84,14 @@ class TestShow:
         text = describe(write_exr(tmp_path / "i.exr", data, ("Y",)))
         assert "Y: min 1, mean 2, max 3 (of 2 finite pixels), 1 +inf, 1 -inf" in text
 
+    def test_focus_and_aperture_are_shown_with_units(self, tmp_path):
+        """The header keeps OpenEXR's focus in metres (float32); show prints it in mm, the aperture as f/N."""
+        meta = {"focus": float(np.float32(0.55)), "aperture": float(np.float32(2.8))}
+        text = describe(write_exr(tmp_path / "f.exr", np.ones((2, 2), np.float32), ("Y",), meta))
+        assert "focus = 550 mm (header: 0.55 m)" in text
+        assert "aperture = f/2.8" in text
+        assert "0.5500000" not in text and "2.7999" not in text
+
     def test_a_damaged_offset_table_is_refused(self, exr):
         data = bytearray(exr.read_bytes())
         struct.pack_into("<Q", data, _offset_table(data) + 8, 10**9)       # chunk 1 points outside the file

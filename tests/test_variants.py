@@ -36,3 +36,34 @@ class TestVariants:
     def test_invalid_kind(self):
         with pytest.raises(ValueError, match="kind = 'hdr'"):
             variants.probe_report("hdr")
+
+
+class TestNoCudaDevice:
+    """``imageform variants`` on a machine without a GPU says so, not drjit's raw ImportError."""
+
+    RAW = ("ImportError: jit_init_thread_state(): the CUDA backend hasn't been initialized. Make sure to call "
+           "jit_init() to properly initialize this backend.")
+
+    def test_probe_says_no_cuda_device(self, monkeypatch):
+        import subprocess
+
+        def fake_run(*args, **kwargs):
+            return subprocess.CompletedProcess(args, 1, stdout="", stderr="Traceback ...\n" + self.RAW)
+
+        monkeypatch.setattr(variants, "available_variants", lambda: ["cuda_ad_mono"])
+        monkeypatch.setattr(variants.subprocess, "run", fake_run)
+        ok, reason = variants.probe("cuda_ad_mono")
+        assert not ok
+        assert reason.startswith("no CUDA device") and "ImportError" not in reason
+
+    def test_cached_raw_reason_is_worded(self, monkeypatch, capsys):
+        from types import SimpleNamespace
+
+        from imageform.commands import variants as command
+
+        cache = {"results": {v: [False, f"exit status 1: {self.RAW}"] if v.startswith("cuda") else [True, "ok"]
+                             for names in variants.CANDIDATES.values() for v in names}}
+        monkeypatch.setattr(variants, "_load_cache", lambda: cache)
+        assert command.main(SimpleNamespace(refresh=False)) == 0
+        out = capsys.readouterr().out
+        assert "no CUDA device" in out and "jit_init_thread_state" not in out

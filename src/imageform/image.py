@@ -366,6 +366,22 @@ def png_bytes(pixels: np.ndarray, text: dict | None = None) -> bytes:
     return buffer.getvalue()
 
 
+def _shown_value(key: str, value) -> str:
+    """A header value as ``show`` prints it, with its unit: OpenEXR's ``focus`` (metres in the header) in mm,
+    its ``aperture`` as an f-number; both stored as float32, so printed to float32's 7 digits.
+
+    >>> _shown_value("focus", 0.550000011920929), _shown_value("aperture", 2.799999952316284)
+    ('550 mm (header: 0.55 m)', 'f/2.8')
+    >>> _shown_value("focus", float("inf")), _shown_value("imageform:spp", 64)
+    ('infinity', '64')
+    """
+    if key == "focus" and isinstance(value, float):
+        return "infinity" if np.isinf(value) else f"{value * 1e3:.7g} mm (header: {value:.7g} m)"
+    if key == "aperture" and isinstance(value, float):
+        return f"f/{value:.7g}"
+    return str(value)
+
+
 def describe(path) -> str:
     """Header, units and per-channel statistics of an EXR file, as text.
 
@@ -382,7 +398,7 @@ def describe(path) -> str:
     for key in ("imageform:quantity", "imageform:version", "imageform:variant", "imageform:integrator",
                 "imageform:spp", "imageform:seed", "aperture", "focus"):
         if key in meta:
-            lines.append(f"  {key} = {meta[key]}")
+            lines.append(f"  {key} = {_shown_value(key, meta[key])}")
     if "imageform:camera" in meta:
         camera = json.loads(meta["imageform:camera"])
         film = camera.get("film", {})

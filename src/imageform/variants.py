@@ -38,6 +38,7 @@ __all__ = [
     "probe",
     "select_variant",
     "probe_report",
+    "failure_reason",
 ]
 
 ENV_VARIABLE = "IMAGEFORM_VARIANT"
@@ -134,7 +135,28 @@ def probe(variant: str, timeout: float = 180.0) -> tuple[bool, str]:
     if done.returncode == 0 and "IMAGEFORM-PROBE-OK" in done.stdout:
         return True, "ok"
     tail = (done.stderr or done.stdout).strip().splitlines()[-1:] or [f"exit status {done.returncode}"]
-    return False, f"exit status {done.returncode}: {tail[0][:200]}"
+    return False, failure_reason(variant, f"exit status {done.returncode}: {tail[0][:200]}")
+
+
+_NO_CUDA = ("CUDA backend hasn't been initialized", "cuInit", "libcuda", "CUDA_ERROR_NO_DEVICE",
+            "no CUDA-capable device", "CUDA driver")
+"""Words of drjit's (and the driver's) messages when a CUDA variant finds no GPU or no driver."""
+
+
+def failure_reason(variant: str, reason: str) -> str:
+    """The probe's failure said in a user's terms: a CUDA variant that failed for want of a GPU or driver is
+    "no CUDA device" (drjit says ``ImportError: jit_init_thread_state(): the CUDA backend hasn't been
+    initialized``); any other reason is returned as it is.
+
+    >>> failure_reason("cuda_ad_mono", "exit status 1: ImportError: jit_init_thread_state(): the CUDA backend "
+    ...                "hasn't been initialized. Make sure to call jit_init() to properly initialize this backend.")
+    'no CUDA device (or no CUDA driver): the cuda_* variants need an NVIDIA GPU'
+    >>> failure_reason("llvm_ad_mono", "exit status 134: LLVM ERROR: Cannot select")
+    'exit status 134: LLVM ERROR: Cannot select'
+    """
+    if variant.startswith("cuda_") and any(word.lower() in reason.lower() for word in _NO_CUDA):
+        return "no CUDA device (or no CUDA driver): the cuda_* variants need an NVIDIA GPU"
+    return reason
 
 
 def probe_report(kind: str = "mono", *, refresh: bool = False) -> dict[str, tuple[bool, str]]:
@@ -144,8 +166,9 @@ def probe_report(kind: str = "mono", *, refresh: bool = False) -> dict[str, tupl
     cache = {} if refresh else _load_cache().get("results", {})
     report = {}
     for variant in CANDIDATES[kind]:
-        if variant in cache:
-            report[variant] = tuple(cache[variant])
+        if variant in cache:           # a cache written before the reasons were worded still reads well
+            ok, reason = cache[variant]
+            report[variant] = (ok, reason if ok else failure_reason(variant, reason))
         else:
             report[variant] = probe(variant)
             cache[variant] = list(report[variant])

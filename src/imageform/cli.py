@@ -2,38 +2,88 @@
 The ``imageform`` command
 =========================
 
-Subcommands:
+Subcommands (``imageform --help`` gives a line for each, ``imageform COMMAND --help`` its options):
 
 - ``imageform example N``: worked example N of the notes (1-6), computed by
   the analytic model, beside the values the notes print;
-- ``imageform render SCENE.toml [-o OUT.exr] [--spp N] [--seed S] [--variant V] [--force] [--preview]
-  [--isp PICTURE [--isp-bits 16]]``;
+- ``imageform render SCENE.toml [-o OUT.exr] [--spp N] [--seed S] [--variant V] [--force] [--no-preview]
+  [--raw RAW] [--isp PICTURE [--isp-bits 16]]``: OUT.exr, its sidecar OUT.json and the preview OUT.png;
 - ``imageform simulate PICTURE --camera CAMERA.toml [-o OUT.exr] [--distance MM] [--width MM] [--depth DEPTH]
   ...``: a picture (or RGB-D) through a camera;
 - ``imageform lens PRESCRIPTION [-o DIR] [--f-number N | --stop-diameter MM] [--focus-distance MM]``: a real
-  lens's first-order table and analysis figures;
-- ``imageform focus SCENE [--region U0,V0,U1,V1] [--key KEY]``: autofocus by gradient (JSON);
+  lens's (TOML, .dat, .zmx) first-order table and analysis figures (PSF and MTF among them);
+- ``imageform focus SCENE [--region U0,V0,U1,V1] [--key KEY] [-o OUT.exr]``: autofocus by gradient (JSON);
 - ``imageform show FILE.exr``: header, units and statistics of an EXR;
+- ``imageform preview FILE.exr [-o PNG] [--exposure STOPS] [--channel NAME]``: the tone-mapped view of an EXR;
 - ``imageform colorchecker CAMERA.toml [-o DIR] [--illuminant NAME]``: the ColorChecker through a colour camera,
   its fitted colour correction matrix and Delta E 2000;
 - ``imageform emva1288 SCENE.toml [-o DIR] [--steps N]``: the EMVA 1288 photon transfer series;
 - ``imageform sweep FILE [-o DIR] [--scheduler ADDRESS] [--workers N]``: parameter grids on Dask;
-- ``imageform validate [--quick]``: the validation report;
-- ``imageform figures``: every figure into ``renders/figures``;
+- ``imageform validate [--quick] [-o DIR] [--only NAME ...] [--list]``: the validation report (md, json, html);
+- ``imageform figures [-o DIR]``: every figure into ``renders/figures``;
 - ``imageform variants``: which Mitsuba variants work here (probed in
   subprocesses) and which one ``auto`` picks;
 - ``imageform demo``: what ``make demo`` runs.
+
+A mistyped subcommand or option is refused with the nearest valid one (:func:`imageform.suggest.did_you_mean`).
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 
 from ._version import __version__
 from .commands import run_command
+from .suggest import did_you_mean
 
-__all__ = ["main", "run", "build_parser"]
+__all__ = ["main", "run", "build_parser", "DESCRIPTION", "EPILOG"]
+
+DESCRIPTION = ("imageform simulates how a physical camera forms an image. A scene file (TOML, in mm and degrees) "
+               "places objects and lights before a camera -- a pinhole, a thin or thick lens, or a real lens "
+               "prescription -- and an optional sensor and image processing; imageform renders it with Mitsuba 3 "
+               "through its own film-plane cameras into a linear EXR of the film's illuminance (lux) with a JSON "
+               "sidecar of the analytic predictions, a PNG preview beside it, and optionally the sensor's raw DN "
+               "and the processed picture. The same analytic model (imageform.optics) predicts blur, depth of "
+               "field, illuminance and distortion, and 'imageform validate' checks every prediction against "
+               "renders.")
+"""The top-level help's paragraph: what the tool does."""
+
+EPILOG = ("'imageform COMMAND --help' gives a command's options. Scene files: docs/scene-format.md; the shipped "
+          "scenes are under scenes/ (e.g. 'imageform render scenes/default.toml --spp 16').")
+"""The top-level help's last lines."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser whose refusals of a subcommand or an option name the nearest valid one."""
+
+    _CHOICE = re.compile(r"invalid choice: '(?P<given>[^']*)' \(choose from (?P<valid>.*)\)")
+
+    def error(self, message):
+        match = self._CHOICE.search(message)
+        if match:
+            valid = re.findall(r"'([^']*)'", match["valid"])
+            message += did_you_mean(match["given"], valid)
+        super().error(message)
+
+    def refuse_unknown(self, unknown: list[str]) -> None:
+        """Refuse arguments this parser does not know, naming the nearest option of each unknown one."""
+        options = [o for action in self._actions for o in action.option_strings]
+        hints = "".join(did_you_mean(u.split("=")[0], options) for u in unknown if u.startswith("-"))
+        self.error(f"unrecognized arguments: {' '.join(unknown)}{hints}")
+
+
+SPP_HELP = ("samples per pixel, 1 to 2^24 (default: the scene file's [render].spp); the film's Monte Carlo noise "
+            "falls as 1/sqrt(spp)")
+
+
+def _add_preview_options(p):
+    p.add_argument("--no-preview", action="store_true", help="do not write OUT.png, the tone-mapped 8-bit view "
+                                                             "written beside every render")
+    p.add_argument("--preview", action="store_true", help="accepted, changes nothing: the preview OUT.png is "
+                                                         "written by default (when --isp names OUT.png, that "
+                                                         "picture is the preview)")
 
 
 def _add_isp_options(p):
@@ -44,23 +94,34 @@ def _add_isp_options(p):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="imageform", description=__doc__.split("\n\n")[0].strip("= \n"))
+    parser = _Parser(prog="imageform", description=DESCRIPTION, epilog=EPILOG)
     parser.add_argument("--version", action="version", version=f"imageform {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
-    p = sub.add_parser("example", help="print a worked example of the notes, computed by the model")
+    p = sub.add_parser("example", help="print a worked example of the notes, computed by the model",
+                       description="Print worked example N of the optics notes (1-6: pinhole, thin lens, depth of "
+                                   "field, tilted planes, illuminance, photometry), every quantity computed by the "
+                                   "analytic model (imageform.optics) beside the value the notes print; where the "
+                                   "printed value is wrong, the erratum (docs/errata.md) is named. Renders nothing.")
     p.add_argument("number", choices=[str(n) for n in range(1, 7)] + ["all"], help="1-6 or 'all'")
     p.set_defaults(command="example")
 
-    p = sub.add_parser("variants", help="probe which Mitsuba variants work on this machine")
+    p = sub.add_parser("variants", help="probe which Mitsuba variants work on this machine",
+                       description="Probe every Mitsuba variant imageform may use (CUDA, LLVM, scalar; mono, rgb, "
+                                   "spectral), each by rendering a tiny scene in a subprocess, and print which work "
+                                   "and which one render.variant = 'auto' picks for each kind (a failing one with "
+                                   "its reason: 'no CUDA device', an LLVM too old, ...). Results are cached per "
+                                   "mitsuba and drjit version; IMAGEFORM_VARIANT overrides the choice.")
     p.add_argument("--refresh", action="store_true", help="ignore the cached probe results")
     p.set_defaults(command="variants")
 
     p = sub.add_parser("render", help="render a scene file to EXR plus a JSON sidecar",
                        description="Render SCENE through its physical camera. Writes OUT.exr (float32 film "
                                    "illuminance in lux, or irradiance in W/m^2) and OUT.json (the resolved scene, "
-                                   "analytic predictions, OpenCV intrinsics, timing), committed together. Every "
-                                   "output (EXR, sidecar, --preview, --raw) is checked before rendering, against "
+                                   "analytic predictions, OpenCV intrinsics, timing), committed together, and "
+                                   "OUT.png, a tone-mapped 8-bit view in the camera's readout orientation (exposure "
+                                   "and scale in its text chunk; --no-preview skips it). Every "
+                                   "output (EXR, sidecar, preview, --raw, --isp) is checked before rendering, against "
                                    "the others and the files the scene reads: an existing file that imageform did "
                                    "not write is never replaced without --force; a directory, FIFO or input "
                                    "never; a folder must take a file (tried). Predictions that cannot be made for "
@@ -68,13 +129,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scene", help="scene file (TOML)")
     p.add_argument("-o", "--output", default=None, help="output EXR, must end in .exr (default "
                                                         "renders/<scene-name>.exr); the sidecar is OUT.json")
-    p.add_argument("--spp", type=int, default=None, help="samples per pixel, 1 to 2^24 (overrides the file)")
+    p.add_argument("--spp", type=int, default=None, help=SPP_HELP)
     p.add_argument("--seed", type=int, default=None, help="random seed, 0 to 2^31-1 (overrides the file)")
     p.add_argument("--variant", default=None, help="Mitsuba variant (overrides the file; default auto; "
                                                    "'imageform variants' lists the working ones)")
     p.add_argument("--force", action="store_true", help="replace existing output files that imageform did not write")
-    p.add_argument("--preview", action="store_true", help="also write OUT.png, a tone-mapped 8-bit view (exposure "
-                                                         "and scale in its text chunk)")
+    _add_preview_options(p)
     p.set_defaults(command="render")
 
     p.add_argument("--raw", default=None, help="also write the sensor's DN as a 16-bit file (.tiff or .png; "
@@ -85,7 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="PICTURE (PNG, JPEG or TIFF of 8 or 16 bits, sRGB-decoded; or EXR, linear) "
                                    "becomes a self-luminous Lambertian plane facing the camera of CAMERA.toml, "
                                    "centred on its axis; with --depth, a mesh at each pixel's depth. Written as "
-                                   "by 'imageform render': OUT.exr, OUT.json, --raw, --preview, every output "
+                                   "by 'imageform render': OUT.exr, OUT.json, the preview OUT.png, --raw, every output "
                                    "checked before any work.")
     p.add_argument("picture", help="picture file (.png, .jpg, .jpeg, .tif, .tiff, .exr)")
     p.add_argument("--camera", required=True, help="scene file (TOML) whose [render], [camera] and [sensor] "
@@ -101,11 +161,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--depth", default=None, help="depth map, mm along the axis from the camera's position "
                                                  "(EXR, or 16-bit PNG times --depth-scale)")
     p.add_argument("--depth-scale", type=float, default=None, help="mm per count of a 16-bit PNG depth map")
-    p.add_argument("--spp", type=int, default=None, help="samples per pixel, 1 to 2^24 (overrides the file)")
+    p.add_argument("--spp", type=int, default=None, help=SPP_HELP)
     p.add_argument("--seed", type=int, default=None, help="random seed, 0 to 2^31-1 (overrides the file)")
     p.add_argument("--raw", default=None, help="also write the sensor's DN (.tiff or .png; needs a [sensor])")
     _add_isp_options(p)
-    p.add_argument("--preview", action="store_true", help="also write OUT.png, a tone-mapped 8-bit view")
+    _add_preview_options(p)
     p.add_argument("--force", action="store_true", help="replace existing output files that imageform did not write")
     p.set_defaults(command="simulate")
 
@@ -122,7 +182,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scene", help="scene file (TOML) with a [sensor] table")
     p.add_argument("-o", "--output", default=None, help="output folder (default renders/emva1288/<scene-name>)")
     p.add_argument("--steps", type=int, default=50, help="exposure steps, 50 to 1000 (default 50)")
-    p.add_argument("--spp", type=int, default=None, help="samples per pixel of the one render (overrides the file)")
+    p.add_argument("--spp", type=int, default=None, help="samples per pixel of the one render, 1 to 2^24 "
+                                                         "(default: the scene file's [render].spp)")
     p.add_argument("--seed", type=int, default=None, help="seed of the render and the sensor noise")
     p.add_argument("--force", action="store_true", help="replace files in the folder that imageform did not write "
                                                         "(EMVA1288descriptor.txt, report.json, report.md, and "
@@ -149,13 +210,15 @@ def build_parser() -> argparse.ArgumentParser:
                                                         "replacing files of the sweep's names")
     p.set_defaults(command="sweep")
 
-    p = sub.add_parser("lens", help="a real lens's first-order table and analysis figures",
-                       description="Read a prescription (TOML, or a pbrt-v4 .dat lens file), optionally resize its "
+    p = sub.add_parser("lens", help="a real lens's first-order table and its PSF, MTF and other analysis figures",
+                       description="Read a prescription (imageform TOML, a pbrt-v4 .dat lens file or a Zemax .zmx "
+                                   "file), optionally resize its "
                                    "stop and focus it, print the first-order table (focal length, focal distances, "
                                    "principal planes, pupils, f-numbers, image distance) and write DIR/"
                                    "first_order.json and .txt and the figures layout (ray fans), spots, distortion "
-                                   "and relative_illumination (PNG and PDF).")
-    p.add_argument("prescription", help="prescription file (.toml or .dat)")
+                                   "and relative_illumination, and the PSF and MTF figures (PNG and PDF).")
+    p.add_argument("prescription", help="prescription file (.toml, .dat or .zmx; a shipped lens by its name, e.g. "
+                                        "scenes/lenses/dgauss.50mm.dat)")
     p.add_argument("-o", "--output", default=None, help="output folder (default renders/lenses/<name>)")
     p.add_argument("--f-number", type=float, default=None, help="resize the stop to this f-number")
     p.add_argument("--stop-diameter", type=float, default=None, help="stop diameter (mm)")
@@ -179,9 +242,26 @@ def build_parser() -> argparse.ArgumentParser:
                                                   "film); --region=-1,... when the first is negative")
     p.add_argument("--key", default="camera.image_distance", help="dotted scene key to move (default "
                                                                    "camera.image_distance)")
-    p.add_argument("--spp", type=int, default=None, help="samples per pixel of each evaluation (default the file's)")
+    p.add_argument("--spp", type=int, default=None, help="samples per pixel of each evaluation, 1 to 2^24 "
+                                                         "(default: the scene file's [render].spp)")
     p.add_argument("--seed", type=int, default=None, help="seed of every evaluation (default the file's)")
+    p.add_argument("-o", "--output", default=None, help="also render the scene at the found value to OUT.exr "
+                                                        "(with its sidecar and preview OUT.png)")
+    p.add_argument("--force", action="store_true", help="replace -o files that imageform did not write")
     p.set_defaults(command="focus")
+
+    p = sub.add_parser("preview", help="write the tone-mapped PNG view of an existing EXR",
+                       description="Write EXR's tone-mapped 8-bit PNG view, as every render writes beside its "
+                                   "EXR: the film quantity (Y, or R, G, B) scaled so that its 99.5th percentile "
+                                   "is white, sRGB-encoded, in the file's readout orientation; the scale is in "
+                                   "the PNG's text chunk. For looking at, never for measuring.")
+    p.add_argument("file", help="EXR file")
+    p.add_argument("-o", "--output", default=None, help="output PNG (default: beside the EXR, FILE.png)")
+    p.add_argument("--exposure", type=float, default=0.0, help="stops brighter (+) or darker (-) than the 99.5th "
+                                                               "percentile's white (default 0)")
+    p.add_argument("--channel", default=None, help="show this channel (or group: DN for DN.R, DN.G, DN.B) "
+                                                   "instead of the film quantity")
+    p.set_defaults(command="preview")
 
     p = sub.add_parser("show", help="print the header, units and statistics of an EXR",
                        description="Print an EXR's size, channels, units, imageform header attributes (camera, "
@@ -190,14 +270,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", help="EXR file")
     p.set_defaults(command="show")
 
-    p = sub.add_parser("validate", help="render every validation experiment and write the report")
-    p.add_argument("--quick", action="store_true", help="the fast tier (about 3 minutes on 2 cores)")
-    p.add_argument("--output", default="renders/validation", help="report folder (default renders/validation)")
-    p.add_argument("--only", nargs="*", help="run only these experiments (function names)")
+    p = sub.add_parser("validate", help="render every validation experiment and write the report",
+                       description="Render every validation experiment through the physical cameras, measure the "
+                                   "films and compare each measurement with the analytic model and the value the "
+                                   "notes print: each claim passes, fails, or is an erratum or an approximation "
+                                   "(docs/errata.md). Writes DIR/report.md, DIR/report.json, DIR/report.html (the "
+                                   "page: sortable claims, figures inline, errata with their derivations), "
+                                   "DIR/figure_data.json and DIR/figures. Exit status 1 when a claim failed. The "
+                                   "full run takes hours on 2 cores; --quick runs the fast tier.")
+    p.add_argument("--quick", action="store_true", help="the fast tier (about 5 minutes on an idle 2-core machine)")
+    p.add_argument("-o", "--output", default="renders/validation", help="report folder (default renders/validation)")
+    p.add_argument("--only", nargs="*", metavar="EXPERIMENT", help="run only these experiments, by name "
+                                                                   "('imageform validate --list' lists them)")
+    p.add_argument("--list", action="store_true", help="list the experiments, their tier and the claims each "
+                                                       "reports, and exit (renders nothing)")
     p.set_defaults(command="validate")
 
-    p = sub.add_parser("figures", help="redraw every figure into renders/figures")
-    p.add_argument("--output", default="renders/figures")
+    p = sub.add_parser("figures", help="redraw every figure into renders/figures",
+                       description="Draw the notes' ray diagrams from the model and the validation's measured "
+                                   "figures from its series (DATA, written by 'imageform validate'; when missing, "
+                                   "the quick validation runs first) into DIR, as PNG and PDF.")
+    p.add_argument("-o", "--output", default="renders/figures", help="figure folder (default renders/figures)")
     p.add_argument("--data", default="renders/validation/figure_data.json",
                    help="measured series from imageform validate (run if missing)")
     p.set_defaults(command="figures")
@@ -219,14 +312,20 @@ def build_parser() -> argparse.ArgumentParser:
                                                         "renders/colorchecker/<camera-name>_<illuminant>)")
     p.add_argument("--illuminant", default="D65", help="the light and the white balance: an illuminant of "
                                                        "colour-science (default D65; A, D50, FL2, ...)")
-    p.add_argument("--spp", type=int, default=None, help="samples per pixel (overrides the file)")
+    p.add_argument("--spp", type=int, default=None, help="samples per pixel, 1 to 2^24 (default: the scene "
+                                                         "file's [render].spp)")
     p.add_argument("--seed", type=int, default=None, help="seed of the render and the sensor noise")
     p.add_argument("--force", action="store_true", help="replace ccm.json, report.json, chart.png that imageform "
                                                         "did not write")
     p.set_defaults(command="colorchecker")
 
-    p = sub.add_parser("demo", help="what 'make demo' runs")
-    p.add_argument("--spp", type=int, default=None, help="samples per pixel (default: the scene's)")
+    p = sub.add_parser("demo", help="what 'make demo' runs",
+                       description="Render the shipped scenes/default.toml into renders/ and print the measured "
+                                   "blur, magnification and illuminance beside the analytic predictions; then "
+                                   "render the shipped colour camera (scenes/colour_camera.toml) through its "
+                                   "sensor and image processing and print the path of its picture, the thing to "
+                                   "look at first.")
+    p.add_argument("--spp", type=int, default=None, help="samples per pixel, 1 to 2^24 (default: the scene's)")
     p.set_defaults(command="demo")
     return parser
 
@@ -268,7 +367,11 @@ def main(argv: list[str] | None = None) -> int:
                                                                           file=sys.stderr)
     try:
         parser = build_parser()
-        args = parser.parse_args(argv)
+        args, unknown = parser.parse_known_args(argv)
+        if unknown:
+            command = getattr(args, "command", None)
+            subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+            (subparsers.choices.get(command, parser) if command else parser).refuse_unknown(unknown)
         if not getattr(args, "command", None):
             parser.print_help()
             return 2

@@ -24,6 +24,7 @@ COMMANDS = {
     "lens": "lens:main",
     "focus": "focus:main",
     "show": "show:main",
+    "preview": "preview:main",
     "validate": "validate:validate",
     "figures": "validate:figures",
     "colorchecker": "colorchecker:main",

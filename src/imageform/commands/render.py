@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from ..isp.output import IspOutput
-from ..isp.picture import is_imageform_picture, picture_bits
+from ..isp.picture import picture_bits
 from ..outputs import Output
-from ..preview import write_preview
+from ..preview import is_imageform_view, preview_path
 from ..procedures.simulate import simulate_scene, simulate_variant
 from ..scene import load_scene
 from ..scene.output import check_output, render_to_files
@@ -25,13 +25,15 @@ def render(args) -> int:
     output = args.output or f"renders/{scene.name}.exr"
     isp = _isp_plan(args, scene)
     # every output (EXR, sidecar, preview, raw, picture) against each other and the scene's inputs, before any work
+    preview = wants_preview(args, output)
     _check_render_outputs(output, args.force, scene_path=args.scene, raw=args.raw, inputs=scene.input_files,
-                          preview=args.preview, isp=args.isp)
+                          preview=preview, isp=args.isp)
     if args.raw:
         _check_raw(args.raw, scene)
     print(f"imageform: rendering {args.scene} -> {output}", file=sys.stderr, flush=True)
     exr, side, image, _ = render_to_files(scene, output, spp=args.spp, seed=args.seed, variant=args.variant,
-                                          force=args.force, scene_path=args.scene, process=isp and isp.run)
+                                          force=args.force, scene_path=args.scene, process=isp and isp.run,
+                                          preview=preview)
     _print_written(args, exr, side, image, isp)
     return 0
 
@@ -41,8 +43,9 @@ def simulate(args) -> int:
     inputs = [Path(args.picture), *([Path(args.depth)] if args.depth else [])]
     if args.isp is not None:
         picture_bits(args.isp, args.isp_bits)
+    preview = wants_preview(args, output)
     _check_render_outputs(output, args.force, scene_path=args.camera, raw=args.raw, inputs=inputs,
-                          preview=args.preview, isp=args.isp)
+                          preview=preview, isp=args.isp)
     scene, colour = simulate_scene(args.picture, args.camera, distance=args.distance, width=args.width,
                                    luminance=args.luminance, depth=args.depth, depth_scale=args.depth_scale)
     variant = simulate_variant(scene, colour)
@@ -51,9 +54,20 @@ def simulate(args) -> int:
         _check_raw(args.raw, scene)
     print(f"imageform: simulating {args.picture} through {args.camera} -> {output}", file=sys.stderr, flush=True)
     exr, side, image, _ = render_to_files(scene, output, spp=args.spp, seed=args.seed, variant=variant,
-                                          force=args.force, scene_path=args.camera, process=isp and isp.run)
+                                          force=args.force, scene_path=args.camera, process=isp and isp.run,
+                                          preview=preview)
     _print_written(args, exr, side, image, isp)
     return 0
+
+
+def wants_preview(args, output) -> bool:
+    """Whether the render writes its tone-mapped preview ``OUT.png``: always, unless ``--no-preview``, or
+    ``--isp`` names ``OUT.png`` itself (the processed picture is then the preview). ``--preview`` is accepted
+    and changes nothing."""
+    if getattr(args, "no_preview", False):
+        return False
+    isp = getattr(args, "isp", None)
+    return not (isp is not None and Path(isp).resolve() == preview_path(output).resolve())
 
 
 def _isp_plan(args, scene):
@@ -68,13 +82,14 @@ def _isp_plan(args, scene):
 
 
 def _print_written(args, exr, side, image, isp=None):
-    """Write the --preview, --raw and --isp files of a render, and print what ``render``/``simulate`` wrote."""
+    """Write the --raw and --isp files of a render, and print what ``render``/``simulate`` wrote (the preview
+    was written with the pair)."""
     meta = image.metadata
     print(f"{exr}  ({image.data.shape[1]}x{image.data.shape[0]}, {meta['imageform:spp']} spp, "
           f"{meta['imageform:variant']}, {meta['imageform:integrator']}, {image.info['seconds']:.1f} s)")
     print(f"{side}")
-    if args.preview:
-        print(write_preview(image, _preview_path(exr)))
+    if wants_preview(args, exr):
+        print(preview_path(exr))
     if args.raw:
         names = [c for c in image.channels if c.startswith("DN")]
         planes = image.channel(names[0]) if len(names) == 1 else np.stack([image.channel(n) for n in names], -1)
@@ -96,10 +111,6 @@ def _check_raw(path, scene):
         raise ValueError(f"--raw {str(path)!r} is invalid: must end in {', '.join(RAW_SUFFIXES)}")
 
 
-def _preview_path(exr):
-    return Path(exr).with_suffix(".png")
-
-
 def _check_render_outputs(output, force, *, scene_path=None, raw=None, inputs=(), preview=True, isp=None):
     """The render command's outputs (EXR, sidecar, the preview PNG when asked, --raw, --isp) through the one
     output check (:func:`imageform.scene.output.check_output`)."""
@@ -107,6 +118,6 @@ def _check_render_outputs(output, force, *, scene_path=None, raw=None, inputs=()
 
     extra = ()
     if isp is not None:
-        extra = (Output(Path(isp), "--isp", is_imageform_picture),)
-    check_output(output, scene_path, force, preview=_preview_path(output) if preview else None, raw=raw,
+        extra = (Output(Path(isp), "--isp", is_imageform_view),)
+    check_output(output, scene_path, force, preview=preview_path(output) if preview else None, raw=raw,
                  inputs=inputs, extra=extra)

@@ -13,6 +13,7 @@ from .._atomic import atomic_pair
 from ..image import is_imageform_exr, write_exr_file
 from ..jsonio import json_text, write_json_atomic
 from ..outputs import Output, OutputError, check_outputs
+from ..preview import is_imageform_view, preview_path, write_preview
 from ..units import MM
 from .predict import opencv_intrinsics, predictions
 from .render import render
@@ -94,13 +95,12 @@ def check_output(exr, scene_path=None, force: bool = False, *, preview=None, raw
 
     The EXR must be named ``*.exr``; it, its sidecar and the optional ``preview`` PNG and ``raw`` file go
     through :func:`imageform.outputs.check_outputs` against each other and against ``scene_path`` and
-    ``inputs`` (the files the scene reads): an input reused as an output, two outputs on one file, a
+    ``inputs`` (the files the scene reads; an existing preview may be an imageform preview or ISP picture,
+    either replaces the other): an input reused as an output, two outputs on one file, a
     directory or special file, a file imageform did not write (without ``force``; an existing raw file always
     needs ``force``) and a folder that refuses a file (tried) are refused. ``extra``: more
     :class:`~imageform.outputs.Output` files of the command (the ``--isp`` picture), checked with the others.
     """
-    from ..preview import is_imageform_preview  # noqa: PLC0415
-
     exr = Path(exr)
     if exr.suffix.lower() != ".exr":
         raise OutputError(f"output = {str(exr)!r} is invalid: must be a file name ending in .exr (the sidecar "
@@ -108,7 +108,7 @@ def check_output(exr, scene_path=None, force: bool = False, *, preview=None, raw
     side = sidecar_path(exr)
     planned = [Output(exr, "output", is_imageform_exr), Output(side, "sidecar", _is_imageform_sidecar)]
     if preview is not None:
-        planned.append(Output(Path(preview), "--preview", is_imageform_preview))
+        planned.append(Output(Path(preview), "preview", is_imageform_view))
     if raw is not None:
         planned.append(Output(Path(raw), "--raw", None))
     planned += list(extra)
@@ -141,17 +141,20 @@ def commit_render(image, exr: Path, side: Path, sidecar: dict) -> None:
 
 
 def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=None, progress=None, force=False,
-                    scene_path=None, keep_batches=False, process=None):
+                    scene_path=None, keep_batches=False, process=None, preview=False):
     """Render ``scene`` to ``output`` (default ``renders/<name>.exr``) and its sidecar.
 
     Returns ``(exr_path, sidecar_path, image, sidecar_dict)``. The output is checked before rendering
     (:func:`check_output`) and the predictions are made before rendering; nothing is written unless the render
     completes, and the EXR and sidecar are committed together under a lock on their folder. ``process``: a
     function of the rendered image returning a dict that the sidecar records under ``"isp"`` (the image
-    processing's steps), called before the files are committed.
+    processing's steps), called before the files are committed. ``preview``: also write the tone-mapped PNG
+    beside the EXR (``OUT.png``, :func:`imageform.preview.preview_path`; checked with the other outputs before the
+    render, written after the pair is committed), as every render command does.
     """
-    exr, side = check_output(Path(output) if output else Path("renders") / f"{scene.name}.exr", scene_path, force,
-                             inputs=scene.input_files)
+    exr = Path(output) if output else Path("renders") / f"{scene.name}.exr"
+    exr, side = check_output(exr, scene_path, force, inputs=scene.input_files,
+                             preview=preview_path(exr) if preview else None)
     predicted, intrinsics = predictions(scene), opencv_intrinsics(scene)   # before the render: errors come first
     image = render(scene, spp, seed, variant=variant, progress=progress, keep_batches=keep_batches)
     meta = image.metadata
@@ -173,6 +176,8 @@ def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=N
     if process is not None:
         sidecar["isp"] = process(image)
     commit_render(image, exr, side, sidecar)
+    if preview:
+        write_preview(image, preview_path(exr))
     return exr, side, image, sidecar
 
 

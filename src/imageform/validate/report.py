@@ -4,7 +4,7 @@
 
 Writes ``renders/validation/report.json`` (the contract's format),
 ``report.md`` (a table of id, claim, predicted, measured +- SE, status and
-figure), ``figure_data.json`` (the measured series) and the figures. A check's
+figure), ``report.html`` (the same as a page, :mod:`imageform.validate.page`), ``figure_data.json`` (the measured series) and the figures. A check's
 figure is the one that shows it (:func:`draw_figures`).
 """
 
@@ -21,6 +21,7 @@ from ..figures.registry import ClaimReads
 from ..jsonio import write_json_atomic
 from .bounds import FAMILYWISE_RATE
 from .experiments import run_all
+from .page import write_validation_page
 
 __all__ = ["validate", "write_report", "draw_figures", "markdown_table", "summary", "summary_text"]
 
@@ -116,6 +117,7 @@ def write_report(checks, figure_data, seconds: float, folder, quick: bool) -> di
             "(an optional outside reference missing; the row says which); it is never a pass.", "",
             markdown_table(checks, "figures"), ""]
     write_text_atomic(folder / "report.md", "\n".join(text))
+    write_validation_page(report, folder)
     return report
 
 

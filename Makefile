@@ -1,5 +1,5 @@
 # imageform: two commands do all set-up on a fresh machine:
-#   make demo   create .venv, install everything (libllvm19 too, as root), run the demo
+#   make demo   create .venv, install everything (libllvm19 and chromium too, as root), run the demo
 #   make test   ruff, then the fast test tier (what CI runs); prints the 15 slowest tests
 #   make lint   ruff, and the layer order (lint-imports: docs/architecture.md)
 PYTHON ?= python3
@@ -7,7 +7,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.imageform-installed
 
-.PHONY: all env llvm demo lint test validate readme bench figures clean
+.PHONY: all env llvm chromium demo lint test validate readme bench figures clean
 
 all: test
 
@@ -20,7 +20,11 @@ $(STAMP): pyproject.toml
 llvm:
 	@bash tools/ensure-llvm.sh
 
-env: $(STAMP) llvm
+# the HTML reports' browser tests drive Debian's chromium (tests/browser.py)
+chromium:
+	@bash tools/ensure-chromium.sh
+
+env: $(STAMP) llvm chromium
 
 demo: env
 	$(PY) -m imageform demo

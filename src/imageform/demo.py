@@ -26,14 +26,14 @@ def main(args=None) -> int:
     scene_file = scene_path(SCENE_NAME)
     scene = load_scene(scene_file)
     spp = getattr(args, "spp", None)
-    exr, side, image, sidecar = render_to_files(scene, spp=spp)
+    exr, side, image, sidecar = render_to_files(scene, spp=spp, preview=True)
     meta = image.metadata
     film = image.channel("Y")
     u, v = image.u, image.v
     model = scene.camera.model
     pred = sidecar["predictions"]
     print(f"imageform demo: rendered {scene_file.name} -> {exr}")
-    print(f"  sidecar {side}")
+    print(f"  sidecar {side}, preview {exr.with_suffix('.png')}")
     print(f"  {film.shape[1]}x{film.shape[0]} px, {meta['imageform:spp']} spp, variant {meta['imageform:variant']}, "
           f"integrator {meta['imageform:integrator']}, {image.info['seconds']:.1f} s\n")
     print(f"camera: thin lens f = {pred['focal_length_mm']:.1f} mm, f/{pred['f_number']:.1f}, focused at "

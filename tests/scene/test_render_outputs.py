@@ -44,7 +44,7 @@ class TestBeforeAnyWork:
     def test_raw_on_the_preview_is_refused(self, sensor_scene, tmp_path, cli_in_process):
         """``-o o.exr --preview --raw o.png`` would write the raw DN and then the preview over it."""
         one_line_error(cli_in_process("render", sensor_scene, "-o", tmp_path / "o.exr", "--preview", "--raw",
-                                      tmp_path / "o.png"), "--raw", "same file as --preview")
+                                      tmp_path / "o.png"), "--raw", "same file as preview")
         assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
 
     def test_raw_on_the_scene_file_is_refused(self, sensor_scene, tmp_path, cli_in_process):
@@ -55,7 +55,7 @@ class TestBeforeAnyWork:
     def test_a_foreign_preview_is_kept(self, sensor_scene, tmp_path, cli_in_process):
         foreign = tmp_path / "o.png"
         foreign.write_bytes(b"\x89PNG\r\n\x1a\nsomeone else's picture")
-        one_line_error(cli_in_process("render", sensor_scene, "-o", tmp_path / "o.exr", "--preview"), "--preview",
+        one_line_error(cli_in_process("render", sensor_scene, "-o", tmp_path / "o.exr", "--preview"), "preview",
                        "not written by imageform")
         assert foreign.read_bytes() == b"\x89PNG\r\n\x1a\nsomeone else's picture"
 

@@ -9,15 +9,41 @@ import json
 from pathlib import Path
 
 from ..figures import measured, raydiagrams
+from ..suggest import did_you_mean
+from ..validate.experiments import planned
+from ..validate.registry import EXPERIMENTS
 from ..validate.report import summary_text
 from ..validate.report import validate as validation_report
 
 
+def experiment_list() -> str:
+    """``imageform validate --list``: every experiment in report order, its tier and the claims it reports
+    (read from the registry's declarations: nothing is rendered)."""
+    lines = []
+    for entry in planned(quick=False):
+        claims = entry.claims + entry.full_claims
+        lines.append(f"{entry.name}  [{entry.tier}]  {entry.title}")
+        lines.append(f"    claims: {', '.join(claims)}")
+    return "\n".join(lines)
+
+
+def check_only(names) -> None:
+    """Refuse unknown ``--only`` names before any work: one line naming the nearest experiment."""
+    for name in names or ():
+        if name not in EXPERIMENTS:
+            raise ValueError(f"--only {name!r} is not an experiment{did_you_mean(name, EXPERIMENTS)}: "
+                             "'imageform validate --list' lists them")
+
+
 def validate(args) -> int:
+    if getattr(args, "list", False):
+        print(experiment_list())
+        return 0
+    check_only(args.only)
     print(f"imageform validate ({'quick' if args.quick else 'full'}): rendering every experiment ...")
     report = validation_report(quick=args.quick, folder=args.output, only=args.only or None)
     print(f"{summary_text(report['summary'])}; {report['seconds']:.0f} s")
-    print(f"report: {args.output}/report.md, {args.output}/report.json")
+    print(f"report: {args.output}/report.html, {args.output}/report.md, {args.output}/report.json")
     failed = [c["id"] for c in report["checks"] if c["status"] == "failed"]
     if failed:
         print("FAILED: " + ", ".join(failed))

@@ -94,7 +94,8 @@ def run_case(case_id: str, raw: dict, params: dict, measure: tuple, window, fold
     row = {"case": case_id, **{k: column_value(v) for k, v in params.items()}, "exr": str(exr), "error": ""}
     try:
         scene = load_scene(absolute_paths(raw, Path(base_folder)), name=f"case-{case_id}")
-        _, _, image, sidecar = render_to_files(scene, exr, force=force, progress=False, keep_batches=True)
+        _, _, image, sidecar = render_to_files(scene, exr, force=force, progress=False, keep_batches=True,
+                                               preview=True)
         flat = {}
         flatten("pred", sidecar["predictions"], flat)
         row.update(flat)

@@ -4,7 +4,8 @@
 
 Writes ``renders/validation/report.json`` (the contract's format),
 ``report.md`` (a table of id, claim, predicted, measured +- SE, status and
-figure), ``report.html`` (the same as a page, :mod:`imageform.validate.page`), ``figure_data.json`` (the measured series) and the figures. A check's
+figure), ``report.html`` (the same as a page, :mod:`imageform.validate.page`),
+``figure_data.json`` (the measured series) and the figures. A check's
 figure is the one that shows it (:func:`draw_figures`).
 """
 

@@ -49,13 +49,21 @@ def photon_transfer_figures(data, results, folder) -> list[str]:
     paths += save_figure(fig, folder, "photon_transfer")
     fig, ax = plt.subplots(figsize=(5, 3.6))
     snr = y / np.sqrt(np.maximum(data.variance, 1e-12))
-    ax.loglog(data.photons, np.maximum(snr, 1e-3), "o", ms=3, label="measured")
+    # beyond the saturation step the variance collapses and the SNR runs to ~1e9: those points are drawn
+    # (as crosses, at the top edge) but set no part of the scale (EMVA 1288 plots the SNR up to saturation)
+    upto = np.arange(len(snr)) <= results.saturation_step
+    ax.loglog(data.photons[upto], np.maximum(snr[upto], 1e-3), "o", ms=3, label="measured")
     eta = results["QE"] / 100
     if np.isfinite(eta) and np.isfinite(k_gain) and eta > 0:
         model = eta * data.photons / np.sqrt(results["sigma_y_dark"] ** 2 / k_gain**2 + eta * data.photons)
-        ax.loglog(data.photons, model, "-", label="linear model")
+        ax.loglog(data.photons[upto], model[upto], "-", label="linear model")
+    if (~upto).any():
+        bottom, top = ax.get_ylim()
+        ax.set_ylim(bottom, top)
+        ax.loglog(data.photons[~upto], np.full(int((~upto).sum()), top), "x", ms=4, color="0.5", clip_on=False,
+                  label=f"saturated ({int((~upto).sum())} steps, off scale)")
     ax.set(xlabel="mu_p (photons)", ylabel="SNR", title="signal-to-noise ratio")
-    ax.legend()
+    ax.legend(fontsize=7)
     paths += save_figure(fig, folder, "snr")
     fig, ax = plt.subplots(figsize=(5, 3.6))
     ax.plot(data.photons, y, "o", ms=3)

@@ -6,7 +6,7 @@ The wave PSF figure: the renders' diffraction against the wave-optics PSF of the
 (from the exit-pupil wavefront of real rays, :func:`imageform.optics.lens.psf`, averaged over the film's pixels;
 log scale) and the encircled energy against the radius in Airy radii (1.22 lambda N_w) of three sources: the
 light-traced render with ``camera.diffraction = true`` (the deflection at the stop), the deflection model by
-Monte Carlo on the kernel, and the wave PSF (``wave_psf.png``).
+Monte Carlo on the kernel, and the wave PSF (``wave_psf.png`` and ``.pdf``; the PSF with its colour bar).
 
 References
 ----------
@@ -16,11 +16,9 @@ integral of an aberrated pupil).
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
-from .._atomic import atomic_path
+from . import save_figure
 from .registry import claim_note, figure
 
 __all__ = ["wave_psf"]
@@ -41,8 +39,9 @@ def wave_psf(data: dict, folder, claims=None) -> list[str]:
         image = np.asarray(item["wave_film"], float)
         half = float(item["half_width_um"])
         ax = axes[0, j]
-        ax.imshow(np.log10(np.maximum(image, 1e-5)), extent=(-half, half, -half, half), origin="lower",
-                  cmap="magma", vmin=-5, vmax=0)
+        shown = ax.imshow(np.log10(np.maximum(image, 1e-5)), extent=(-half, half, -half, half), origin="lower",
+                          cmap="magma", vmin=-5, vmax=0)
+        fig.colorbar(shown, ax=ax, shrink=0.85, label="log10 intensity (peak 1)")
         ax.set_title(f"double Gauss {label}: wave PSF (log10, peak 1)")
         ax.set_xlabel("u (um)")
         ax.set_ylabel("v (um)")
@@ -58,8 +57,4 @@ def wave_psf(data: dict, folder, claims=None) -> list[str]:
         ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     claim_note(fig, claims, "wave_psf_render_*")
-    path = Path(folder) / "wave_psf.png"
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
-    plt.close(fig)
-    return [str(path)]
+    return save_figure(fig, folder, "wave_psf")

@@ -321,11 +321,12 @@ def _wave_figures(report, folder, plt) -> list[str]:
         k = int(min(n // 2 - 1, math.ceil(half / pitch)))
         crop = image[n // 2 - k:n // 2 + k + 1, n // 2 - k:n // 2 + k + 1]
         extent = np.array([-k - 0.5, k + 0.5, -k - 0.5, k + 0.5]) * pitch / 1e-6
-        ax.imshow(np.log10(np.maximum(crop / crop.max(), 1e-5)), origin="lower", extent=extent, cmap="magma",
-                  vmin=-5, vmax=0)
+        shown = ax.imshow(np.log10(np.maximum(crop / crop.max(), 1e-5)), origin="lower", extent=extent,
+                          cmap="magma", vmin=-5, vmax=0)
         ax.set_title(f"{w['field_deg']:.1f} deg: Strehl {w['strehl']:.3f}", fontsize=9)
         ax.set_xlabel("x (um)")
     axes[0].set_ylabel("y (um, about the chief ray's image)")
+    fig.colorbar(shown, ax=list(axes), shrink=0.85, label="log10 intensity (peak 1)")
     fig.suptitle("wave PSF at the d line (log10 of the peak-normalised intensity)", fontsize=9)
     files += save_figure(fig, folder, "psf")
 

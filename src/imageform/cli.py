@@ -115,7 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--refresh", action="store_true", help="ignore the cached probe results")
     p.set_defaults(command="variants")
 
-    p = sub.add_parser("render", help="render a scene file to EXR plus a JSON sidecar",
+    p = sub.add_parser("render", help="render a scene file to EXR, its JSON sidecar and a PNG preview",
                        description="Render SCENE through its physical camera. Writes OUT.exr (float32 film "
                                    "illuminance in lux, or irradiance in W/m^2) and OUT.json (the resolved scene, "
                                    "analytic predictions, OpenCV intrinsics, timing), committed together, and "

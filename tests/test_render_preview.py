@@ -108,3 +108,16 @@ def test_a_sweep_case_writes_its_preview(tmp_path):
     row = run_case("0", raw, {}, (), None, str(tmp_path), str(tmp_path))
     assert row["error"] == "", row["error"]
     assert is_imageform_preview(tmp_path / "cases" / "case-0.png")
+
+
+def test_simulate_writes_its_preview(scene, tmp_path, cli_in_process):
+    from imageform.image import png_bytes
+
+    picture = tmp_path / "p.png"
+    picture.write_bytes(png_bytes(np.tile(np.arange(0, 256, 32, dtype=np.uint8), (8, 1))))
+    r = cli_in_process("simulate", picture, "--camera", scene, "-o", tmp_path / "sim.exr", "--distance", "5000")
+    assert r.returncode == 0, r.stderr
+    assert is_imageform_preview(tmp_path / "sim.png")
+    r = cli_in_process("simulate", picture, "--camera", scene, "-o", tmp_path / "sim2.exr", "--distance", "5000",
+                       "--no-preview")
+    assert r.returncode == 0 and not (tmp_path / "sim2.png").exists()

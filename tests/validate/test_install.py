@@ -76,6 +76,11 @@ def test_wheel_ships_every_scene_sweep_and_lens(wheel):
     assert not [n for n in names if n.startswith(("tests/", "scenes/")) or "__pycache__" in n]
 
 
+def test_wheel_ships_the_report_page_template(wheel):
+    """The reports' page (report.html) is built from package data: imageform/figures/report.html.j2."""
+    assert "imageform/figures/report.html.j2" in zipfile.ZipFile(wheel).namelist()
+
+
 def test_core_dependencies_exclude_the_test_extra():
     core = {requirement_name(r) for r in PYPROJECT["project"]["dependencies"]}
     assert not core & {requirement_name(r) for r in PYPROJECT["project"]["optional-dependencies"]["test"]}

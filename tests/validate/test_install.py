@@ -97,6 +97,8 @@ class Blocker(importlib.abc.MetaPathFinder):
             raise ModuleNotFoundError(f"No module named {name!r} (blocked: a test extra)", name=name)
 sys.meta_path.insert(0, Blocker())
 import imageform
+import mitsuba
+mitsuba.set_variant("scalar_rgb")          # the camera plugin modules define their classes for the set variant
 failed = []
 for info in pkgutil.walk_packages(imageform.__path__, "imageform."):
     if info.name == "imageform.__main__":    # runs the command line

@@ -209,7 +209,7 @@ def si_properties(kind: str, props, pixels) -> CameraProperties:
     :class:`CameraProperties`. ``props``: Mitsuba's ``Properties`` (or a dict); ``pixels``: the film's ``(W, H)``."""
     values = {name: props[name] for name in _SI_NAMES if name in props}
     model = model_from_properties(kind, values.get, pixels)
-    return CameraProperties(model, f"{PLUGINS[kind]}[{json.dumps(values, default=str)}]")
+    return CameraProperties(model, f"{PLUGINS[kind]}[{json_text(values, indent=None).strip()}]")
 
 
 PARAMETER_DIMENSIONS = ("length", "angle", "curvature")

@@ -63,8 +63,8 @@ def _time_render(mi, dr, scene, spp, repeats):
 
 
 def camera_overhead(mi, dr, size, spp, repeats):
-    from imageform.cameras import CameraModel, Film, film_dict, sensor_dict  # noqa: PLC0415
-    from imageform.optics import thin_lens  # noqa: PLC0415
+    from imageform.cameras import CameraModel, Film, film_dict, sensor_dict
+    from imageform.optics import thin_lens
 
     film = Film(width=0.024, height=0.024, pixels=(size, size))
     s_i, f, d = 0.05, 0.05, 0.05 / 2.8
@@ -106,7 +106,7 @@ def camera_overhead(mi, dr, size, spp, repeats):
 
 
 def _spot_scene(integrator, spp, seed):
-    import imageform as imf  # noqa: PLC0415
+    import imageform as imf
 
     scene = imf.load_scene({
         "render": {"integrator": integrator, "sampler": "independent"},
@@ -119,10 +119,10 @@ def _spot_scene(integrator, spp, seed):
 def time_to_accuracy(mi, dr, repeats, variant):
     """Seconds to the blur diameter at 1 % SE, camera against light tracing (extrapolated as SE ~ 1/sqrt(t)),
     both in `variant`."""
-    import numpy as np  # noqa: PLC0415
+    import numpy as np
 
-    import imageform as imf  # noqa: PLC0415
-    from imageform import measure  # noqa: PLC0415
+    import imageform as imf
+    from imageform import measure
 
     rows = []
     for integrator, spp in (("ptracer", 64), ("path", 4096)):
@@ -154,11 +154,11 @@ def time_to_accuracy(mi, dr, repeats, variant):
 
 def sampler_convergence(mi, dr):
     """rms error of the falloff profile against the exact view factor, by sampler and spp."""
-    import numpy as np  # noqa: PLC0415
+    import numpy as np
 
-    from imageform.cameras import CameraModel, Film  # noqa: PLC0415
-    from imageform.cameras.render import render_film  # noqa: PLC0415
-    from imageform.optics import illuminance  # noqa: PLC0415
+    from imageform.cameras import CameraModel, Film
+    from imageform.cameras.render import render_film
+    from imageform.optics import illuminance
 
     film = Film(width=0.03, height=0.03, pixels=(32, 32))
     model = CameraModel.pinhole(2e-3, 0.02, film)
@@ -218,7 +218,7 @@ print(json.dumps({"seconds": seconds, "passes": image.info["passes"],
 
 
 def scaling(variant):
-    import subprocess  # noqa: PLC0415
+    import subprocess
 
     rows = []
     for size, spp in ((128, 64), (256, 64), (512, 64), (256, 16), (256, 256), (2048, 16), (2048, 64)):
@@ -247,12 +247,12 @@ print(json.dumps({"seconds": time.perf_counter() - start,
 def simulate_cost(variant):
     """``simulate`` of a 12-megapixel picture (4000 x 3000, colour PNG) through the thin lens onto a 1200 x 800
     film at 16 spp, flat and as an RGB-D mesh (two depths), each in its own process: time and peak RSS."""
-    import subprocess  # noqa: PLC0415
-    import tempfile  # noqa: PLC0415
+    import subprocess
+    import tempfile
 
-    import cv2  # noqa: PLC0415
-    import numpy as np  # noqa: PLC0415
-    import OpenEXR  # noqa: PLC0415
+    import cv2
+    import numpy as np
+    import OpenEXR
 
     rows = []
     with tempfile.TemporaryDirectory() as folder:
@@ -274,7 +274,7 @@ def simulate_cost(variant):
 
 
 def validation_time(full):
-    import subprocess  # noqa: PLC0415
+    import subprocess
 
     out = {}
     for name, args in (("quick", ["--quick"]), ("full", [])):
@@ -293,10 +293,10 @@ def whole_process(repeats, variant):
     built-in `thinlens` (benchmarks/builtin_thinlens.py) in the same variant V, whole process (start-up, imports,
     render, EXR), alternating,
     each 2 x repeats times; and `imageform --help`. Medians; ratio = ours / built-in (target <= 1.05)."""
-    import statistics  # noqa: PLC0415
-    import subprocess  # noqa: PLC0415
-    import tempfile  # noqa: PLC0415
-    import time  # noqa: PLC0415
+    import statistics
+    import subprocess
+    import tempfile
+    import time
 
     scene = HERE.parent / "scenes" / "bench_thin_lens.toml"
     ours, builtin = [], []
@@ -326,12 +326,12 @@ def deterministic_cost(repeats, variant):
     (Mitsuba's ptracer on every core, atomic float adds) and `false` on one thread (what `true` cost before).
     Also checks that `true` gives the same bits on 1 and on every thread. The load average is recorded: the
     machine may be shared; so is each mode's CPU time (all threads), which other processes disturb less."""
-    import statistics  # noqa: PLC0415
-    import time  # noqa: PLC0415
+    import statistics
+    import time
 
-    import drjit as dr  # noqa: PLC0415
+    import drjit as dr
 
-    import imageform as imf  # noqa: PLC0415
+    import imageform as imf
 
     raw = imf.load_scene(HERE.parent / "scenes" / "example3.toml").raw
     scenes = {flag: imf.load_scene({**raw, "render": {**raw.get("render", {}), "deterministic": flag}})
@@ -375,11 +375,11 @@ def sensor_cost(repeats, variant):
     with that film and scenes/sensor_example6.toml's sensor), side by side, medians of `repeats`. An exposure is
     timed as one frame of a series (the fixed patterns of the seed drawn at its first frame, which is timed
     apart)."""
-    import statistics  # noqa: PLC0415
-    import time  # noqa: PLC0415
+    import statistics
+    import time
 
-    import imageform as imf  # noqa: PLC0415
-    from imageform.sensor import expose  # noqa: PLC0415
+    import imageform as imf
+    from imageform.sensor import expose
 
     raw = imf.load_scene(HERE.parent / "scenes" / "bench_thin_lens.toml").raw
     raw = {**raw, "camera": {**raw["camera"], "film": {"width": 14.13, "height": 10.35, "pixels": [4096, 3000]}}}
@@ -405,13 +405,13 @@ def sweep_overhead(variant, cases=64):
     embedded cluster with 2 workers, in one run. Each case is a path-traced 256 x 256 film at a spp that takes
     about 2 s on one core. Overhead per case = (cluster wall time x workers - serial core time) / cases, the
     extra core-seconds Dask spends on a case."""
-    import tempfile  # noqa: PLC0415
-    import time  # noqa: PLC0415
+    import tempfile
+    import time
 
-    import drjit as dr  # noqa: PLC0415
+    import drjit as dr
 
-    import imageform as imf  # noqa: PLC0415
-    from imageform import sweeps  # noqa: PLC0415
+    import imageform as imf
+    from imageform import sweeps
 
     scene = {"render": {"spp": 768, "integrator": "path", "sampler": "independent", "variant": variant},
              "camera": {"type": "thin_lens", "focal_length": 50, "f_number": 2.8, "focus_distance": 600,
@@ -444,10 +444,10 @@ def sweep_overhead(variant, cases=64):
 def diffraction_cost(repeats, variant):
     """scenes/bench_thin_lens.toml (camera tracing) and scenes/example3.toml (light tracing) with
     camera.diffraction true and false, side by side, medians of 2 x repeats."""
-    import statistics  # noqa: PLC0415
-    import time  # noqa: PLC0415
+    import statistics
+    import time
 
-    import imageform as imf  # noqa: PLC0415
+    import imageform as imf
 
     out = {}
     for name, spp in (("bench_thin_lens", 32), ("example3", 512)):
@@ -492,8 +492,8 @@ def _time_pair(mi, dr, scenes, spp, repeats):
 def _lens_setup(mi, size, spp):
     """The double Gauss at f/2.03 (as prescribed) and f/8 focused at 1 m, with the built-in ``thinlens`` of the
     same focal length, entrance pupil and focus: (name, model, ours, builtin) per f-number."""
-    from imageform.cameras import CameraModel, Film, film_dict, sensor_dict  # noqa: PLC0415
-    from imageform.optics import lens, thin_lens  # noqa: PLC0415
+    from imageform.cameras import CameraModel, Film, film_dict, sensor_dict
+    from imageform.optics import lens, thin_lens
 
     base = lens.load_prescription(HERE.parent / "scenes" / "lenses" / "dgauss.50mm.dat")
     film = Film(width=0.036, height=0.024, pixels=(size, size * 2 // 3))
@@ -515,7 +515,7 @@ def lens_cost(mi, dr, size, spp, repeats):
     built-in `thinlens` with the same focal length, entrance-pupil diameter and focus, on the same scene (a wall
     and a spot, camera tracing, path integrator), the two renders alternating in one process. Also the share of
     camera rays that reach the scene (pupil-bounded sampling, counted by the camera's kernel)."""
-    from imageform.cameras.lens_sensor import sampling_efficiency  # noqa: PLC0415
+    from imageform.cameras.lens_sensor import sampling_efficiency
 
     spp, repeats = 4 * spp, max(repeats, 5)      # renders of about a second: steadier timings
     samples = size * (size * 2 // 3) * spp
@@ -535,9 +535,9 @@ def lens_hidden_costs(repeats):
     one call that compiles the kernels): reading and validating the prescription (the stop checked against the
     rims by real rays), the exit-pupil bounds (cache cleared), the sidecar's ray efficiency (200 000 rays), and
     the whole sidecar's predictions."""
-    from imageform.cameras import lens_sensor  # noqa: PLC0415
-    from imageform.cameras.model import CameraModel, Film  # noqa: PLC0415
-    from imageform.optics import lens  # noqa: PLC0415
+    from imageform.cameras import lens_sensor
+    from imageform.cameras.model import CameraModel, Film
+    from imageform.optics import lens
 
     path = HERE.parent / "scenes" / "lenses" / "dgauss.50mm.dat"
     p = lens.load_prescription(path)
@@ -566,10 +566,10 @@ def lens_whole_process(size, spp, repeats, variant="llvm_ad_rgb"):
     (same focal length, entrance pupil, focus, film, spp, integrator), whole process (start-up, imports, pupil
     bounds and sidecar for ours, render, EXR), alternating; medians, ratio = built-in / ours; both in ``variant``
     with the independent sampler (an RGB variant also pays the luminance channel's colour-science import)."""
-    import subprocess  # noqa: PLC0415
-    import tempfile  # noqa: PLC0415
+    import subprocess
+    import tempfile
 
-    from imageform.optics import lens  # noqa: PLC0415
+    from imageform.optics import lens
 
     p = lens.load_prescription(HERE.parent / "scenes" / "lenses" / "dgauss.50mm.dat")
     fo = lens.first_order(p)
@@ -616,7 +616,7 @@ scene = mi.load_dict({{"type": "scene", "integrator": {{"type": "path", "max_dep
         "bsdf": black, "emitter": {{"type": "area", "radiance": {{"type": "uniform", "value": 100.0}}}}}}}})
 mi.util.write_bitmap(sys.argv[1], mi.render(scene))
 """
-    import resource  # noqa: PLC0415
+    import resource
 
     times = {"ours": [], "builtin": []}
     cpu = {"ours": [], "builtin": []}
@@ -655,10 +655,10 @@ def main(argv=None):
                              "simulate validation")
     args = parser.parse_args(argv)
 
-    import drjit as dr  # noqa: PLC0415
-    import mitsuba as mi  # noqa: PLC0415
+    import drjit as dr
+    import mitsuba as mi
 
-    from imageform.variants import select_variant  # noqa: PLC0415
+    from imageform.variants import select_variant
 
     variant = args.variant or select_variant("mono")
     mi.set_variant(variant)
@@ -666,7 +666,7 @@ def main(argv=None):
                "variant": variant, "mitsuba": mi.__version__, "drjit": dr.__version__}
     if variant.startswith("cuda"):
         try:
-            import subprocess  # noqa: PLC0415
+            import subprocess
 
             machine["gpu"] = subprocess.run(["nvidia-smi", "--query-gpu=name", "--format=csv,noheader"],
                                             capture_output=True, text=True).stdout.strip()
@@ -711,7 +711,7 @@ def main(argv=None):
         results["validation_seconds"] = validation_time(args.full)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    from imageform.jsonio import write_json_atomic  # noqa: PLC0415 - strict JSON, written atomically
+    from imageform.jsonio import write_json_atomic  # strict JSON, written atomically
 
     write_json_atomic(out / "results.json", results)
     lines = ["# imageform benchmarks", "",

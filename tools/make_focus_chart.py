@@ -44,7 +44,7 @@ def chart(radius: float = RADIUS) -> np.ndarray:
 
 
 def main() -> None:
-    import matplotlib.image  # noqa: PLC0415
+    import matplotlib.image
 
     for name, values in (("star.png", chart()), ("chart.png", checker())):
         out = Path(__file__).resolve().parents[1] / "src/imageform/scenes/focus" / name

@@ -26,7 +26,7 @@ def colour():
     """The ``colour`` (colour-science) module, imported once with its import-time warnings silenced."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        import colour as module  # noqa: PLC0415 (lazy: about 1.1 s)
+        import colour as module  # lazy: about 1.1 s
     return module
 
 
@@ -36,5 +36,5 @@ def colour_demosaicing():
     colour()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        import colour_demosaicing as module  # noqa: PLC0415 (lazy: imports colour-science)
+        import colour_demosaicing as module  # lazy: imports colour-science
     return module

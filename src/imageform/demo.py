@@ -4,9 +4,19 @@ render the shipped colour camera (``scenes/colour_camera.toml``) and write its p
 
 from __future__ import annotations
 
+import warnings
+from pathlib import Path
+
 import numpy as np
 
+from . import measure
+from .isp.output import IspOutput
+from .optics import illuminance
 from .resources import scene_path
+from .scene import load_scene
+from .scene.errors import SceneWarning
+from .scene.output import check_output, render_to_files
+from .scene.predict import object_depth
 
 __all__ = ["main", "SCENE_NAME", "COLOUR_SCENE_NAME", "colour_picture"]
 
@@ -17,12 +27,6 @@ COLOUR_SCENE_NAME = "colour_camera.toml"
 
 
 def main(args=None) -> int:
-    from . import measure  # noqa: PLC0415
-    from .optics import illuminance  # noqa: PLC0415
-    from .scene import load_scene  # noqa: PLC0415
-    from .scene.output import render_to_files  # noqa: PLC0415
-    from .scene.predict import object_depth  # noqa: PLC0415
-
     scene_file = scene_path(SCENE_NAME)
     scene = load_scene(scene_file)
     spp = getattr(args, "spp", None)
@@ -76,9 +80,6 @@ def main(args=None) -> int:
               f"  {entry['blur_circle_diameter_mm']:7.3f}mm  {size:7.3f}mm")
     print(f"\n(pixel pitch {pitch * 1e3:.1f} um; the blur of the in-focus source is below a pixel, so its measured "
           "size is the pixel's)")
-    import warnings  # noqa: PLC0415
-
-    from .scene.render import SceneWarning  # noqa: PLC0415
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SceneWarning)
@@ -97,12 +98,6 @@ def main(args=None) -> int:
 def colour_picture(spp=None, folder="renders"):
     """Render the shipped colour scene to ``folder/colour_camera.exr`` and write its processed picture
     ``folder/colour_camera.png`` (the scene's [isp]); returns the picture's path."""
-    from pathlib import Path  # noqa: PLC0415
-
-    from .isp.output import IspOutput  # noqa: PLC0415
-    from .scene import load_scene  # noqa: PLC0415
-    from .scene.output import check_output, render_to_files  # noqa: PLC0415
-
     scene_file = scene_path(COLOUR_SCENE_NAME)
     scene = load_scene(scene_file)
     exr = Path(folder) / f"{scene.name}.exr"

@@ -29,8 +29,13 @@ PNG: ISO/IEC 15948:2004 (W3C PNG 2nd ed.), chunks IHDR, tEXt, iTXt, IDAT, IEND; 
 
 from __future__ import annotations
 
+import io
 import json
 import math
+import os
+import struct
+import sys
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -115,7 +120,7 @@ PNG view: imageform.preview.write_preview)
 
 def _header(metadata) -> dict:
     """EXR header attributes from ``metadata``; refuses what the file cannot store exactly."""
-    import OpenEXR  # noqa: PLC0415
+    import OpenEXR
 
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
     for key, value in (metadata or {}).items():
@@ -145,7 +150,7 @@ def _header(metadata) -> dict:
 
 def write_exr_file(tmp, data, channels, metadata=None) -> None:
     """Write float32 channels and header attributes to ``tmp`` (not atomic: see :func:`write_exr`)."""
-    import OpenEXR  # noqa: PLC0415
+    import OpenEXR
 
     data = np.asarray(data, dtype=np.float32)
     planes = [data] if data.ndim == 2 else [data[..., i] for i in range(data.shape[2])]
@@ -187,7 +192,7 @@ def is_imageform_exr(path) -> bool:
         with open(path, "rb") as handle:
             if handle.read(4) != b"\x76\x2f\x31\x01":   # OpenEXR magic number
                 return False
-        import OpenEXR  # noqa: PLC0415
+        import OpenEXR
 
         return "imageform:version" in OpenEXR.File(str(path)).header()
     except Exception:  # noqa: BLE001 - unreadable means "not ours"
@@ -196,7 +201,7 @@ def is_imageform_exr(path) -> bool:
 
 def read_exr(path) -> Image:
     """Read an imageform EXR (data, channels, coordinates and metadata)."""
-    import OpenEXR  # noqa: PLC0415
+    import OpenEXR
 
     path = Path(path)
     if not path.is_file():
@@ -277,8 +282,6 @@ def exr_damage(path) -> list[str]:
     table by scanning, so a damaged file would otherwise be summarised as if whole. Tiled, multi-part
     and deep files are not checked (empty list).
     """
-    import struct  # noqa: PLC0415
-
     data = Path(path).read_bytes()
     if len(data) < 8 or data[:4] != b"\x76\x2f\x31\x01" or data[5] & 0x1E:    # tiled, long names, deep, multi
         return []
@@ -323,10 +326,6 @@ class _decoder_output:
         self.lines = lines
 
     def __enter__(self):
-        import os  # noqa: PLC0415
-        import sys  # noqa: PLC0415
-        import tempfile  # noqa: PLC0415
-
         sys.stdout.flush()
         sys.stderr.flush()
         self.capture = tempfile.TemporaryFile()
@@ -340,8 +339,6 @@ class _decoder_output:
         return self
 
     def __exit__(self, *exc):
-        import os  # noqa: PLC0415
-
         if self.saved is None:
             self.capture.close()
             return False
@@ -364,8 +361,6 @@ def png_bytes(pixels: np.ndarray, text: dict | None = None) -> bytes:
     >>> png_bytes(np.zeros((1, 2), np.uint8))[:8] == b"\\x89PNG\\r\\n\\x1a\\n"
     True
     """
-    import io
-
     import PIL.Image
     import PIL.PngImagePlugin
 
@@ -415,8 +410,6 @@ def describe(path) -> str:
     The statistics are over the finite pixels; NaN and +-inf pixels are counted beside them. A damaged
     file is refused (:func:`read_exr`), never summarised.
     """
-    import json  # noqa: PLC0415
-
     image = read_exr(path)
     h, w = image.data.shape[:2]
     meta = image.metadata

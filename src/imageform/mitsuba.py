@@ -192,7 +192,7 @@ def plain_properties(kind: str, props, pixels) -> CameraProperties:
     """The plain plugins' reader (:class:`imageform.cameras.sensors.CameraProperties`): the keys of a ``[camera]``
     table (mm, degrees) and ``unit``, validated by the scene file's camera validation; the traversed parameters
     in mm and degrees, the camera frame Mitsuba's (mirrored)."""
-    import mitsuba as mi  # noqa: PLC0415
+    import mitsuba as mi
 
     plugin = PLAIN_PLUGINS[kind]
     values = {}
@@ -217,7 +217,7 @@ def register(variant: str | None = None) -> dict[str, type]:
     first. Returns ``{camera type: sensor class}``: the plugin classes of :mod:`imageform.cameras.plugins`,
     which the plain plugins construct with :func:`plain_properties`.
     """
-    import mitsuba as mi  # noqa: PLC0415
+    import mitsuba as mi
 
     classes = _sensors.register(variant)
     current = mi.variant()
@@ -229,7 +229,7 @@ def register(variant: str | None = None) -> dict[str, type]:
 
 
 def _register_on_import():
-    import mitsuba as mi  # noqa: PLC0415
+    import mitsuba as mi
 
     if mi.variant() is None:   # no variant yet: register() after mi.set_variant
         return

@@ -42,9 +42,12 @@ import typing
 from typing import Annotated, Any, Literal
 
 import msgspec
+import numpy as np
+
+from .suggest import did_you_mean
 
 __all__ = ["Table", "decode", "check_value", "number", "integer", "vector", "array", "text", "fmt",
-           "exclusive", "choice", "keys_of", "defaults", "field_info", "FieldInfo", "describe"]
+           "exclusive", "choice", "keys_of", "defaults", "field_info", "FieldInfo", "describe", "plain"]
 
 
 class _TableMeta(msgspec.StructMeta):
@@ -271,6 +274,7 @@ def decode(table, model: type[Table], where: str, *, error: type[Exception] = Va
     ...
     ValueError: camera.film.iso, camera.film.f are not valid keys; allowed keys: readout, width
     """
+    table = plain(table)
     _precheck(table, model, where, error, quote, what, label)
     try:
         return msgspec.convert(table, model, strict=True)
@@ -285,6 +289,7 @@ def check_value(value, model: type[Table], key: str, where: str, *, error: type[
     in the message (SI arguments of a table in file units)."""
     info = field_info(model)[key]
     name = _join(where, key)
+    value = plain(value)
     _precheck_value(value, info.type, name, error, quote, info.must)
     try:
         return getattr(msgspec.convert({key: value}, _one_key(model, key), strict=True), key)
@@ -292,6 +297,24 @@ def check_value(value, model: type[Table], key: str, where: str, *, error: type[
         text = re.sub(r" - at `\$(.*)`$", "", str(failure))
         leaf = info if unit is None else info._replace(unit=unit)
         raise error(_render(text, name, value, leaf, quote)) from None
+
+
+def plain(value):
+    """``value`` with numpy scalars and arrays (as a Python caller passes them) made Python numbers, bools and
+    lists, in nested dicts, lists and tuples too; anything else as it is.
+
+    >>> plain({"radius": np.float64(2.5), "pixels": np.array([4, 3]), "stop": np.bool_(True)})
+    {'radius': 2.5, 'pixels': [4, 3], 'stop': True}
+    """
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, dict):
+        return {k: plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(plain(v) for v in value)
+    return value
 
 
 @functools.cache
@@ -314,7 +337,8 @@ def _precheck(table, model, where, error, quote, what, label):
     if unknown:
         names = ", ".join(_join(where, k) for k in unknown)
         verb = f"is not a valid {label}" if len(unknown) == 1 else f"are not valid {label}s"
-        raise error(f"{names} {verb}; allowed keys: {', '.join(sorted(fields))}")
+        hint = did_you_mean(str(unknown[0]), fields) if len(unknown) == 1 else ""
+        raise error(f"{names} {verb}{hint}; allowed keys: {', '.join(sorted(fields))}")
     missing = [k for k, f in fields.items() if f.required and k not in table]
     if missing:
         names = " and ".join(_join(where, k) for k in missing)

@@ -72,7 +72,7 @@ print("IMAGEFORM-PROBE-OK")
 
 def available_variants() -> list[str]:
     """Variants compiled into the installed mitsuba (without setting one)."""
-    import mitsuba as mi  # noqa: PLC0415
+    import mitsuba as mi
 
     return list(mi.variants())
 
@@ -91,8 +91,8 @@ def _cache_path() -> Path:
 
 
 def _fingerprint() -> str:
-    import drjit  # noqa: PLC0415
-    import mitsuba  # noqa: PLC0415
+    import drjit
+    import mitsuba
 
     llvm = sorted(set(glob.glob("/usr/lib/*/libLLVM*") + glob.glob("/usr/lib/llvm-*/lib/libLLVM*")))
     parts = [f"mitsuba={mitsuba.__version__}", f"drjit={drjit.__version__}",

@@ -208,7 +208,7 @@ def test_png_depth_needs_16_bits_and_a_scale(tmp_path, camera, picture):
 
 
 def test_memory_is_estimated_before_work(monkeypatch, camera, picture):
-    monkeypatch.setattr("imageform.scene.render.available_memory", lambda: 1000.0)
+    monkeypatch.setattr(sim, "available_memory", lambda: 1000.0)
     with pytest.raises(ValueError, match=r"is out of range: 24 x 16 pixels need about .* GB \(80 bytes per pixel"):
         sim.simulate_scene(picture, camera)
 

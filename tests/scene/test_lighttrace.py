@@ -189,12 +189,11 @@ class TestPlan:
         assert lighttrace.memory_estimate(100, 4, 3, 1) < 1e6          # a small render: a small estimate
 
     def test_refuses_what_cannot_fit_before_tracing(self, monkeypatch):
-        import imageform.scene.render as render_module
         from imageform.variants import select_variant
 
         mi = pytest.importorskip("mitsuba")
         mi.set_variant(select_variant("mono"))
         mi_scene = _mitsuba_scene(mi, scene_with(ONE_EMITTER), 16, "luminance")
-        monkeypatch.setattr(render_module, "available_memory", lambda: 1e5)
+        monkeypatch.setattr(lighttrace, "available_memory", lambda: 1e5)
         with pytest.raises(ValueError, match=r"^spp = 16 is out of range here: light tracing's splat records need"):
             lighttrace.render_light_traced(mi, mi_scene, seed=1, spp=16, max_depth=3)

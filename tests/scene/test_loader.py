@@ -137,3 +137,21 @@ def tomllib_loads(path: Path) -> dict:
     import tomllib
 
     return tomllib.loads(path.read_text())
+
+
+def test_a_mistyped_key_names_the_nearest_valid_one():
+    hint = r"camera.focal_lenght is not a valid key \(did you mean `focal_length`\?\)"
+    with pytest.raises(imf.SceneError, match=hint):
+        imf.load_scene({"camera": {"type": "thin_lens", "focal_lenght": 50.0}, "objects": []})
+
+
+def test_numpy_numbers_are_numbers():
+    """A Python caller's numpy scalars and arrays are the numbers they hold (as TOML's would be)."""
+    import numpy as np
+
+    from imageform.optics.lens import prescription_from_table
+
+    lens = prescription_from_table({"surfaces": [
+        {"radius": np.float64(50.0), "thickness": np.float32(5.0), "n": 1.5, "diameter": np.int64(20)},
+        {"radius": np.float64(-200.0), "thickness": 0.0, "diameter": 20.0}, {"stop": np.bool_(True), "diameter": 10}]})
+    assert lens.surfaces[0].radius == pytest.approx(0.05) and lens.surfaces[2].stop

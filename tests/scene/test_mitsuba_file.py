@@ -331,7 +331,7 @@ class TestEmitters:
         assert image.data.shape[:2] == (8, 8) and image.channel("Y").min() > 0
 
     def test_dropped_sensor_and_integrator_one_warning(self, tmp_path, mono_variant):
-        from imageform.scene.render import SceneWarning
+        from imageform.scene.errors import SceneWarning
 
         body = ('<integrator type="path"/><sensor type="perspective"><film type="hdrfilm">'
                 '<integer name="width" value="4"/><integer name="height" value="4"/></film></sensor>'

@@ -60,9 +60,9 @@ class TestBeforeAnyWork:
         assert foreign.read_bytes() == b"\x89PNG\r\n\x1a\nsomeone else's picture"
 
     def test_an_input_picture_is_never_an_output(self, tmp_path, cli_in_process):
-        import numpy as np  # noqa: PLC0415
+        import numpy as np
 
-        from imageform.image import png_bytes  # noqa: PLC0415
+        from imageform.image import png_bytes
 
         picture = tmp_path / "o.png"
         picture.write_bytes(png_bytes(np.full((4, 4), 128, np.uint8)))
@@ -80,7 +80,7 @@ class TestMonoSensorPreview:
         """Channels Y and DN: the preview shows Y (it once took them for R, G, B, after writing the EXR)."""
         r = cli_in_process("render", sensor_scene, "-o", tmp_path / "o.exr", "--preview")
         assert r.returncode == 0, r.stderr
-        import cv2  # noqa: PLC0415
+        import cv2
 
         png = cv2.imread(str(tmp_path / "o.png"), cv2.IMREAD_UNCHANGED)
         assert png.shape == (16, 16) and png.dtype.name == "uint8"

@@ -267,7 +267,7 @@ class TestCommand:
             written.append(path)
             return original(path, planes, text)
 
-        monkeypatch.setattr(rawfile, "write_raw", failing)
+        monkeypatch.setattr(pt, "write_raw", failing)          # the series writes its images through it
         with pytest.raises(OSError, match="simulated"):
             emva_run.run(tiny_scene(), folder, steps=50, seed=9, progress=None)
         after = {p: p.read_bytes() for p in folder.rglob("*") if p.is_file()}
@@ -290,14 +290,12 @@ class TestCommand:
 
     def test_memory_and_disk_are_estimated_before_work(self, tmp_path, monkeypatch):
         """The series' own memory (SERIES_BYTES_PER_PIXEL, measured) and disk, before any work."""
-        import imageform.scene.render as render_module
-
         calls = []
-        monkeypatch.setattr(render_module, "render", lambda *a, **k: calls.append(1))
-        monkeypatch.setattr(render_module, "available_memory", lambda: 1e3)
+        monkeypatch.setattr(emva_run, "render", lambda *a, **k: calls.append(1))
+        monkeypatch.setattr(emva_run, "available_memory", lambda: 1e3)
         with pytest.raises(ValueError, match=r"needs about .* GB of memory \(150 B per pixel\)"):
             emva_run.run(tiny_scene(), tmp_path / "m", steps=50, progress=None)
-        monkeypatch.setattr(render_module, "available_memory", lambda: 1e12)
+        monkeypatch.setattr(emva_run, "available_memory", lambda: 1e12)
         free = pt.series_disk((8, 8), 50) - 1
         monkeypatch.setattr(emva_run.shutil, "disk_usage", lambda _p: type("U", (), {"free": free})())
         with pytest.raises(ValueError, match="the series writes about"):

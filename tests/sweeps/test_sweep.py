@@ -483,11 +483,10 @@ class TestWorkers:
         assert not (tmp_path / "out").exists()
 
     def test_bounded_by_memory(self, monkeypatch):
-        from imageform.scene import render
         from imageform.sweeps import run
 
         monkeypatch.setattr(run, "usable_cores", lambda: 8)
-        monkeypatch.setattr(render, "available_memory", lambda: 1.0e9)
+        monkeypatch.setattr(run, "available_memory", lambda: 1.0e9)
         plan = sw.load_sweep({"scene": BASE, "grid": {"camera.f_number": [2.8]}})
         # 80 % of 1 GB over (0.1 GB per worker + the render's 250 MB + 50 B x 576 pixels) = 2.11: 2 workers
         assert run.check_workers(None, None, plan, "mono") == 2

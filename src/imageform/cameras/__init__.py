@@ -63,7 +63,7 @@ def sensor_dict(model: CameraModel, position=(0, 0, 0), look_at=(0, 0, 1), up=(0
                 bands: dict | None = None) -> dict:
     """The scene dict entry of a physical camera (registers the plugins for the current variant); ``bands``:
     a spectral film's channels (:func:`film_dict`)."""
-    import mitsuba as mi  # noqa: PLC0415
+    import mitsuba as mi
 
     register()
     if isinstance(spp, bool) or not isinstance(spp, int) or spp < 1:

@@ -96,7 +96,7 @@ def rear_point(region: CameraRegion, x, sample, valid=True, rear_z=None):
     valid)``, ``y`` uniform by area on the film point's rectangle of the sampling region (:func:`camera_region`),
     ``area`` that rectangle's, ``valid`` false where the film point's bin has none. ``rear_z`` replaces the
     region's plane (derivatives)."""
-    import drjit as dr  # noqa: PLC0415
+    import drjit as dr
 
     float_type = type(x[0])
     valid = valid & (x[0] == x[0])
@@ -144,7 +144,7 @@ def trace_camera_rays(p, region: CameraRegion, x, film_normal, sample, etas, *, 
     value (derivatives: the held sample scales with the pupil, Jacobian ``pupil_scale^2``, so that the paraxial
     rim stays put when a surface changes).
     """
-    import drjit as dr  # noqa: PLC0415
+    import drjit as dr
 
     y, area, valid = rear_point(region, x, sample, valid, rear_z)
     jacobian = 1.0
@@ -185,8 +185,8 @@ def unconverged_fraction(model, rays: int = 200_000, seed: int = 1) -> float:
 
 def _camera_ray_counts(model, rays, seed):
     """``(passing, unconverged)`` fractions of ``rays`` camera rays (see :func:`sampling_efficiency`)."""
-    import drjit as dr  # noqa: PLC0415
-    from drjit.llvm.ad import Float  # noqa: PLC0415
+    import drjit as dr
+    from drjit.llvm.ad import Float
 
     rays = int(rays)
     if not 1 <= rays <= 10_000_000:

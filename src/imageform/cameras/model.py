@@ -27,6 +27,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -189,8 +190,6 @@ class CameraModel:
     def with_diffraction(self, wavelength: float = 550e-9) -> "CameraModel":
         """The same camera with the wave-optics spread of its aperture stop (``wavelength`` in m, used by mono
         and rgb variants; spectral variants diffract each ray at its own wavelength)."""
-        import dataclasses  # noqa: PLC0415
-
         lam = _finite("wavelength", wavelength, positive=True)
         if not 100e-9 <= lam <= 10e-6:
             raise ValueError(f"wavelength = {lam * 1e9:g} nm is out of range: must be in [100, 10000] nm")

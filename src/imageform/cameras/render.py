@@ -13,15 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import sensor_dict
 from .model import CameraModel
 
 __all__ = ["render_film", "render_batches", "BatchResult"]
 
 
 def _scene(model, entries, pose, spp, seed, integrator, max_depth, sampler, pixel_format):
-    import mitsuba as mi  # noqa: PLC0415
-
-    from . import sensor_dict  # noqa: PLC0415
+    import mitsuba as mi
 
     position, look_at, up = pose
     scene = {"type": "scene",
@@ -41,7 +40,7 @@ def render_film(model: CameraModel, entries: dict, *, pose=((0, 0, 0), (0, 0, 1)
 
     The current Mitsuba variant is used; set it first (``imageform.variants``).
     """
-    import mitsuba as mi  # noqa: PLC0415
+    import mitsuba as mi
 
     scene = _scene(model, entries, pose, spp, seed, integrator, max_depth, sampler, pixel_format)
     image = np.array(mi.render(scene, seed=seed, spp=spp), dtype=np.float64)

@@ -43,6 +43,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..jsonio import json_text
+from ..optics.lens import Prescription, rear_plane_z
+from . import plugins
 from .model import CameraModel, Film
 
 __all__ = ["register", "PLUGINS", "model_from_properties", "properties_from_model", "kernel_parameters",
@@ -119,8 +121,6 @@ def kernel_parameters(model: CameraModel) -> dict:
     rows = [(e.z_front, e.z_back, e.power, e.radius) for e in model.elements]
     surfaces, planes = [], [0.0, 0.0, 0.0]
     if model.kind == "lens":
-        from ..optics.lens import rear_plane_z  # noqa: PLC0415
-
         p = model.prescription
         surfaces = [(float(k.shape.curvature), float(k.shape.vertex_z)) for k in p.kernel_surfaces]
         first = model.first_order()
@@ -154,8 +154,6 @@ def model_from_properties(kind: str, get, pixels) -> CameraModel:
     elif kind == "compound":
         model = CameraModel.compound(_elements_from_text(need("elements")), need("image_distance"), film)
     elif kind == "lens":
-        from ..optics.lens import Prescription  # noqa: PLC0415
-
         model = CameraModel.lens(Prescription.from_json(json.loads(need("prescription"))), need("image_distance"),
                                  film)
     else:
@@ -170,14 +168,12 @@ def register(variant: str | None = None) -> dict[str, type]:
 
     Idempotent per variant. Returns ``{camera type: sensor class}``.
     """
-    import mitsuba as mi  # noqa: PLC0415
+    import mitsuba as mi
 
     if variant is not None and mi.variant() != variant:
         mi.set_variant(variant)
     variant = mi.variant()
     if variant not in _REGISTERED:
-        from . import plugins  # noqa: PLC0415  (imports mitsuba: only once a variant is set)
-
         _REGISTERED[variant] = plugins.load()
     return _REGISTERED[variant]
 

@@ -23,7 +23,7 @@ __all__ = ["save_figure"]
 
 def save_figure(fig, folder, name) -> list[str]:
     """Write ``fig`` as PNG and PDF into ``folder`` and close it; returns the paths."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

@@ -21,6 +21,9 @@ import numpy as np
 
 from .. import _lazy
 from .._atomic import atomic_path
+from ..isp.colorchecker import PATCH_NAMES
+from ..isp.picture import PICTURE_MARK
+from ..isp.pipeline import encode_srgb
 from ..spectra import linear_srgb_from_xyz
 from .registry import claim_note, figure
 
@@ -29,8 +32,6 @@ __all__ = ["draw_chart", "chart", "display_srgb"]
 
 def display_srgb(lab) -> np.ndarray:
     """sRGB-encoded display colours (in [0, 1]) of L*a*b* rows (D65 white; out-of-gamut colours clipped)."""
-    from ..isp.pipeline import encode_srgb  # noqa: PLC0415
-
     colour = _lazy.colour()
     white = colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"]["D65"]
     xyz = np.asarray(colour.Lab_to_XYZ(np.asarray(lab, float), white), float)
@@ -57,13 +58,10 @@ def draw_chart(measurement, path, title: str | None = None, claims=None, pdf: bo
     :class:`~imageform.procedures.chart.ChartMeasurement` or a dict with ``names``, ``measured_lab``, ``reference_lab``
     and ``delta_e`` (24 each). ``claims``: the validation's claims; the chart's own (``colour_isp_de_*``,
     ``colour_isp_grey_*``) are written under it."""
-    import matplotlib  # noqa: PLC0415
+    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
-    from ..isp.colorchecker import PATCH_NAMES  # noqa: PLC0415
-    from ..isp.picture import PICTURE_MARK  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     if isinstance(measurement, dict):
         measured, reference = measurement["measured_lab"], measurement["reference_lab"]

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..optics import compound, depth_of_field, illuminance, pinhole, thin_lens
+from ..optics import compound, depth_of_field, diffraction, illuminance, pinhole, thin_lens
 from ..units import MM
 from . import registry, save_figure
 from .colorchecker import chart
@@ -35,7 +35,7 @@ def falloff(data, folder, claims=None):
     data = data.get("falloff")
     if not data:
         return []
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     phi = np.linspace(0, 46, 200)
@@ -60,7 +60,7 @@ def falloff(data, folder, claims=None):
 def blur_vs_distance(data, folder, claims=None):
     if not (data.get("pinhole_blur") or data.get("depth_of_field")):
         return []
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     pin = data.get("pinhole_blur")
@@ -97,7 +97,7 @@ def blur_vs_distance(data, folder, claims=None):
 
 @figure("depth_of_field")
 def depth_of_field_band(data, folder, claims=None):
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     dof = data.get("depth_of_field")
     if not dof:
@@ -134,7 +134,7 @@ def depth_of_field_band(data, folder, claims=None):
 
 @figure("illuminance_f_number")
 def illuminance_f_number(data, folder, claims=None):
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     d = data.get("illuminance_f_number")
     if not d:
@@ -159,7 +159,7 @@ def illuminance_f_number(data, folder, claims=None):
 
 @figure("scheimpflug_sharpness")
 def scheimpflug_map(data, folder, claims=None):
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     d = data.get("scheimpflug")
     if not d:
@@ -181,7 +181,7 @@ def scheimpflug_map(data, folder, claims=None):
 
 @figure("compound_focal_length")
 def compound_focal_length(data, folder, claims=None):
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     d = data.get("compound_focal_length")
     if not d:
@@ -202,7 +202,7 @@ def compound_focal_length(data, folder, claims=None):
 
 @figure("optimal_pinhole")
 def optimal_pinhole(data, folder, claims=None):
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     d = data.get("optimal_pinhole")
     if not d:
@@ -226,9 +226,7 @@ def optimal_pinhole(data, folder, claims=None):
 
 @figure("airy_psf")
 def airy_psf(data, folder, claims=None):
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
-    from ..optics import diffraction  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     d = data.get("airy")
     if not d:
@@ -253,12 +251,11 @@ def airy_psf(data, folder, claims=None):
 
 @figure("mtf_f16")
 def mtf_f16(data, folder, claims=None):
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     d = data.get("mtf_f16")
     if not d:
         return []
-    from ..optics import diffraction  # noqa: PLC0415
 
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     # the curve against frequency / cut-off is the same for every wavelength and N_w; these are the render's
@@ -279,7 +276,7 @@ def mtf_f16(data, folder, claims=None):
 @figure("lens_relative_illumination")
 def lens_relative_illumination(data, folder, claims=None):
     """Relative illumination of the double Gauss at f/2: renders, the real-exit-pupil quadrature, cos^4."""
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     d = data.get("lens_relative_illumination")
     if not d or not d.get("relative"):

@@ -31,10 +31,10 @@ def mitsuba_cameras(data, folder, claims=None) -> list[str]:
     rows = [name for name in ("perspective", "thinlens") if name in series]
     if not rows:
         return []
-    import matplotlib  # noqa: PLC0415
+    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     labels = {"perspective": ("Mitsuba perspective", "imageform_pinhole"),
               "thinlens": ("Mitsuba thinlens", "imageform_thin_lens")}

@@ -26,7 +26,7 @@ def camera_comparison(data, folder, claims=None) -> list[str]:
     pairs = data.get("mitsuba_scene")
     if not pairs:
         return []
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(len(pairs), 3, figsize=(12, 2.9 * len(pairs)), squeeze=False)
     for row, (name, d) in zip(axes, sorted(pairs.items()), strict=True):

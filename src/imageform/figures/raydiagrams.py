@@ -40,7 +40,7 @@ def diagram(name: str, *shows: str):
     return register
 
 def _axes(title):
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7.5, 3.6))
     ax.axhline(0, color="0.5", lw=0.6)
@@ -185,7 +185,7 @@ def fig12():
 
 @diagram("figure13")
 def fig13():
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     f, focus, d = 50.0, 200.0, 25.0
     s_i = float(thin_lens.image_distance(f * MM, focus * MM)) / MM

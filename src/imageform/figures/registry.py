@@ -130,7 +130,7 @@ def draw_all(data: Mapping, folder, claims=None, kind: str | None = None) -> dic
     ``claims``: the run's claims (a :class:`ClaimReads` to learn which figure showed which, or any mapping id ->
     row); without them the figures are drawn from the series alone.
     """
-    import matplotlib  # noqa: PLC0415
+    import matplotlib
 
     matplotlib.use("Agg")
     reads = claims if isinstance(claims, ClaimReads) else ClaimReads(claims or {})

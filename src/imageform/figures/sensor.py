@@ -26,10 +26,10 @@ __all__ = ["photon_transfer_figures"]
 
 def photon_transfer_figures(data, results, folder) -> list[str]:
     """Draw ``photon_transfer``, ``snr`` and ``linearity`` (PNG and PDF) into ``folder``; returns the paths."""
-    import matplotlib  # noqa: PLC0415
+    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     folder = Path(folder)
     paths = []

@@ -30,7 +30,7 @@ def wave_psf(data: dict, folder, claims=None) -> list[str]:
     series = data.get("wave_psf")
     if not series:
         return []
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     labels = list(series)
     fig, axes = plt.subplots(2, len(labels), figsize=(5.2 * len(labels), 9.0), squeeze=False)

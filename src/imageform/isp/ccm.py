@@ -45,6 +45,7 @@ import numpy as np
 
 from .. import spectra
 from ..jsonio import write_json_atomic
+from ..outputs import Output, check_outputs
 from . import colorchecker
 
 __all__ = ["fit_ccm", "apply_ccm", "auto_ccm", "white_balance_from_illuminant", "write_ccm", "read_ccm",
@@ -178,8 +179,6 @@ def write_ccm(path, matrix, white_balance, illuminant: str, sensitivity: str, *,
     >>> read_ccm(write_ccm(folder / "ccm.json", np.eye(3), [1, 1, 1], "D65", "x", force=True))["written_by"]
     'imageform'
     """
-    from ..outputs import Output, check_outputs  # noqa: PLC0415
-
     (path,) = check_outputs([Output(Path(path), "ccm.json", is_imageform_ccm)], force=force)
     data = {"matrix": np.asarray(matrix, float).tolist(), "white_balance": np.asarray(white_balance, float).tolist(),
             "illuminant": illuminant, "sensitivity": sensitivity, "written_by": WRITTEN_BY, **extra}

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .._atomic import write_bytes_atomic
+from ..image import png_bytes
 
 __all__ = ["PICTURE_SUFFIXES", "PICTURE_MARK", "JPEG_QUALITY", "picture_bits", "quantise", "write_picture",
            "is_imageform_picture", "read_picture"]
@@ -82,7 +83,7 @@ def quantise(picture, bits: int) -> np.ndarray:
 
 
 def _jpeg_with_comment(pixels: np.ndarray, comment: str) -> bytes:
-    import cv2  # noqa: PLC0415
+    import cv2
 
     ok, data = cv2.imencode(".jpg", np.ascontiguousarray(pixels[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
     if not ok:
@@ -101,12 +102,10 @@ def write_picture(path, picture, bits=None, text: dict | None = None) -> Path:
     text = {PICTURE_MARK: "processed picture (imageform [isp])", **(text or {})}
     suffix = path.suffix.lower()
     if suffix == ".png":
-        from ..image import png_bytes  # noqa: PLC0415
-
         return write_bytes_atomic(path, png_bytes(pixels, text))
     if suffix in (".jpg", ".jpeg"):
         return write_bytes_atomic(path, _jpeg_with_comment(pixels, "\n".join(f"{k}={v}" for k, v in text.items())))
-    import tifffile  # noqa: PLC0415
+    import tifffile
 
     buffer = io.BytesIO()
     tifffile.imwrite(buffer, pixels, photometric="rgb", metadata=None,
@@ -119,7 +118,7 @@ def is_imageform_picture(path) -> bool:
     path = Path(path)
     try:
         if path.suffix.lower() in (".tif", ".tiff"):
-            import tifffile  # noqa: PLC0415
+            import tifffile
 
             with tifffile.TiffFile(path) as tif:
                 return PICTURE_MARK in (tif.pages[0].description or "")
@@ -134,10 +133,10 @@ def read_picture(path) -> np.ndarray:
     """A picture file's pixels (H x W x 3, R, G, B; uint8 or uint16) - for tests and figures."""
     path = Path(path)
     if path.suffix.lower() in (".tif", ".tiff"):
-        import tifffile  # noqa: PLC0415
+        import tifffile
 
         return np.asarray(tifffile.imread(path))
-    import cv2  # noqa: PLC0415
+    import cv2
 
     data = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
     if data is None:

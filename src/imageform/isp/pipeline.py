@@ -42,6 +42,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _lazy
+from ..sensor.model import cfa_channels
+from .ccm import apply_ccm, auto_ccm, white_balance_from_illuminant
 from .settings import AUTO, GRAY_WORLD, IspSettings
 
 __all__ = ["IspResult", "process", "subtract_black", "white_balance_gains", "apply_gains", "demosaic",
@@ -80,8 +82,6 @@ def subtract_black(dn, black_level: float) -> np.ndarray:
 
 
 def _channel_index(cfa: str, shape) -> np.ndarray:
-    from ..sensor.model import cfa_channels  # noqa: PLC0415
-
     return cfa_channels(cfa, shape)
 
 
@@ -118,7 +118,6 @@ def white_balance_gains(setting, raw, cfa: str, sensitivity=None) -> np.ndarray:
             raise ValueError(f"isp.white_balance = 'gray_world' is invalid for this image: a filter's mean is not "
                              f"> 0 after the black level (means {means.tolist()}); give gains")
         return means[1] / means
-    from .ccm import white_balance_from_illuminant  # noqa: PLC0415
 
     if sensitivity is None:
         raise ValueError(f"isp.white_balance = {setting!r} needs the sensor's spectral curves "
@@ -223,8 +222,6 @@ def _check_curves(settings: IspSettings, sensitivity) -> None:
 
 def resolve_ccm(settings: IspSettings, sensitivity) -> tuple[np.ndarray, dict]:
     """The matrix of ``settings.ccm`` and how it was made (for the record)."""
-    from .ccm import auto_ccm  # noqa: PLC0415
-
     if settings.ccm == AUTO:
         matrix, _ = auto_ccm(sensitivity, settings.illuminant)
         how = {"source": "auto", "illuminant": settings.illuminant,
@@ -284,7 +281,6 @@ def process(dn, settings: IspSettings, *, black_level: float, cfa: str, sensitiv
     """
     _check_curves(settings, sensitivity)
     rgb, record = camera_rgb(dn, settings, black_level=black_level, cfa=cfa, sensitivity=sensitivity)
-    from .ccm import apply_ccm  # noqa: PLC0415
 
     matrix, how = resolve_ccm(settings, sensitivity)
     linear = apply_ccm(rgb, matrix.astype(np.float32))

@@ -28,6 +28,8 @@ from typing import Annotated, Literal
 import msgspec
 
 from ..tables import Table, decode, keys_of, number
+from .ccm import check_matrix, read_ccm
+from .colorchecker import check_illuminant
 
 __all__ = ["IspSettings", "isp_from_table", "ISP_KEYS", "DEMOSAIC_METHODS", "OUTPUTS", "DEFAULT_DEMOSAIC",
            "DEFAULT_WHITE_BALANCE", "AUTO_ILLUMINANT", "GRAY_WORLD", "AUTO", "IspTable"]
@@ -115,9 +117,6 @@ def isp_from_table(table, base_folder=None) -> IspSettings:
     ...
     ValueError: isp.demosaic = 'nearest' is invalid: must be one of bilinear, malvar2004, menon2007
     """
-    from .ccm import check_matrix, read_ccm  # noqa: PLC0415
-    from .colorchecker import check_illuminant  # noqa: PLC0415
-
     keys = decode(table, IspTable, "isp", quote="'", what="a table ([isp])")
     wb = keys.white_balance
     if isinstance(wb, str) and wb != GRAY_WORLD:

@@ -175,7 +175,7 @@ def edge_blur_diameter(film, u, v, angle, centre=(0.0, 0.0)):
     ``pitch^2/12`` to the profile's variance, removed from the fitted disk's
     (``R^2/4``).
     """
-    from scipy.optimize import curve_fit  # noqa: PLC0415
+    from scipy.optimize import curve_fit
 
     film = np.asarray(film, float)
     uu, vv = _grid(u, v)

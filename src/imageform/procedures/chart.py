@@ -30,16 +30,34 @@ References
 
 from __future__ import annotations
 
+import copy
+import json
 import math
-from dataclasses import dataclass, field
+import tomllib
+import warnings
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from .. import spectra
+from .._atomic import write_text_atomic
+from ..figures.colorchecker import draw_chart
+from ..image import Image
 from ..isp import colorchecker
-from ..isp.ccm import fit_ccm
+from ..isp.ccm import fit_ccm, is_imageform_ccm, white_balance_from_illuminant, write_ccm
+from ..isp.picture import is_imageform_picture
+from ..isp.pipeline import camera_rgb
+from ..isp.settings import IspSettings
+from ..jsonio import json_text
 from ..optics import depth_of_field, diffraction, pinhole, thin_lens
+from ..outputs import Output, check_outputs
+from ..scene import load_scene
+from ..scene.builders import colorchecker_patches
+from ..scene.predict import opencv_intrinsics
+from ..scene.render import render
+from ..scene.schema import SceneError
+from ..sensor.model import COLOUR_CHANNELS, expose
 
 __all__ = ["chart_scene", "patch_windows", "expose_for_chart", "measure_chart", "ChartMeasurement",
            "write_colorchecker", "FILL", "WINDOW", "WHITE_LEVEL", "CHART_SIZE_MM", "FALLBACK_FOCAL_LENGTHS",
@@ -71,8 +89,6 @@ DEMOSAIC_REACH = 2
 
 def _resolve(raw: dict, base: Path | None) -> dict:
     """The file paths of a scene table made absolute (a prescription, a CSV of curves, a ccm.json)."""
-    import copy  # noqa: PLC0415
-
     data = copy.deepcopy(raw)
     if base is None:
         return data
@@ -90,11 +106,6 @@ def chart_scene(camera, illuminant: str = "D65", *, illuminance: float = 1000.0,
     Returns a resolved :class:`~imageform.scene.schema.Scene`; ``pixels``: override the film's pixel count
     (the film's size kept).
     """
-    import tomllib  # noqa: PLC0415
-
-    from ..scene import load_scene  # noqa: PLC0415
-    from ..scene.schema import SceneError  # noqa: PLC0415
-
     colorchecker.check_illuminant(illuminant)
     if isinstance(camera, dict):
         raw, base = dict(camera), None
@@ -175,8 +186,6 @@ def chart_blur(scene) -> dict:
     Returns ``geometric_m``, ``diffraction_m``, ``blur_m`` (``b``), ``patch_m`` (``s``), ``pixel_m`` (``p``),
     ``allowed_m`` (``b_max``), ``valid`` and ``reason`` (None, or one line).
     """
-    from ..scene.builders import colorchecker_patches  # noqa: PLC0415
-
     model = scene.camera.model
     chart = next(o for o in scene.objects if o.type == "colorchecker")
     position = np.asarray(scene.camera.position, float)
@@ -217,9 +226,6 @@ def chart_blur(scene) -> dict:
 def patch_windows(scene) -> list[tuple[slice, slice]]:
     """For each patch (standard order) the rows and columns of its measured square on the film
     (:data:`WINDOW` of its side around its image, through the camera's OpenCV intrinsics)."""
-    from ..scene.builders import colorchecker_patches  # noqa: PLC0415
-    from ..scene.predict import opencv_intrinsics  # noqa: PLC0415
-
     chart = next(o for o in scene.objects if o.type == "colorchecker")
     k = np.asarray(opencv_intrinsics(scene)["camera_matrix"], float)
     camera = scene.camera
@@ -257,9 +263,6 @@ def expose_for_chart(image, scene, seed: int = 0, scale: float | None = None):
     """The DN of the chart with the white patch's brightest channel at :data:`WHITE_LEVEL` of the full well:
     ``(dn, light_scale)`` (module docstring, step 3); ``image``: an Image or an H x W x 3 array of the
     ``S.R``, ``S.G``, ``S.B`` rates; ``scale``: the light's factor as given (batches of one render share it)."""
-    from ..image import Image  # noqa: PLC0415
-    from ..sensor.model import COLOUR_CHANNELS, expose  # noqa: PLC0415
-
     sensor = scene.sensor
     if isinstance(image, np.ndarray):
         rates = [image[..., k].astype(np.float64) for k in range(3)]
@@ -302,11 +305,6 @@ class ChartMeasurement:
 def patch_means(dn, scene, illuminant: str, *, windows=None):
     """Steps 4a: white-balanced, demosaiced camera RGB averaged over each patch's window: ``(means 24 x 3, se
     24 x 3 (pixel spread), gains, record)``. Linear in the DN (a mean of frames gives the mean of these)."""
-    from dataclasses import replace  # noqa: PLC0415
-
-    from ..isp.pipeline import camera_rgb  # noqa: PLC0415
-    from ..isp.settings import IspSettings  # noqa: PLC0415
-
     sensor = scene.sensor
     settings = replace(scene.isp if scene.isp is not None else IspSettings(), white_balance=illuminant)
     rgb, record = camera_rgb(dn, settings, black_level=sensor.black_level, cfa=sensor.cfa,
@@ -347,14 +345,10 @@ def measure_chart(dn, scene, illuminant: str, *, matrix=None, windows=None) -> C
 
 def render_chart(camera, illuminant: str = "D65", *, spp=None, seed=None, pixels=None):
     """Render the chart through ``camera`` and expose it: ``(scene, image, dn, light_scale)``."""
-    from ..scene.render import render  # noqa: PLC0415
-
     scene = chart_scene(camera, illuminant, pixels=pixels)
     patch_windows(scene)                                   # a film too coarse for the patches: refused first
     blur = chart_blur(scene)                               # a camera too blurred for them: warned first
     if not blur["valid"]:
-        import warnings  # noqa: PLC0415
-
         warnings.warn(f"{blur['reason']}: the calibration is marked invalid (valid = false)", stacklevel=2)
     image = render(scene, spp, seed, progress=False)
     dn, scale = expose_for_chart(image, scene, seed=scene.render.seed if seed is None else seed)
@@ -380,8 +374,6 @@ def chart_report(m: ChartMeasurement, floor: ChartMeasurement | None = None) -> 
 
 def spectral_floor(sensitivity, illuminant: str) -> ChartMeasurement:
     """The floor: the CCM fitted on the camera's noise-free spectral patch values, no render."""
-    from ..isp.ccm import white_balance_from_illuminant  # noqa: PLC0415
-
     gains = white_balance_from_illuminant(sensitivity, illuminant)
     return fit_patches(colorchecker.camera_responses(sensitivity, illuminant) * gains, illuminant, gains=gains)
 
@@ -389,10 +381,6 @@ def spectral_floor(sensitivity, illuminant: str) -> ChartMeasurement:
 def write_colorchecker(camera, folder, illuminant: str = "D65", *, spp=None, seed=None, force=False) -> dict:
     """``imageform colorchecker``: render, measure and write ``DIR/ccm.json``, ``report.json``, ``chart.png``
     (every output checked before the render); returns the report with ``files``."""
-    from ..isp.ccm import is_imageform_ccm, write_ccm  # noqa: PLC0415
-    from ..jsonio import json_text  # noqa: PLC0415
-    from ..outputs import Output, check_outputs  # noqa: PLC0415
-
     folder = Path(folder)
     inputs = [] if isinstance(camera, dict) else [Path(camera)]
     planned = [Output(folder / "ccm.json", "ccm.json", is_imageform_ccm),
@@ -419,8 +407,6 @@ def write_colorchecker(camera, folder, illuminant: str = "D65", *, spp=None, see
     files = [str(write_ccm(ccm_path, m.matrix, m.gains, illuminant, scene.sensor.sensitivity.name, force=force,
                            written_by=WRITTEN_BY, fitted_on=fitted_on,
                            delta_e_2000={"mean": report["mean"], "max": report["max"]}, **validity))]
-    from .._atomic import write_text_atomic  # noqa: PLC0415
-    from ..figures.colorchecker import draw_chart  # noqa: PLC0415
 
     files.append(str(write_text_atomic(report_path, json_text(report))))
     files.append(str(draw_chart(m, chart_path)))
@@ -428,8 +414,6 @@ def write_colorchecker(camera, folder, illuminant: str = "D65", *, spp=None, see
 
 
 def _is_ours_json(path) -> bool:
-    import json  # noqa: PLC0415
-
     try:
         data = json.loads(Path(path).read_text())
     except (OSError, ValueError, UnicodeDecodeError):
@@ -438,6 +422,4 @@ def _is_ours_json(path) -> bool:
 
 
 def _is_ours_png(path) -> bool:
-    from ..isp.picture import is_imageform_picture  # noqa: PLC0415
-
     return is_imageform_picture(path)

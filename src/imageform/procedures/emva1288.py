@@ -12,14 +12,23 @@ none of it.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import os
 import shutil
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 
+from .._atomic import default_folder_mode, write_text_atomic
+from .._version import __version__
+from ..figures.sensor import photon_transfer_figures
+from ..jsonio import write_json_atomic
+from ..outputs import Output, check_outputs
+from ..scene.memory import MEMORY_FRACTION, available_memory
+from ..scene.render import render
 from ..sensor.emva1288 import (
     DESCRIPTOR,
     SERIES_BYTES_PER_PIXEL,
@@ -31,6 +40,7 @@ from ..sensor.emva1288 import (
     series_memory,
     write_series,
 )
+from ..sensor.model import photons_per_pixel
 
 __all__ = ["run", "report_markdown", "GENERATOR"]
 
@@ -41,8 +51,6 @@ _ENTRIES = (DESCRIPTOR, "report.json", "report.md", "images", "figures")
 def _folder_is_ours(folder: Path) -> bool:
     """A folder an earlier ``imageform emva1288`` wrote: its report.json names the generator (or, from earlier
     versions, the descriptor beside the measured values)."""
-    import json  # noqa: PLC0415
-
     try:
         report = json.loads((folder / "report.json").read_text())
     except (OSError, ValueError):
@@ -56,8 +64,6 @@ def _check_planned_outputs(folder: Path, steps: int, scene_path, force: bool) ->
     work: the descriptor, reports and figures, the first image (the images' names are unique by construction
     and end in .tif, so the rest cannot meet each other or the scene), and each file now in ``images/`` and
     ``figures/`` of a folder an earlier run did not write (they are replaced with the folder's entries)."""
-    from ..outputs import Output, check_outputs  # noqa: PLC0415
-
     ours = _folder_is_ours(folder)
 
     def test(_path):
@@ -76,8 +82,6 @@ def _check_planned_outputs(folder: Path, steps: int, scene_path, force: bool) ->
 
 
 def _check_resources(folder: Path, shape, steps: int) -> None:
-    from ..scene.render import MEMORY_FRACTION, available_memory  # noqa: PLC0415
-
     need, have = series_memory(shape), available_memory()
     if need > MEMORY_FRACTION * have:
         raise ValueError(f"camera.film.pixels = {list(shape[::-1])} is too large for the EMVA 1288 series: it needs "
@@ -128,14 +132,6 @@ def run(scene, folder, steps: int = 50, seed: int | None = None, spp: int | None
     """Render ``scene`` once, write the EMVA 1288 series and the report under ``folder`` as a unit; returns the
     report. Every check (sensor, steps, output paths against each other and ``scene_path``, memory, disk) comes
     before the render; ``force`` replaces files in ``folder`` that imageform did not write."""
-    import time  # noqa: PLC0415
-
-    from .._atomic import default_folder_mode  # noqa: PLC0415
-    from .._version import __version__  # noqa: PLC0415
-    from ..figures.sensor import photon_transfer_figures  # noqa: PLC0415
-    from ..jsonio import write_json_atomic  # noqa: PLC0415
-    from ..scene.render import render  # noqa: PLC0415
-
     if scene.sensor is None:
         raise ValueError("the scene has no [sensor] table: the EMVA 1288 series needs a sensor")
     check_measurable(scene.sensor)
@@ -177,8 +173,6 @@ def run(scene, folder, steps: int = 50, seed: int | None = None, spp: int | None
                              "mean_dark": data.mean_dark.tolist(), "variance_dark": data.variance_dark.tolist()},
                   "figures": figures, "descriptor": DESCRIPTOR,
                   "files": sorted([*files, *figures, "report.md", "report.json"])}
-        from .._atomic import write_text_atomic  # noqa: PLC0415
-
         write_text_atomic(staged / "report.md", report_markdown(report))
         write_json_atomic(staged / "report.json", report)
         _commit(staged, folder)
@@ -190,8 +184,6 @@ def run(scene, folder, steps: int = 50, seed: int | None = None, spp: int | None
 
 def _photons_per_second(level, quantity, pixel_area, sensor):
     """Mean photons per pixel per second of a film value: :func:`photons_per_pixel` over the exposure time."""
-    from ..sensor.model import photons_per_pixel  # noqa: PLC0415
-
     return photons_per_pixel(level, quantity, pixel_area, sensor) / sensor.exposure_time
 
 

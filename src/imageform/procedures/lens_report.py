@@ -22,6 +22,7 @@ Every number comes from :mod:`imageform.optics.lens`.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import shutil
@@ -34,7 +35,9 @@ from .._atomic import default_folder_mode, write_text_atomic
 from .._signals import sigint_deferred
 from ..figures import save_figure
 from ..jsonio import write_json_atomic
+from ..optics import diffraction
 from ..optics import lens as real_lens
+from ..optics.lens.psf import PADDING, mtf_from_psf, wavefront_psf, wavefront_strehl
 from ..units import MM
 
 __all__ = ["lens_report", "write_lens_report", "is_lens_report", "default_field"]
@@ -118,8 +121,6 @@ def lens_report(path, *, f_number=None, stop_diameter=None, focus_distance=None,
 
 def _wave_field(p, field, image, theta):
     """The wave PSF, Strehl ratio and MTF of one field at the d line (or the reason it has none)."""
-    from ..optics.lens.psf import PADDING, mtf_from_psf, wavefront_psf, wavefront_strehl  # noqa: PLC0415
-
     lam = real_lens.D_LINE
     try:
         wf = real_lens.wavefront(p, field, lam, image_distance=image, pupil_samples=WAVE_PUPIL_SAMPLES)
@@ -217,8 +218,6 @@ def _layout(report, ax):
 def is_lens_report(folder) -> bool:
     """Whether ``folder`` holds a report :func:`write_lens_report` wrote: its ``first_order.json`` is strict JSON
     with the report's keys (a file of that name written by another program does not count)."""
-    import json  # noqa: PLC0415
-
     try:
         data = json.loads((Path(folder) / "first_order.json").read_text(encoding="utf-8"),
                           parse_constant=lambda name: (_ for _ in ()).throw(ValueError(name)))
@@ -229,10 +228,10 @@ def is_lens_report(folder) -> bool:
 
 def write_lens_report(path, folder, **kwargs) -> dict:
     """:func:`lens_report`, and its table, JSON and figures into ``folder`` (created)."""
-    import matplotlib  # noqa: PLC0415
+    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     report = lens_report(path, **kwargs)
     target = Path(folder)
@@ -331,7 +330,6 @@ def _wave_figures(report, folder, plt) -> list[str]:
     files += save_figure(fig, folder, "psf")
 
     fig, ax = plt.subplots(figsize=(5.5, 3.8))
-    from ..optics import diffraction  # noqa: PLC0415
 
     for j, w in enumerate(wave):
         colour = f"C{j}"

@@ -65,14 +65,23 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .. import spectra
 from ..isp.pipeline import decode_srgb
+from ..optics import pinhole
+from ..scene.builders import plane_frame
+from ..scene.memory import MEMORY_FRACTION, available_memory
+from ..scene.output import render_to_files
+from ..scene.render import render
 from ..scene.schema import ObjectSpec, Scene, load_scene
+from ..spectra import GRID_NM, luminance_from_linear_srgb
 from ..units import MAX_RADIANCE, MAX_SCENE_LENGTH, MIN_SCENE_LENGTH, MM
+from ..variants import select_variant
 
 __all__ = ["simulate", "simulate_scene", "simulate_variant", "simulate_to_files", "read_picture",
            "read_depth", "PictureSpec", "PICTURE_SUFFIXES", "DEPTH_SUFFIXES", "PICTURE_BYTES_PER_PIXEL",
@@ -105,7 +114,7 @@ def _suffix(path: Path, name: str, suffixes) -> str:
 
 
 def _read_exr_planes(path: Path, name: str) -> dict:
-    import OpenEXR  # noqa: PLC0415
+    import OpenEXR
 
     try:
         with open(path, "rb") as handle:
@@ -119,7 +128,7 @@ def _read_exr_planes(path: Path, name: str) -> dict:
 
 
 def _read_coded(path: Path, name: str) -> np.ndarray:
-    import cv2  # noqa: PLC0415
+    import cv2
 
     try:
         data = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
@@ -238,9 +247,7 @@ def _bitmap_texture(mi, texels, raw: bool) -> dict:
 
 def _mitsuba_spectrum_on_grid(mi, texture: dict) -> np.ndarray:
     """A uniform Mitsuba spectrum texture evaluated at the nodes of :data:`~imageform.spectra.GRID_NM`."""
-    import drjit as dr  # noqa: PLC0415
-
-    from ..spectra import GRID_NM  # noqa: PLC0415
+    import drjit as dr
 
     tex = mi.load_dict(texture)
     if mi.variant().startswith("scalar"):
@@ -272,8 +279,6 @@ def picture_white_scale(mi, colour: bool) -> float:
     >>> round(picture_white_scale(mi, colour=False), 5), round(picture_white_scale(mi, colour=True), 5)
     (1.00109, 1.00109)
     """
-    from .. import spectra  # noqa: PLC0415
-
     white = {"type": "d65"}
     if colour:
         white = {"type": "d65", "nested": _bitmap_texture(mi, np.ones((2, 2, 3), np.float32), raw=False)}
@@ -341,9 +346,6 @@ class PictureSpec(ObjectSpec):
         the picture times ``picture_luminance`` (rgb variants: R, G, B; mono: the Rec. 709 luminance; spectral:
         :func:`spectral_picture_texture` in illuminance scenes, the luminance as a constant spectrum in irradiance
         scenes)."""
-        from ..scene.builders import plane_frame  # noqa: PLC0415
-        from ..spectra import luminance_from_linear_srgb  # noqa: PLC0415
-
         values = self._values
         if "spectral" in mi.variant() and getattr(self, "_quantity", "illuminance") == "illuminance":
             texture = spectral_picture_texture(mi, values, self.picture_luminance)
@@ -406,7 +408,6 @@ def _camera_scene(camera) -> Scene:
     path = Path(camera)
     if not path.is_file():
         return load_scene(path)            # the loader's one-line error (missing, a directory, ...)
-    import tomllib  # noqa: PLC0415
 
     try:
         data = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
@@ -463,14 +464,11 @@ def simulate_scene(picture, camera, *, distance=None, width=None, luminance=100,
     if depths is not None and min(height_px, width_px) < 2:
         raise ValueError(f"depth = {str(depth)!r} is invalid: an RGB-D picture needs at least 2 x 2 pixels")
     if width is None:
-        from ..optics import pinhole  # noqa: PLC0415
-
         s_o = model.object_distance_from_front_principal_plane(distance_m)
         if not s_o > 0:
             raise ValueError(f"distance = {distance_m / MM!r} is out of range: the picture lies behind the camera's "
                              "front principal plane, so no width fills the film; give width (mm)")
         width_m = model.film.width / abs(float(pinhole.magnification(s_o, model.rear_image_distance())))
-    from ..scene.render import MEMORY_FRACTION, available_memory  # noqa: PLC0415
 
     per_pixel = MESH_BYTES_PER_PIXEL if depths is not None else PICTURE_BYTES_PER_PIXEL
     need = per_pixel * width_px * height_px
@@ -502,7 +500,6 @@ def simulate_variant(scene: Scene, colour: bool):
     choice) otherwise."""
     if scene.render.variant != "auto":
         return None
-    from ..variants import select_variant  # noqa: PLC0415
 
     if scene.sensor is not None and scene.sensor.sensitivity is not None:
         return select_variant("spectral", "auto")
@@ -532,8 +529,6 @@ def simulate(picture, camera, *, distance=None, width=None, luminance=100, depth
     depth_scale : float, optional
         mm per count of a 16-bit PNG depth map.
     """
-    from ..scene.render import render  # noqa: PLC0415
-
     scene, colour = simulate_scene(picture, camera, distance=distance, width=width, luminance=luminance,
                                    depth=depth, depth_scale=depth_scale)
     return render(scene, spp, seed, variant=simulate_variant(scene, colour))
@@ -543,8 +538,6 @@ def simulate_to_files(picture, camera, output=None, *, distance=None, width=None
                       depth_scale=None, spp=None, seed=None, force=False, camera_path=None):
     """:func:`simulate` into an EXR and its sidecar as ``imageform render`` writes them
     (:func:`imageform.scene.output.render_to_files`); returns what it returns."""
-    from ..scene.output import render_to_files  # noqa: PLC0415
-
     scene, colour = simulate_scene(picture, camera, distance=distance, width=width, luminance=luminance,
                                    depth=depth, depth_scale=depth_scale)
     return render_to_files(scene, output, spp=spp, seed=seed, variant=simulate_variant(scene, colour), force=force,

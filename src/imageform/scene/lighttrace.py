@@ -68,6 +68,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .memory import MEMORY_FRACTION, available_memory
+
 __all__ = ["render_light_traced", "supports", "record_count", "part_seed", "part_plan", "memory_estimate",
            "emitter_key", "emitters_in_fixed_order", "CHUNK_DEPTH", "STATE_BYTES", "RECORD_BYTES_PER_PART",
            "PEAK_PER_RECORD_BYTES", "RR_DEPTH"]
@@ -159,7 +161,7 @@ def render_light_traced(mi, scene, *, seed: int, spp: int, max_depth: int) -> np
         float64 array (rows, columns, channels): the film ``mi.render`` returns for
         ``ptracer`` (each splat times ``1 / spp``), in the film's units.
     """
-    import drjit as dr  # noqa: PLC0415
+    import drjit as dr
 
     if not supports(max_depth):
         raise ValueError(f"max_depth = {max_depth!r} is out of range: must be an integer >= -1")
@@ -182,7 +184,6 @@ def render_light_traced(mi, scene, *, seed: int, spp: int, max_depth: int) -> np
     if spp * record_count(max_depth) >= 2**31:
         raise ValueError(f"spp = {spp} is out of range for light tracing at max_depth = {max_depth}: at most "
                          f"{(2**31 - 1) // record_count(max_depth)} in one pass (Dr.Jit's index range)")
-    from .render import MEMORY_FRACTION, available_memory  # noqa: PLC0415 - render imports this module
 
     need = memory_estimate(pixels, spp, max_depth, channels)
     if need > MEMORY_FRACTION * available_memory():

@@ -39,7 +39,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .._signals import sigint_deferred
 from ..units import MAX_SCENE_LENGTH, MIN_SCENE_LENGTH, MM
+from .errors import SceneError
 
 __all__ = ["MESH_FORMATS", "MAX_MESH_TRIANGLES", "MESH_BYTES_PER_TRIANGLE", "MeshSpec", "rotation_matrix",
            "mesh_to_world", "read_stl", "inspect_mesh", "triangle_mesh", "mesh_shape", "memory_estimate",
@@ -172,18 +174,14 @@ def _ply_counts(path) -> tuple[int, int] | None:
 
 
 def _too_many(where, source, count, limit):
-    from .schema import SceneError  # noqa: PLC0415 - schema imports this module lazily
-
     return SceneError(f"{where}.path = {source!r} is out of range: the mesh has {count} triangles, at most "
                       f"{limit} (MAX_MESH_TRIANGLES)")
 
 
 def _mitsuba():
     """Mitsuba with a variant set (the current one, else ``scalar_rgb``) for loading files at scene load."""
-    from .._signals import sigint_deferred  # noqa: PLC0415
-
     with sigint_deferred():
-        import mitsuba as mi  # noqa: PLC0415
+        import mitsuba as mi
 
         if mi.variant() is None:
             mi.set_variant("scalar_rgb")
@@ -196,8 +194,6 @@ def inspect_mesh(source: str, path: Path, where: str, scale: float, rotate: tupl
     ``source`` is the path as the scene file gives it (for messages), ``path`` where it is; ``scale`` in m per
     file unit, ``rotate`` in radians.
     """
-    from .schema import SceneError  # noqa: PLC0415 - schema imports this module lazily
-
     head = f"{where}.path = {source!r} is invalid"
     if not path.exists():
         raise SceneError(f"{head}: {str(path)!r} does not exist")
@@ -220,8 +216,6 @@ def _checked_file(source: str, name: str, where: str, identity: tuple, limit: in
     """The checks of :func:`inspect_mesh` on one file version (``identity``: size, times, inode), kept for the
     process: a sweep's cases share one mesh file. Returns ``(format, triangles, vertices, has_texcoords,
     sha256)``; a refusal is raised (and not kept)."""
-    from .schema import SceneError  # noqa: PLC0415 - schema imports this module lazily
-
     path = Path(name)
     head = f"{where}.path = {source!r} is invalid"
     kind = path.suffix.lower().lstrip(".")

@@ -49,12 +49,13 @@ from __future__ import annotations
 import hashlib
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..tables import Table, decode, number, text
 from ..units import MAX_SCENE_LENGTH, MIN_SCENE_LENGTH, MM
-from .errors import SceneError
+from .errors import SceneError, SceneWarning
 
 __all__ = ["MitsubaFile", "MitsubaTable", "read_mitsuba_table", "mitsuba_entries", "content_digest",
            "ENVIRONMENT_EMITTERS"]
@@ -195,7 +196,7 @@ def _one_line(error) -> str:
 
 def _parse(path: Path, parameters, variant: str):
     """Mitsuba's parse state of the file; parse errors as one SceneError line naming the file and line."""
-    import mitsuba.parser as parser  # noqa: PLC0415
+    import mitsuba.parser as parser
 
     config = parser.ParserConfig(variant)
     try:
@@ -214,7 +215,7 @@ def _parse(path: Path, parameters, variant: str):
 
 def _children(state, node):
     """Indices of the nodes a node holds or refers to (resolved references only)."""
-    import mitsuba as mi  # noqa: PLC0415
+    import mitsuba as mi
 
     resolved = mi.Properties.Type.ResolvedReference
     return [(key, node.props[key].index()) for key in node.props.keys() if node.props.type(key) == resolved]
@@ -223,7 +224,7 @@ def _children(state, node):
 def _walk(state):
     """Indices of every node reachable from the root, each once, with the sensors' and integrators' subtrees
     cut off (their films and samplers are not checked)."""
-    import mitsuba as mi  # noqa: PLC0415
+    import mitsuba as mi
 
     seen, order, stack = set(), [], [0]
     while stack:
@@ -246,7 +247,7 @@ def _resolve(state, node, value: str) -> Path:
 
 def _referenced_files(parser, state, order, base: Path) -> list[Path]:
     """Absolute paths of the ``filename`` strings of the kept nodes; a missing one is refused with its path."""
-    import mitsuba as mi  # noqa: PLC0415
+    import mitsuba as mi
 
     files = []
     for index in order:
@@ -300,7 +301,7 @@ def read_mitsuba_table(table, base_folder) -> MitsubaFile:
                      f"{MAX_SCENE_LENGTH / MM:.3g} (mm per unit; Mitsuba's geometry is float32)")
     parameters = tuple((str(k), _parameter_text(k, v)) for k, v in spec.parameters.items())
 
-    import mitsuba as mi  # noqa: PLC0415
+    import mitsuba as mi
 
     variant = "scalar_rgb" if "scalar_rgb" in mi.variants() else mi.variants()[0]
     parser, _, state = _parse(path, parameters, variant)
@@ -374,10 +375,6 @@ def _scale_state(mi, state, order, scale: float):
 def mitsuba_entries(mi, spec: MitsubaFile, variant: str) -> dict:
     """The file's shapes and emitters, built by Mitsuba in ``variant`` (which must be set), as scene-dict
     entries ``mitsuba_shape_<i>`` and ``mitsuba_emitter_<i>`` (area emitters ride on their shapes)."""
-    import warnings  # noqa: PLC0415
-
-    from .render import SceneWarning  # noqa: PLC0415
-
     if spec.dropped:
         warnings.warn(f"mitsuba.file {spec.path.name}: dropped {', '.join(spec.dropped)} (the scene file's [camera] "
                       "and [render] are used)", SceneWarning, stacklevel=3)

@@ -7,6 +7,7 @@ import json
 import math
 import os
 from contextlib import contextmanager
+from dataclasses import asdict
 from pathlib import Path
 
 from .._atomic import atomic_pair
@@ -15,6 +16,7 @@ from ..jsonio import json_text, write_json_atomic
 from ..outputs import Output, OutputError, check_outputs
 from ..preview import is_imageform_view, preview_path, write_preview
 from ..units import MM
+from .mitsuba_file import content_digest
 from .predict import opencv_intrinsics, predictions
 from .render import render
 from .schema import Scene
@@ -30,8 +32,6 @@ def sidecar_path(exr_path) -> Path:
 
 def resolved_scene(scene: Scene) -> dict:
     """The scene after validation and defaults, in the file's units (mm, degrees)."""
-    from dataclasses import asdict  # noqa: PLC0415
-
     def mm(value):
         return None if value is None else [x / MM for x in value] if isinstance(value, tuple) else value / MM
 
@@ -70,7 +70,6 @@ def resolved_scene(scene: Scene) -> dict:
         lights.append(entry)
     resolved = {"render": asdict(scene.render), "camera": scene.camera.table, "objects": objects, "lights": lights}
     if scene.mitsuba is not None:              # the [mitsuba] file, with the hash of what it read
-        from .mitsuba_file import content_digest  # noqa: PLC0415
 
         resolved["mitsuba"] = {"file": str(scene.mitsuba.path), "unit": scene.mitsuba.unit,
                                "parameters": dict(scene.mitsuba.parameters),

@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 
+from ..cameras.lens_sensor import sampling_efficiency
+from ..cameras.sensors import world_from_camera_matrix
 from ..optics import depth_of_field, illuminance, pinhole, thin_lens  # noqa: F401
 from ..optics import lens as real_lens
 from ..units import MM
@@ -226,8 +228,6 @@ def predictions(scene: Scene) -> dict:
 
 def _lens_camera_predictions(model, missing: _Missing) -> dict:
     """A real lens's first-order data (contract keys, mm) and the sampling efficiency of its camera rays."""
-    from ..cameras.lens_sensor import sampling_efficiency  # noqa: PLC0415
-
     fo = model.first_order()
     data = {"type": "lens", "name": model.prescription.name, **fo.as_mm(),
             "image_distance": model.image_distance / MM}
@@ -245,8 +245,6 @@ def _lens_camera_predictions(model, missing: _Missing) -> dict:
 def _lens_point_predictions(scene: Scene, spec) -> dict:
     """Real-ray spot of a point source through a lens: RMS diameter (2 sqrt 2 x RMS radius, the uniform disk of that
     second moment, as ``spot.diameter`` is measured) and centroid on the upright film (mm)."""
-    from ..cameras.sensors import world_from_camera_matrix  # noqa: PLC0415
-
     model = scene.camera.model
     film = model.film
     matrix = world_from_camera_matrix(scene.camera.position, scene.camera.look_at, scene.camera.up)

@@ -60,28 +60,36 @@ emitters, not from the film's bands.
 from __future__ import annotations
 
 import math
+import operator
 import sys
 import time
+import warnings
 
 import numpy as np
 
+from .. import sensor as sensor_model
+from .. import spectra
+from .._signals import sigint_deferred
 from .._version import __version__
+from ..cameras import sensor_dict
 from ..image import Image
 from ..jsonio import json_text
+from ..optics.photometry import H_C
 from ..progress import progress as progress_bar
 from ..spectra import linear_srgb_from_xyz, luminance_from_linear_srgb
 from ..variants import channel_kind, select_variant
-from .builders import scene_entries
-from .schema import Scene
+from . import lighttrace
+from .builders import scene_entries, shaped_textures, spectral_shortcuts
+from .errors import SceneWarning
+from .memory import MEMORY_BASE, MEMORY_FRACTION, MEMORY_PER_PIXEL, available_memory, memory_estimate
+from .mesh import check_mesh_memory
+from .predict import scene_warnings
+from .schema import MAX_SPP, Scene
 
 __all__ = ["render", "resolve_integrator", "monte_carlo_advice", "MAX_SAMPLES_PER_PASS", "pass_plan",
-           "memory_estimate",
-           "available_memory", "spectral_luminance_scale", "KNOWN_INTEGRATORS", "SceneWarning",
-           "colour_film_bands", "colour_channel_scales", "COLOUR_FILM_CHANNELS", "BAND_STEP_NM", "MEMORY_BASE",
-           "MEMORY_PER_PIXEL"]
+           "spectral_luminance_scale", "KNOWN_INTEGRATORS", "colour_film_bands", "colour_channel_scales",
+           "COLOUR_FILM_CHANNELS", "BAND_STEP_NM"]
 
-class SceneWarning(UserWarning):
-    """A scene that renders, but not what its author probably wants (black film, camera inside an object)."""
 
 
 KNOWN_INTEGRATORS = ("path", "ptracer", "direct", "volpath")
@@ -93,44 +101,9 @@ does not grow with samples (measured: 1024^2 px, 1 to 128 spp in one pass, 169-1
 keep Ctrl-C responsive (a pass of 2^28 samples takes about 10 s at 25 M samples/s: KeyboardInterrupt is
 taken between passes) and the film's float32 sums short (``spp`` per pass bounds their rounding)."""
 
-MEMORY_BASE = 250e6
-"""Bytes of a render process before its film (Mitsuba, LLVM, the scene): measured 120-240 MB."""
-
-MEMORY_PER_PIXEL = {"mono": 50, "rgb": 125, "spectral": 170, "colour": 225}
-"""Peak bytes per film pixel of one render: Mitsuba's image block and developed film, the float64
-accumulation and the float32 result (measured with /usr/bin/time at 2048^2 and 4096^2 px: 43-49, 121 and
-164 bytes per pixel). ``colour``: a colour sensor's render (the four-band ``specfilm`` and the DN of its
-mosaic), measured the same way between 1024^2 and 2048^2 px: 223 bytes per pixel (spectral XYZ film without a
-sensor, same run: 169)."""
-
-
-MEMORY_FRACTION = 0.8
-"""Share of the available memory a render may plan to use (the estimate's own error and the system's margin)."""
-
-
-def memory_estimate(pixels: int, kind: str) -> float:
-    """Estimated peak bytes of rendering a film of ``pixels`` pixels in a ``kind`` variant."""
-    return MEMORY_BASE + MEMORY_PER_PIXEL[kind] * pixels
-
-
-def available_memory() -> float:
-    """Bytes this process may still use: MemAvailable of /proc/meminfo (else physical memory)."""
-    try:
-        with open("/proc/meminfo") as handle:
-            for line in handle:
-                if line.startswith("MemAvailable:"):
-                    return float(line.split()[1]) * 1024
-    except OSError:
-        pass
-    import os  # noqa: PLC0415
-
-    return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
-
 
 def _integer(value, name, low, high):
     """``value`` as a Python int in [low, high] (numpy integers accepted; bools and floats refused)."""
-    import operator  # noqa: PLC0415
-
     if isinstance(value, bool) or isinstance(value, float):
         raise ValueError(f"{name} = {value!r} is invalid: must be an integer in [{low}, {high}]")
     try:
@@ -217,7 +190,7 @@ def spectral_luminance_scale() -> float:
     scale makes a constant spectrum of luminance L render L, as in the mono and rgb variants.
     Must be called with a spectral variant set.
     """
-    import mitsuba as mi  # noqa: PLC0415
+    import mitsuba as mi
 
     grid = np.linspace(mi.MI_CIE_MIN, mi.MI_CIE_MAX, 100_001)
     y_bar = np.asarray(mi.cie1931_y(mi.Float(grid)), dtype=np.float64)
@@ -238,8 +211,6 @@ _BAND_NAMES = ("band0_R", "band1_G", "band2_B", "band3_Y")
 def colour_film_bands(sensitivity) -> dict:
     """The ``specfilm`` bands of a colour sensor: ``eta_k(l) l / l_max`` for R, G, B on the curves' own range
     (a ``regular`` spectrum at most :data:`BAND_STEP_NM` apart) and ``y_bar`` on 360-830 nm (1 nm)."""
-    from .. import spectra  # noqa: PLC0415
-
     lam = sensitivity.wavelengths_nm
     start, end = float(lam[0]), float(lam[-1])
     count = int(math.ceil((end - start) / BAND_STEP_NM)) + 1
@@ -260,9 +231,6 @@ def colour_channel_scales(sensitivity, pixel_area: float) -> np.ndarray:
     irradiance is ``E_e = w f`` (``w`` = :func:`~imageform.spectra.watts_per_unit`), so ``S_k = A w l_max
     1e-9 / (h c)`` times the band (``l`` in nm); Y is the ``y_bar`` band over ``int y_bar``.
     """
-    from .. import spectra  # noqa: PLC0415
-    from ..optics.photometry import H_C  # noqa: PLC0415
-
     end = float(sensitivity.wavelengths_nm[-1])
     electrons = pixel_area * spectra.watts_per_unit("illuminance") * end * 1e-9 / H_C
     return np.array([electrons, electrons, electrons, 1.0 / spectra.integral(spectra.y_bar())])
@@ -291,9 +259,6 @@ def monte_carlo_advice(ratio: float, spp: int, electrons: float) -> str:
     >>> "2^24" in monte_carlo_advice(1e4, 64, 1e9)
     True
     """
-    from .. import sensor as sensor_model  # noqa: PLC0415
-    from .schema import MAX_SPP  # noqa: PLC0415
-
     limit = sensor_model.MC_NOISE_FRACTION
     needed = math.ceil(spp * (ratio / limit) ** 2)
     head = (f"the render's Monte Carlo noise is {ratio:.3g} of the photon noise (limit {limit}): the DN noise is "
@@ -319,13 +284,9 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     channels, before any sensor) in ``image.info["batches"]``.
     """
 
-    from .._signals import sigint_deferred  # noqa: PLC0415
-
     with sigint_deferred():                 # native modules initialise: a Ctrl-C waits for the end of it
-        import mitsuba as mi  # noqa: PLC0415
+        import mitsuba as mi
 
-        from ..cameras import sensor_dict  # noqa: PLC0415
-    from .schema import MAX_SPP  # noqa: PLC0415
 
     spp = _integer(scene.render.spp if spp is None else spp, "spp", 1, MAX_SPP)
     seed = _integer(scene.render.seed if seed is None else seed, "seed", 0, 2**31 - 1)
@@ -364,7 +325,6 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
                          "render.variant (e.g. \"llvm_ad_rgb\": the spectra become sRGB colours)")
     need = memory_estimate(w * h, "colour" if colour_sensor else kind)
     have = available_memory()
-    from .mesh import check_mesh_memory  # noqa: PLC0415
 
     check_mesh_memory(scene, need, MEMORY_FRACTION * have)
     if need > MEMORY_FRACTION * have:
@@ -381,8 +341,6 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
                          "wavelength cannot be diffracted on its own; use render.integrator = \"path\" or a "
                          "mono or rgb variant")
     if integrator_name == "ptracer" and channel_kind(chosen) == "spectral":
-        from .builders import shaped_textures  # noqa: PLC0415
-
         if shaped := shaped_textures(scene):
             raise ValueError(f"render.integrator = 'ptracer' in {chosen} is invalid with objects[{shaped[0]}]'s "
                              f"emissive pattern under render.white = {scene.render.white!r}: the light tracer "
@@ -395,13 +353,9 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
                          "render.integrator = \"path\" or a mono or rgb variant")
     with sigint_deferred():
         mi.set_variant(chosen)
-    import warnings  # noqa: PLC0415
-
-    from .predict import scene_warnings  # noqa: PLC0415
 
     for text in scene_warnings(scene, integrator_name):
         warnings.warn(text, SceneWarning, stacklevel=2)
-    from .builders import spectral_shortcuts  # noqa: PLC0415
 
     shortcut = spectral_shortcuts(scene, channel_kind(chosen))
     if shortcut:
@@ -452,7 +406,6 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     # depends on thread timing. render.deterministic = true traces on every core and adds the splats in a
     # fixed order (scene/lighttrace.py): bit-identical for any thread count. Camera tracing adds each
     # pixel's samples in one thread: deterministic as it is.
-    from . import lighttrace  # noqa: PLC0415
 
     fixed_order = integrator_name == "ptracer" and scene.render.deterministic and not chosen.startswith("scalar")
     show = sys.stderr.isatty() if progress is None else progress
@@ -499,7 +452,6 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
                   info=info)
     if sensor is None:
         return image
-    from .. import sensor as sensor_model  # noqa: PLC0415
 
     metadata["imageform:sensor"] = json_text(sensor.table(), indent=None).rstrip("\n")
     # a colour sensor's S.R, S.G, S.B are already electrons per second of this film's pixel (no area to pass)

@@ -32,6 +32,7 @@ import msgspec
 from ..inputs import input_path
 from ..isp.settings import IspSettings, isp_from_table
 from ..jsonio import json_text
+from ..optics import photometry
 from ..sensor.model import Sensor, spectral_sensitivity_file
 from ..tables import Table, decode, defaults, fmt, integer, text
 from ..units import MM
@@ -144,8 +145,6 @@ class Scene:
 def _render(table) -> RenderSettings:
     settings = decode(table, RenderTable, "render", error=SceneError)
     if settings.white != "E":
-        from ..optics import photometry  # noqa: PLC0415
-
         try:
             photometry.spectral_distribution(settings.white)
         except ValueError as error:
@@ -178,7 +177,7 @@ def _resolve_image_paths(specs, base_folder):
         if not path.is_file():
             raise SceneError(f"{where} = {pattern['path']!r} is invalid: {str(path)!r} is not a file")
         try:
-            import matplotlib.image  # noqa: PLC0415
+            import matplotlib.image
 
             matplotlib.image.imread(path)
         except Exception as error:  # noqa: BLE001 - any decoder error is the user's file

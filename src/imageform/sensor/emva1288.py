@@ -71,7 +71,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .._atomic import write_text_atomic
 from .model import Sensor, digitise
+from .rawfile import write_raw
 
 __all__ = ["SPATIAL_FRAMES", "QUANTIZATION_VARIANCE", "DARK_VARIANCE_FLOOR", "CLIPPED_FRACTION_LIMIT",
            "SERIES_BYTES_PER_PIXEL", "Quantity", "QUANTITIES", "Measurement", "SeriesData", "expose_uniform",
@@ -352,8 +354,6 @@ def check_mean_dark(sensor: Sensor, longest_exposure: float) -> None:
 def write_series(folder: Path, rate_photons: float, shape, sensor: Sensor, steps: int, seed: int):
     """Expose the series, write its images (``images/*.tif``) and descriptor under ``folder``; returns
     :class:`SeriesData` and the list of files written (relative to ``folder``)."""
-    from .rawfile import write_raw  # noqa: PLC0415
-
     folder = Path(folder)
     (folder / "images").mkdir(parents=True, exist_ok=True)
     h, w = shape
@@ -373,7 +373,6 @@ def write_series(folder: Path, rate_photons: float, shape, sensor: Sensor, steps
             files.append(name)
 
     data = _series(rate_photons, shape, sensor, steps, seed, sink)
-    from .._atomic import write_text_atomic  # noqa: PLC0415
 
     write_text_atomic(folder / DESCRIPTOR, "\n".join(lines) + "\n")
     return data, [DESCRIPTOR, *files]
@@ -392,7 +391,7 @@ def dn_moments(mean_electrons: float, sensor: Sensor) -> tuple[float, float]:
     distribution is a discretised normal whose mass above the full well is held at it; summed over the
     charge's distribution (all mass within 10 sigma). No fixed patterns.
     """
-    from scipy import stats  # noqa: PLC0415
+    from scipy import stats
 
     lam = float(mean_electrons) + sensor.dark_current * sensor.exposure_time
     spread = 10 * math.sqrt(lam + 1)

@@ -82,6 +82,8 @@ Sensors and Cameras*, release 4.0 (2021), sections 2 (linear model) and 3-6.
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -89,7 +91,10 @@ from typing import Literal
 import numpy as np
 
 from .. import _lazy
+from ..inputs import input_path
+from ..optics import photometry
 from ..tables import Table, check_value, decode, defaults, integer, number, text
+from .spectral import camera_names, load_sensitivity
 
 __all__ = ["CFA_PATTERNS", "Sensor", "expose", "photons_per_pixel", "electrons_per_pixel", "mean_dn", "dn_variance",
            "cfa_channels", "MC_NOISE_FRACTION", "monte_carlo_noise_ratio", "MAX_MEAN_ELECTRONS", "MAX_PRNU", "digitise",
@@ -230,12 +235,8 @@ class Sensor:
             raise ValueError(f"sensor.ir_cut = {table['ir_cut']!r} is only valid with sensor.spectral_sensitivity "
                              "(the curves it cuts)")
         if spec is not None:
-            from .spectral import load_sensitivity  # noqa: PLC0415
-
             path = spectral_sensitivity_file(spec, base_folder)
             if path is not None and not path.is_file():
-                from .spectral import camera_names  # noqa: PLC0415
-
                 raise ValueError(f"sensor.spectral_sensitivity = {spec!r} is invalid: {str(path)!r} is not a file "
                                  "(a CSV wavelength_nm, r, g, b) and not a camera of "
                                  f"colour.MSDS_CAMERA_SENSITIVITIES ({', '.join(map(repr, camera_names()))})")
@@ -255,16 +256,12 @@ class Sensor:
 
     def electrons_per_unit(self, quantity: str) -> float:
         """Mean photo-electrons per (film unit x m^2 x s): per lux s m^2, or per J (W/m^2 s m^2)."""
-        from ..optics import photometry  # noqa: PLC0415
-
         if quantity == "illuminance":
             return photometry.electrons_per_lumen_second(self.white, self.quantum_efficiency)
         return photometry.electrons_per_joule(self.white, self.quantum_efficiency)
 
     def photons_per_unit(self, quantity: str) -> float:
         """Mean photons per (film unit x m^2 x s)."""
-        from ..optics import photometry  # noqa: PLC0415
-
         if quantity == "illuminance":
             return photometry.electrons_per_lumen_second(self.white, 1.0)
         return photometry.electrons_per_joule(self.white, 1.0)
@@ -297,7 +294,6 @@ def spectral_sensitivity_file(value, base_folder=None) -> Path | None:
         colour = _lazy.colour()
         if value in colour.MSDS_CAMERA_SENSITIVITIES:
             return None
-    from ..inputs import input_path  # noqa: PLC0415
 
     return input_path(value, base_folder)
 
@@ -453,9 +449,6 @@ def digitise(mean_electrons: np.ndarray, sensor: Sensor, seed: int, frame: int) 
     """DN of one frame of mean photo-electrons ``mu_e`` per pixel (float32 holding integers), in blocks of
     :data:`CHUNK_ROWS` rows drawn in parallel threads (numpy's generators release the GIL); the streams of block
     ``b`` are ``SeedSequence([seed, stream, b])``. A charge beyond :data:`MAX_MEAN_ELECTRONS` is refused first."""
-    import os  # noqa: PLC0415
-    from concurrent.futures import ThreadPoolExecutor  # noqa: PLC0415
-
     mean_electrons = np.atleast_2d(np.asarray(mean_electrons, np.float64))
     check_mean_electrons(float(mean_electrons.max(initial=0.0)), sensor)
     h = mean_electrons.shape[0]

@@ -59,7 +59,7 @@ def write_raw(path, planes, text: dict | None = None) -> Path:
     data = _check(path, planes)
     if path.suffix.lower() == ".png":
         return write_bytes_atomic(path, png_bytes(data, text))
-    import tifffile  # noqa: PLC0415
+    import tifffile
 
     buffer = io.BytesIO()
     description = "\n".join(f"{k}={v}" for k, v in (text or {}).items()) or None
@@ -72,11 +72,11 @@ def read_raw(path) -> np.ndarray:
     """A 16-bit PNG or TIFF as uint16 (``H x W``, or ``H x W x 3`` in R, G, B order)."""
     path = Path(path)
     if path.suffix.lower() in (".tif", ".tiff"):
-        import tifffile  # noqa: PLC0415
+        import tifffile
 
         data = tifffile.imread(path)
     else:
-        import cv2  # noqa: PLC0415
+        import cv2
 
         data = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
         if data is None:

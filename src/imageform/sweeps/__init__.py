@@ -80,7 +80,7 @@ __all__ = ["MEASUREMENTS", "Sweep", "SweepError", "SweepWarning", "load_sweep", 
 def __getattr__(name):
     """``VariantPlugin`` is imported with Dask, on first use (the rest of the package imports without Dask)."""
     if name == "VariantPlugin":
-        from .cluster import VariantPlugin  # noqa: PLC0415
+        from .cluster import VariantPlugin  # lazy: Dask (distributed: 1.1 s), the package imports without it
 
         return VariantPlugin
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

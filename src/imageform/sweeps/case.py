@@ -12,16 +12,17 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import measure
 from ..jsonio import json_text
 from ..scene.files import absolute_paths
+from ..scene.output import render_to_files, sidecar_path
+from ..scene.schema import load_scene
 
 __all__ = ["run_case", "case_paths", "flatten", "column_value"]
 
 
 def case_paths(folder, case: str) -> tuple[Path, Path]:
     """The EXR and sidecar of case ``case`` in the sweep folder ``folder``."""
-    from ..scene.output import sidecar_path  # noqa: PLC0415
-
     exr = Path(folder) / "cases" / f"case-{case}.exr"
     return exr, sidecar_path(exr)
 
@@ -53,8 +54,6 @@ def flatten(prefix, value, out):
 
 
 def _measure(name, batches, u, v, window, scene):
-    from .. import measure  # noqa: PLC0415
-
     out = {}
     if name == "spot":
         spot = measure.measure_spot(batches, u, v)
@@ -86,9 +85,6 @@ def run_case(case_id: str, raw: dict, params: dict, measure: tuple, window, fold
              force: bool = False) -> dict:
     """Render one case to ``folder/cases`` (EXR and sidecar) and measure it; returns its row. Runs on a worker.
     An error inside the render or the measurement is recorded in the row, not raised."""
-    from ..scene.output import render_to_files  # noqa: PLC0415
-    from ..scene.schema import load_scene  # noqa: PLC0415
-
     start = time.perf_counter()
     exr, _ = case_paths(folder, case_id)
     row = {"case": case_id, **{k: column_value(v) for k, v in params.items()}, "exr": str(exr), "error": ""}

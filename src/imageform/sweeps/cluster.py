@@ -35,6 +35,8 @@ from distributed import Client, LocalCluster
 from distributed.comm import connect
 from distributed.diagnostics.plugin import WorkerPlugin
 
+import imageform
+
 from .plan import SweepError
 
 __all__ = ["VariantPlugin", "CONNECT_TIMEOUT", "probe_scheduler", "connect_scheduler", "LocalWorkers",
@@ -57,8 +59,8 @@ class VariantPlugin(WorkerPlugin):
         self.threads = threads
 
     def setup(self, worker=None):
-        import drjit as dr  # noqa: PLC0415
-        import mitsuba as mi  # noqa: PLC0415
+        import drjit as dr
+        import mitsuba as mi
 
         mi.set_variant(self.variant)
         if self.threads:
@@ -138,7 +140,6 @@ class LocalWorkers:
                                     scheduler_port=0, dashboard_address=None, silence_logs=logging.ERROR,
                                     scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
         address = self.cluster.scheduler_address
-        import imageform  # noqa: PLC0415 - the workers import this same imageform
 
         env = dict(os.environ)
         here = str(Path(imageform.__file__).resolve().parents[1])

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..figures import save_figure
 from ..figures.page import Cell, Column, Page, Row, Table, figure_source, number_text, write_page
 
 __all__ = ["PREDICTION_OF", "UNIT_OF", "key_unit", "x_key", "write_figures", "write_sweep_page"]
@@ -74,12 +75,10 @@ def write_figures(frame, plan, folder: Path) -> list[str]:
 
 
 def _draw(frame, plan, folder: Path) -> list[str]:
-    import matplotlib  # noqa: PLC0415
+    import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
-    from ..figures import save_figure  # noqa: PLC0415
+    import matplotlib.pyplot as plt
 
     if not plan.keys:
         return []

@@ -20,6 +20,7 @@ import copy
 import hashlib
 import itertools
 import math
+import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Literal
@@ -30,6 +31,9 @@ import numpy as np
 from ..jsonio import json_text
 from ..keys import KeyPathError, set_key
 from ..scene.files import absolute_paths, ccm_file, named_files, sensitivity_file
+from ..scene.mesh import file_digest
+from ..scene.mitsuba_file import content_digest, read_mitsuba_table
+from ..scene.schema import SceneError, load_scene
 from ..tables import Table, array, check_value, decode, integer, number, vector
 
 __all__ = ["MEASUREMENTS", "DEFAULT_BATCHES", "MAX_CASES", "BATCHES_RANGE", "SweepError", "Sweep", "load_sweep",
@@ -169,10 +173,6 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
     A swept ``render.seed`` or ``render.batches`` is the case's own; otherwise the case's seed is
     :func:`case_seed` and its batches the sweep's ``batches`` (a base scene's seed and batches are
     replaced by these)."""
-    import tomllib  # noqa: PLC0415
-
-    from ..scene.schema import SceneError, load_scene  # noqa: PLC0415
-
     sweep_path = None
     if isinstance(source, dict):
         data, folder, name = copy.deepcopy(source), Path.cwd(), "sweep"
@@ -244,8 +244,6 @@ def _file_digest(path, cache: dict) -> str:
     """The SHA-256 of a file a case reads (``cache``: by path, one hash per file in a load)."""
     key = str(path)
     if key not in cache:
-        from ..scene.mesh import file_digest  # noqa: PLC0415
-
         cache[key] = file_digest(path)
     return cache[key]
 
@@ -257,8 +255,6 @@ def _with_file_digests(raw: dict, folder: Path, cache: dict) -> dict:
     table = raw.get("mitsuba")
     if not isinstance(table, dict) or not isinstance(table.get("file"), str):
         return raw
-    from ..scene.mitsuba_file import content_digest, read_mitsuba_table  # noqa: PLC0415
-    from ..scene.schema import SceneError  # noqa: PLC0415
 
     key = json_text(table, indent=None, sort_keys=True)
     if key not in cache:
@@ -281,8 +277,6 @@ def input_files(plan: Sweep) -> list[Path]:
         table = scene.get("mitsuba")
         if isinstance(table, dict) and isinstance(table.get("file"), str) and \
                 json_text(table, indent=None, sort_keys=True) not in read:
-            from ..scene.mitsuba_file import read_mitsuba_table  # noqa: PLC0415
-
             read.add(json_text(table, indent=None, sort_keys=True))
             spec = read_mitsuba_table(table, plan.folder)
             files += [spec.path, *spec.referenced]

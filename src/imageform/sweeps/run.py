@@ -20,6 +20,10 @@ import warnings
 from pathlib import Path
 
 from ..progress import progress as progress_bar
+from ..scene.memory import MEMORY_FRACTION, available_memory, memory_estimate
+from ..variants import channel_kind, select_variant
+from .case import run_case
+from .figures import write_figures
 from .plan import Sweep, SweepError, load_sweep
 from .store import (
     PREVIOUS,
@@ -38,7 +42,7 @@ from .store import (
 __all__ = ["sweep", "usable_cores", "worker_limit", "check_workers", "WORKER_MEMORY", "SweepWarning"]
 
 WORKER_MEMORY = 100e6
-"""Bytes per local worker beyond its render's :func:`~imageform.scene.render.memory_estimate` (its share of the
+"""Bytes per local worker beyond its render's :func:`~imageform.scene.memory.memory_estimate` (its share of the
 worker program and its nanny). Measured on Linux x86-64 (LLVM mono variant, a 24 x 24 film): 0.20 GB resident
 per worker process at its peak, which the render estimate's 0.25 GB base already covers, and 0.29 GB for the
 sweep's own process."""
@@ -58,8 +62,6 @@ def usable_cores() -> int:
 
 def worker_limit(plan: Sweep, kind: str) -> tuple[int, str]:
     """The most local workers this machine can run for ``plan``, and why (cores, memory)."""
-    from ..scene.render import MEMORY_FRACTION, available_memory, memory_estimate  # noqa: PLC0415
-
     cores = usable_cores()
     per_worker = WORKER_MEMORY + memory_estimate(plan.max_pixels, kind)
     usable = MEMORY_FRACTION * available_memory()
@@ -115,15 +117,13 @@ def sweep(source, output=None, *, workers: int | None = None, scheduler: str | N
         ``attrs``: ``folder``, ``errors`` (cases that failed), ``previous`` (rows of an earlier sweep file
         moved to ``DIR/previous`` by this run).
     """
-    from ..variants import channel_kind  # noqa: PLC0415
-
     plan = load_sweep(source)
     kind = "mono" if variant == "auto" else channel_kind(variant)
     n_workers = check_workers(workers, scheduler, plan, kind)
     folder = Path(output) if output else Path("renders") / "sweeps" / plan.name
     check_sweep_folder(folder, plan, force)
     if scheduler is not None:
-        from .cluster import probe_scheduler  # noqa: PLC0415
+        from .cluster import probe_scheduler  # lazy: Dask (distributed: 1.1 s), only where a sweep runs on it
 
         probe_scheduler(scheduler)
     with lock_sweep_folder(folder):     # one run at a time writes the folder; checked again under the lock
@@ -133,9 +133,7 @@ def sweep(source, output=None, *, workers: int | None = None, scheduler: str | N
 
 def _sweep_locked(plan, folder, ours, kind, variant, n_workers, scheduler, progress, force, figures):
     """:func:`sweep` from step 4 on, with the folder locked (``ours``: it holds an earlier imageform sweep)."""
-    import pandas as pd  # noqa: PLC0415
-
-    from ..variants import select_variant  # noqa: PLC0415
+    import pandas as pd
 
     (folder / "cases").mkdir(parents=True, exist_ok=True)
     clean_partials(folder)
@@ -159,8 +157,6 @@ def _sweep_locked(plan, folder, ours, kind, variant, n_workers, scheduler, progr
     write_state(folder, plan, rows, sizes)
     frame = pd.DataFrame(sorted(rows.values(), key=lambda r: r["case"]))
     if figures and len(frame):
-        from .figures import write_figures  # noqa: PLC0415
-
         write_figures(frame, plan, folder)
     errors = frame[frame["error"].astype(bool)] if "error" in frame else frame.iloc[0:0]
     frame.attrs["errors"] = len(errors)
@@ -171,10 +167,9 @@ def _sweep_locked(plan, folder, ours, kind, variant, n_workers, scheduler, progr
 
 def _run_on_dask(plan, todo, folder, variant, workers, scheduler, progress, rows, sizes, force):
     """Render ``todo`` on Dask; ``rows`` and ``sizes`` gain each case as it finishes (also on an interrupt)."""
-    from distributed import as_completed  # noqa: PLC0415
+    from distributed import as_completed
 
-    from .case import run_case  # noqa: PLC0415
-    from .cluster import LocalWorkers, VariantPlugin, connect_scheduler, quiet_dask_logs  # noqa: PLC0415
+    from .cluster import LocalWorkers, VariantPlugin, connect_scheduler, quiet_dask_logs  # lazy: Dask, as above
 
     threads = None if scheduler else max(1, usable_cores() // workers)
     local = None if scheduler else LocalWorkers(workers)

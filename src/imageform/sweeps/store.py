@@ -20,10 +20,13 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import json
 import os
 import time
 from pathlib import Path
 
+from .._atomic import atomic_path
+from .._version import __version__
 from ..jsonio import write_json_atomic
 from ..outputs import Output, OutputError, check_outputs
 from .case import case_paths
@@ -44,8 +47,6 @@ FIGURE_NAMES = ("spot_diameter", "spot_u", "spot_v", "spot_flux", "mean_value", 
 
 def read_manifest(folder: Path) -> dict | None:
     """The manifest of the sweep folder ``folder``, or ``None`` when there is none (or not an imageform one)."""
-    import json  # noqa: PLC0415
-
     try:
         data = json.loads((Path(folder) / MANIFEST).read_text())
     except (OSError, ValueError, UnicodeDecodeError):
@@ -167,7 +168,7 @@ def read_table(path: Path) -> list:
     """The rows of a sweep table (``[]`` when missing or unreadable: it is rebuilt from the cases)."""
     if not Path(path).is_file():
         return []
-    import pyarrow.parquet as pq  # noqa: PLC0415
+    import pyarrow.parquet as pq
 
     try:
         return pq.read_table(path).to_pylist()
@@ -177,10 +178,8 @@ def read_table(path: Path) -> list:
 
 def write_table(rows: list, path: Path) -> None:
     """Write the rows (sorted by case) as a Parquet table, atomically."""
-    import pyarrow as pa  # noqa: PLC0415
-    import pyarrow.parquet as pq  # noqa: PLC0415
-
-    from .._atomic import atomic_path  # noqa: PLC0415
+    import pyarrow as pa
+    import pyarrow.parquet as pq
 
     rows = sorted(rows, key=lambda r: r["case"])
     columns = list(dict.fromkeys(k for r in rows for k in r)) or ["case"]
@@ -192,8 +191,6 @@ def write_table(rows: list, path: Path) -> None:
 def write_state(folder: Path, plan: Sweep, rows: dict, sizes: dict) -> None:
     """Write the table of the rows done and the manifest that records them (the manifest last: a case is done
     only once both name it)."""
-    from .._version import __version__  # noqa: PLC0415
-
     write_table(list(rows.values()), folder / TABLE)
     write_json_atomic(folder / MANIFEST, {
         "format": MANIFEST_FORMAT, "version": __version__, "sweep": plan.name,

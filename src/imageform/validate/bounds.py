@@ -60,7 +60,7 @@ def k_factor(batches: int, checks: int = 1, family_rate: float = FAMILYWISE_RATE
     >>> round(k_factor(16, 100), 3)
     5.236
     """
-    from scipy import stats  # noqa: PLC0415
+    from scipy import stats
 
     if isinstance(batches, bool) or not isinstance(batches, int) or batches < 2:
         raise ValueError(f"batches = {batches!r} is out of range: must be an integer >= 2")

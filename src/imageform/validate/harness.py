@@ -19,12 +19,18 @@ right, Y up and Z in front of the camera is the world point ``(-X, Y, Z)``
 from __future__ import annotations
 
 import contextlib
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import measure
+from ..cameras import register
 from ..optics import pinhole
+from ..scene.render import render
+from ..scene.schema import load_scene
+from ..variants import select_variant
+from . import bounds
 
 __all__ = ["Settings", "through_focus_apex", "source_image_diameter", "world", "render_batches", "point_source",
            "SpotMeasurement", "measure_spot", "spot_films", "wall_films", "mitsuba_variant"]
@@ -50,10 +56,7 @@ def mitsuba_variant(kind: str = "spectral", requested: str = "auto"):
     str
         The variant set for the block.
     """
-    import mitsuba as mi  # noqa: PLC0415
-
-    from ..cameras import register  # noqa: PLC0415
-    from ..variants import select_variant  # noqa: PLC0415
+    import mitsuba as mi
 
     chosen = select_variant(kind, requested)
     previous = mi.variant()
@@ -99,9 +102,6 @@ def point_source(x_right, y_up, z_front, radius, luminance=1e7):
 
 def render_batches(settings: Settings, scene: dict, spp: int, integrator: str, salt: int = 0):
     """Render ``settings.batches`` seeds of a scene dict; returns ``(films B x H x W, u, v, scene)``."""
-    from ..scene.render import render  # noqa: PLC0415
-    from ..scene.schema import load_scene  # noqa: PLC0415
-
     resolved = load_scene(scene)
     films, u, v = [], None, None
     for b in range(settings.batches):
@@ -149,10 +149,6 @@ def through_focus_apex(settings: Settings, camera: dict, source: dict, image_dis
     Returns ``(apex, apex_se, apex_bound)``: the bound moves each diameter by its pixel-sampling error
     (:func:`.bounds.spot_sampling_error`), divided by the arm's slope.
     """
-    import math  # noqa: PLC0415
-
-    from . import bounds  # noqa: PLC0415
-
     offsets = sorted(float(o) for o in offsets)
     if len(offsets) != 4 or not offsets[1] < 0 < offsets[2]:
         raise ValueError(f"offsets = {offsets!r} is invalid: must be two negative and two positive film offsets")

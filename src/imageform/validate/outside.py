@@ -37,8 +37,8 @@ def optiland_lens(prescription: real_lens.Prescription, image_distance: float, *
     """An optiland ``Optic`` of ``prescription`` (SI in, mm inside optiland), EPD from the stop."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        from optiland import optic  # noqa: PLC0415
-        from optiland.materials import IdealMaterial  # noqa: PLC0415
+        from optiland import optic
+        from optiland.materials import IdealMaterial
 
     fo = real_lens.first_order(prescription)
     with warnings.catch_warnings():
@@ -96,7 +96,7 @@ def optiland_spot_rms(prescription: real_lens.Prescription, image_distance: floa
     (converged sampling; its default hexapolar rings put a ring on the rim and read high)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        from optiland.analysis import SpotDiagram  # noqa: PLC0415
+        from optiland.analysis import SpotDiagram
 
         op = optiland_lens(prescription, image_distance, field_angles_deg=(field_angle_deg,))
         spot = SpotDiagram(op, num_rings=grid, distribution="uniform", reference="centroid")

@@ -36,10 +36,12 @@ from ...optics import lens as real_lens
 from ...optics.lens import kernel as lens_kernel
 from ...optics.lens import surfaces as kernel
 from ...optics.lens.aberrations import spherical_aberration_sum
+from ...scene.predict import predictions
 from ...scene.schema import load_scene
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings, measure_spot, point_source, spot_films
+from ..outside import optiland_lens, optiland_spot_rms
 from ..registry import experiment
 from .common import MM
 
@@ -64,8 +66,8 @@ _OPTILAND_EPS_MULTIPLIER = 8.0      # optiland raises its tolerance to 8 eps max
 
 def _trace_with_shift(p, origins, directions, shift=None):
     """Real rays through ``p`` (numpy, SI) with surface ``shift = (k, dz)`` moved along the axis by ``dz`` (m)."""
-    import drjit as dr  # noqa: PLC0415
-    from drjit.llvm.ad import Float64  # noqa: PLC0415
+    import drjit as dr
+    from drjit.llvm.ad import Float64
 
     # every vertex an opaque array (not a literal), so that one compiled kernel serves every shift
     vertices = [dr.opaque(Float64, s.shape.vertex_z + (shift[1] if shift is not None and shift[0] == k else 0.0))
@@ -128,8 +130,6 @@ def intercept_bound(p, origins, directions, image_z, other_tolerance):
 def _optiland_fan(p, image_distance, py, field_deg=0.0):
     """optiland's points of a meridional fan (normalised pupil ``py``) on every surface, SI: ``(y, z)`` per surface
     (its surface 0 is the object, the last the image plane; z from the first lens surface)."""
-    from ..outside import optiland_lens  # noqa: PLC0415
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         op = optiland_lens(p, image_distance, field_angles_deg=(field_deg,))
@@ -179,9 +179,6 @@ def seidel_spherical_rms(p) -> float:
                     "asphere_cartesian_hyperboloid", "asphere_cartesian_sphere", "asphere_sphere_seidel"))
 def aspheres(s: Settings):
     """Even aspheres: the fan against optiland, the rendered spot against optiland's, and a Cartesian surface."""
-    from ...scene.predict import predictions  # noqa: PLC0415
-    from ..outside import optiland_spot_rms  # noqa: PLC0415
-
     rows = []
     p = real_lens.prescription_from_table(ASPHERIC_SINGLET)
     fo = real_lens.first_order(p)

@@ -52,10 +52,18 @@ References
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from ... import measure
+from ...isp import colorchecker
+from ...isp.pipeline import camera_rgb, encode_srgb
+from ...isp.settings import IspSettings
+from ...procedures import chart as chart_mod
+from ...scene import load_scene
+from ...scene.render import render
+from ...sensor.model import cfa_channels
 from ..claims import Outcome, claim
 from ..harness import Settings
 from ..registry import experiment
@@ -106,10 +114,6 @@ def jackknife_se(values) -> float:
 
 
 def _chart_rows(s: Settings, figures: dict):
-    from ...isp import colorchecker  # noqa: PLC0415
-    from ...procedures import chart as chart_mod  # noqa: PLC0415
-    from ...scene.render import render  # noqa: PLC0415
-
     pixels = (256, 174) if s.quick else (480, 324)
     spp = 2 * s.batches * s.spp_scale
     rows = []
@@ -188,7 +192,7 @@ def _flat(reference: np.ndarray, tolerance: float) -> np.ndarray:
     """Pixels whose 7 x 7 neighbourhood of the Gaussian-smoothed reference spans less than ``tolerance`` in every
     channel: away from the spokes' edges. The smoothing (2 pixels) takes the Monte Carlo noise out of the choice:
     a pixel's own value weighs 4 % in it, so choosing a pixel hardly selects its noise."""
-    from scipy import ndimage  # noqa: PLC0415
+    from scipy import ndimage
 
     smooth = ndimage.gaussian_filter(reference, sigma=(2.0, 2.0, 0))
     hi = ndimage.maximum_filter(smooth, size=(7, 7, 1))
@@ -202,14 +206,6 @@ def _psnr(outs, refs, peak, keep) -> float:
 
 
 def _demosaic_rows(s: Settings):
-    from dataclasses import replace  # noqa: PLC0415
-
-    from ...isp.pipeline import camera_rgb  # noqa: PLC0415
-    from ...isp.settings import IspSettings  # noqa: PLC0415
-    from ...scene import load_scene  # noqa: PLC0415
-    from ...scene.render import render  # noqa: PLC0415
-    from ...sensor.model import cfa_channels  # noqa: PLC0415
-
     pixels = (96, 96) if s.quick else (192, 192)
     spp = 8 * s.batches * s.spp_scale
     data = _camera_scene(CAMERAS[0], pixels, spp, s.batches, s.seed + 555)
@@ -263,8 +259,6 @@ def _demosaic_rows(s: Settings):
 
 
 def _srgb_row():
-    from ...isp.pipeline import encode_srgb  # noqa: PLC0415
-
     linear = np.array([x for x, _ in SRGB_TABLE])
     codes = np.rint(encode_srgb(linear) * 255).astype(int)
     worst = int(np.max(np.abs(codes - np.array([c for _, c in SRGB_TABLE]))))

@@ -42,7 +42,13 @@ import warnings
 
 import numpy as np
 
-from ... import _lazy, measure
+from ... import _lazy, measure, spectra
+from ...optics import illuminance, thin_lens
+from ...scene.builders import colorchecker_patches
+from ...scene.render import render
+from ...scene.schema import load_scene
+from ...sensor import cfa_channels, spectral
+from ...spectra import GRID_NM, linear_srgb_from_xyz
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings
@@ -85,9 +91,6 @@ def chart_scene(spp: int, batches: int, *, light="D65", white="D65", sensor=None
 
 def patch_masks(scene, u, v, margin: float = 0.25) -> dict:
     """For each patch name the pixels whose centres lie in its image, ``margin`` (of the patch side) inside it."""
-    from ...optics import thin_lens  # noqa: PLC0415
-    from ...scene.builders import colorchecker_patches  # noqa: PLC0415
-
     m = abs(float(thin_lens.magnification(FOCAL_LENGTH * MM, DISTANCE * MM)))
     out = {}
     for patch in colorchecker_patches(scene.objects[0]):
@@ -98,9 +101,6 @@ def patch_masks(scene, u, v, margin: float = 0.25) -> dict:
 
 
 def _render(scene_dict):
-    from ...scene.render import render  # noqa: PLC0415
-    from ...scene.schema import load_scene  # noqa: PLC0415
-
     scene = load_scene(scene_dict)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -114,9 +114,6 @@ def _film_factor(scene, image):
 
 
 def _photon_rows(s: Settings):
-    from ... import spectra  # noqa: PLC0415
-    from ...sensor import spectral  # noqa: PLC0415
-
     sensitivity = spectral.load_sensitivity(CAMERA_SENSITIVITY, quantum_efficiency=0.6)
     light = _light_spectrum()                                                     # W m^-2 nm^-1 on GRID_NM
     fine = np.linspace(spectra.GRID_NM[0], spectra.GRID_NM[-1], 4 * (len(spectra.GRID_NM) - 1) + 1)
@@ -140,7 +137,6 @@ def _photon_rows(s: Settings):
     factor = _film_factor(scene, image)
     masks = patch_masks(scene, image.u, image.v)
     batches = np.stack(image.info["batches"])              # B x H x W x (S.R, S.G, S.B, Y)
-    from ...sensor import cfa_channels  # noqa: PLC0415
 
     index = cfa_channels("RGGB", image.data.shape[:2])
     dn = image.channel("DN")
@@ -181,8 +177,6 @@ def _light_spectrum() -> np.ndarray:
     cannot cancel: colour-science's D65 and CIE 1931 ``y_bar`` aligned to 1 nm (read linearly between nodes,
     as the renderer's spectra are), ``E_e = E D65 / (K_m int D65 y_bar)`` with ``K_m = 683 lm/W`` written
     here (CIE 15:2004) and the integral by trapezoids on a 0.01 nm grid (below 1e-8 of the exact value)."""
-    from ...spectra import GRID_NM  # noqa: PLC0415
-
     colour = _lazy.colour()
     shape = colour.SpectralShape(float(GRID_NM[0]), float(GRID_NM[-1]), 1.0)
     d65 = np.asarray(colour.SDS_ILLUMINANTS["D65"].copy().align(shape).values, float)
@@ -195,17 +189,12 @@ def _light_spectrum() -> np.ndarray:
 
 
 def _view_factor_centre():
-    from ...optics import illuminance, thin_lens  # noqa: PLC0415
-
     s_i = float(thin_lens.image_distance(FOCAL_LENGTH * MM, DISTANCE * MM))
     return float(illuminance.film_illuminance_exact(1.0, FOCAL_LENGTH / F_NUMBER * MM, s_i)) / np.pi
 
 
 def _shortcut_rows(s: Settings):
-    import mitsuba as mi  # noqa: PLC0415
-
-    from ... import spectra  # noqa: PLC0415
-    from ...spectra import linear_srgb_from_xyz  # noqa: PLC0415
+    import mitsuba as mi
 
     colour = _lazy.colour()
     spp = 64 * s.spp_scale

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from ... import measure
 from ...optics import illuminance, imaging_3d, pinhole
 
 __all__ = ["MM", "camera_table", "oblique_source_image", "exact_film_pixels", "exact_film_average",
@@ -51,8 +52,6 @@ def exact_film_average(luminance, aperture, image_distance, u, v, sub=4):
 def exact_falloff_exponent(luminance, aperture, image_distance_mm, u, v):
     """cos^n exponent of the exact, pixel-averaged profile fitted like the renders, and its quadrature error
     (8 x 8 against 4 x 4 sub-pixels), which is the stated model error of the falloff checks."""
-    from ... import measure  # noqa: PLC0415
-
     fits = []
     for sub in (4, 8):
         exact = exact_film_pixels(luminance, aperture, image_distance_mm * MM, u, v, sub)
@@ -63,8 +62,6 @@ def exact_falloff_exponent(luminance, aperture, image_distance_mm, u, v):
 def law_exponent(power, image_distance_mm, u, v, sub=8):
     """The cos^n exponent that the film's pixel averaging makes of an exact cos^power law (fitted like the
     renders): what a printed cos^4 or cos^3 law predicts for the measured exponent."""
-    from ... import measure  # noqa: PLC0415
-
     du, dv = abs(u[1] - u[0]), abs(v[1] - v[0])
     offsets = (np.arange(sub) + 0.5) / sub - 0.5
     uu = (np.asarray(u)[:, None] + offsets[None, :] * du).ravel()

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+from ... import measure
 from ...optics import depth_of_field, thin_lens
 from .. import bounds
 from ..claims import Outcome, claim
@@ -149,7 +150,6 @@ def lens_defocus(s: Settings):
 def dof_through_depth(s: Settings):
     """Example 3's depth of field from a through-depth series of point sources (a second method for eq. 19)."""
     figures: dict = {}
-    from ... import measure  # noqa: PLC0415
 
     f, f_no, s_o, c_allow, radius = 50.0, 2.8, 550.0, 0.020, 0.01
     d = f / f_no
@@ -195,7 +195,6 @@ def dof_through_depth(s: Settings):
 def lens_edge_blur(s: Settings):
     """Eq. (17) by a second method: the blur fitted to a defocused slanted edge (an extended object)."""
     figures: dict = {}
-    from ... import measure  # noqa: PLC0415
 
     f, f_no, focus, depth = 50.0, 2.8, 550.0, 400.0
     d = f / f_no

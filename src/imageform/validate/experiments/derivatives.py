@@ -40,6 +40,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...keys import get_key, set_key
+from ...optics.lens import rear_plane_z
+from ...optics.lens.kernel import surface_eta_ratios
+from ...optics.lens.surfaces import trace
+from ...resources import scenes_folder
+from ...scene.gradient import GradientSetup, forward_films, primal
+from ...scene.schema import camera_from_table, load_scene
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings
@@ -116,10 +123,6 @@ def fd_comparison(raw: dict, key: str, step: float, *, spp: int, batches: int, s
     ``key`` (file units) against central differences of step ``step`` and ``2 step``, over ``batches`` seeds
     (``seed``, ``seed + 1``, ...), every render of one batch on the same seed (common random numbers). The
     plain estimator (without the edge term) comes with it (``plain``)."""
-    from ...keys import get_key, set_key  # noqa: PLC0415
-    from ...scene.gradient import GradientSetup, forward_films, primal  # noqa: PLC0415
-    from ...scene.schema import load_scene  # noqa: PLC0415
-
     x0 = float(get_key(raw, key))
 
     def moved(m):
@@ -152,12 +155,7 @@ def lens_rim_residual(camera: dict, step_mm: float, rays: int = 200_001) -> floa
     ``r_e``; found for the film at ``S_I +- step`` by tracing ``rays`` radii through the camera's own kernel
     (:func:`imageform.optics.lens.surfaces.trace`), its motion misses ``2 (dr_e/dS_I) / r_e`` of the
     irradiance per mm (a rim of uniform weight). Returns that, relative to the irradiance."""
-    from drjit.llvm.ad import Bool, Float  # noqa: PLC0415
-
-    from ...optics.lens import rear_plane_z  # noqa: PLC0415
-    from ...optics.lens.kernel import surface_eta_ratios  # noqa: PLC0415
-    from ...optics.lens.surfaces import trace  # noqa: PLC0415
-    from ...scene.schema import camera_from_table  # noqa: PLC0415
+    from drjit.llvm.ad import Bool, Float
 
     model = camera_from_table({**camera, "film": dict(FILM)}).model
     p = model.prescription
@@ -190,8 +188,6 @@ def lens_rim_residual(camera: dict, step_mm: float, rays: int = 200_001) -> floa
                          "derivative_compound_image_distance", "derivative_lens_image_distance"))
 def derivatives(s: Settings):
     """Derivatives of renders (imf.gradient) against central finite differences with common random numbers."""
-    from ...resources import scenes_folder  # noqa: PLC0415
-
     spp = 16 * s.spp_scale
     args = {"spp": spp, "batches": s.batches, "seed": s.seed + 2200}
     thin = {"type": "thin_lens", "focal_length": 50.0, "f_number": 2.8, "image_distance": 53.0}

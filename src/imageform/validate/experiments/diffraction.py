@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from ... import measure
-from ...optics import diffraction
+from ...optics import depth_of_field, diffraction, pinhole, thin_lens
 from ..claims import Outcome, claim
 from ..harness import Settings, render_batches
 from ..registry import experiment
@@ -112,7 +112,7 @@ def airy_pattern(s: Settings):
 def _disk_convolved_film(u, v, disk_diameter, n_w, sub=4):
     """A uniform disk (the geometric pinhole image) convolved with the Airy pattern of working f-number
     ``n_w``, averaged over the pixels: what the render's Fraunhofer deflection at the hole makes of a point."""
-    from scipy import signal  # noqa: PLC0415
+    from scipy import signal
 
     pitch = abs(u[1] - u[0]) / sub
     n = len(u) * sub
@@ -142,8 +142,6 @@ def pinhole_optimum(s: Settings):
     """The optimal pinhole (S_I = 50 mm, a distant point, 550 nm): the half-power diameter of renders with
     ``camera.diffraction`` against the hole diameter, beside the Fraunhofer-deflection model the renders
     implement, the Fresnel-Kirchhoff wave model and the notes' ray optics d (1 - M)."""
-    from ...optics import pinhole  # noqa: PLC0415
-
     s_i, s_o = 50.0, 1e7
     diameters = (0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.6)
     rows, curve = [], {"d_mm": [], "render_mm": [], "render_se_mm": [], "deflection_model_mm": [], "wave_mm": [],
@@ -220,8 +218,6 @@ def pinhole_optimum(s: Settings):
 def dof_f22(s: Settings):
     """Example 3's lens stopped down to f/22: at the exact depth-of-field limits for C = 20 um the Airy disk
     (2.44 lambda N_w = 30 um) is larger than C, so the blur there is not C (eqs. 18-19 fail)."""
-    from ...optics import depth_of_field, thin_lens  # noqa: PLC0415
-
     f, f_no, s_o, c_allow = 50.0, 22.0, 550.0, 0.020
     d = f / f_no
     s_i = float(thin_lens.image_distance(f * MM, s_o * MM)) / MM
@@ -276,8 +272,6 @@ def _edge_spread(x_mm, n_w, samples=4000):
 def edge_mtf_f16(s: Settings):
     """An in-focus slanted edge through a 50 mm lens at f/16 with ``camera.diffraction``: the MTF from the edge
     against the diffraction-limited MTF of a circular pupil (Goodman 6.3)."""
-    from ...optics import thin_lens  # noqa: PLC0415
-
     f, n, focus, angle = 50.0, 16.0, 1000.0, 5.0
     s_i = float(thin_lens.image_distance(f * MM, focus * MM)) / MM
     n_w = float(diffraction.thin_lens_working_f_number(s_i * MM, f / n * MM))

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from ... import measure
 from ...optics import illuminance, thin_lens
 from .. import bounds
 from ..claims import Outcome, claim
@@ -25,7 +26,6 @@ __all__ = ['lens_illuminance', 'lens_falloff']
 def lens_illuminance(s: Settings):
     """Eqs. (16), (27), (28), Examples 5-6: on-axis film illuminance through a thin lens."""
     figures: dict = {}
-    from ... import measure  # noqa: PLC0415
 
     rows = []
     lum = 100.0
@@ -106,7 +106,6 @@ def lens_illuminance(s: Settings):
 def lens_falloff(s: Settings):
     """Eqs. (29)-(30): the off-axis falloff through a thin lens (f/16) and its deviation at f/1.4."""
     figures: dict = {}
-    from ... import measure  # noqa: PLC0415
 
     rows = []
     f = 20.0

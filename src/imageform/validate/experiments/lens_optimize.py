@@ -163,7 +163,7 @@ def _lists(p):
 
 def singlet_third_order(p) -> float:
     """Shape factor of least ``|S_I|`` of the thick singlet ``p`` (f held by the last curvature's solve)."""
-    from scipy.optimize import minimize_scalar  # noqa: PLC0415
+    from scipy.optimize import minimize_scalar
 
     nb, na = _indices(p, D_LINE)
     curv, thick = _lists(p)
@@ -184,7 +184,7 @@ def singlet_third_order(p) -> float:
 def achromat_third_order(p, c1_guess: float, c2_guess: float) -> float:
     """``phi_1 f`` of the thick achromat whose paraxial F and C back foci coincide (``c_2`` solved) and whose
     ``sum (S_I / u')^2`` over F and C is least (``c_1``), f held at the d line by the last curvature."""
-    from scipy.optimize import brentq, minimize_scalar  # noqa: PLC0415
+    from scipy.optimize import brentq, minimize_scalar
 
     nd = _indices(p, D_LINE)
     lines = [_indices(p, lam) for lam in (F_LINE, C_LINE)]
@@ -316,9 +316,9 @@ def optiland_optimum(p, variables, wavelengths, rings, start_scale=1.0):
     key, seconds)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        from optiland import optic  # noqa: PLC0415
-        from optiland.materials import Material  # noqa: PLC0415
-        from optiland.optimization import OptimizationProblem, OptimizerGeneric  # noqa: PLC0415
+        from optiland import optic
+        from optiland.materials import Material
+        from optiland.optimization import OptimizationProblem, OptimizerGeneric
 
         epd = FOCAL_LENGTH / F_NUMBER
         op = optic.Optic()

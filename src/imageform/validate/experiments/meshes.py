@@ -29,8 +29,10 @@ import math
 
 import numpy as np
 
+from ... import measure
 from ...optics import illuminance, thin_lens
 from ...resources import scenes_folder
+from ...scene.mesh import rotation_matrix
 from .. import bounds
 from ..claims import Outcome, claim
 from ..harness import Settings, render_batches
@@ -55,8 +57,6 @@ def _scene(camera, obj):
 @experiment(claims=("mesh_square_illuminance", "mesh_square_width"))
 def mesh_square(s: Settings):
     """A 40 mm mesh square through the thin lens: image width |M| a, exact on-axis illuminance."""
-    from ... import measure  # noqa: PLC0415
-
     side = 40.0
     camera = camera_table("thin_lens", 3.0, 3.0, (48, 48), focal_length=FOCAL_LENGTH, f_number=F_NUMBER,
                           focus_distance=DISTANCE)
@@ -100,9 +100,6 @@ def mesh_square(s: Settings):
 @experiment(claims=("mesh_rotation_u", "mesh_rotation_v"))
 def mesh_rotation(s: Settings):
     """A marker mesh rotated by rotate = [0, 0, 30] lands at |M| times its rotated position."""
-    from ... import measure  # noqa: PLC0415
-    from ...scene.mesh import rotation_matrix  # noqa: PLC0415
-
     unit, angle = 50.0, 30.0
     camera = camera_table("thin_lens", 8.0, 8.0, (64, 64), focal_length=FOCAL_LENGTH, f_number=F_NUMBER,
                           focus_distance=DISTANCE)

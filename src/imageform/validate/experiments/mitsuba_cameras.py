@@ -43,8 +43,14 @@ import math
 
 import numpy as np
 
+from ... import cameras
+from ... import mitsuba as plain
 from ...optics import illuminance
+from ...scene.builders import scene_entries
+from ...scene.render import render
+from ...scene.schema import load_scene
 from ...units import MM
+from ...variants import select_variant
 from ..claims import Outcome, claim
 from ..harness import Settings
 from ..registry import experiment
@@ -101,12 +107,9 @@ def _render(mi, sensor_xml, spp, seed, room=ROOM_XML):
 
 
 def _mitsuba():
-    import mitsuba as mi  # noqa: PLC0415
-
-    from ...variants import select_variant  # noqa: PLC0415
+    import mitsuba as mi
 
     mi.set_variant(select_variant("mono"))
-    from ... import mitsuba as plain  # noqa: PLC0415
 
     plain.register()
     return mi
@@ -314,10 +317,6 @@ def mitsuba_thinlens(s: Settings):
 @experiment(claims=("mitsuba_plugin_same_exr",))
 def mitsuba_plugin_same_exr(s: Settings):
     """The plain-Mitsuba plugin and the scene-file path give the same EXR for the same scene."""
-    from ...scene.builders import scene_entries  # noqa: PLC0415
-    from ...scene.render import render  # noqa: PLC0415
-    from ...scene.schema import load_scene  # noqa: PLC0415
-
     # seed 0: the scene-file path's first pass is then seeded 0 too (render's pass seeds are affine in the seed
     # and the pass index), so the plain scene renders with seed 0 and no formula is repeated here
     table = {"render": {"quantity": "irradiance", "spp": 16, "seed": 0, "sampler": "independent",
@@ -333,7 +332,6 @@ def mitsuba_plugin_same_exr(s: Settings):
     image = render(scene, progress=False)
     reference = image.channel(image.channels[0]).astype(np.float32)
     mi = _mitsuba()
-    from ... import cameras  # noqa: PLC0415
 
     camera = scene.camera
     matrix = cameras.world_from_camera_matrix(camera.position, camera.look_at, camera.up)

@@ -33,7 +33,8 @@ import math
 import numpy as np
 
 from ... import resources
-from ...optics import illuminance
+from ...optics import illuminance, thin_lens
+from ...scene.mitsuba_file import mitsuba_entries
 from ..claims import Outcome, claim
 from ..harness import Settings, mitsuba_variant, render_batches
 from ..registry import experiment
@@ -58,9 +59,7 @@ def _builtin_films(s: Settings, resolved, sensor: dict, image_distance: float, s
     """Batches of Mitsuba's own camera (``sensor``'s type and keys) on the film and pose of FILM, radiance."""
     width, _, nx, ny = FILM
     with mitsuba_variant("mono") as variant:
-        import mitsuba as mi  # noqa: PLC0415
-
-        from ...scene.mitsuba_file import mitsuba_entries  # noqa: PLC0415
+        import mitsuba as mi
 
         fov = math.degrees(2 * math.atan(width / 2 / image_distance))
         sensor = {**sensor, "fov": fov, "fov_axis": "x",
@@ -133,8 +132,6 @@ FOCAL_LENGTH, F_NUMBER, FOCUS = 50.0, 4.0, 3800.0          # mm; focus on the sp
 def mitsuba_scene_thinlens(s: Settings):
     """A Mitsuba XML scene through imageform's thin lens and Mitsuba's thinlens camera (same focus and
     aperture): the same picture, defocus included, up to the exact view factor of the aperture."""
-    from ...optics import thin_lens  # noqa: PLC0415
-
     width, height, nx, ny = FILM
     xml = resources.scenes_folder() / "room.xml"
     scene = {"render": {"integrator": "path", "max_depth": 3},

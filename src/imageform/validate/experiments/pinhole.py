@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from ... import measure
 from ...optics import illuminance, imaging_3d, pinhole
 from .. import bounds
 from ..claims import Outcome, claim
@@ -155,7 +156,6 @@ def pinhole_illuminance(s: Settings):
     for label, d, s_i in (("eq7", 10.0, 25.0), ("eq6", 1.0, 25.0)):
         camera = camera_table("pinhole", 0.2, 0.2, (4, 4), aperture_diameter=d, image_distance=s_i)
         films, u, v, _ = wall_films(s, camera, lum, 500.0, 4000.0, spp=256, salt=20 + int(d))
-        from ... import measure  # noqa: PLC0415
 
         value = measure.region_mean(films, np.ones(films.shape[1:], bool))
         exact = exact_film_average(lum, d * MM, s_i * MM, u, v)
@@ -190,7 +190,6 @@ def pinhole_illuminance(s: Settings):
 def pinhole_falloff(s: Settings):
     """Eqs. (9)-(10): the off-axis falloff behind a small pinhole: fitted exponent n of cos^n."""
     figures: dict = {}
-    from ... import measure  # noqa: PLC0415
 
     d, s_i = 0.2, 20.0
     camera = camera_table("pinhole", 40.0, 40.0, (32, 32), aperture_diameter=d, image_distance=s_i)

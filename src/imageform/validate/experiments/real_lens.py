@@ -17,13 +17,17 @@ import math
 
 import numpy as np
 
-from ... import resources
+from ... import measure, resources
+from ...cameras import CameraModel, Film, sensor_dict
 from ...optics import illuminance
 from ...optics import lens as real_lens
+from ...scene.predict import opencv_intrinsics, predictions
+from ...scene.render import render
 from ...scene.schema import load_scene
 from .. import bounds
 from ..claims import Outcome, claim
-from ..harness import Settings, measure_spot, mitsuba_variant, point_source, spot_films, wall_films
+from ..harness import Settings, measure_spot, mitsuba_variant, point_source, spot_films, wall_films, world
+from ..outside import optiland_first_order, optiland_spot_rms
 from ..registry import experiment
 from .common import MM
 
@@ -78,8 +82,6 @@ def first_order_deviation(ours, theirs: dict) -> tuple[float, str]:
                     "lens_first_order_achromat100"))
 def lens_first_order(s: Settings):
     """First-order data of four prescriptions against optiland (evidence: an outside program)."""
-    from ..outside import optiland_first_order  # noqa: PLC0415
-
     rows = []
     for key in PRESCRIPTIONS:
         p = real_lens.load_prescription(lens_path(key))
@@ -116,7 +118,6 @@ def lens_focus_height(s: Settings):
         camera = _camera(key, {}, stop_diameter=2.0, image_distance=s_i + dz)
         films, u, v, scene = spot_films(s, camera, point_source(0, 0, z_obj, radius), (0, 0), 0.05, 64, 64,
                                         salt=500 + k)
-        from ... import measure  # noqa: PLC0415
 
         diameters = [measure.second_moment_diameter(film, u, v) for film in films]
         per_batch.append(diameters)
@@ -151,7 +152,6 @@ def lens_focus_height(s: Settings):
     camera = _camera(key, {}, stop_diameter=2.0, image_distance=s_i)
     scene_probe = {"camera": {**camera, "film": {"width": 1, "height": 1, "pixels": [1, 1]}},
                    "objects": [point_source(0, h, z_obj, radius)]}
-    from ...scene.predict import predictions  # noqa: PLC0415
 
     pred = predictions(load_scene(scene_probe))["objects"][0]
     centre = pred["real_ray_centroid_mm"]
@@ -176,15 +176,12 @@ def lens_focus_height(s: Settings):
                     "lens_spot_rms_dgauss50_10deg", "lens_spot_rms_dgauss50_10deg_optiland"))
 def lens_spot_rms(s: Settings):
     """Spot RMS at the paraxial focus: render against the real-ray model; the real-ray model against optiland."""
-    from ..outside import optiland_spot_rms  # noqa: PLC0415
-
     rows = []
     key, z_obj, radius = "dgauss50", 10000.0, 0.1
     base = real_lens.load_prescription(lens_path(key))
     p = base.with_stop(real_lens.stop_diameter_for_f_number(base, 4.0))
     s_i = real_lens.image_distance(p, z_obj * MM) / MM
     camera = _camera(key, {}, f_number=4.0, image_distance=s_i)
-    from ...scene.predict import predictions  # noqa: PLC0415
 
     for k, degrees in enumerate((0.0, 10.0)):
         h = z_obj * math.tan(math.radians(degrees))
@@ -317,8 +314,6 @@ def lens_relative_illumination(s: Settings):
                     "lens_distortion_fisheye10_40deg", "lens_distortion_fisheye10_70deg"))
 def lens_distortion(s: Settings):
     """Distortion of the double Gauss and the fisheye from rendered point images against the chief-ray trace."""
-    from ...scene.predict import predictions  # noqa: PLC0415
-
     rows = []
     cases = [("dgauss50", 3000.0, 2.0, (12.0, 20.0)), ("fisheye10", 1000.0, 1.0, (40.0, 70.0))]
     for c, (key, z_obj, stop, angles) in enumerate(cases):
@@ -354,9 +349,7 @@ def lens_distortion(s: Settings):
 @experiment(claims=("lens_longitudinal_colour_nbk7",))
 def lens_longitudinal_colour(s: Settings):
     """Spectral renders of an N-BK7 singlet at the F and C lines: the focus moves as the paraxial trace says."""
-    import mitsuba as mi  # noqa: PLC0415
-
-    from ...cameras import CameraModel, Film, sensor_dict  # noqa: PLC0415
+    import mitsuba as mi
 
     rows = []
     p = real_lens.prescription_from_table(
@@ -373,8 +366,6 @@ def lens_longitudinal_colour(s: Settings):
         def band(lam):
             nm = lam * 1e9
             return {"type": "regular", "wavelength_min": nm - 0.5, "wavelength_max": nm + 0.5, "values": "1, 1"}
-
-        from ... import measure  # noqa: PLC0415
 
         per_line = {k: [] for k in lines}
         size, pixels = 0.16e-3 * 1e3, 64
@@ -492,10 +483,7 @@ def _board_views(views, rng):
 def lens_calibration(s: Settings):
     """OpenCV's calibrateCamera on rendered checkerboards through the double Gauss recovers the barrel distortion
     (k1 < 0) the chief-ray trace predicts."""
-    import cv2  # noqa: PLC0415
-
-    from ...scene.predict import opencv_intrinsics  # noqa: PLC0415
-    from ..harness import world  # noqa: PLC0415
+    import cv2
 
     key, focus, period = "dgauss50", 900.0, 20.0
     width_px, height_px = 720, 480
@@ -526,7 +514,6 @@ def lens_calibration(s: Settings):
         scene = {"render": {"integrator": "path", "max_depth": 1}, "camera": camera, "objects": [board, strip, back]}
         resolved = load_scene(scene)
         K = np.array(opencv_intrinsics(resolved)["camera_matrix"])
-        from ...scene.render import render  # noqa: PLC0415
 
         image = render(resolved, spp=32 * s.spp_scale, seed=s.seed + 97 * 700 + i, progress=False).channel("Y")
         gray = np.clip(image / np.percentile(image, 99.5) * 230.0, 0, 255).astype(np.uint8)

@@ -6,6 +6,11 @@ The sensor: Example 6's film illuminance recorded as digital numbers
 from __future__ import annotations
 
 from ... import measure, resources
+from ...image import Image
+from ...optics import illuminance
+from ...scene import load_scene
+from ...sensor.emva1288 import dn_moments
+from ...sensor.model import electrons_per_pixel, expose, photons_per_pixel
 from ..claims import Outcome, claim
 from ..harness import Settings, render_batches
 from ..registry import experiment
@@ -17,11 +22,6 @@ __all__ = ["sensor_example6"]
 def sensor_example6(s: Settings):
     """Example 6's scene on the 12-bit sensor of ``scenes/sensor_example6.toml``: the mean DN of each seed's
     exposure against the EMVA 1288 model's mean DN at the exact film illuminance."""
-    from ...image import Image  # noqa: PLC0415
-    from ...scene import load_scene  # noqa: PLC0415
-    from ...sensor.emva1288 import dn_moments  # noqa: PLC0415
-    from ...sensor.model import electrons_per_pixel, expose, photons_per_pixel  # noqa: PLC0415
-
     scene_file = resources.scene_path("sensor_example6.toml")
     scene = load_scene(scene_file)
     raw = {k: v for k, v in scene.raw.items() if k != "sensor"}
@@ -33,7 +33,6 @@ def sensor_example6(s: Settings):
         image = Image(film.astype("float32"), ("Y",), u, v, {"imageform:quantity": "illuminance"})
         means.append(float(expose(image, sensor, seed=s.seed + b, pixel_area=model.film.pixel_area)["DN"].mean()))
     m = measure.combine_batches(means)
-    from ...optics import illuminance  # noqa: PLC0415
 
     lum = float(illuminance.lambertian_reflector_luminance(0.5, 1000.0))
     film_lux = model.on_axis_illuminance(lum)

@@ -26,6 +26,8 @@ import numpy as np
 
 from ...measure import line_spread_variance
 from ...optics import depth_of_field, pinhole, thin_lens
+from ...procedures.simulate import simulate_scene
+from ...scene.render import render
 from ..claims import Outcome, claim
 from ..harness import Settings
 from ..registry import experiment
@@ -45,7 +47,7 @@ def _camera(f_number, film_mm, pixels, focus=FOCUS):
 
 
 def _write_png(path: Path, grey: np.ndarray) -> Path:
-    import cv2  # noqa: PLC0415
+    import cv2
 
     if not cv2.imwrite(str(path), grey):
         raise OSError(f"could not write the validation picture {path}")
@@ -53,7 +55,7 @@ def _write_png(path: Path, grey: np.ndarray) -> Path:
 
 
 def _write_depth(path: Path, depth_mm: np.ndarray) -> Path:
-    import OpenEXR  # noqa: PLC0415
+    import OpenEXR
 
     OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage},
                  {"Z": np.ascontiguousarray(depth_mm, dtype=np.float32)}).write(str(path))
@@ -61,8 +63,6 @@ def _write_depth(path: Path, depth_mm: np.ndarray) -> Path:
 
 
 def _films(settings: Settings, scene, spp, salt):
-    from ...scene.render import render  # noqa: PLC0415
-
     return np.stack([render(scene, spp=spp * settings.spp_scale, seed=settings.seed + 97 * salt + b,
                             progress=False).channel("Y").astype(np.float64) for b in range(settings.batches)])
 
@@ -75,8 +75,6 @@ def _mean_se(values):
 @experiment(claims=("simulate_disk_diameter", "simulate_disk_illuminance", "simulate_bar_period"))
 def simulate_picture(s: Settings):
     """A disk and a bar target through the thin lens: image size and illuminance as predicted."""
-    from ...procedures.simulate import simulate_scene  # noqa: PLC0415
-
     camera = _camera(4.0, (6.4, 6.4), (64, 64))
     s_i = float(thin_lens.image_distance(FOCAL * MM, FOCUS * MM))
     m = abs(float(pinhole.magnification(FOCUS * MM, s_i)))
@@ -142,8 +140,6 @@ def simulate_picture(s: Settings):
 @experiment(claims=("simulate_rgbd_focus", "simulate_rgbd_near"))
 def simulate_rgbd(s: Settings):
     """An RGB-D step (two depths): each side blurs by the blur circle of its own depth."""
-    from ...procedures.simulate import simulate_scene  # noqa: PLC0415
-
     near = 600.0
     camera = _camera(2.0, (12.0, 3.0), (64, 16), focus=1000.0)
     pitch = 12.0 / 64

@@ -9,7 +9,9 @@ import math
 
 import numpy as np
 
+from ... import measure
 from ...optics import imaging_3d, thin_lens, tilted_planes
+from ...scene.schema import load_scene
 from ..claims import Outcome, claim
 from ..harness import Settings, point_source, render_batches, through_focus_apex, world
 from ..registry import experiment
@@ -49,10 +51,7 @@ def _source_image_moments(centre_cam, radius_m, normal_cam, film_frame, n=200):
 def scheimpflug(s: Settings):
     """Example 4, Scheimpflug, lines to lines, tilted planes not similar: point sources on a floor."""
     figures: dict = {}
-    from scipy import ndimage  # noqa: PLC0415
-
-    from ... import measure  # noqa: PLC0415
-    from ...scene.schema import load_scene  # noqa: PLC0415
+    from scipy import ndimage
 
     f, f_no, radius = 50.0, 2.0, 3.0
     a_pt, b_pt, c_pt = np.array([0, -100, -500.0]), np.array([150, -100, -500.0]), np.array([0, -60, -900.0])

@@ -38,6 +38,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -46,7 +47,9 @@ from ... import resources
 from ...optics import lens as real_lens
 from ..claims import Outcome, claim
 from ..harness import Settings
+from ..outside import optic_first_order
 from ..registry import experiment
+from .aspheres import intercept_bound, optiland_tolerance, set_optiland_tolerance
 from .common import MM
 from .real_lens import first_order_deviation
 
@@ -72,8 +75,8 @@ def optiland_reading(path, prescription: real_lens.Prescription):
     same file read by imageform) and the image surface at the last lens surface."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        from optiland.fileio import load_zemax_file  # noqa: PLC0415
-        from optiland.materials import IdealMaterial  # noqa: PLC0415
+        from optiland.fileio import load_zemax_file
+        from optiland.materials import IdealMaterial
 
         op = load_zemax_file(str(path))
         surfaces = op.surface_group.surfaces
@@ -102,10 +105,6 @@ def fan_deviation(path, prescription: real_lens.Prescription, rays: int = FAN_RA
     y_optiland|``, the bound of :func:`~imageform.validate.experiments.aspheres.intercept_bound` (optiland's
     criterion on its Newton-solved surfaces, 0 on its closed-form ones), and the difference over the bound when
     the last non-zero aspheric term of every surface is dropped from ``prescription``."""
-    import dataclasses  # noqa: PLC0415
-
-    from .aspheres import intercept_bound, optiland_tolerance, set_optiland_tolerance  # noqa: PLC0415
-
     p = prescription
     fo = real_lens.first_order(p)
     z_img = p.last_vertex + fo.back_focal_distance
@@ -148,8 +147,6 @@ def fan_deviation(path, prescription: real_lens.Prescription, rays: int = FAN_RA
                     "zemax_fan_al50100"))
 def zemax_first_order(s: Settings):
     """First order of the shipped .zmx files against optiland's reading of the same files (an outside program)."""
-    from ..outside import optic_first_order  # noqa: PLC0415
-
     rows = []
     for key, name in ZEMAX_FILES.items():
         path = resources.lens_path(name)

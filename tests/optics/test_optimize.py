@@ -340,3 +340,62 @@ def test_a_radius_that_starts_out_of_range_is_refused_with_its_value_and_range()
                                          r"in \[-83.3333, 83.3333\] /m") as error:
         SpotMerit(p, ["surfaces.0.radius"])
     assert "\n" not in str(error.value)
+
+
+def test_a_focal_length_in_mm_is_refused_naming_its_unit_and_the_value_meant():
+    # 100 where 0.1 m (100 mm) was meant: the entrance pupil of f/10 would be 10 m wide; refused before any work,
+    # naming the key, its unit and the plausible intended value
+    with pytest.raises(ValueError, match=r"^focal_length = 100 m ") as error:
+        optimization(singlet(), ["surfaces.1.radius"], focal_length=100, f_number=10)
+    message = str(error.value)
+    assert "0.1 m (100 mm)" in message and "\n" not in message
+    with pytest.raises(ValueError, match=r"^focal_length = 100 m "):
+        optimization(singlet(), ["surfaces.1.radius"], focal_length=100)
+
+
+def test_an_f_number_that_loses_the_rays_is_named():
+    # f/0.6 at f = 100 mm: an entrance pupil of 83 mm on a 12 mm lens: the rays miss it
+    with pytest.raises(ValueError, match=r"^f_number = 0.6 .* entrance pupil") as error:
+        optimization(singlet(), ["surfaces.1.radius"], focal_length=0.1, f_number=0.6)
+    assert "\n" not in str(error.value)
+
+
+def _gaps(p):
+    """The least axial gap (m) between neighbouring surfaces over their common clear aperture, and the least
+    ``|R| - semi_diameter`` of the curved surfaces: both >= 0 for a physical lens."""
+    z = p.vertices
+    gap = min(float(np.min(z[i + 1] + b.sag(h) - z[i] - a.sag(h)))
+              for i, (a, b) in enumerate(zip(p.surfaces[:-1], p.surfaces[1:], strict=True))
+              for h in [np.linspace(0.0, min(a.semi_diameter, b.semi_diameter), 101)])
+    rim = min(abs(s.radius) - s.semi_diameter for s in p.surfaces if s.radius != 0)
+    return gap, rim
+
+
+def test_the_optimiser_stays_inside_the_physical_domain():
+    # a thickness and a radius free, the focal length held by the last radius: the merit falls as the lens thins,
+    # towards a lens whose surfaces cross (and whose solved radius gets smaller than its rim). The optimiser must
+    # stay where every clear aperture fits and the edge is not negative, and say whether it converged
+    result = optimization(singlet(), ["surfaces.1.thickness", "surfaces.1.radius"], focal_length=0.1, f_number=10)
+    gap, rim = _gaps(result.prescription)
+    assert gap >= -1e-12 and rim >= 0
+    assert result.merit <= result.initial_merit
+    assert isinstance(result.reason, str) and result.reason and "\n" not in result.reason
+    if result.converged:
+        assert "verified" in result.reason
+
+
+def test_converged_means_a_verified_local_optimum():
+    # one iteration is not an optimum: converged is False and the reason says why; a full run is verified: the
+    # merit at each value +- the final step is worse, by more than the merit's rounding
+    short = optimization(singlet(), ["surfaces.1.radius"], focal_length=0.1, f_number=10, max_iterations=1)
+    assert not short.converged and short.reason
+    full = optimization(singlet(), ["surfaces.1.radius"], focal_length=0.1, f_number=10)
+    assert full.converged, full.reason
+    m = SpotMerit(singlet(), ["surfaces.1.radius"], focal_length=0.1, f_number=10)
+    c = 1.0 / full.values["surfaces.1.radius"]
+    x = c * m.scale
+    h = full.steps["surfaces.1.radius"] * m.scale
+    assert h > 0
+    centre = m.evaluate([x], False)[0]
+    for side in (-1, 1):
+        assert m.evaluate([x + side * h], False)[0] > centre * (1 + ROUNDING)

@@ -1,6 +1,7 @@
 """The wave-optics PSF of a real lens (:mod:`imageform.optics.lens.psf`)."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -168,3 +169,76 @@ def test_a_near_point_is_imaged_at_its_paraxial_image(dgauss):
     assert strehl(p, field, LAMBDA, pupil_samples=32) > 0.999
     infinity = real_lens.image_distance(p, math.inf, LAMBDA)
     assert strehl(p, field, LAMBDA, pupil_samples=32, image_distance=infinity) < 0.5
+
+
+@pytest.mark.parametrize("field, hint", [
+    (("height", 0.01), "a field is (\"angle\", theta)"),
+    (0.01, "for a field angle write (\"angle\", 0.01)"),
+    (("angle", 2.0), "|theta| < pi/2"),
+    (("point", (0.0, 0.0)), "(\"point\", (x, y, z))"),
+])
+def test_a_field_that_is_not_one_is_refused_saying_what_a_field_is(dgauss, field, hint):
+    with pytest.raises(ValueError, match=r"^field = ") as error:
+        psf(_stopped(dgauss, 8.0), field, LAMBDA, pupil_samples=32)
+    assert hint in str(error.value) and "\n" not in str(error.value)
+
+
+def _needed_samples(message):
+    found = re.search(r"pupil_samples >= (\d+)", message)
+    assert found, message
+    return int(found.group(1))
+
+
+def test_a_window_that_cannot_hold_the_blur_is_refused(dgauss):
+    # image_distance = 0: the plane at the last vertex, 36 mm in front of the focus: at f/8 the geometric blur (the
+    # ray spot) is ~4.5 mm across, where 64 pupil samples give a window lambda / dL ~ 0.09 mm. The window must hold
+    # 1.2 x the blur: n >= 1.2 W D_L / lambda with D_L ~ 1 / N_w the exit pupil's angular width seen from the
+    # plane (its diameter over its distance: paraxial), past the 2048 allowed; the refusal says so and to move the
+    # plane towards the focus
+    p = _stopped(dgauss, 8.0)
+    with pytest.raises(ValueError, match="window") as error:
+        psf(p, ("angle", 0.0), LAMBDA, image_distance=0.0, pupil_samples=64)
+    message = str(error.value)
+    assert "\n" not in message and "image_distance = 0.0 m" in message
+    assert "more than the 2048 allowed" in message and "nearer the focus" in message
+    spot, _ = real_lens.spot_diagram(p, ("angle", 0.0), p.last_vertex, LAMBDA, samples=201)
+    blur = 2 * float(np.max(np.hypot(spot[:, 0], spot[:, 1])))
+    fo = real_lens.first_order(p, LAMBDA)
+    d_l = fo.exit_pupil_diameter / abs(p.last_vertex - fo.exit_pupil_position)
+    assert _needed_samples(message) == pytest.approx(1.2 * blur * d_l / LAMBDA, rel=0.1)
+
+
+def test_the_sampling_a_refusal_names_gives_a_psf_that_holds_the_blur(dgauss):
+    # 2.5 mm behind the focus at f/8: a defocused disk of radius R (the ray spot's, about the chief ray's image).
+    # 48 samples are refused; the number n the refusal names is accepted, and its window holds the blur: the PSF at
+    # twice the window (2n samples) has the same encircled energies, to within the energy that could wrap round
+    # (the 2n PSF's beyond the n window's half-width); inside R / 2 it is the geometric spot's share, to within the
+    # diffraction blur of the ring's edge: |dEE| <= 2 pi r rho(r) lambda N_w with rho <= 1 / (pi R^2) the spot's
+    # density: lambda N_w / R at R / 2 (plus the spot's 1 % sampling of that share)
+    p = _stopped(dgauss, 8.0)
+    focus = real_lens.image_distance(p, math.inf, LAMBDA)
+    plane = focus + 2.5e-3
+    with pytest.raises(ValueError, match="window") as error:
+        psf(p, ("angle", 0.0), LAMBDA, image_distance=plane, pupil_samples=48)
+    n = _needed_samples(str(error.value))
+    assert 48 < n <= 512
+    image, pitch = psf(p, ("angle", 0.0), LAMBDA, image_distance=plane, pupil_samples=n)
+    wide, wide_pitch = psf(p, ("angle", 0.0), LAMBDA, image_distance=plane, pupil_samples=2 * n)
+    spot, w = real_lens.spot_diagram(p, ("angle", 0.0), p.last_vertex + plane, LAMBDA, samples=401)
+    r = np.hypot(spot[:, 0], spot[:, 1])
+    big = float(r.max())
+    n_w = real_lens.working_f_number(p, math.inf, LAMBDA)
+    half = 0.5 * image.shape[0] * pitch
+    assert big < half / 1.2
+    radii = [big / 2, big, big + 1.22 * LAMBDA * n_w]
+    wrapped = 1.0 - encircled_energy(wide, wide_pitch, [half])[0]
+    assert wrapped < 0.05
+    assert np.max(np.abs(encircled_energy(image, pitch, radii) - encircled_energy(wide, wide_pitch, radii))) <= wrapped
+    geometric = float(np.sum(w[r <= big / 2]) / np.sum(w))
+    assert encircled_energy(image, pitch, [big / 2])[0] == pytest.approx(geometric, abs=LAMBDA * n_w / big + 0.01)
+
+
+def test_an_image_plane_in_front_of_the_lens_is_refused_with_the_valid_range(dgauss):
+    with pytest.raises(ValueError, match=r"image_distance = -1.0 m is out of range: .* must be >= ") as error:
+        psf(_stopped(dgauss, 8.0), ("angle", 0.0), LAMBDA, image_distance=-1.0, pupil_samples=32)
+    assert "\n" not in str(error.value)

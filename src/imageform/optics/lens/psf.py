@@ -30,6 +30,15 @@ Newton steps (one vectorised kernel call each; the residual is kept in :attr:`Wa
 is traced through the kernel with the clear apertures and the stop (:func:`~.rays.trace`): a ray that any rim or
 the stop blocks carries nothing, so the pupil has the real, vignetted shape and the real exit pupil's distortion.
 
+**The window holds the blur.** The PSF is periodic with the window ``lambda / dL = n lambda / D_L``: a blur wider
+than it wraps round onto itself, and the sum still has unit power. Before the grid is traced, the coarse pass's rays
+give the geometric blur on the image plane (twice the largest distance of a ray from ``P``, plus the Airy core's
+``2.44 lambda / D_L``); the window must be :data:`WINDOW_MARGIN` times that, so the pupil needs ``n >= 1.2 W D_L /
+lambda`` samples for a blur ``W`` (``D_L`` is about ``1 / N_w``: ``1.2 W / (lambda N_w)``). A wavefront sampled more
+coarsely carries ``valid = False`` and its ``reason``, and every PSF of it is refused with that reason, which names
+the pupil sampling that would hold the blur (or, past :data:`MAX_PUPIL_SAMPLES`, says to move the image plane
+towards the focus). An image plane in front of the last surface's rearmost point is refused.
+
 ``Q >= 2`` (the default, :data:`PADDING`): ``|U|^2`` is a trigonometric polynomial of degree ``pupil_samples - 1``,
 so ``2 pupil_samples`` samples per period hold it exactly. The encircled energy (:func:`encircled_energy`), the
 peak between samples (:func:`psf_peak`) and the MTF are computed from its Fourier coefficients, not by pixel
@@ -70,9 +79,20 @@ from ..glass import D_LINE
 from .paraxial import first_order
 from .paraxial import image_distance as paraxial_image_distance
 from .prescription import Prescription
-from .rays import RayAimingError, aim_chief_ray, describe_field, front_cap_z, object_rays, to_plane, trace
+from .rays import (
+    RayAimingError,
+    aim_chief_ray,
+    check_field,
+    describe_field,
+    front_cap_z,
+    object_rays,
+    rear_plane_z,
+    to_plane,
+    trace,
+)
 
-__all__ = ["PADDING", "PUPIL_SAMPLES", "MAX_FFT", "AMPLITUDES", "Wavefront", "wavefront", "psf", "strehl", "mtf",
+__all__ = ["PADDING", "PUPIL_SAMPLES", "MAX_PUPIL_SAMPLES", "MAX_FFT", "WINDOW_MARGIN", "AMPLITUDES", "Wavefront",
+           "wavefront", "psf", "strehl", "mtf",
            "psf_peak", "encircled_energy", "psf_centroid", "radial_profile", "sphere_directions", "pupil_psf",
            "wavefront_strehl", "wavefront_psf", "mtf_from_psf"]
 
@@ -81,6 +101,12 @@ PADDING = 2
 
 PUPIL_SAMPLES = 256
 """Default pupil grid (points across the exit pupil's width in direction cosines)."""
+
+MAX_PUPIL_SAMPLES = 2048
+"""Largest pupil grid :func:`wavefront` takes (points across)."""
+
+WINDOW_MARGIN = 1.2
+"""The PSF's window ``lambda / dL`` must be at least this many times the blur it is to hold (module docstring)."""
 
 MAX_FFT = 8192
 """Largest FFT size (points per side) a requested pitch may need."""
@@ -101,7 +127,10 @@ class Wavefront:
     cosines (``amplitude`` 0 where no ray passes); ``reference`` the chief ray's image point (lens frame, m);
     ``radius`` the reference sphere's; ``spacing`` the grid step ``dL``; ``residual`` the largest distance (in
     direction cosines) between a grid point and the ray that stands for it; ``lost`` the rays dropped because they
-    did not converge onto the grid."""
+    did not converge onto the grid; ``blur`` the width (m) the PSF's window must hold (the geometric blur about
+    the reference point and the Airy core); ``valid`` whether the window ``lambda / dL`` holds it
+    (:data:`WINDOW_MARGIN`), and ``reason`` why not (empty when valid). The PSF functions refuse an invalid
+    wavefront with its reason."""
 
     amplitude: np.ndarray
     opd: np.ndarray
@@ -114,6 +143,14 @@ class Wavefront:
     image_plane_z: float
     residual: float
     lost: int
+    blur: float = 0.0
+    valid: bool = True
+    reason: str = ""
+
+    @property
+    def window(self) -> float:
+        """The PSF's window ``lambda / dL`` (m): its period on the image plane."""
+        return self.wavelength / self.spacing
 
     @property
     def width(self) -> float:
@@ -133,18 +170,43 @@ class Wavefront:
         return float(math.sqrt(np.sum(w * (self.opd - mean) ** 2) / np.sum(w)))
 
 
-def _check_inputs(wavelength, pupil_samples, pitch, image_distance):
+def _check_inputs(field, wavelength, pupil_samples, pitch, image_distance):
+    """``(field, wavelength)`` checked (:func:`~.rays.check_field`), and the numbers checked before any work."""
+    field = check_field(field)
     lam = float(wavelength)
     if not (math.isfinite(lam) and 1e-8 < lam < 1e-4):
         raise ValueError(f"wavelength = {wavelength!r} m is out of range: must be in (1e-8, 1e-4) m (metres, not nm)")
     if isinstance(pupil_samples, bool) or not isinstance(pupil_samples, (int, np.integer)) or not \
-            16 <= pupil_samples <= 2048:
-        raise ValueError(f"pupil_samples = {pupil_samples!r} is out of range: must be an integer in [16, 2048]")
+            16 <= pupil_samples <= MAX_PUPIL_SAMPLES:
+        raise ValueError(f"pupil_samples = {pupil_samples!r} is out of range: must be an integer in [16, "
+                         f"{MAX_PUPIL_SAMPLES}]")
     if pitch is not None and not (math.isfinite(float(pitch)) and float(pitch) > 0):
         raise ValueError(f"pitch = {pitch!r} m is out of range: must be > 0")
     if image_distance is not None and not math.isfinite(float(image_distance)):
         raise ValueError(f"image_distance = {image_distance!r} m is out of range: must be finite")
-    return lam
+    return field, lam
+
+
+def _paraxial_image(p, field, lam) -> float:
+    """The paraxial image of the field's object behind the last vertex (m)."""
+    distance = math.inf if field[0] == "angle" else -float(field[1][2])
+    return paraxial_image_distance(p, distance, lam)
+
+
+def _image_plane(p, field, lam, image_distance) -> float:
+    """``z`` of the image plane (lens frame, m): ``image_distance`` behind the last vertex, default the paraxial
+    image of the field's object; a plane in front of the last surface's rearmost point is refused."""
+    rear = rear_plane_z(p) - p.last_vertex
+    if image_distance is None:
+        distance = _paraxial_image(p, field, lam)
+        if distance < rear:
+            raise ValueError(f"the paraxial image of {describe_field(field)} lies {-distance:.6g} m in front of the "
+                             f"last vertex (a virtual image): give image_distance, >= {rear:.6g} m")
+        return p.last_vertex + distance
+    if float(image_distance) < rear:
+        raise ValueError(f"image_distance = {image_distance!r} m is out of range: the image plane must lie behind the "
+                         f"lens's last surface: must be >= {rear:.6g} m (behind the last vertex)")
+    return p.last_vertex + float(image_distance)
 
 
 def _powers(x, degree):
@@ -227,7 +289,8 @@ class _Tracer:
 
 
 def wavefront(prescription: Prescription, field, wavelength=D_LINE, *, image_distance=None,
-              pupil_samples=PUPIL_SAMPLES, spacing=None, amplitude="density", pupil="real") -> Wavefront:
+              pupil_samples=PUPIL_SAMPLES, spacing=None, amplitude="density", pupil="real",
+              window="report") -> Wavefront:
     """The exit-pupil wavefront of one field on a uniform grid of direction cosines (module docstring).
 
     Parameters
@@ -250,17 +313,19 @@ def wavefront(prescription: Prescription, field, wavelength=D_LINE, *, image_dis
         ``"real"``: the rays that pass every rim and the stop; ``"paraxial"``: the rays through the paraxial
         entrance pupil's disk (on the axis), no aperture clipping (the convention of lens-design programs with
         paraxial ray aiming, as :func:`~.rays.pupil_rays`).
+    window : {"report", "refuse"}
+        A window ``lambda / dL`` that does not hold the blur (module docstring): ``"report"`` returns the wavefront
+        with ``valid = False`` and the ``reason``; ``"refuse"`` raises that reason before the grid is traced.
     """
+    if window not in ("report", "refuse"):
+        raise ValueError(f"window = {window!r} is invalid: must be 'report' or 'refuse'")
     if amplitude not in AMPLITUDES:
         raise ValueError(f"amplitude = {amplitude!r} is invalid: must be one of {AMPLITUDES}")
     if pupil not in ("real", "paraxial"):
         raise ValueError(f"pupil = {pupil!r} is invalid: must be 'real' or 'paraxial'")
     p = prescription
-    lam = _check_inputs(wavelength, pupil_samples, None, image_distance)
-    if image_distance is None:
-        distance = math.inf if field[0] == "angle" else -float(field[1][2])
-        image_distance = paraxial_image_distance(p, distance, lam)
-    z_img = p.last_vertex + float(image_distance)
+    field, lam = _check_inputs(field, wavelength, pupil_samples, None, image_distance)
+    z_img = _image_plane(p, field, lam, image_distance)
     tracer = _Tracer(p, field, lam, z_img)
     fo = first_order(p, lam)
 
@@ -276,10 +341,13 @@ def wavefront(prescription: Prescription, field, wavelength=D_LINE, *, image_dis
         return real or np.einsum("ij,ij->i", points, points) <= r_ep * r_ep
 
     o, d = tracer.rays(xy)
-    _, _, alive = trace(p, o, d, lam, clip=real)
+    pts, dd, alive = trace(p, o, d, lam, clip=real)
     alive = alive & inside(xy)
     if not alive.any():
         raise RayAimingError(f"no ray of {describe_field(field)} passes the lens")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        hits = to_plane(pts[alive], dd[alive], z_img)[:, :2] - np.asarray(tracer.reference[:2])
+    geometric = 2.0 * float(np.max(np.hypot(hits[:, 0], hits[:, 1])))
     cell = 2 * reach / 161
     lo, hi = xy[alive].min(axis=0) - 1.5 * cell, xy[alive].max(axis=0) + 1.5 * cell
     cx = lo[0] + (np.arange(_COARSE) + 0.5) / _COARSE * (hi[0] - lo[0])
@@ -303,6 +371,10 @@ def wavefront(prescription: Prescription, field, wavelength=D_LINE, *, image_dis
     if step <= 0 or not math.isfinite(step):
         raise ValueError(f"spacing = {spacing!r} is out of range: must be > 0")
     n = max(n, int(math.ceil(width / step)))
+    blur = geometric + 2.44 * lam / width
+    reason = _window_reason(p, field, lam, image_distance, n, step, width, blur)
+    if reason and window == "refuse":
+        raise ValueError(reason)
     mid = 0.5 * (box_lo + box_hi)
     scale = 0.5 * width
     fit = ok & np.all(np.isfinite(lm), axis=1)
@@ -339,7 +411,26 @@ def wavefront(prescription: Prescription, field, wavelength=D_LINE, *, image_dis
     opd = np.where(alive, opd, 0.0)
     return Wavefront(amplitude=weight.reshape(n, n), opd=opd.reshape(n, n), l=mid[0] + axis, m=mid[1] + axis,
                      spacing=step, wavelength=lam, reference=tuple(float(c) for c in tracer.reference),
-                     radius=tracer.radius, image_plane_z=z_img, residual=residual, lost=lost)
+                     radius=tracer.radius, image_plane_z=z_img, residual=residual, lost=lost, blur=blur,
+                     valid=not reason, reason=reason)
+
+
+def _window_reason(p, field, lam, image_distance, n, step, width, blur) -> str:
+    """Why a grid of ``n`` points at the step ``step`` (direction cosines) cannot hold ``blur`` (m) in its PSF's
+    window, and what would: the empty string when it can (module docstring)."""
+    window = lam / step
+    if window >= WINDOW_MARGIN * blur:
+        return ""
+    needed = int(math.ceil(WINDOW_MARGIN * blur * width / lam))
+    where = "at the paraxial image" if image_distance is None else f"at image_distance = {image_distance!r} m"
+    focus = _paraxial_image(p, field, lam)
+    nearer = f"an image plane nearer the focus (the paraxial image is at image_distance = {focus:.6g} m)"
+    what = (f"pupil_samples >= {needed} (1.2 W D_L / lambda, D_L = {width:.4g} ~ 1 / N_w), or {nearer}"
+            if needed <= MAX_PUPIL_SAMPLES else
+            f"pupil_samples >= {needed}, more than the {MAX_PUPIL_SAMPLES} allowed: choose {nearer}")
+    return (f"the PSF window does not hold the blur: {where} the blur of {describe_field(field)} is "
+            f"{blur / 1e-3:.4g} mm across, and {n} pupil samples give a window lambda / dL = {window / 1e-3:.4g} mm "
+            f"(at least {WINDOW_MARGIN} x the blur is needed): it needs {what}")
 
 
 def sphere_directions(prescription: Prescription, field, pupil_xy, wavelength=D_LINE, *, image_distance=None):
@@ -347,11 +438,8 @@ def sphere_directions(prescription: Prescription, field, pupil_xy, wavelength=D_
     ``(L, M)`` of their points on the reference sphere seen from its centre, and whether they pass the lens (the
     real pupil's edge in the coordinates of :func:`wavefront`)."""
     p = prescription
-    lam = _check_inputs(wavelength, PUPIL_SAMPLES, None, image_distance)
-    if image_distance is None:
-        distance = math.inf if field[0] == "angle" else -float(field[1][2])
-        image_distance = paraxial_image_distance(p, distance, lam)
-    tracer = _Tracer(p, field, lam, p.last_vertex + float(image_distance))
+    field, lam = _check_inputs(field, wavelength, PUPIL_SAMPLES, None, image_distance)
+    tracer = _Tracer(p, field, lam, _image_plane(p, field, lam, image_distance))
     o, d = tracer.rays(np.atleast_2d(np.asarray(pupil_xy, float)))
     _, lm, _, alive = tracer.opl(o, d)
     return lm, alive
@@ -376,7 +464,10 @@ def _fft_size(lam, pupil_samples, pitch, width):
 
 def pupil_psf(wf: Wavefront, n_fft, aberrations=True):
     """The unnormalised FFT PSF of a sampled wavefront (``aberrations=False``: of its aberration-free pupil):
-    ``|sum a exp(ik(W + Lx + My))|^2`` on the ``n_fft`` grid, the reference point at index ``n_fft // 2``."""
+    ``|sum a exp(ik(W + Lx + My))|^2`` on the ``n_fft`` grid, the reference point at index ``n_fft // 2``. A
+    wavefront whose window does not hold its blur (``wf.valid`` false) is refused with its reason."""
+    if not wf.valid:
+        raise ValueError(wf.reason)
     n = len(wf.l)
     padded = np.zeros((n_fft, n_fft), complex)
     padded[:n, :n] = wf.pupil(aberrations)
@@ -393,13 +484,16 @@ def wavefront_psf(wf: Wavefront, n_fft):
 
 def _prepare(prescription, field, wavelength, image_distance, pupil_samples, pitch, amplitude="density",
              pupil="real"):
-    lam = _check_inputs(wavelength, pupil_samples, pitch, image_distance)
+    field, lam = _check_inputs(field, wavelength, pupil_samples, pitch, image_distance)
+    # the window is refused before the grid is traced, but after a pitch that cannot be had at all
     wf = wavefront(prescription, field, lam, image_distance=image_distance, pupil_samples=pupil_samples,
-                   amplitude=amplitude, pupil=pupil)
+                   amplitude=amplitude, pupil=pupil, window="refuse" if pitch is None else "report")
     n_fft, step = _fft_size(lam, pupil_samples, None if pitch is None else float(pitch), wf.width)
     if step < wf.spacing * (1 - 1e-12):
         wf = wavefront(prescription, field, lam, image_distance=image_distance, pupil_samples=pupil_samples,
-                       spacing=step, amplitude=amplitude, pupil=pupil)
+                       spacing=step, amplitude=amplitude, pupil=pupil, window="refuse")
+    elif not wf.valid:
+        raise ValueError(wf.reason)
     # n_fft dL = lambda / pitch >= 2 D_L: the grid's outermost rows (outside the pupil: the box has a margin of a
     # coarse cell) are the only ones that a rounded-up n could push past the Nyquist limit, and they carry nothing
     return wf, n_fft, lam / (n_fft * wf.spacing)

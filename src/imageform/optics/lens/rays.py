@@ -30,13 +30,59 @@ from .prescription import Prescription
 
 __all__ = ["RayAimingError", "front_cap_z", "rear_plane_z", "trace", "to_plane", "object_rays", "object_field",
            "aim_chief_ray", "pupil_rays", "spot_diagram", "spot_rms_radius", "disk_diameter_from_rms",
-           "chief_ray_height", "distortion", "field_curves", "longitudinal_colour", "describe_field"]
+           "chief_ray_height", "distortion", "field_curves", "longitudinal_colour", "describe_field",
+           "FIELD_FORMS", "check_field"]
 
 
 class RayAimingError(ValueError):
     """No real ray of a field can be aimed through the lens (no chief ray reaches the stop, or no ray passes):
     the real-ray prediction for that field cannot be made. Callers that predict report it missing."""
 
+
+
+FIELD_FORMS = ('("angle", theta) (radians, an object at infinity, |theta| < pi/2) or ("point", (x, y, z)) (the '
+               'object point, lens frame, m)')
+"""What a field is, in the words of a refusal."""
+
+
+def check_field(field) -> tuple:
+    """``field`` as ``("angle", theta)`` or ``("point", (x, y, z))`` of floats, or a one-line ``ValueError`` saying
+    what a field is (:data:`FIELD_FORMS`).
+
+    >>> check_field(["angle", 0])
+    ('angle', 0.0)
+    >>> check_field(0.01)
+    Traceback (most recent call last):
+    ...
+    ValueError: field = 0.01 is invalid: a field is ("angle", theta) (radians, an object at infinity, |theta| < pi/2) \
+or ("point", (x, y, z)) (the object point, lens frame, m); for a field angle write ("angle", 0.01)
+    """
+    def refuse(why=""):
+        raise ValueError(f"field = {field!r} is invalid: a field is {FIELD_FORMS}{why}")
+
+    if isinstance(field, (int, float, np.number)) and not isinstance(field, bool):
+        refuse(f'; for a field angle write ("angle", {field!r})')
+    if isinstance(field, (str, bytes)) or not hasattr(field, "__len__") or len(field) != 2:
+        refuse()
+    kind, value = field
+    if kind == "angle":
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+            refuse()
+        theta = float(value)
+        if not (math.isfinite(theta) and abs(theta) < math.pi / 2):
+            raise ValueError(f"field = {field!r} is out of range: the angle must be finite, |theta| < pi/2 (radians)")
+        return ("angle", theta)
+    if kind == "point":
+        try:
+            point = np.asarray(value, float)
+        except (TypeError, ValueError):
+            refuse()
+        if point.shape != (3,):
+            refuse()
+        if not np.all(np.isfinite(point)):
+            raise ValueError(f"field = {field!r} is out of range: the point's coordinates must be finite (m)")
+        return ("point", tuple(float(c) for c in point))
+    refuse()
 
 
 def describe_field(field) -> str:
@@ -137,6 +183,7 @@ def aim_chief_ray(p: Prescription, field, wavelength=D_LINE):
     """
     from scipy.optimize import brentq  # noqa: PLC0415
 
+    field = check_field(field)
     fo = first_order(p, wavelength)
     k = p.stop_index
     start = front_cap_z(p) - 1e-3

@@ -42,9 +42,29 @@ Variables are keys ``"surfaces.<i>.radius"``, ``"surfaces.<i>.thickness"`` and `
 (indexing the prescription's surfaces). A radius is optimised as its curvature ``c = 1/R`` (scaled by the focal
 length), which passes smoothly through a plane (``c = 0``) and on which the aberrations depend polynomially; a
 thickness as itself (scaled by the focal length); a conic as itself (the surface becomes an even asphere, whose
-Newton criteria are those of its starting shape). Bounds: ``|c| <= 1 / semi_diameter`` (the rim must lie on the
-vertex sphere), thickness ``>= 0``, a conic free (a ray outside the conic's domain fails, and the line search steps
-back).
+Newton criteria are those of its starting shape).
+
+The physical domain
+-------------------
+The optimiser stays where the lens is physical: every clear aperture lies on its surface (``|c| <= 1 /
+semi_diameter`` for a sphere, ``(1 + k) c^2 r^2 <= 1`` for a conic, the solved radius too) and no two neighbouring
+surfaces cross inside their common clear aperture (the edge and every height between: gap ``>= 0``). What is linear
+in one variable is an L-BFGS-B bound (a curvature's ``|c| <= 1 / semi_diameter``; a thickness between surfaces
+whose shapes are fixed: at least the largest sag difference); the rest (a solved radius, a gap between surfaces
+whose curvature is free) is a wall: a point outside the domain has an infinite merit, and the line search steps
+back from it, as from a ray that misses a surface (:meth:`SpotMerit.outside` names the variables that would leave
+it). A start outside the domain, or one whose rays are lost, is refused before work, naming the input (the
+variable, ``focal_length`` or ``f_number``) and its unit.
+
+Convergence is verified, not assumed
+------------------------------------
+``converged = True`` means that L-BFGS-B stopped by its convergence test (or its line search stalled at the merit's
+rounding with a small gradient) *and* the result was verified a local optimum: the merit at each variable's value
+plus and minus its final step is worse by more than the merit's rounding (:data:`MERIT_ROUNDING`, relative); a
+probe outside the domain or its bounds counts as worse (an optimum on the domain's edge), and the Hessian of the
+variables not at an edge must be positive definite (no saddle). Where the final step is too short for its rise to
+be resolved, the probe is the shortest step whose quadratic rise is :data:`RESOLVED_RISE` roundings (from the
+Hessian's diagonal). Otherwise ``converged = False``, and :attr:`Optimization.reason` says why.
 
 Third-order references
 ----------------------
@@ -80,6 +100,7 @@ condition ``phi_1 / V_1 + phi_2 / V_2 = 0``; damped least squares, the focal-len
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import time
@@ -88,15 +109,17 @@ from dataclasses import dataclass, replace
 import drjit as dr
 import numpy as np
 
+from ...units import MM
 from ..glass import D_LINE, TABLE_WAVELENGTHS_NM
 from .aberrations import seidel_spherical
-from .kernel import eta_ratios, parametrised_surfaces
+from .kernel import eta_ratios, parametrised_surfaces, to_float64
 from .paraxial import entrance_pupil_from, first_order, paraxial_back_focus, paraxial_ray, solve_last_curvature
 from .prescription import Prescription, stop_diameter_for_f_number
 from .surfaces import EvenAsphere, KernelSurface, Plane, trace
 
 __all__ = ["PUPILS", "MERITS", "DEFAULT_RINGS", "DEFAULT_AZIMUTHS", "START_GAP", "GRADIENT_TOLERANCE",
-           "FUNCTION_TOLERANCE", "MAX_ITERATIONS", "STALL_GRADIENT", "NEWTON_STEP", "Variable", "Optimization",
+           "FUNCTION_TOLERANCE", "MAX_ITERATIONS", "STALL_GRADIENT", "NEWTON_STEP", "MERIT_ROUNDING",
+           "RESOLVED_RISE", "FOCAL_LENGTH_RATIO", "Variable", "Optimization",
            "SpotMerit", "parse_variables", "pupil_samples", "hexapolar_samples", "optimize", "optimization",
            "minimise", "shape_factor", "minimum_spherical_shape", "seidel_spherical", "achromat_powers"]
 
@@ -129,6 +152,18 @@ MAX_ITERATIONS = 500
 STALL_GRADIENT = 1e-6
 """A stalled line search counts as converged below this scaled gradient (the merit's rounding: its relative
 error is about 1e-13, the scaled variables are O(1))."""
+
+MERIT_ROUNDING = 1e-12
+"""The merit's relative rounding the convergence check allows (measured about 2e-14 for the mean square, Float64)."""
+
+RESOLVED_RISE = 16.0
+"""The convergence check probes at least where the quadratic rise of the merit is this many roundings."""
+
+FOCAL_LENGTH_RATIO = 100.0
+"""A ``focal_length`` more than this many times the starting lens's (or less than its inverse) is refused: no
+solve of one radius makes such a lens of this one (the usual cause is millimetres where metres are expected)."""
+
+_HEIGHTS = 33         # heights at which the physical domain's gaps are checked, rim included
 
 _KEY = re.compile(r"^surfaces\.(\d+)\.(radius|thickness|conic)$")
 
@@ -239,6 +274,33 @@ def hexapolar_samples(rings: int):
 
 
 # ============================================================================================ the merit
+def _sag(shape, h) -> np.ndarray:
+    """A kernel shape's sag (m, from its vertex) at the heights ``h`` (numpy): the shape's own formula on Python
+    floats (a few dozen heights: cheaper than a Dr.Jit launch at every evaluation)."""
+    return np.array([float(shape.sag(float(r))) for r in np.ravel(h)])
+
+
+def _scalar(value) -> float:
+    """A Python float of a float or a one-entry Dr.Jit array."""
+    return float(value[0]) if hasattr(value, "__getitem__") else float(value)
+
+
+def _check_focal_length(focal_length, efl):
+    """Refuse a ``focal_length`` (m) that no solve of one radius makes of a lens of focal length ``efl`` (m):
+    more than :data:`FOCAL_LENGTH_RATIO` times it or less than its inverse, naming the unit and, where the number
+    reads as millimetres, the value meant."""
+    f = float(focal_length)
+    ratio = f / abs(efl)
+    if 1.0 / FOCAL_LENGTH_RATIO <= ratio <= FOCAL_LENGTH_RATIO:
+        return
+    meant = f * 1e-3
+    hint = (f": focal_length is in metres: did you mean {meant:.6g} m ({f:.6g} mm)?"
+            if 0.1 <= meant / abs(efl) <= 10.0 else " (focal_length is in metres)")
+    raise ValueError(f"focal_length = {focal_length!r} m is out of range for this lens: {ratio:.4g} times its focal "
+                     f"length {abs(efl):.6g} m ({abs(efl) / MM:.6g} mm); must be within a factor of "
+                     f"{FOCAL_LENGTH_RATIO:g} of it{hint}")
+
+
 def _floats(values) -> np.ndarray:
     """``values`` as a 1-D float array, or ``[nan]`` (refused by the caller's range check) when they are not
     numbers."""
@@ -302,6 +364,8 @@ class SpotMerit:
         scale = self.focal_length or abs(efl)
         if not (math.isfinite(scale) and scale > 0):
             raise ValueError(f"prescription {p.name!r} is afocal: give focal_length")
+        if self.focal_length is not None and math.isfinite(efl) and efl != 0:
+            _check_focal_length(focal_length, efl)
         self.scale = float(scale)
         self.curvatures = [float(s.curvature) for s in p.surfaces]       # vertex curvatures
         self.thicknesses = [float(s.thickness) for s in p.surfaces]
@@ -318,7 +382,7 @@ class SpotMerit:
             if (low is not None and x < low) or (high is not None and x > high):
                 what = (f"its curvature {x / self.scale:.6g} /m must lie in [{low / self.scale:.6g}, "
                         f"{high / self.scale:.6g}] /m (|curvature| <= 1 / semi_diameter)") if v.kind == "radius" \
-                    else f"its thickness {x * self.scale:.6g} m must be >= 0"
+                    else f"its thickness {x * self.scale:.6g} m must be >= {low * self.scale:.6g} m (the edge >= 0)"
                 raise ValueError(f"variables: {v.key!r} starts out of range: {what}")
         if pupil not in PUPILS:
             raise ValueError(f"pupil = {pupil!r} is invalid: must be one of {list(PUPILS)}")
@@ -347,10 +411,63 @@ class SpotMerit:
         return self.thicknesses[v.surface] / self.scale
 
     def _bound(self, v):
+        """L-BFGS-B's bound on the scaled variable: what of the physical domain is linear in it alone."""
         if v.kind == "radius":
             limit = self.scale / self.prescription_in.surfaces[v.surface].semi_diameter
             return (-limit, limit)
-        return (None, None) if v.kind == "conic" else (0.0, None)
+        if v.kind == "conic":
+            return (None, None)
+        k = v.surface
+        if self._reshaped & {k, k + 1}:
+            return (0.0, None)         # a wall (outside): the gap depends on a free curvature too
+        a, b = self._base[k], self._base[k + 1]
+        h = np.linspace(0.0, min(a.semi_diameter, b.semi_diameter), _HEIGHTS)
+        least = max(0.0, float(np.max(_sag(a.shape, h) - _sag(b.shape, h))))
+        return (least / self.scale, None)
+
+    @property
+    def _reshaped(self) -> set:
+        """The surfaces whose shape the variables or the focal-length solve change."""
+        out = {v.surface for v in self.variables if v.kind in ("radius", "conic")}
+        return out | ({self.solved} if self.solved is not None else set())
+
+    def outside(self, x) -> str:
+        """Why the lens at the scaled ``x`` is outside the physical domain (module docstring), naming the variables
+        (and the focal-length solve) that put it there; the empty string inside it."""
+        curv, thick, conic = self._values_at(x)
+        surfaces, _ = self._surfaces(curv, thick, conic)
+        reshaped = self._reshaped
+
+        def names(k):
+            own = [v.key for v in self.variables if v.surface == k and v.kind in ("radius", "conic")]
+            if k == self.solved:
+                own.append(f"focal_length = {self.focal_length!r} m (which sets surfaces.{k}.radius)")
+            return own
+
+        for k in sorted(reshaped):
+            c, kappa, r = curv[k], conic[k], self._base[k].semi_diameter
+            if (1.0 + kappa) * c * c * r * r > 1.0:
+                radius = "plane" if c == 0 else f"{1e3 / c:.6g} mm"
+                return (f"{' and '.join(names(k))} would make surfaces.{k} (radius {radius}, conic {kappa:.6g}) "
+                        f"smaller than its clear aperture ({2 * r / MM:.6g} mm across)")
+        for k in range(len(surfaces) - 1):
+            if not ({k, k + 1} & reshaped or any(v.kind == "thickness" and v.surface == k for v in self.variables)):
+                continue
+            a, b = surfaces[k], surfaces[k + 1]
+            h = np.linspace(0.0, min(a.semi_diameter, b.semi_diameter), _HEIGHTS)
+            gap = thick[k] + _sag(b.shape, h) - _sag(a.shape, h)
+            if np.min(gap) < -1e-12:
+                j = int(np.argmin(gap))
+                who = [v.key for v in self.variables if v.kind == "thickness" and v.surface == k] + names(k) + \
+                    names(k + 1)
+                return (f"{' and '.join(who)} would make surfaces.{k + 1} cross surfaces.{k} at height "
+                        f"{h[j] / MM:.4g} mm (by {-gap[j] / MM:.4g} mm)")
+        return ""
+
+    def _values_at(self, x):
+        """Vertex curvatures, thicknesses and conics at the scaled ``x`` as Python floats."""
+        curv, thick, conic = self._state(to_float64(x))[:3]
+        return [[_scalar(v) for v in values] for values in (curv, thick, conic)]
 
     def set_f_number(self, f_number):
         """Size the entrance pupil as ``f / (2 N)`` from now on. The number is a kernel input (not a constant), so a
@@ -481,10 +598,13 @@ class SpotMerit:
 
     def evaluate(self, x, gradient: bool = True):
         """``(rms, d rms / dx)`` at the scaled ``x`` (RMS radius in m; the gradient ``None`` without ``gradient``).
-        A ray that fails (misses a surface's hemisphere, total internal reflection) gives ``(inf, None)``."""
+        A ray that fails (misses a surface's hemisphere, total internal reflection), or a lens outside the physical
+        domain (:meth:`outside`), gives ``(inf, None)``."""
         from drjit.llvm.ad import Bool, Float64  # noqa: PLC0415
 
         self.evaluations += 1
+        if self.outside(x):
+            return math.inf, None
         xs = dr.copy(Float64(np.array(x, float)))
         dr.make_opaque(xs)        # a kernel input, not a constant: one compiled kernel serves every x
         if gradient:
@@ -553,7 +673,8 @@ class Optimization:
     """The result of :func:`optimization`: the optimised ``prescription``, its best focus ``image_distance`` behind
     the last vertex (m), the RMS spot radius (m) at the start and at the end, the variables' SI values (with the
     solved radius), and the optimiser's ``evaluations`` (each one Dr.Jit trace of every ray with its gradient),
-    ``iterations``, wall-clock ``seconds``, ``converged`` and ``message``."""
+    ``iterations``, wall-clock ``seconds``, ``converged`` (a verified local optimum: module docstring), ``reason``
+    (why it is or is not one) and L-BFGS-B's ``message``."""
 
     prescription: Prescription
     image_distance: float
@@ -568,6 +689,16 @@ class Optimization:
     remaining: dict
     """Per key (with the solved radius), the SI change of a last Newton step ``-H^-1 g`` (the Hessian by central
     differences of the Dr.Jit gradient): how far the result may still lie from the exact optimum."""
+    reason: str = ""
+    """Why the result is a verified local optimum (the probes' rises), or why it is not."""
+    steps: dict = dataclasses.field(default_factory=dict)
+    """Per variable key, the step of the convergence check in the optimised quantity (a radius's curvature in 1/m,
+    a thickness in m, a conic as it is)."""
+
+    @property
+    def valid(self) -> bool:
+        """An optimisation's result is valid when it converged (:attr:`converged`)."""
+        return self.converged
 
 
 def optimization(prescription: Prescription, variables, *, merit: str = "spot_rms", fields=(0.0,), f_number=None,
@@ -598,52 +729,140 @@ def minimise(m: SpotMerit, *, max_iterations: int = MAX_ITERATIONS, x0=None, sta
     evaluations0 = m.evaluations
     prescription = m.prescription_in
     x_start = m.x0 if x0 is None else np.asarray(x0, float)
+    why = m.outside(x_start)
+    if why:
+        raise ValueError(f"prescription {prescription.name!r}: the starting lens is not physical: {why}")
     rms0, _ = m.evaluate(x_start, gradient=False)
-    if not math.isfinite(rms0) or rms0 == 0:
-        raise ValueError(f"prescription {prescription.name!r}: the starting lens loses rays of the merit (a ray "
-                         "misses a surface or is totally reflected) or forms a perfect image; nothing to optimise")
+    if not math.isfinite(rms0):
+        raise ValueError(_lost_rays(m, x_start))
+    if rms0 == 0:
+        raise ValueError(f"prescription {prescription.name!r}: the starting lens forms a perfect image (RMS spot 0 "
+                         "over the merit's rays): nothing to optimise")
     ms0 = rms0 * rms0
 
     def fun(x):
         value, grad = m.evaluate(x)
-        if grad is None:            # a failing ray: the line search steps back
+        if grad is None:            # a failing ray, or outside the physical domain: the line search steps back
             return math.inf, np.zeros_like(x)
         # the mean square relative to the start: O(1), so L-BFGS-B's tolerances are relative
         return value * value / ms0, 2.0 * value * grad / ms0
 
+    iterates = [np.array(x_start, float)]
     result = minimize(fun, x_start, jac=True, method="L-BFGS-B", bounds=m.bounds,
+                      callback=lambda xk: iterates.append(np.array(xk, float)),
                       options={"maxiter": max_iterations, "ftol": FUNCTION_TOLERANCE, "gtol": GRADIENT_TOLERANCE,
                                "maxcor": 20})
     x = np.asarray(result.x, float)
     rms, _ = m.evaluate(x, gradient=False)
+    out = m.prescription(x)
+    hessian = _hessian(fun, x)
+    remaining = _remaining(m, x, fun, hessian)
+    previous = next((y for y in reversed(iterates) if np.any(y != x)), x)
+    verified, reason, steps = _verify(m, x, fun, x - previous, hessian)
+    message = str(result.message)
+    converged = verified and "LIMIT" not in message.upper()
+    if verified and not converged:
+        reason = f"L-BFGS-B stopped at its limit (max_iterations = {max_iterations}: {message}); {reason}"
     seconds = time.perf_counter() - start
     evaluations = m.evaluations - evaluations0
-    out = m.prescription(x)
-    remaining = _remaining(m, x, fun)
-    # a line search that stalls at the merit's rounding (about 1e-13 of it) has converged when the gradient is small
-    converged = bool(result.success) or ("ABNORMAL" in str(result.message) and
-                                         float(np.max(np.abs(result.jac))) < STALL_GRADIENT)
     return Optimization(prescription=out, image_distance=m.image_distance(x), initial_merit=rms0, merit=rms,
                         values=m.values(x), evaluations=evaluations, iterations=int(result.nit),
-                        seconds=seconds, converged=converged, message=str(result.message), remaining=remaining)
+                        seconds=seconds, converged=converged, message=message, remaining=remaining, reason=reason,
+                        steps=steps)
 
 
-def _remaining(m, x, fun) -> dict:
-    """The SI change of each value under the Newton step ``-H^-1 g`` at ``x`` (:attr:`Optimization.remaining`)."""
-    _, g = fun(x)
+def _lost_rays(m, x) -> str:
+    """The refusal of a start whose rays are lost, naming the input that loses them: ``f_number`` (the entrance
+    pupil), ``focal_length`` (the radius its solve sets) or the lens and its fields."""
+    p = m.prescription_in
+    _, _, _, _, r_ep, _ = m._state(to_float64(x))
+    diameter = 2.0 * _scalar(r_ep)
+    front = 2.0 * min(s.semi_diameter for s in p.surfaces)
+    if m.f_number is not None:
+        n = m.f_number
+        m.set_f_number(1e3 * n)
+        try:
+            smaller = m.evaluate(x, gradient=False)[0]
+        finally:
+            m.set_f_number(n)
+        if math.isfinite(smaller):
+            return (f"f_number = {n:g} is out of range for this lens: its entrance pupil would be "
+                    f"{diameter / MM:.6g} mm across (f / N), and rays of the merit miss a surface or are totally "
+                    f"reflected (the smallest clear aperture is {front / MM:.6g} mm); a larger f_number would work")
+    if m.solved is not None:
+        radius = m.values(x)[f"surfaces.{m.solved}.radius"]
+        return (f"focal_length = {m.focal_length!r} m is out of range for this lens: holding it sets "
+                f"surfaces.{m.solved}.radius to {radius / MM:.6g} mm, and rays of the merit then miss a surface or are "
+                "totally reflected")
+    return (f"prescription {p.name!r}: the starting lens loses rays of the merit (a ray misses a surface or is "
+            f"totally reflected) at fields = {[round(math.degrees(a), 4) for a in m.fields]} deg with an entrance "
+            f"pupil {diameter / MM:.6g} mm across")
+
+
+def _hessian(fun, x) -> np.ndarray:
+    """The Hessian of the scaled merit at ``x`` by central differences of its gradient (:data:`NEWTON_STEP`);
+    ``nan`` in the columns where a difference leaves the domain."""
     n = len(x)
     hessian = np.zeros((n, n))
     for j in range(n):
         e = np.zeros(n)
         e[j] = NEWTON_STEP
-        hessian[:, j] = (fun(x + e)[1] - fun(x - e)[1]) / (2 * NEWTON_STEP)
-    hessian = 0.5 * (hessian + hessian.T)
+        (fp, gp), (fm, gm) = fun(x + e), fun(x - e)
+        hessian[:, j] = (gp - gm) / (2 * NEWTON_STEP) if math.isfinite(fp) and math.isfinite(fm) else math.nan
+    return 0.5 * (hessian + hessian.T)
+
+
+def _remaining(m, x, fun, hessian) -> dict:
+    """The SI change of each value under the Newton step ``-H^-1 g`` at ``x`` (:attr:`Optimization.remaining`)."""
+    _, g = fun(x)
     try:
+        if not np.all(np.isfinite(hessian)):
+            raise np.linalg.LinAlgError
         step = -np.linalg.solve(hessian, g)
     except np.linalg.LinAlgError:
         return {key: math.inf for key in m.values(x)}
     now, after = m.values(x), m.values(x + step)
     return {key: abs(after[key] - now[key]) for key in now}
+
+
+def _verify(m, x, fun, step, hessian):
+    """``(verified, reason, steps)``: whether the scaled merit at ``x`` +- each variable's final ``step`` is worse by
+    more than its rounding, a probe outside the domain or the bounds counting as worse (module docstring), with
+    the probes' steps per key in the optimised quantity."""
+    f_x = fun(x)[0]
+    rounding = MERIT_ROUNDING * f_x
+    steps, rises, edge = {}, [], []
+    for j, v in enumerate(m.variables):
+        curvature = hessian[j, j]
+        resolved = math.sqrt(2.0 * RESOLVED_RISE * rounding / curvature) if curvature > 0 else 0.0
+        h = max(abs(float(step[j])), resolved)
+        steps[v.key] = h / m.scale if v.kind == "radius" else h * m.scale if v.kind == "thickness" else h
+        if h == 0:
+            return False, f"not verified: the merit does not rise along {v.key} (no step resolves its rounding)", steps
+        low, high = m.bounds[j]
+        for side in (-1.0, 1.0):
+            y = np.array(x, float)
+            y[j] += side * h
+            beyond = (low is not None and y[j] < low) or (high is not None and y[j] > high)
+            value = math.inf if beyond else fun(y)[0]
+            if not math.isfinite(value):
+                edge.append(j)
+                continue
+            if value - f_x <= rounding:
+                sign = "+" if side > 0 else "-"
+                return (False, f"not a local optimum: the merit at {v.key} {sign} {steps[v.key]:.3g} is "
+                               f"{'lower' if value < f_x else 'not higher by more than its rounding'} "
+                               f"({(value - f_x) / f_x:+.3g} relative)", steps)
+            rises.append((value - f_x) / f_x)
+    free = [j for j in range(len(x)) if j not in edge]
+    if free:
+        sub = hessian[np.ix_(free, free)]
+        if not np.all(np.isfinite(sub)) or np.min(np.linalg.eigvalsh(sub)) <= 0:
+            return False, "not verified: the merit's Hessian is not positive definite there (a saddle)", steps
+    where = f", on the physical domain's edge along {[m.variables[j].key for j in sorted(set(edge))]}" if edge else ""
+    least = min(rises) if rises else math.inf
+    return (True, f"verified: the merit at each value +- its final step is worse, by at least {least:.3g} relative "
+                  f"(rounding {MERIT_ROUNDING:g}){where}", steps)
 
 
 def optimize(prescription: Prescription, variables, *, merit: str = "spot_rms", fields=(0.0,), f_number=None,

@@ -163,6 +163,12 @@ def defocus_blur_diameter(focal_length, aperture_diameter, focus_distance, objec
     return blur_circle_diameter(aperture_diameter, film, point)
 
 
+def _blur_limit_inputs(film_distance, blur_diameter, aperture_diameter, side):
+    """The checked inputs of eq. (17): ``(S_I, C, D, side)``."""
+    return (positive(film_distance, "film_distance"), positive(blur_diameter, "blur_diameter"),
+            positive(aperture_diameter, "aperture_diameter"), _side(side))
+
+
 def image_distance_at_blur_limit(film_distance, blur_diameter, aperture_diameter, side):
     """``S_I'`` whose blur on the film at ``S_I`` is exactly ``C``.
 
@@ -175,10 +181,7 @@ def image_distance_at_blur_limit(film_distance, blur_diameter, aperture_diameter
     >>> round(image_distance_at_blur_limit(0.05, 0.001, 0.01, -1), 12)
     0.055555555556
     """
-    s_i = positive(film_distance, "film_distance")
-    c = positive(blur_diameter, "blur_diameter")
-    d = positive(aperture_diameter, "aperture_diameter")
-    s = _side(side)
+    s_i, c, d, s = _blur_limit_inputs(film_distance, blur_diameter, aperture_diameter, side)
     check(c, (c < d) | (s > 0), "blur_diameter", "< aperture_diameter for the near limit")
     return result(s_i / (1.0 + s * c / d))
 
@@ -194,10 +197,7 @@ def image_distance_at_blur_limit_as_printed(film_distance, blur_diameter, apertu
     >>> round(image_distance_at_blur_limit_as_printed(0.05, 0.001, 0.01, -1), 12)
     0.045454545455
     """
-    s_i = positive(film_distance, "film_distance")
-    c = positive(blur_diameter, "blur_diameter")
-    d = positive(aperture_diameter, "aperture_diameter")
-    s = _side(side)
+    s_i, c, d, s = _blur_limit_inputs(film_distance, blur_diameter, aperture_diameter, side)
     return result(s_i / (1.0 - s * c / d))
 
 

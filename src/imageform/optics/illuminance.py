@@ -224,6 +224,13 @@ def lens_illuminance_f_number(luminance, f_number, magnification=0.0):
     return result(np.pi * lum / (4.0 * f_no**2 * (1.0 - m) ** 2))
 
 
+def _field_angle(field_angle):
+    """The checked field angle ``phi`` of the off-axis factors (rad, ``|phi| < pi/2``)."""
+    phi = finite(field_angle, "field_angle")
+    check(phi, np.abs(phi) < np.pi / 2, "field_angle", "in (-pi/2, pi/2) rad")
+    return phi
+
+
 def relative_illuminance_cos4(field_angle):
     """``cos^4(phi)``: the off-axis factor for a Lambertian scene (eqs. 10, 29b).
 
@@ -232,9 +239,7 @@ def relative_illuminance_cos4(field_angle):
     >>> round(relative_illuminance_cos4(np.pi / 3), 12)
     0.0625
     """
-    phi = finite(field_angle, "field_angle")
-    check(phi, np.abs(phi) < np.pi / 2, "field_angle", "in (-pi/2, pi/2) rad")
-    return result(np.cos(phi) ** 4)
+    return result(np.cos(_field_angle(field_angle)) ** 4)
 
 
 def relative_illuminance_cos3(field_angle):
@@ -245,9 +250,7 @@ def relative_illuminance_cos3(field_angle):
     >>> round(relative_illuminance_cos3(np.pi / 3), 12)
     0.125
     """
-    phi = finite(field_angle, "field_angle")
-    check(phi, np.abs(phi) < np.pi / 2, "field_angle", "in (-pi/2, pi/2) rad")
-    return result(np.cos(phi) ** 3)
+    return result(np.cos(_field_angle(field_angle)) ** 3)
 
 
 def lens_illuminance_off_axis(luminance, f_number, field_angle, magnification=0.0):

@@ -401,6 +401,13 @@ def field_angle(film_radius, image_distance):
     return result(np.arctan2(np.abs(r), s_i))
 
 
+def _off_axis_inputs(luminance, pinhole_diameter, image_distance, field_angle):
+    """The checked field angle of eqs. (9) and (10) and the on-axis illuminance they scale: ``(phi, E_axis)``."""
+    phi = finite(field_angle, "field_angle")
+    check(phi, np.abs(phi) < np.pi / 2, "field_angle", "in (-pi/2, pi/2) rad")
+    return phi, np.asarray(illuminance_on_axis(luminance, pinhole_diameter, image_distance))
+
+
 def illuminance_off_axis(luminance, pinhole_diameter, image_distance, field_angle):
     """Off-axis film illuminance of a Lambertian object through a small hole.
 
@@ -428,9 +435,7 @@ def illuminance_off_axis(luminance, pinhole_diameter, image_distance, field_angl
     >>> round(illuminance_off_axis(1.0, 1e-3, 0.05, np.pi / 3) / e0, 12)
     0.0625
     """
-    phi = finite(field_angle, "field_angle")
-    check(phi, np.abs(phi) < np.pi / 2, "field_angle", "in (-pi/2, pi/2) rad")
-    e_axis = np.asarray(illuminance_on_axis(luminance, pinhole_diameter, image_distance))
+    phi, e_axis = _off_axis_inputs(luminance, pinhole_diameter, image_distance, field_angle)
     return result(e_axis * np.cos(phi) ** 4)
 
 
@@ -448,9 +453,7 @@ def illuminance_off_axis_as_printed(luminance_towards_hole, pinhole_diameter, im
     >>> round(illuminance_off_axis_as_printed(1.0, 1e-3, 0.05, np.pi / 3) / e0, 12)
     0.125
     """
-    phi = finite(field_angle, "field_angle")
-    check(phi, np.abs(phi) < np.pi / 2, "field_angle", "in (-pi/2, pi/2) rad")
-    e_axis = np.asarray(illuminance_on_axis(luminance_towards_hole, pinhole_diameter, image_distance))
+    phi, e_axis = _off_axis_inputs(luminance_towards_hole, pinhole_diameter, image_distance, field_angle)
     return result(e_axis * np.cos(phi) ** 3)
 
 

@@ -131,6 +131,12 @@ def rotation_as_printed(theta_z):
     return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def _plane_points(a, b, c):
+    """The checked points ``A, B, C`` of an object plane (3-vectors, m) and its normal (eq. 23a)."""
+    a, b, c = (vectors(p, name, 3) for p, name in ((a, "a"), (b, "b"), (c, "c")))
+    return a, b, c, plane_normal_from_points(a, b, c)
+
+
 def hinge_height(a, b, c):
     """Height ``y_P`` of the hinge line in the meridional frame, eq. (25a).
 
@@ -142,8 +148,7 @@ def hinge_height(a, b, c):
     >>> round(hinge_height([0, 0, -1], [1, 0, -1], [0, 1, -2]), 12)
     -1.0
     """
-    a, b, c = (vectors(p, name, 3) for p, name in ((a, "a"), (b, "b"), (c, "c")))
-    normal = plane_normal_from_points(a, b, c)
+    a, b, c, normal = _plane_points(a, b, c)
     rotation = meridional_rotation(normal)
     n_m = rotation @ normal
     volume = float(np.dot(a, np.cross(b, c)))  # = A . N_O, invariant under the rotation
@@ -163,8 +168,7 @@ def axial_object_depth(a, b, c):
     >>> round(axial_object_depth([0, 0, -1], [1, 0, -1], [0, 1, -2]), 12)
     -1.0
     """
-    a, b, c = (vectors(p, name, 3) for p, name in ((a, "a"), (b, "b"), (c, "c")))
-    normal = plane_normal_from_points(a, b, c)
+    a, b, c, normal = _plane_points(a, b, c)
     check(normal[2], abs(normal[2]) > 1e-15 * np.linalg.norm(normal), "a, b, c",
           "points of a plane that crosses the optical axis (not containing it)")
     return float(np.dot(a, normal) / normal[2])

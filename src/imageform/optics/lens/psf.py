@@ -424,7 +424,12 @@ def _window_reason(p, field, lam, image_distance, n, step, width, blur) -> str:
     needed = int(math.ceil(WINDOW_MARGIN * blur * width / lam))
     where = "at the paraxial image" if image_distance is None else f"at image_distance = {image_distance!r} m"
     focus = _paraxial_image(p, field, lam)
-    nearer = f"an image plane nearer the focus (the paraxial image is at image_distance = {focus:.6g} m)"
+    distance = focus if image_distance is None else float(image_distance)
+    # the defocus's share of the blur, |dz| D_L: where it is most of it, a plane nearer the focus helps
+    if abs(distance - focus) * width > 0.5 * blur:
+        nearer = f"an image plane nearer the focus (the paraxial image is at image_distance = {focus:.6g} m)"
+    else:
+        nearer = "a smaller aperture (the blur is the lens's aberration at this field, not defocus)"
     what = (f"pupil_samples >= {needed} (1.2 W D_L / lambda, D_L = {width:.4g} ~ 1 / N_w), or {nearer}"
             if needed <= MAX_PUPIL_SAMPLES else
             f"pupil_samples >= {needed}, more than the {MAX_PUPIL_SAMPLES} allowed: choose {nearer}")

@@ -399,3 +399,11 @@ def test_converged_means_a_verified_local_optimum():
     centre = m.evaluate([x], False)[0]
     for side in (-1, 1):
         assert m.evaluate([x + side * h], False)[0] > centre * (1 + ROUNDING)
+
+
+def test_a_start_outside_the_physical_domain_names_what_put_it_there():
+    # f = 8 mm from a 97 mm singlet: the solve bends the rear surface to a radius (4.4 mm) smaller than its 6 mm rim
+    with pytest.raises(ValueError, match=r"not physical: focal_length = 0.008 m \(which sets surfaces.2.radius\) "
+                                         r"would make surfaces.2 .* smaller than its clear aperture") as error:
+        optimization(singlet(), ["surfaces.1.radius"], focal_length=0.008, f_number=10)
+    assert "\n" not in str(error.value)

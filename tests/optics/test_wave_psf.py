@@ -15,6 +15,7 @@ from imageform.optics.lens.psf import (
     psf_peak,
     strehl,
     wavefront,
+    wavefront_psf,
     wavefront_strehl,
 )
 
@@ -222,6 +223,14 @@ def test_the_sampling_a_refusal_names_gives_a_psf_that_holds_the_blur(dgauss):
         psf(p, ("angle", 0.0), LAMBDA, image_distance=plane, pupil_samples=48)
     n = _needed_samples(str(error.value))
     assert 48 < n <= 512
+    # the wavefront itself reports it (valid, reason, the samples needed), and every PSF of it is refused
+    wf = wavefront(p, ("angle", 0.0), LAMBDA, image_distance=plane, pupil_samples=48)
+    assert not wf.valid and wf.reason == str(error.value) and wf.window_samples == n
+    assert wf.window < 1.2 * wf.blur
+    with pytest.raises(ValueError, match="window"):
+        wavefront_psf(wf, 2 * len(wf.l))
+    with pytest.raises(ValueError, match="window"):
+        wavefront_strehl(wf, 2 * len(wf.l))
     image, pitch = psf(p, ("angle", 0.0), LAMBDA, image_distance=plane, pupil_samples=n)
     wide, wide_pitch = psf(p, ("angle", 0.0), LAMBDA, image_distance=plane, pupil_samples=2 * n)
     spot, w = real_lens.spot_diagram(p, ("angle", 0.0), p.last_vertex + plane, LAMBDA, samples=401)

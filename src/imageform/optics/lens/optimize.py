@@ -58,8 +58,8 @@ variable, ``focal_length`` or ``f_number``) and its unit.
 
 Convergence is verified, not assumed
 ------------------------------------
-``converged = True`` means that L-BFGS-B stopped by its convergence test (or its line search stalled at the merit's
-rounding with a small gradient) *and* the result was verified a local optimum: the merit at each variable's value
+``converged = True`` means that L-BFGS-B stopped before its iteration limit (by its convergence test, or with a line
+search that stalled) *and* the result was verified a local optimum: the merit at each variable's value
 plus and minus its final step is worse by more than the merit's rounding (:data:`MERIT_ROUNDING`, relative); a
 probe outside the domain or its bounds counts as worse (an optimum on the domain's edge), and the Hessian of the
 variables not at an edge must be positive definite (no saddle). Where the final step is too short for its rise to
@@ -118,7 +118,7 @@ from .prescription import Prescription, stop_diameter_for_f_number
 from .surfaces import EvenAsphere, KernelSurface, Plane, trace
 
 __all__ = ["PUPILS", "MERITS", "DEFAULT_RINGS", "DEFAULT_AZIMUTHS", "START_GAP", "GRADIENT_TOLERANCE",
-           "FUNCTION_TOLERANCE", "MAX_ITERATIONS", "STALL_GRADIENT", "NEWTON_STEP", "MERIT_ROUNDING",
+           "FUNCTION_TOLERANCE", "MAX_ITERATIONS", "NEWTON_STEP", "MERIT_ROUNDING",
            "RESOLVED_RISE", "FOCAL_LENGTH_RATIO", "Variable", "Optimization",
            "SpotMerit", "parse_variables", "pupil_samples", "hexapolar_samples", "optimize", "optimization",
            "minimise", "shape_factor", "minimum_spherical_shape", "seidel_spherical", "achromat_powers"]
@@ -148,10 +148,6 @@ FUNCTION_TOLERANCE = 1e-13
 
 MAX_ITERATIONS = 500
 """L-BFGS-B's iteration limit."""
-
-STALL_GRADIENT = 1e-6
-"""A stalled line search counts as converged below this scaled gradient (the merit's rounding: its relative
-error is about 1e-13, the scaled variables are O(1))."""
 
 MERIT_ROUNDING = 1e-12
 """The merit's relative rounding the convergence check allows (measured about 2e-14 for the mean square, Float64)."""
@@ -831,6 +827,7 @@ def _verify(m, x, fun, step, hessian):
     the probes' steps per key in the optimised quantity."""
     f_x = fun(x)[0]
     rounding = MERIT_ROUNDING * f_x
+    units = {"radius": " /m (its curvature)", "thickness": " m", "conic": ""}
     steps, rises, edge = {}, [], []
     for j, v in enumerate(m.variables):
         curvature = hessian[j, j]
@@ -850,14 +847,18 @@ def _verify(m, x, fun, step, hessian):
                 continue
             if value - f_x <= rounding:
                 sign = "+" if side > 0 else "-"
-                return (False, f"not a local optimum: the merit at {v.key} {sign} {steps[v.key]:.3g} is "
+                return (False, f"not a local optimum: the merit at {v.key} {sign} {steps[v.key]:.3g}"
+                               f"{units[v.kind]} is "
                                f"{'lower' if value < f_x else 'not higher by more than its rounding'} "
-                               f"({(value - f_x) / f_x:+.3g} relative)", steps)
-            rises.append((value - f_x) / f_x)
+                               f"({(value - f_x) / f_x if f_x > 0 else math.inf:+.3g} relative)", steps)
+            rises.append((value - f_x) / f_x if f_x > 0 else math.inf)
     free = [j for j in range(len(x)) if j not in edge]
     if free:
         sub = hessian[np.ix_(free, free)]
-        if not np.all(np.isfinite(sub)) or np.min(np.linalg.eigvalsh(sub)) <= 0:
+        if not np.all(np.isfinite(sub)):
+            return False, "not verified: the merit's Hessian cannot be formed there (a difference leaves the domain)", \
+                steps
+        if np.min(np.linalg.eigvalsh(sub)) <= 0:
             return False, "not verified: the merit's Hessian is not positive definite there (a saddle)", steps
     where = f", on the physical domain's edge along {[m.variables[j].key for j in sorted(set(edge))]}" if edge else ""
     least = min(rises) if rises else math.inf
@@ -882,7 +883,8 @@ def optimize(prescription: Prescription, variables, *, merit: str = "spot_rms", 
     f_number : float, optional
         Sizes the entrance pupil as ``f / (2 N)``; the result's stop is sized for it.
     focal_length : float, optional
-        EFL (m, d line) held by solving the last refracting surface's radius at every step.
+        EFL (m, d line) held by solving the last refracting surface's radius at every step; within a factor of
+        :data:`FOCAL_LENGTH_RATIO` of the starting lens's.
     wavelengths : sequence of float, optional
         Wavelengths (m), equally weighted; default the d line.
 

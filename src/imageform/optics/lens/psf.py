@@ -92,7 +92,7 @@ from .rays import (
 )
 
 __all__ = ["PADDING", "PUPIL_SAMPLES", "MAX_PUPIL_SAMPLES", "MAX_FFT", "WINDOW_MARGIN", "AMPLITUDES", "Wavefront",
-           "wavefront", "psf", "strehl", "mtf",
+           "wavefront", "window_samples", "psf", "strehl", "mtf",
            "psf_peak", "encircled_energy", "psf_centroid", "radial_profile", "sphere_directions", "pupil_psf",
            "wavefront_strehl", "wavefront_psf", "mtf_from_psf"]
 
@@ -128,9 +128,9 @@ class Wavefront:
     ``radius`` the reference sphere's; ``spacing`` the grid step ``dL``; ``residual`` the largest distance (in
     direction cosines) between a grid point and the ray that stands for it; ``lost`` the rays dropped because they
     did not converge onto the grid; ``blur`` the width (m) the PSF's window must hold (the geometric blur about
-    the reference point and the Airy core); ``valid`` whether the window ``lambda / dL`` holds it
-    (:data:`WINDOW_MARGIN`), and ``reason`` why not (empty when valid). The PSF functions refuse an invalid
-    wavefront with its reason."""
+    the reference point and the Airy core); ``window_samples`` the least pupil samples whose window holds it;
+    ``valid`` whether the window ``lambda / dL`` does (:data:`WINDOW_MARGIN`), and ``reason`` why not (empty when
+    valid). The PSF functions refuse an invalid wavefront with its reason."""
 
     amplitude: np.ndarray
     opd: np.ndarray
@@ -144,6 +144,7 @@ class Wavefront:
     residual: float
     lost: int
     blur: float = 0.0
+    window_samples: int = 0
     valid: bool = True
     reason: str = ""
 
@@ -372,7 +373,8 @@ def wavefront(prescription: Prescription, field, wavelength=D_LINE, *, image_dis
         raise ValueError(f"spacing = {spacing!r} is out of range: must be > 0")
     n = max(n, int(math.ceil(width / step)))
     blur = geometric + 2.44 * lam / width
-    reason = _window_reason(p, field, lam, image_distance, n, step, width, blur)
+    needed = int(math.ceil(WINDOW_MARGIN * blur * width / lam))
+    reason = _window_reason(p, field, lam, image_distance, n, step, width, blur, needed)
     if reason and window == "refuse":
         raise ValueError(reason)
     mid = 0.5 * (box_lo + box_hi)
@@ -412,16 +414,31 @@ def wavefront(prescription: Prescription, field, wavelength=D_LINE, *, image_dis
     return Wavefront(amplitude=weight.reshape(n, n), opd=opd.reshape(n, n), l=mid[0] + axis, m=mid[1] + axis,
                      spacing=step, wavelength=lam, reference=tuple(float(c) for c in tracer.reference),
                      radius=tracer.radius, image_plane_z=z_img, residual=residual, lost=lost, blur=blur,
-                     valid=not reason, reason=reason)
+                     window_samples=needed, valid=not reason, reason=reason)
 
 
-def _window_reason(p, field, lam, image_distance, n, step, width, blur) -> str:
+def window_samples(prescription: Prescription, field, wavelength=D_LINE, *, image_distance=None,
+                   pupil="real") -> int:
+    """The least ``pupil_samples`` whose PSF window holds the field's blur (module docstring): from the coarse
+    pass of :func:`wavefront` (and a 16-point grid). Arguments as :func:`wavefront`.
+
+    >>> from imageform.optics.lens import load_prescription, stop_diameter_for_f_number
+    >>> from imageform import resources
+    >>> lens = load_prescription(resources.scenes_folder() / "lenses" / "dgauss.50mm.dat")
+    >>> lens = lens.with_stop(stop_diameter_for_f_number(lens, 8.0))
+    >>> window_samples(lens, ("angle", 0.0), 550e-9) <= 16      # in focus at f/8: a few Airy cores
+    True
+    """
+    return wavefront(prescription, field, wavelength, image_distance=image_distance, pupil_samples=16,
+                     pupil=pupil).window_samples
+
+
+def _window_reason(p, field, lam, image_distance, n, step, width, blur, needed) -> str:
     """Why a grid of ``n`` points at the step ``step`` (direction cosines) cannot hold ``blur`` (m) in its PSF's
     window, and what would: the empty string when it can (module docstring)."""
     window = lam / step
     if window >= WINDOW_MARGIN * blur:
         return ""
-    needed = int(math.ceil(WINDOW_MARGIN * blur * width / lam))
     where = "at the paraxial image" if image_distance is None else f"at image_distance = {image_distance!r} m"
     focus = _paraxial_image(p, field, lam)
     distance = focus if image_distance is None else float(image_distance)

@@ -54,6 +54,7 @@ from ...optics.lens.psf import (
     strehl,
     wavefront,
     wavefront_strehl,
+    window_samples,
 )
 from ..claims import Outcome, claim
 from ..harness import Settings
@@ -193,6 +194,8 @@ def optiland_rows(s: Settings):
         n_w = real_lens.working_f_number(p, math.inf, LAMBDA)
         r_airy = float(diffraction.airy_first_zero_radius(LAMBDA, n_w))
         coarse, fine = (64, 128) if s.quick else (128, 256)
+        need = window_samples(p, field, LAMBDA, pupil="paraxial")      # the PSF window must hold the blur
+        coarse, fine = max(coarse, need), max(fine, 2 * need)
         ours, theirs = {}, {}
         for samples in (coarse, fine):
             image, pitch = psf(p, field, LAMBDA, pupil_samples=samples, amplitude="uniform", pupil="paraxial")

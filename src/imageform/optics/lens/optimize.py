@@ -791,8 +791,8 @@ def _lost_rays(m, x) -> str:
                 f"surfaces.{m.solved}.radius to {radius / MM:.6g} mm, and rays of the merit then miss a surface or are "
                 "totally reflected")
     return (f"prescription {p.name!r}: the starting lens loses rays of the merit (a ray misses a surface or is "
-            f"totally reflected) at fields = {[round(math.degrees(a), 4) for a in m.fields]} deg with an entrance "
-            f"pupil {diameter / MM:.6g} mm across")
+            f"totally reflected) at fields = {list(m.fields)} rad ({[round(math.degrees(a), 4) for a in m.fields]} "
+            f"deg) with an entrance pupil {diameter / MM:.6g} mm across")
 
 
 def _hessian(fun, x) -> np.ndarray:

@@ -750,6 +750,8 @@ def minimise(m: SpotMerit, *, max_iterations: int = MAX_ITERATIONS, x0=None, sta
                                "maxcor": 20})
     x = np.asarray(result.x, float)
     rms, _ = m.evaluate(x, gradient=False)
+    seconds = time.perf_counter() - start
+    evaluations = m.evaluations - evaluations0        # the optimiser's, not the checks' below
     out = m.prescription(x)
     hessian = _hessian(fun, x)
     remaining = _remaining(m, x, fun, hessian)
@@ -759,8 +761,6 @@ def minimise(m: SpotMerit, *, max_iterations: int = MAX_ITERATIONS, x0=None, sta
     converged = verified and "LIMIT" not in message.upper()
     if verified and not converged:
         reason = f"L-BFGS-B stopped at its limit (max_iterations = {max_iterations}: {message}); {reason}"
-    seconds = time.perf_counter() - start
-    evaluations = m.evaluations - evaluations0
     return Optimization(prescription=out, image_distance=m.image_distance(x), initial_merit=rms0, merit=rms,
                         values=m.values(x), evaluations=evaluations, iterations=int(result.nit),
                         seconds=seconds, converged=converged, message=message, remaining=remaining, reason=reason,

@@ -149,7 +149,7 @@ def airy_intensity(radius, wavelength, working_f):
     >>> round(peak * (4 * (550e-9 * 8.0) ** 2 / np.pi), 12)
     1.0
     """
-    from scipy import special  # noqa: PLC0415
+    from scipy import special
 
     v = np.asarray(_v(radius, wavelength, working_f), float)
     lam, n_w = float(wavelength), float(working_f)
@@ -174,7 +174,7 @@ def airy_encircled_energy(radius, wavelength, working_f):
     >>> round(float(airy_encircled_energy(airy_first_zero_radius(550e-9, 8.0), 550e-9, 8.0)), 4)
     0.8378
     """
-    from scipy import special  # noqa: PLC0415
+    from scipy import special
 
     v = _v(radius, wavelength, working_f)
     return result(1 - special.j0(v) ** 2 - special.j1(v) ** 2)
@@ -251,7 +251,7 @@ def circular_aperture_psf(radius, wavelength, aperture_radius, film_distance, cu
     >>> np.allclose(circular_aperture_psf(r, 550e-9, a, z), airy_intensity(r, 550e-9, z / (2 * a)), rtol=1e-9)
     True
     """
-    from scipy import special  # noqa: PLC0415
+    from scipy import special
 
     r = np.asarray(nonnegative(radius, "radius"), float)
     lam = float(positive(wavelength, "wavelength"))
@@ -327,7 +327,7 @@ def pinhole_blur_diameter_wave(pinhole_diameter, image_distance, wavelength, obj
 def optimal_pinhole(image_distance, wavelength, object_distance=float("inf"), fraction=0.5):
     """The pinhole diameter (m) of the smallest wave-model blur (:func:`pinhole_blur_diameter_wave`), and
     that blur: ``(d_opt, blur)``. A bounded scalar minimisation over ``0.2 to 5 sqrt(lambda z)``."""
-    from scipy import optimize  # noqa: PLC0415
+    from scipy import optimize
 
     z = float(positive(image_distance, "image_distance"))
     lam = float(positive(wavelength, "wavelength"))
@@ -365,7 +365,7 @@ def fraunhofer_angle_quantiles(samples: int = 1 << 16, v_max: float = 2000.0) ->
     Returns ``(table, omitted)``: ``samples + 1`` values of ``v`` at equally spaced ``u`` from 0 to
     ``EE(v_max)``, and ``1 - EE(v_max)`` (about ``2 / (pi v_max)``).
     """
-    from scipy import special  # noqa: PLC0415
+    from scipy import special
 
     # the EE rises as v^2/4 near 0 and as 1 - 2/(pi v) far out: a grid dense in log v
     v = np.concatenate([[0.0], np.geomspace(1e-4, v_max, 400_000)])

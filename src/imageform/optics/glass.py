@@ -37,7 +37,9 @@ from __future__ import annotations
 
 import difflib
 import functools
+import logging
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -121,7 +123,7 @@ AIR = Medium("air", 1.0, tuple([1.0] * len(TABLE_WAVELENGTHS_NM)))
 @functools.lru_cache(maxsize=256)
 def _spline(table: tuple):
     """A cubic spline through a tabulated index (error ~ h^4 n^(4) / 384: below 1e-12 on the 1 nm grid)."""
-    from scipy.interpolate import CubicSpline  # noqa: PLC0415
+    from scipy.interpolate import CubicSpline
 
     return CubicSpline(TABLE_WAVELENGTHS_NM, np.asarray(table))
 
@@ -169,21 +171,16 @@ def abbe_glass(n_d: float, abbe: float, name: str = "n") -> Medium:
 
 @functools.cache
 def _factory():
-    import logging  # noqa: PLC0415
-    import warnings  # noqa: PLC0415
-
     logging.getLogger("opticalglass").setLevel(logging.ERROR)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        from opticalglass import glassfactory  # noqa: PLC0415
+        from opticalglass import glassfactory
     return glassfactory
 
 
 @functools.cache
 def catalogue_names(catalogue: str) -> tuple:
     """Every glass name of one catalogue (``"Schott"``, ``"Ohara"``, ``"Hoya"``, ``"CDGM"``)."""
-    import warnings  # noqa: PLC0415
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return tuple(str(n) for n in _factory().get_glass_catalog(catalogue).get_glass_names())
@@ -227,7 +224,6 @@ def catalogue_glass(name: str) -> Medium:
         match = next((n for n in names if n.upper() == glass.upper()), None)
         if match is None:
             continue
-        import warnings  # noqa: PLC0415
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")

@@ -468,7 +468,7 @@ class SpotMerit:
     def set_f_number(self, f_number):
         """Size the entrance pupil as ``f / (2 N)`` from now on. The number is a kernel input (not a constant), so a
         merit asked at several f-numbers compiles its kernels once."""
-        from drjit.llvm.ad import Float64  # noqa: PLC0415
+        from drjit.llvm.ad import Float64
 
         n = float(f_number) if isinstance(f_number, (int, float)) and not isinstance(f_number, bool) else math.nan
         if not (math.isfinite(n) and n > 0):
@@ -484,7 +484,7 @@ class SpotMerit:
 
     # ---------------------------------------------------------------- fixed arrays (built once)
     def _setup_rays(self):
-        from drjit.llvm.ad import Float64, UInt32  # noqa: PLC0415
+        from drjit.llvm.ad import Float64, UInt32
 
         def owned(kind, values):
             # a copy in Dr.Jit's own (aligned) memory: an array over numpy's buffer compiles with that buffer's
@@ -521,7 +521,7 @@ class SpotMerit:
     def _state(self, x):
         """Vertex curvatures, thicknesses and conics (Dr.Jit scalars where they depend on ``x``) and the paraxial
         data (from the paraxial curvatures ``c + 2 a_1``: :mod:`~imageform.optics.lens.paraxial`)."""
-        from drjit.llvm.ad import Float64, UInt32  # noqa: PLC0415
+        from drjit.llvm.ad import Float64, UInt32
 
         curv = list(self.curvatures)
         thick = list(self.thicknesses)
@@ -565,7 +565,7 @@ class SpotMerit:
     def _trace(self, x):
         """Mean-square spot radius at the best focus (Dr.Jit), the best focus behind the last vertex, the rays'
         validity."""
-        from drjit.llvm.ad import Bool, Float64  # noqa: PLC0415
+        from drjit.llvm.ad import Bool, Float64
 
         curv, thick, conic, z_ep, r_ep, bfd = self._state(x)
         surfaces, z_last = self._surfaces(curv, thick, conic)
@@ -596,7 +596,7 @@ class SpotMerit:
         """``(rms, d rms / dx)`` at the scaled ``x`` (RMS radius in m; the gradient ``None`` without ``gradient``).
         A ray that fails (misses a surface's hemisphere, total internal reflection), or a lens outside the physical
         domain (:meth:`outside`), gives ``(inf, None)``."""
-        from drjit.llvm.ad import Bool, Float64  # noqa: PLC0415
+        from drjit.llvm.ad import Bool, Float64
 
         self.evaluations += 1
         if self.outside(x):
@@ -619,7 +619,7 @@ class SpotMerit:
 
     def image_distance(self, x) -> float:
         """The best focus (m) behind the last vertex at ``x``."""
-        from drjit.llvm.ad import Float64  # noqa: PLC0415
+        from drjit.llvm.ad import Float64
 
         _, delta, _, _ = self._trace(Float64(np.asarray(x, float)))
         return float(delta[0])
@@ -639,7 +639,7 @@ class SpotMerit:
         return out
 
     def _solved_curvature(self, x):
-        from drjit.llvm.ad import Float64  # noqa: PLC0415
+        from drjit.llvm.ad import Float64
 
         curv = self._state(Float64(np.asarray(x, float)))
         value = curv[0][self.solved]
@@ -717,7 +717,7 @@ NEWTON_STEP = 1e-4
 def minimise(m: SpotMerit, *, max_iterations: int = MAX_ITERATIONS, x0=None, start=None) -> Optimization:
     """Minimise a :class:`SpotMerit` by L-BFGS-B from ``x0`` (default its prescription's values); the result as
     :class:`Optimization` (``start``: the ``time.perf_counter()`` the timing counts from)."""
-    from scipy.optimize import minimize  # noqa: PLC0415
+    from scipy.optimize import minimize
 
     if isinstance(max_iterations, bool) or not isinstance(max_iterations, int) or max_iterations < 1:
         raise ValueError(f"max_iterations = {max_iterations!r} is out of range: must be an integer >= 1")

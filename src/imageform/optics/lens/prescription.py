@@ -122,7 +122,7 @@ class Surface:
 
     def sag(self, h):
         """``z`` of the surface at height ``h`` (m, scalar or numpy array) relative to its vertex (m)."""
-        from drjit.llvm.ad import Float64  # noqa: PLC0415
+        from drjit.llvm.ad import Float64
 
         h = np.asarray(h, float)
         out = np.asarray(self.shape().sag(Float64(h.ravel())), float)

@@ -628,7 +628,7 @@ def encircled_energy(image, pitch, radii, centre=(0.0, 0.0)):
     radii = np.atleast_1d(np.asarray(radii, float))
     if np.any(~np.isfinite(radii)) or np.any(radii < 0):
         raise ValueError(f"radii = {radii.tolist()!r} are out of range: must be finite and >= 0")
-    from scipy import special  # noqa: PLC0415
+    from scipy import special
 
     n = len(k)
     period = n * pitch
@@ -649,7 +649,7 @@ def encircled_energy(image, pitch, radii, centre=(0.0, 0.0)):
 def radial_profile(image, pitch, radii, centre=(0.0, 0.0)):
     """The azimuthal average of a Nyquist-sampled PSF at ``radii`` (m) about ``centre`` (m), exactly from its
     Fourier series: ``sum_k c_k exp(2 pi i k.x0/T) J0(2 pi nu r)`` (in the units of ``image``'s samples)."""
-    from scipy import special  # noqa: PLC0415
+    from scipy import special
 
     c, k = _coefficients(image)
     period = len(k) * float(pitch)

@@ -181,7 +181,7 @@ def aim_chief_ray(p: Prescription, field, wavelength=D_LINE):
 
     Solved in the meridional plane by Brent's method on the ray's crossing of the paraxial entrance-pupil plane.
     """
-    from scipy.optimize import brentq  # noqa: PLC0415
+    from scipy.optimize import brentq
 
     field = check_field(field)
     fo = first_order(p, wavelength)

@@ -57,7 +57,8 @@ from ...optics.lens.psf import (
     window_samples,
 )
 from ..claims import Outcome, claim
-from ..harness import Settings
+from ..harness import Settings, point_source, spot_films
+from ..outside import optiland_lens
 from ..registry import experiment
 from .real_lens import lens_path
 
@@ -83,7 +84,7 @@ def real_marginal_na(p, wavelength=LAMBDA):
 
 
 def _first_zero(image, pitch, guess):
-    from scipy import optimize  # noqa: PLC0415
+    from scipy import optimize
 
     best = optimize.minimize_scalar(lambda r: radial_profile(image, pitch, [r])[0],
                                     bounds=(0.8 * guess, 1.2 * guess), method="bounded", options={"xatol": 1e-14})
@@ -162,12 +163,10 @@ def airy_limit(s: Settings):
 
 def _optiland_psf(p, image_distance, degrees, samples):
     """optiland's FFT PSF (its array, normalised to a diffraction-limited peak of 100) and its pitch (m)."""
-    from ..outside import optiland_lens  # noqa: PLC0415
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        from optiland.psf import FFTPSF  # noqa: PLC0415
-        from optiland.utils import get_working_FNO  # noqa: PLC0415
+        from optiland.psf import FFTPSF
+        from optiland.utils import get_working_FNO
 
         op = optiland_lens(p, image_distance, field_angles_deg=(degrees,), wavelength_um=LAMBDA * 1e6)
         field = (0.0, 1.0 if degrees else 0.0)
@@ -322,7 +321,7 @@ def _deflection_film(p, object_z, film_z, u, v, rays, seed, wavelength=LAMBDA):
     stop by a slope drawn from the stop's Fraunhofer pattern (``sin theta = v lambda / (pi D)``, ``v`` from the
     inverse Airy encircled energy, azimuth uniform: the ``lens`` camera's deflection), traced to the film and
     binned into its pixels. Returns the binned film (rays per pixel)."""
-    from drjit.llvm.ad import Float64  # noqa: PLC0415
+    from drjit.llvm.ad import Float64
 
     rng = np.random.default_rng(seed)
     fo = real_lens.first_order(p, wavelength)
@@ -364,8 +363,6 @@ def render_rows(s: Settings):
     f/8 and f/2 against the wave PSF: encircled energy at 1, 2 and 4 Airy radii of an axial point. Returns the
     claims and the figure's series (``wave_psf``: per f-number the encircled-energy curves of the renders, the
     deflection model and the wave PSF, and the wave PSF over the film's pixels)."""
-    from ..harness import point_source, spot_films  # noqa: PLC0415
-
     rows, figure = [], {}
     base = real_lens.load_prescription(lens_path("dgauss50"))
     z_obj = RENDER_DISTANCE_MM

@@ -11,13 +11,13 @@ figure is the one that shows it (:func:`draw_figures`).
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 
 from .._atomic import write_text_atomic
 from .._version import __version__
 from ..figures import measured, raydiagrams
+from ..figures.page import number_text
 from ..figures.registry import ClaimReads
 from ..jsonio import write_json_atomic
 from .bounds import FAMILYWISE_RATE
@@ -45,17 +45,6 @@ def draw_figures(checks, figure_data, folder) -> dict[str, list[str]]:
     return dict(reads.shown)
 
 
-def _fmt(x) -> str:
-    if x is None:
-        return "-"
-    if isinstance(x, str):
-        return x
-    if not math.isfinite(x):
-        return "n/a"
-    if x == 0:
-        return "0"
-    return f"{x:.5g}" if 1e-3 <= abs(x) < 1e5 else f"{x:.3e}"
-
 
 def markdown_table(checks, figure_folder="figures") -> str:
     lines = ["| id | claim | predicted | printed | measured +- SE | unit | status | evidence | figure |",
@@ -67,8 +56,8 @@ def markdown_table(checks, figure_folder="figures") -> str:
         if c.status == "skipped":
             lines.append(f"| `{c.id}` | {title} | - | - | - | | **skipped**: {c.evidence_note} | | |")
             continue
-        lines.append(f"| `{c.id}` | {title} | {_fmt(c.predicted)} | {_fmt(c.printed_value)} | "
-                     f"{_fmt(c.measured)} +- {_fmt(c.stderr)} | {c.unit} | **{c.status}** | {c.evidence} | {figure} |")
+        lines.append(f"| `{c.id}` | {title} | {number_text(c.predicted)} | {number_text(c.printed_value)} | "
+                     f"{number_text(c.measured)} +- {number_text(c.stderr)} | {c.unit} | **{c.status}** | {c.evidence} | {figure} |")
     return "\n".join(lines)
 
 

@@ -57,7 +57,8 @@ def markdown_table(checks, figure_folder="figures") -> str:
             lines.append(f"| `{c.id}` | {title} | - | - | - | | **skipped**: {c.evidence_note} | | |")
             continue
         lines.append(f"| `{c.id}` | {title} | {number_text(c.predicted)} | {number_text(c.printed_value)} | "
-                     f"{number_text(c.measured)} +- {number_text(c.stderr)} | {c.unit} | **{c.status}** | {c.evidence} | {figure} |")
+                     f"{number_text(c.measured)} +- {number_text(c.stderr)} | {c.unit} | **{c.status}** | "
+                     f"{c.evidence} | {figure} |")
     return "\n".join(lines)
 
 

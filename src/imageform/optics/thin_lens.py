@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import ray_transfer
 from ._validation import as_float_array, check, finite, nonzero, positive, result
 
 __all__ = [
@@ -81,7 +82,7 @@ def refract(height, slope, focal_length):
     a = finite(height, "height")
     b = finite(slope, "slope")
     f = nonzero(focal_length, "focal_length")
-    return result(b - a / f)
+    return result(ray_transfer.refract(a, b, 1.0 / f)[1])            # the one refraction of the paraxial engine
 
 
 def focal_plane_radius(focal_length, field_angle):

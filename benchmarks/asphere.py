@@ -1,4 +1,4 @@
-"""Even-asphere benchmark (issue 21): ``python benchmarks/asphere.py [REPEATS] [PIXELS] [SPP]``.
+"""Even-asphere benchmark: ``python benchmarks/asphere.py [REPEATS] [PIXELS] [SPP]``.
 
 The ``lens`` camera with the aspheric singlet of the ``aspheres`` experiment (two even aspheres: Newton's
 iteration at each) against the same lens with its conic and aspheric terms removed (two spheres, solved in

@@ -1,4 +1,4 @@
-"""The colour sensor's film (issue 20): ``python benchmarks/colour_film.py [REPEATS] [PIXELS] [SPP]``.
+"""The colour sensor's film: ``python benchmarks/colour_film.py [REPEATS] [PIXELS] [SPP]``.
 
 Two scenes, each at one spp in ``llvm_ad_spectral``, rendered side by side (alternating, medians of REPEATS,
 after one warm-up each): ``chart``, a ColorChecker and a grey wall under D65 through a thin lens (f = 50 mm

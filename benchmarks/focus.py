@@ -1,4 +1,4 @@
-"""Autofocus cost (issue 22): ``imageform focus`` against one render, in renders' worth of time.
+"""Autofocus cost: ``imageform focus`` against one render, in renders' worth of time.
 
 ``python benchmarks/focus.py [REPEATS] [SCENE ...]`` (default 3 repeats, the shipped ``focus_thin_lens`` and
 ``focus_dgauss`` scenes). In one process, after a warm-up render (the variant, Mitsuba's plugins):
@@ -24,7 +24,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "src"))
 
 TARGET = 20.0
-"""``imageform focus`` converges in at most this many renders' worth of time (issue 22)."""
+"""``imageform focus`` converges in at most this many renders' worth of time."""
 
 
 def measure(path, repeats: int) -> dict:

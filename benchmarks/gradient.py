@@ -1,4 +1,4 @@
-"""Gradient benchmarks (issue 22), in one process, warm, alternating, medians:
+"""Gradient benchmarks, in one process, warm, alternating, medians:
 ``python benchmarks/gradient.py [REPEATS] [PIXELS] [SPP]``.
 
 For two scenes through the thin lens (f = 50 mm f/2.8, ``PIXELS`` square, ``SPP`` samples per pixel, llvm_ad_mono):

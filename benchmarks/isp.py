@@ -1,4 +1,4 @@
-"""The image processing against the render it processes (issue 20): ``python benchmarks/isp.py [REPEATS]``.
+"""The image processing against the render it processes: ``python benchmarks/isp.py [REPEATS]``.
 
 The shipped ``scenes/colour_camera.toml`` (double Gauss, Nikon 5100 RGGB sensor, its ``[isp]``) at 4096 x 3000
 pixels and 16 spp is rendered once (the render's own timing: the Mitsuba passes and the sensor's exposure); the

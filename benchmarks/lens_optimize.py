@@ -1,4 +1,4 @@
-"""Lens optimisation benchmark (issue 22): ``python benchmarks/lens_optimize.py [REPEATS]``.
+"""Lens optimisation benchmark: ``python benchmarks/lens_optimize.py [REPEATS]``.
 
 The two problems of the ``lens_optimize`` validation rows (the singlet's bending and the cemented achromat at
 f/10, f = 100 mm held), optimised by :func:`imageform.optics.lens.optimize.minimise`:

@@ -1,4 +1,4 @@
-"""Mesh benchmarks (issue 19), whole process, alternating, medians: ``python benchmarks/meshes.py [REPEATS]``.
+"""Mesh benchmarks, whole process, alternating, medians: ``python benchmarks/meshes.py [REPEATS]``.
 
 1. Loading: ``imageform render`` of a scene with a 1.0e6-triangle binary PLY (a wavy emitting sheet, 200 mm
    wide, 1 m away) against the same scene with a plane of the same extent (64 x 64 px, 4 spp, thin lens): the

@@ -1,4 +1,4 @@
-"""Wave PSF benchmark (issue 21): ``python benchmarks/wave_psf.py [REPEATS]``.
+"""Wave PSF benchmark: ``python benchmarks/wave_psf.py [REPEATS]``.
 
 The wave-optics PSF (:func:`imageform.optics.lens.psf`) of the double Gauss at f/4, 10 deg off axis, 550 nm, at
 256^2 pupil samples (a 512^2 FFT): the whole call (chief-ray aiming, the coarse pass and polynomial map, the

@@ -306,7 +306,7 @@ class TestDiffraction:
 
 
 def test_import_imageform_defers_the_scene_and_camera_modules():
-    """Issue 17 §5: ``import imageform`` imported the scene schema, the camera model and the image module (0.3-0.6 s
+    """``import imageform`` must not import the scene schema, the camera model and the image module (0.3-0.6 s
     of every process); they load on first use, and ``imf.load_scene`` and the rest still work."""
     import subprocess
     import sys

@@ -133,7 +133,7 @@ class TestPluginValidation:
 
 
 class TestFilmInsideTheGlass:
-    """Issue 18 #15: a film inside the rear surface's sag rendered all zeros without a word."""
+    """A film inside the rear surface's sag is refused in one line (it would render all zeros)."""
 
     def prescription(self):
         from imageform.optics import lens as real_lens

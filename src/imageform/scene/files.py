@@ -36,7 +36,7 @@ def absolute_paths(raw: dict, folder: Path) -> dict:
         if isinstance(pattern, dict) and pattern.get("type") == "image" and isinstance(pattern.get("path"), str):
             pattern["path"] = absolute(pattern["path"])
         if isinstance(obj, dict) and obj.get("type") == "mesh" and isinstance(obj.get("path"), str):
-            obj["path"] = absolute(obj["path"])                    # mesh files (issue 19)
+            obj["path"] = absolute(obj["path"])                    # mesh files
     table = out.get("mitsuba")
     if isinstance(table, dict) and isinstance(table.get("file"), str):
         table["file"] = absolute(table["file"])

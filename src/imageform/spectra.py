@@ -56,7 +56,7 @@ from .optics.photometry import MAX_LUMINOUS_EFFICACY
 __all__ = ["GRID_NM", "CHART", "Spectrum", "illuminant", "colorchecker_patch", "patch_names", "tabulated",
            "integral", "cmfs", "y_bar", "photometric_scale", "watts_per_unit", "reflectance_rgb", "light_rgb",
            "luminance_factor", "reflectance_xyz", "check_illuminant", "CHART_WHITE", "white_xyz",
-           "bradford", "piecewise_linear_integral",
+           "bradford", "piecewise_linear_integral", "PATCH_NAMES",
            "SRGB_PRIMARIES_XY", "SRGB_WHITE_XY", "normalised_primary_matrix", "XYZ_FROM_LINEAR_SRGB",
            "LINEAR_SRGB_FROM_XYZ", "xyz_from_linear_srgb", "linear_srgb_from_xyz", "luminance_from_linear_srgb"]
 
@@ -121,6 +121,15 @@ def illuminant(name: str) -> Spectrum:
     return _frozen(name, sd.values)
 
 
+PATCH_NAMES = ("dark skin", "light skin", "blue sky", "foliage", "blue flower", "bluish green", "orange",
+               "purplish blue", "moderate red", "purple", "yellow green", "orange yellow", "blue", "green", "red",
+               "yellow", "magenta", "cyan", "white 9.5 (.05 D)", "neutral 8 (.23 D)", "neutral 6.5 (.44 D)",
+               "neutral 5 (.70 D)", "neutral 3.5 (1.05 D)", "black 2 (1.5 D)")
+"""The 24 patch names of :data:`CHART`, in the chart's standard order (4 rows of 6, dark skin top left): data,
+written here so that naming patches imports no colour-science (1.9 s); ``tests/isp/test_colour_math.py`` checks
+them against colour-science's chart."""
+
+
 def patch_names() -> tuple:
     """The 24 patch names of the ColorChecker, in the chart's standard order (dark skin first).
 
@@ -130,7 +139,7 @@ def patch_names() -> tuple:
     >>> len(names), names[0], names[18]
     (24, 'dark skin', 'white 9.5 (.05 D)')
     """
-    return tuple(_lazy.colour().SDS_COLOURCHECKERS[CHART])
+    return PATCH_NAMES
 
 
 @functools.lru_cache(maxsize=32)

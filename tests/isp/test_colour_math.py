@@ -195,3 +195,11 @@ def test_srgb_matrices_are_colour_sciences_derived_bt709():
     rgb = np.array([[0.2, 0.5, 0.9], [1.0, 1.0, 1.0]])
     assert np.allclose(spectra.linear_srgb_from_xyz(spectra.xyz_from_linear_srgb(rgb)), rgb, atol=1e-12)
     assert np.allclose(spectra.luminance_from_linear_srgb(rgb), rgb @ printed[1], atol=5e-5)
+
+
+def test_the_patch_names_are_colour_sciences_chart():
+    import colour
+
+    from imageform import spectra
+
+    assert spectra.PATCH_NAMES == tuple(colour.SDS_COLOURCHECKERS[spectra.CHART])

@@ -99,3 +99,13 @@ def test_the_pure_layers_import_without_mitsuba(package, blocked):
             "print('ok')\n")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0 and result.stdout.strip() == "ok", result.stderr[-2000:]
+
+
+def test_the_render_command_imports_none_of_the_lazy_libraries():
+    """``imageform render``'s imports (its command module) load none of the libraries kept lazy for their import
+    time (docs/architecture.md): colour-science, matplotlib, scipy.stats, optiland, Dask."""
+    lazy = ("colour", "colour_demosaicing", "matplotlib", "scipy.stats", "optiland", "dask", "distributed")
+    code = ("import sys, imageform.commands.render\n"
+            f"print([m for m in {lazy!r} if m in sys.modules])\n")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0 and result.stdout.strip() == "[]", result.stdout + result.stderr[-2000:]

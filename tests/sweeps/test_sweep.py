@@ -769,3 +769,16 @@ def test_get_key_is_set_keys_reading():
     assert get_key(raw, "camera.film.tilt.0", None) is None
     with pytest.raises(KeyPathError, match="key 'objects.1.center' is invalid: the scene has no 'objects.1'"):
         get_key(raw, "objects.1.center")
+
+
+def test_the_default_batches_against_a_low_spp_is_named_as_the_sweeps_default():
+    """A base scene of spp = 2 under the sweep's default batches (4, never written by the user): refused at load,
+    before any case runs, naming the default and what to write; an explicit batches = 2 runs."""
+    base = {**BASE, "render": {**BASE["render"], "spp": 2}}
+    with pytest.raises(sw.SweepError, match=r"render.spp = 2 is less than the sweep's batches = 4 \(its default\)"):
+        sw.load_sweep({"scene": base, "grid": {"camera.f_number": [2.8, 4.0]}})
+    with pytest.raises(sw.SweepError, match=r"batches = 8: each case"):
+        sw.load_sweep({"scene": {**base, "render": {**base["render"], "spp": 4}}, "batches": 8,
+                       "grid": {"camera.f_number": [2.8]}})
+    plan = sw.load_sweep({"scene": base, "batches": 2, "grid": {"camera.f_number": [2.8, 4.0]}})
+    assert [raw["render"]["batches"] for _, raw in plan.resolved] == [2, 2]

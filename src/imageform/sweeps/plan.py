@@ -33,7 +33,7 @@ from ..keys import KeyPathError, set_key
 from ..scene.files import absolute_paths, ccm_file, named_files, sensitivity_file
 from ..scene.mesh import file_digest
 from ..scene.mitsuba_file import content_digest, read_mitsuba_table
-from ..scene.schema import SceneError, load_scene
+from ..scene.schema import RenderSettings, SceneError, load_scene
 from ..tables import Table, array, check_value, decode, integer, number, vector
 
 __all__ = ["MEASUREMENTS", "DEFAULT_BATCHES", "MAX_CASES", "BATCHES_RANGE", "SweepError", "Sweep", "load_sweep",
@@ -223,6 +223,13 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
             except SweepError as error:
                 raise SweepError(f"case {index} ({text}): {error}") from None
         else:
+            spp = render.get("spp", RenderSettings.spp)
+            if isinstance(spp, int) and not isinstance(spp, bool) and 1 <= spp < b:
+                given = "batches" in data or batches is not None
+                raise SweepError(f"case {index} ({text}): render.spp = {spp} is less than the sweep's batches = {b}"
+                                 f"{'' if given else ' (its default)'}: each case renders its samples in that many "
+                                 f"batches for the standard error; give batches = {BATCHES_RANGE[0]} to "
+                                 f"{max(BATCHES_RANGE[0], spp)} in the sweep file, or render.spp >= {b}")
             render["batches"] = b
         identity = _with_file_digests(raw, folder, digests)   # a [mitsuba] file's content is part of the case
         if "render.seed" not in case:

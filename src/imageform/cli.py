@@ -181,6 +181,8 @@ def build_parser() -> argparse.ArgumentParser:
                                                                    "camera.image_distance)")
     p.add_argument("--spp", type=int, default=None, help="samples per pixel of each evaluation (default the file's)")
     p.add_argument("--seed", type=int, default=None, help="seed of every evaluation (default the file's)")
+    p.add_argument("--max-time", type=float, default=3600.0, help="seconds the search may be estimated to take "
+                                                                  "(default 3600); a longer one is refused")
     p.set_defaults(command="focus")
 
     p = sub.add_parser("show", help="print the header, units and statistics of an EXR",

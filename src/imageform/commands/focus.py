@@ -17,9 +17,9 @@ def main(args) -> int:
     region = None if args.region is None else parse_region(args.region)
     key_value(scene, args.key)                      # bad key and region: one line, before any work
     region_pixels(scene, region)
-    result = focus(scene, args.key, region=region, spp=args.spp, seed=args.seed)
+    result = focus(scene, args.key, region=region, spp=args.spp, seed=args.seed, max_time=args.max_time,
+                   progress=True)
     if not result.converged:
-        print(f"imageform: warning: no convergence in {result.evaluations} evaluations: the value is the last "
-              "bracket's best estimate", file=sys.stderr)
+        print(f"imageform: warning: {result.reason}", file=sys.stderr)
     print(json_text(result.to_json()), end="")
     return 0

@@ -51,17 +51,32 @@ from __future__ import annotations
 
 import copy
 import math
+import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..optics.depth_of_field import depth_of_focus
-from ..scene.schema import Scene, SceneError, load_scene
+from ..progress import progress as progress_bar
+from ..scene.gradient import CAMERA_KEYS_DIFFERENTIABLE, GradientSetup, differentiable_keys, primal
+from ..scene.render import _integer, render
+from ..scene.schema import MAX_SPP, Scene, SceneError, load_scene
+from .optimum import (
+    DEFAULT_MAX_TIME,
+    VERIFY_BATCHES,
+    Verification,
+    check_time,
+    duration_text,
+    evaluation_seconds,
+    verify_optimum,
+)
 
 __all__ = ["FocusResult", "Maximum", "DEFAULT_KEY", "MAX_EVALUATIONS", "DEFAULT_TOLERANCE_DOF", "sharpness",
            "region_pixels", "parse_region", "key_value", "scene_with", "default_step",
-           "maximise", "cubic_maximum", "focus", "through_focus", "parabola_vertex"]
+           "maximise", "cubic_maximum", "focus", "through_focus", "parabola_vertex", "check_differentiable",
+           "batch_seeds", "batch_films"]
 
 DEFAULT_KEY = "camera.image_distance"
 """The key :func:`focus` moves unless told otherwise (the film's distance behind the lens, mm)."""
@@ -431,7 +446,10 @@ def _sharpness_central(scene, key, rows, cols, spp, seed, h):
 
 @dataclass
 class FocusResult:
-    """What :func:`focus` found (the JSON of ``imageform focus``: key, value, sharpness, evaluations)."""
+    """What :func:`focus` found (the JSON of ``imageform focus``): the key, the value (file unit), the sharpness
+    at the evaluated point nearest to it, the evaluations, ``converged`` (True only where the value was verified
+    to be a maximum, :func:`imageform.procedures.optimum.verify_optimum`) and else the ``reason``, the
+    verification's numbers, and the estimate of the seconds the search would take that was checked before it."""
 
     key: str
     value: float
@@ -439,15 +457,81 @@ class FocusResult:
     evaluations: int
     converged: bool
     history: list = field(default_factory=list)
+    reason: str = ""
+    verification: Verification | None = None
+    estimated_seconds: float = math.nan
 
     def to_json(self) -> dict:
-        return {"key": self.key, "value": self.value, "sharpness": self.sharpness, "evaluations": self.evaluations}
+        out = {"key": self.key, "value": self.value, "sharpness": self.sharpness, "evaluations": self.evaluations,
+               "converged": bool(self.converged), "reason": self.reason}
+        if self.verification is not None:
+            out["verification"] = self.verification.to_json()
+        return out
+
+
+def check_differentiable(scene: Scene, key: str, where: str = "--key") -> None:
+    """A one-line ``ValueError`` unless :func:`imageform.gradient` differentiates ``key`` for this scene (checked
+    before any render): a key that is not a continuous camera or object key (``render.spp``, an object's size)
+    is named as such, with the differentiable keys of the scene's camera type. A camera key the file gives as
+    another (``image_distance`` where it gives ``focus_distance``) is differentiable once set."""
+    kind = scene.camera.model.kind
+    valid = differentiable_keys(scene)
+    if key in valid:
+        return
+    settable = [f"camera.{k}" for k in CAMERA_KEYS_DIFFERENTIABLE[kind]]
+    if key in settable:
+        try:
+            if key in differentiable_keys(scene_with(scene, key, key_value(scene, key, where))):
+                return
+        except ValueError:
+            pass
+    listing = list(dict.fromkeys(k for k in settable + valid if k != key))
+    raise ValueError(f"{where} = {key!r} is not a differentiable key: derivatives are taken of continuous camera "
+                     f"and object keys; those of this scene ({kind} camera): {', '.join(listing)}")
+
+
+def _nothing_to_focus(key, value):
+    return ValueError(f"nothing to focus on: the film in the region is uniform at {key} = {value:.6g} (sharpness 0, "
+                      "its derivative 0): the scene shows no edge or texture there (a black or uniform scene?)")
+
+
+def batch_seeds(seed: int, batches: int = VERIFY_BATCHES) -> list[int]:
+    """The seeds of a verification's batches (independent of the search's ``seed``; the same at every point)."""
+    return [(seed * 1_000_003 + 104_729 * (b + 1)) % (2**31) for b in range(batches)]
+
+
+def batch_films(scene, spp, seeds, derivative="ad"):
+    """The film (H x W) of ``scene`` for each seed of ``seeds`` (``spp`` each): the films a search's values come
+    from (:func:`imageform.scene.gradient.primal` for ``"ad"``, the render's Y for ``"central"``)."""
+    if derivative == "central":
+        return [render(scene, spp=spp, seed=s, progress=False).channel("Y") for s in seeds]
+    setup = GradientSetup(scene, [], spp, seeds[0])
+    out = []
+    for s in seeds:
+        setup.seed = s
+        out.append(primal(None, setup=setup))
+    return out
 
 
 def focus(scene, key: str = DEFAULT_KEY, *, region=None, spp: int | None = None, seed: int | None = None,
           start: float | None = None, step: float | None = None, tolerance: float | None = None,
-          max_evaluations: int = MAX_EVALUATIONS, derivative: str = "ad") -> FocusResult:
+          max_evaluations: int = MAX_EVALUATIONS, derivative: str = "ad", max_time: float = DEFAULT_MAX_TIME,
+          progress: bool | None = None) -> FocusResult:
     """The value of ``key`` that maximises the sharpness of the film in ``region``, found by gradient.
+
+    Before the search, what the input shows is checked: the key (a differentiable one,
+    :func:`check_differentiable`), the region, and the cost: tiny evaluations of the scene
+    (:func:`imageform.procedures.optimum.evaluation_seconds`) estimate the seconds of the search (every
+    evaluation and the verification's three points each costed as a full evaluation: an upper bound), refused
+    in one line when the estimate exceeds ``max_time``; a scene whose film is uniform there (black) is refused:
+    there is nothing to focus on. The search's progress (:mod:`imageform.progress`) shows the estimate.
+
+    After it, the value is verified (:func:`imageform.procedures.optimum.verify_optimum`): its sharpness must
+    exceed that at ``value +- step`` (``step``: the search's first step, one depth of focus of a one-pixel circle
+    for the film distance) by more than ``k`` standard errors, from :data:`~imageform.procedures.optimum.
+    VERIFY_BATCHES` batches of ``spp / 8`` samples with seeds of their own. ``converged = True`` only then; else
+    ``converged = False`` and ``reason`` says why (a search that ran out of evaluations, a value that is not a
+    verified maximum: a flat tail far from focus, noise).
 
     Parameters
     ----------
@@ -468,15 +552,16 @@ def focus(scene, key: str = DEFAULT_KEY, *, region=None, spp: int | None = None,
     derivative : {"ad", "central"}
         ``"ad"``: reverse-mode automatic differentiation (:func:`imageform.gradient`); ``"central"``:
         central differences of three renders with common random numbers, a step of ``tolerance`` (a check).
+    max_time : float
+        Seconds the search may be estimated to take (default one hour); more is refused before work.
+    progress : bool or None
+        Show the progress and the estimate on standard error (``None``: when it is a terminal).
 
     Returns
     -------
     FocusResult
         ``value`` in the key's file unit; ``sharpness`` at the evaluated point nearest to it.
     """
-    from ..scene.render import _integer  # noqa: PLC0415
-    from ..scene.schema import MAX_SPP  # noqa: PLC0415
-
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     x0 = key_value(scene, key)
@@ -485,6 +570,7 @@ def focus(scene, key: str = DEFAULT_KEY, *, region=None, spp: int | None = None,
     seed = _integer(scene.render.seed if seed is None else seed, "seed", 0, 2**31 - 1)
     if derivative not in ("ad", "central"):
         raise ValueError(f"derivative = {derivative!r} is invalid: must be 'ad' or 'central'")
+    max_time = check_time(max_time)
     x0 = x0 if start is None else float(start)
     step = default_step(scene, key) if step is None else float(step)
     if tolerance is None:
@@ -494,22 +580,66 @@ def focus(scene, key: str = DEFAULT_KEY, *, region=None, spp: int | None = None,
     if not lower < x0:
         raise ValueError(f"start = {x0!r} is out of range: {key} must be > 0")
     if derivative == "ad":
-        from ..scene.gradient import differentiable_keys  # noqa: PLC0415
+        check_differentiable(scene, key)
 
-        valid = differentiable_keys(scene_with(scene, key, x0))
-        if key not in valid:
-            raise ValueError(f"--key = {key!r} is invalid: not a differentiable key of this scene; valid: "
-                             f"{', '.join(valid)}")
-
-    def evaluate(x):
+    def evaluate_at(x, n):
         moved = scene_with(scene, key, x)
         if derivative == "ad":
-            return _sharpness_gradient(moved, key, rows, cols, spp, seed)
-        return _sharpness_central(moved, key, rows, cols, spp, seed, tolerance)
+            return _sharpness_gradient(moved, key, rows, cols, n, seed)
+        return _sharpness_central(moved, key, rows, cols, n, seed, tolerance)
 
-    best = maximise(evaluate, x0, step, tolerance=tolerance, max_evaluations=max_evaluations, lower=lower)
+    # before work: the cost, from tiny evaluations at the start (which also show whether there is anything there)
+    tiny = []
+
+    def timed(n):
+        begin = time.perf_counter()
+        tiny.append(evaluate_at(x0, n))
+        return time.perf_counter() - begin
+
+    w, h = scene.camera.model.film.pixels
+    per_evaluation = evaluation_seconds(timed, spp, w * h)
+    if all(f == 0.0 and g == 0.0 for f, g in tiny):
+        raise _nothing_to_focus(key, x0)
+    batch_spp = max(1, spp // VERIFY_BATCHES)
+    steps = max_evaluations + 3
+    estimate = per_evaluation * (max_evaluations + 3 * max(1.0, VERIFY_BATCHES * batch_spp / spp))
+    if estimate > max_time:
+        raise ValueError(f"spp = {spp}: the search is estimated at {duration_text(estimate)} (up to "
+                         f"{max_evaluations} evaluations and a verification, {duration_text(per_evaluation)} each "
+                         f"on {w} x {h} px, measured on tiny evaluations of this scene), more than max_time = "
+                         f"{max_time:g} s (--max-time): lower spp or allow more time")
+    with progress_bar(steps, f"focus: estimated {duration_text(estimate)};", counter="{done}/{total} evaluations",
+                      quiet=not (sys.stderr.isatty() if progress is None else progress)) as bar:
+        def evaluate(x):
+            value = evaluate_at(x, spp)
+            if bar.done == 0 and value == (0.0, 0.0):
+                raise _nothing_to_focus(key, x)
+            bar.advance()
+            return value
+
+        best = maximise(evaluate, x0, step, tolerance=tolerance, max_evaluations=max_evaluations, lower=lower)
+        if bar.done < max_evaluations:                  # the evaluations the search did not need
+            bar.advance(max_evaluations - bar.done)
+        verification, reason = None, ""
+        if not best.converged:
+            reason = (f"no convergence in {best.evaluations} evaluations: the value is the last bracket's best "
+                      "estimate, not a verified maximum")
+        elif not best.x - step > lower:
+            reason = f"not a verified maximum: {key} = {best.x:.6g} lies within one step ({step:.3g}) of its bound"
+        else:
+            seeds = batch_seeds(seed)
+            values = {}
+            for label, x in (("the value", best.x), (f"the value - {step:.3g}", best.x - step),
+                             (f"the value + {step:.3g}", best.x + step)):
+                films = batch_films(scene_with(scene, key, x), batch_spp, seeds, derivative)
+                values[label] = [sharpness(film, rows, cols) for film in films]
+                bar.advance()
+            centre = values.pop("the value")
+            verification = verify_optimum(centre, values, step=step, what="the sharpness")
+            reason = verification.reason
     return FocusResult(key=key, value=best.x, sharpness=best.value, evaluations=best.evaluations,
-                       converged=best.converged, history=best.history)
+                       converged=best.converged and verification is not None and verification.converged,
+                       history=best.history, reason=reason, verification=verification, estimated_seconds=estimate)
 
 
 # --------------------------------------------------------------------------------------------- the reference

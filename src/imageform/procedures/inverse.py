@@ -48,12 +48,26 @@ J. Nocedal, S. J. Wright, Numerical Optimization, 2nd ed. (Springer 2006), algor
 from __future__ import annotations
 
 import math
+import sys
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..scene.schema import Scene, load_scene
-from .focus import key_value, scene_with
+from ..progress import progress as progress_bar
+from ..scene.gradient import gradient
+from ..scene.render import _integer
+from ..scene.schema import MAX_SPP, Scene, load_scene
+from .focus import batch_films, batch_seeds, check_differentiable, key_value, scene_with
+from .optimum import (
+    DEFAULT_MAX_TIME,
+    VERIFY_BATCHES,
+    Verification,
+    check_time,
+    duration_text,
+    evaluation_seconds,
+    verify_optimum,
+)
 
 __all__ = ["FitResult", "fit", "descend", "image_difference", "MAX_EVALUATIONS", "FIRST_STEP", "RELATIVE_TOLERANCE"]
 
@@ -101,7 +115,9 @@ def image_difference(target):
 @dataclass
 class FitResult:
     """What :func:`fit` recovered: ``values`` ({key: value in the file's unit}), the loss there, the evaluations,
-    whether L-BFGS-B reported convergence, and every ``(values, loss)`` evaluated."""
+    ``converged`` (True only where the descent converged and the values were verified to be a minimum,
+    :func:`imageform.procedures.optimum.verify_optimum`) and else the ``reason``, the descent's ``message``, every
+    ``(values, loss)`` evaluated, the verification's numbers and the estimate of the seconds checked before."""
 
     values: dict
     loss: float
@@ -109,10 +125,21 @@ class FitResult:
     converged: bool
     message: str = ""
     history: list = field(default_factory=list)
+    reason: str = ""
+    verification: Verification | None = None
+    estimated_seconds: float = math.nan
+
+    def to_json(self) -> dict:
+        out = {"values": dict(self.values), "loss": self.loss, "evaluations": self.evaluations,
+               "converged": bool(self.converged), "reason": self.reason, "message": self.message}
+        if self.verification is not None:
+            out["verification"] = self.verification.to_json()
+        return out
 
 
 def fit(photo, scene, keys, *, start=None, spp: int | None = None, seed: int | None = None,
-        max_evaluations: int = MAX_EVALUATIONS) -> FitResult:
+        max_evaluations: int = MAX_EVALUATIONS, max_time: float = DEFAULT_MAX_TIME,
+        progress: bool | None = None) -> FitResult:
     """Recover ``keys`` of ``scene`` from the film ``photo`` by gradient descent on the image difference.
 
     Parameters
@@ -129,13 +156,20 @@ def fit(photo, scene, keys, *, start=None, spp: int | None = None, seed: int | N
         Samples per pixel and seed of every evaluation (common random numbers).
     max_evaluations : int
         Loss-and-gradient evaluations at most.
+    max_time : float
+        Seconds the fit may be estimated to take (tiny evaluations of the scene measure the cost of one,
+        :func:`imageform.procedures.optimum.evaluation_seconds`; every evaluation and each verification point
+        costed as a full one); more is refused before work.
+    progress : bool or None
+        Show the progress and the estimate on standard error (``None``: when it is a terminal).
 
     Returns
     -------
     FitResult
+        ``converged`` only where the loss at the values is lower than at each key moved by
+        :data:`FIRST_STEP` (1 %) either way by more than ``k`` standard errors (:data:`~imageform.procedures.
+        optimum.VERIFY_BATCHES` batches, the family-wise rate shared by the ``2 n`` sides).
     """
-    from ..scene.gradient import differentiable_keys, gradient  # noqa: PLC0415
-
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     if hasattr(photo, "channels"):
@@ -156,12 +190,31 @@ def fit(photo, scene, keys, *, start=None, spp: int | None = None, seed: int | N
     if not np.all(x0 != 0):
         raise ValueError(f"start = {dict(zip(keys, x0.tolist(), strict=True))!r} is invalid: the fit moves each "
                          "key relative to its start, which must not be 0")
-    base = _scene_at(scene, keys, x0)
-    valid = differentiable_keys(base)
-    for name in keys:
-        if name not in valid:
-            raise ValueError(f"keys: {name!r} is not a differentiable key of this scene; valid: {', '.join(valid)}")
+    for i, name in enumerate(keys):
+        check_differentiable(scene, name, f"keys[{i}]")
+    max_time = check_time(max_time)
+    spp = _integer(scene.render.spp if spp is None else spp, "spp", 1, MAX_SPP)
+    seed = _integer(scene.render.seed if seed is None else seed, "seed", 0, 2**31 - 1)
     loss = image_difference(photo)
+    # before work: the cost of the evaluations, measured on tiny ones at the start
+    per_evaluation = evaluation_seconds(
+        lambda n: _timed(lambda: gradient(_scene_at(scene, keys, x0), keys, spp=n, seed=seed, loss=loss)), spp, w * h)
+    batch_spp = max(1, spp // VERIFY_BATCHES)
+    points = 2 * len(keys) + 1
+    estimate = per_evaluation * (max_evaluations + points * max(1.0, VERIFY_BATCHES * batch_spp / spp))
+    if estimate > max_time:
+        raise ValueError(f"spp = {spp}: the fit is estimated at {duration_text(estimate)} (up to {max_evaluations} "
+                         f"evaluations and a verification, {duration_text(per_evaluation)} each on {w} x {h} px, "
+                         f"measured on tiny evaluations of this scene), more than max_time = {max_time:g} s: lower "
+                         "spp or allow more time")
+    with progress_bar(max_evaluations + points, f"fit: estimated {duration_text(estimate)};",
+                      counter="{done}/{total} evaluations",
+                      quiet=not (sys.stderr.isatty() if progress is None else progress)) as bar:
+        return _fit(scene, keys, spp, seed, loss, x0, max_evaluations, batch_spp, estimate, bar)
+
+
+def _fit(scene, keys, spp, seed, loss, x0, max_evaluations, batch_spp, estimate, bar) -> FitResult:
+    """The descent, its restarts and the verification of :func:`fit` (checked input; ``bar`` its progress)."""
     history = []
     origin = [x0]
 
@@ -169,6 +222,8 @@ def fit(photo, scene, keys, *, start=None, spp: int | None = None, seed: int | N
         x = origin[0] * np.exp(u)
         value, grads = gradient(_scene_at(scene, keys, x), keys, spp=spp, seed=seed, loss=loss)
         history.append((dict(zip(keys, x.tolist(), strict=True)), float(value)))
+        if bar.done < max_evaluations:
+            bar.advance()
         return float(value), np.array([grads[k] for k in keys]) * x     # d loss / d u = d loss / d x * x
 
     # a descent that gives up short of convergence (no decrease along a noisy direction) starts again from the
@@ -185,8 +240,38 @@ def fit(photo, scene, keys, *, start=None, spp: int | None = None, seed: int | N
         origin[0] = np.array([best[k] for k in keys])
     best = min(range(len(history)), key=lambda i: history[i][1])
     values, value = history[best]
-    return FitResult(values=values, loss=value, evaluations=len(history), converged=converged, message=message,
-                     history=history)
+    if bar.done < max_evaluations:                      # the evaluations the fit did not need
+        bar.advance(max_evaluations - bar.done)
+    verification, reason = None, ""
+    if not converged:
+        reason = f"no convergence in {len(history)} evaluations ({message}): the values are not a verified minimum"
+    else:
+        seeds = batch_seeds(seed)
+        x_best = np.array([values[k] for k in keys])
+
+        def batch_losses(x):
+            films = batch_films(_scene_at(scene, keys, x), batch_spp, seeds)
+            bar.advance()
+            return [loss(film[..., None]) for film in films]
+
+        centre = batch_losses(x_best)
+        sides = {}
+        for i, name in enumerate(keys):
+            for sign in (-1.0, 1.0):
+                moved = x_best.copy()
+                moved[i] *= math.exp(sign * FIRST_STEP)
+                sides[f"{name} x exp({sign * FIRST_STEP:+g})"] = batch_losses(moved)
+        verification = verify_optimum(centre, sides, step=FIRST_STEP, maximum=False, what="the image difference")
+        reason = verification.reason
+    return FitResult(values=values, loss=value, evaluations=len(history),
+                     converged=converged and verification is not None and verification.converged, message=message,
+                     history=history, reason=reason, verification=verification, estimated_seconds=estimate)
+
+
+def _timed(call) -> float:
+    begin = time.perf_counter()
+    call()
+    return time.perf_counter() - begin
 
 
 def descend(evaluate, n: int, *, max_evaluations: int = MAX_EVALUATIONS, first_step: float = FIRST_STEP,

@@ -45,11 +45,18 @@ the integrand moves with the key:
   the ``compound`` camera's film shift too: the ``lens`` camera's film shift and tilt are not differentiable
   keys, :func:`differentiable_keys`) are differentiated instead by the flux of landing points across the pixels'
   borders (:func:`film_flux_term`), exact whatever the rims and the scene;
-- the scene's boundaries (object edges, texture-texel edges) seen through the moving camera or moving
-  themselves: plain AD misses the edge term. :func:`edge_term` adds it for the edges of meshes (planes,
-  patterns, boxes, mesh files) and disks' rims, through the one-element cameras (pinhole, thin and thick lens);
-  spheres' silhouettes, texels' edges and edges seen through ``compound`` and ``lens`` cameras are not sampled
-  (biased; ``validate`` shows the plain estimator's bias beside a finite difference).
+- the scene's boundaries (object edges) seen through the moving camera or moving themselves: plain AD misses
+  the edge term. :func:`edge_term` adds it for the edges of meshes (planes, patterns, boxes, mesh files) and
+  disks' rims, through the one-element cameras (pinhole, thin and thick lens); spheres' silhouettes and edges
+  seen through ``compound`` and ``lens`` cameras are not sampled (biased; ``validate`` shows the plain
+  estimator's bias beside a finite difference);
+- texture patterns (``siemens_star``, ``grid``, ``dots``, ``image``): a nearest-texel lookup is piecewise
+  constant, its derivative zero between texels and its jumps at every texel's edge, so a gradient of it sees no
+  edge of the pattern at all. While differentiating, every texture is looked up bilinearly
+  (:func:`smooth_textures`): a continuous function of the film point, whose derivative automatic
+  differentiation gets exactly. The film differentiated (and :func:`primal`'s) is then that of the bilinear
+  texture, which differs from the nearest-texel render by less than one texel's blur (a texel is
+  1/:data:`~imageform.scene.builders.TEXTURE_TEXELS` of the pattern's longer side).
 
 References
 ----------
@@ -62,6 +69,7 @@ Edge Sampling", ACM TOG 37(6) (2018) (the boundary term that AD of the integrand
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import time
 
@@ -80,7 +88,7 @@ __all__ = ["gradient", "primal", "forward_films", "reverse", "GradientSetup", "d
            "BOUNDARY_CAMERAS", "BOUNDARY_OFFSET", "EDGE_SAMPLE_RATIO", "REVERSE_BY_FORWARD_KEYS", "film_flux_term",
            "is_film_key", "FLUX_CAMERAS", "FLUX_SAMPLE_RATIO",
            "GRADIENT_SAMPLES_PER_PASS", "INTEGRATOR_PLUGIN", "CAMERA_KEYS_DIFFERENTIABLE", "RICHARDSON_STEP",
-           "OBJECT_SHAPE_SUFFIXES"]
+           "OBJECT_SHAPE_SUFFIXES", "smooth_textures"]
 
 GRADIENT_SAMPLES_PER_PASS = 1 << 20
 """Samples in one differentiated pass at most: forward and reverse mode keep the pass's wavefront and AD graph in
@@ -225,6 +233,19 @@ def _object_shape(shape_id: str, prefix: str) -> bool:
                                  or (rest.startswith("_patch") and rest[len("_patch"):].isdigit()))
 
 
+def smooth_textures(scene):
+    """``scene`` with every texture pattern looked up bilinearly (``filter = "bilinear"``): what
+    :class:`GradientSetup` differentiates. A nearest-texel texture has no derivative but at its texels' edges,
+    which automatic differentiation does not see; the bilinear one is continuous in the film point. Patterns of
+    geometry (``checker``, ``slanted_edge``: meshes whose edges :func:`edge_term` samples) are unchanged."""
+    objects = tuple(dataclasses.replace(spec, pattern={**spec.pattern, "filter": "bilinear"})
+                    if isinstance(getattr(spec, "pattern", None), dict) and spec.pattern.get("filter") == "nearest"
+                    else spec for spec in scene.objects)
+    if all(a is b for a, b in zip(objects, scene.objects, strict=True)):
+        return scene
+    return dataclasses.replace(scene, objects=objects)
+
+
 def _check_parameters(scene, parameters) -> list[str]:
     if isinstance(parameters, str) or not isinstance(parameters, (list, tuple)) or not parameters:
         raise ValueError(f"parameters = {parameters!r} is invalid: must be a non-empty list of key names such as "
@@ -346,6 +367,7 @@ class GradientSetup:
 
         self.mi, self.variant = mi, chosen
         register_integrator()
+        scene = smooth_textures(scene)
         camera = scene.camera
         self.model = camera.model
         w, h = self.model.film.pixels

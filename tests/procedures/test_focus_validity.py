@@ -167,31 +167,35 @@ def test_a_search_near_focus_is_verified_and_shows_its_estimate(capsys):
 
 # ------------------------------------------------------------------------------------------- defect: texels
 def _sharpness_derivatives(table, seeds, h):
-    """``(AD, central difference)`` of dS/d(image distance) per seed: reverse-mode AD (the focus's derivative)
-    and the central difference of the films ``primal`` renders with the same seed (common random numbers)."""
+    """``(AD, central difference at h, at 2 h)`` of dS/d(image distance) per seed: reverse-mode AD (the focus's
+    derivative) and central differences of the films ``primal`` renders with the same seed (common random
+    numbers)."""
     key = "camera.image_distance"
     scene = load_scene(table)
     x = scene.camera.model.image_distance / 1e-3
-    ad, fd = [], []
+    ad, fd, fd2 = [], [], []
     for seed in seeds:
         _, grads = gradient(scene, [key], seed=seed, loss=sharpness)
         ad.append(grads[key])
-        s = [sharpness(primal(scene_with(scene, key, x + d), seed=seed)) for d in (-h, h)]
-        fd.append((s[1] - s[0]) / (2 * h))
-    return np.array(ad), np.array(fd)
+        s = {d: sharpness(primal(scene_with(scene, key, x + d), seed=seed)) for d in (-2 * h, -h, h, 2 * h)}
+        fd.append((s[h] - s[-h]) / (2 * h))
+        fd2.append((s[2 * h] - s[-2 * h]) / (4 * h))
+    return np.array(ad), np.array(fd), np.array(fd2)
 
 
 def test_the_sharpness_gradient_sees_the_edges_of_a_nearest_texel_pattern():
     # the star's default texture is looked up nearest-texel: its texels' edges have no derivative, so plain AD of
-    # dS/dx missed them; differentiated with the texels filtered bilinearly it matches the central difference
-    ad, fd = _sharpness_derivatives(star_scene(pixels=32, spp=16), seeds=range(4), h=0.05)
-    difference = ad - fd
+    # dS/dx missed them (25 times too small); differentiated with the texels filtered bilinearly it matches the
+    # central difference within k SE and the difference's own error
     from scipy import stats
 
+    ad, fd, fd2 = _sharpness_derivatives(star_scene(pixels=32, spp=16), seeds=range(4), h=0.05)
+    difference = ad - fd
     se = np.std(difference, ddof=1) / math.sqrt(len(difference))
     k = stats.t.ppf(1 - 0.01 / 2, len(difference) - 1)
-    # the central difference's own error, h^2 S''' / 6, is bounded by the change of the derivative over h
-    assert abs(np.mean(difference)) < k * se + 0.1 * abs(np.mean(fd))
+    # the central difference's error, h^2 S_xxx / 6, estimated by Richardson: (D(2h) - D(h)) / 3
+    truncation = abs(np.mean(fd2 - fd)) / 3
+    assert abs(np.mean(difference)) < k * se + truncation
     assert np.mean(fd) < 0 and np.all(ad < 0)       # 1 mm behind the focus: sharper towards the lens
 
 

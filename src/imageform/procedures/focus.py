@@ -65,6 +65,7 @@ from ..scene.render import _integer, render
 from ..scene.schema import MAX_SPP, Scene, SceneError, load_scene
 from .optimum import (
     DEFAULT_MAX_TIME,
+    PRIMAL_SHARE,
     VERIFY_BATCHES,
     Verification,
     check_time,
@@ -522,14 +523,15 @@ def focus(scene, key: str = DEFAULT_KEY, *, region=None, spp: int | None = None,
     Before the search, what the input shows is checked: the key (a differentiable one,
     :func:`check_differentiable`), the region, and the cost: tiny evaluations of the scene
     (:func:`imageform.procedures.optimum.evaluation_seconds`) estimate the seconds of the search (every
-    evaluation and the verification's three points each costed as a full evaluation: an upper bound), refused
+    evaluation it may spend, and the verification's renders each costed as
+    :data:`~imageform.procedures.optimum.PRIMAL_SHARE` of one: an upper bound), refused
     in one line when the estimate exceeds ``max_time``; a scene whose film is uniform there (black) is refused:
     there is nothing to focus on. The search's progress (:mod:`imageform.progress`) shows the estimate.
 
     After it, the value is verified (:func:`imageform.procedures.optimum.verify_optimum`): its sharpness must
     exceed that at ``value +- step`` (``step``: the search's first step, one depth of focus of a one-pixel circle
     for the film distance) by more than ``k`` standard errors, from :data:`~imageform.procedures.optimum.
-    VERIFY_BATCHES` batches of ``spp / 8`` samples with seeds of their own. ``converged = True`` only then; else
+    VERIFY_BATCHES` batches of ``spp`` samples with seeds of their own. ``converged = True`` only then; else
     ``converged = False`` and ``reason`` says why (a search that ran out of evaluations, a value that is not a
     verified maximum: a flat tail far from focus, noise).
 
@@ -600,9 +602,8 @@ def focus(scene, key: str = DEFAULT_KEY, *, region=None, spp: int | None = None,
     per_evaluation = evaluation_seconds(timed, spp, w * h)
     if all(f == 0.0 and g == 0.0 for f, g in tiny):
         raise _nothing_to_focus(key, x0)
-    batch_spp = max(1, spp // VERIFY_BATCHES)
     steps = max_evaluations + 3
-    estimate = per_evaluation * (max_evaluations + 3 * max(1.0, VERIFY_BATCHES * batch_spp / spp))
+    estimate = per_evaluation * (max_evaluations + 3 * VERIFY_BATCHES * PRIMAL_SHARE)
     if estimate > max_time:
         raise ValueError(f"spp = {spp}: the search is estimated at {duration_text(estimate)} (up to "
                          f"{max_evaluations} evaluations and a verification, {duration_text(per_evaluation)} each "
@@ -631,7 +632,7 @@ def focus(scene, key: str = DEFAULT_KEY, *, region=None, spp: int | None = None,
             values = {}
             for label, x in (("the value", best.x), (f"the value - {step:.3g}", best.x - step),
                              (f"the value + {step:.3g}", best.x + step)):
-                films = batch_films(scene_with(scene, key, x), batch_spp, seeds, derivative)
+                films = batch_films(scene_with(scene, key, x), spp, seeds, derivative)
                 values[label] = [sharpness(film, rows, cols) for film in films]
                 bar.advance()
             centre = values.pop("the value")

@@ -61,6 +61,7 @@ from ..scene.schema import MAX_SPP, Scene, load_scene
 from .focus import batch_films, batch_seeds, check_differentiable, key_value, scene_with
 from .optimum import (
     DEFAULT_MAX_TIME,
+    PRIMAL_SHARE,
     VERIFY_BATCHES,
     Verification,
     check_time,
@@ -158,8 +159,9 @@ def fit(photo, scene, keys, *, start=None, spp: int | None = None, seed: int | N
         Loss-and-gradient evaluations at most.
     max_time : float
         Seconds the fit may be estimated to take (tiny evaluations of the scene measure the cost of one,
-        :func:`imageform.procedures.optimum.evaluation_seconds`; every evaluation and each verification point
-        costed as a full one); more is refused before work.
+        :func:`imageform.procedures.optimum.evaluation_seconds`; every evaluation it may spend and the
+        verification's renders, each :data:`~imageform.procedures.optimum.PRIMAL_SHARE` of one); more is
+        refused before work.
     progress : bool or None
         Show the progress and the estimate on standard error (``None``: when it is a terminal).
 
@@ -199,9 +201,8 @@ def fit(photo, scene, keys, *, start=None, spp: int | None = None, seed: int | N
     # before work: the cost of the evaluations, measured on tiny ones at the start
     per_evaluation = evaluation_seconds(
         lambda n: _timed(lambda: gradient(_scene_at(scene, keys, x0), keys, spp=n, seed=seed, loss=loss)), spp, w * h)
-    batch_spp = max(1, spp // VERIFY_BATCHES)
     points = 2 * len(keys) + 1
-    estimate = per_evaluation * (max_evaluations + points * max(1.0, VERIFY_BATCHES * batch_spp / spp))
+    estimate = per_evaluation * (max_evaluations + points * VERIFY_BATCHES * PRIMAL_SHARE)
     if estimate > max_time:
         raise ValueError(f"spp = {spp}: the fit is estimated at {duration_text(estimate)} (up to {max_evaluations} "
                          f"evaluations and a verification, {duration_text(per_evaluation)} each on {w} x {h} px, "
@@ -210,10 +211,10 @@ def fit(photo, scene, keys, *, start=None, spp: int | None = None, seed: int | N
     with progress_bar(max_evaluations + points, f"fit: estimated {duration_text(estimate)};",
                       counter="{done}/{total} evaluations",
                       quiet=not (sys.stderr.isatty() if progress is None else progress)) as bar:
-        return _fit(scene, keys, spp, seed, loss, x0, max_evaluations, batch_spp, estimate, bar)
+        return _fit(scene, keys, spp, seed, loss, x0, max_evaluations, estimate, bar)
 
 
-def _fit(scene, keys, spp, seed, loss, x0, max_evaluations, batch_spp, estimate, bar) -> FitResult:
+def _fit(scene, keys, spp, seed, loss, x0, max_evaluations, estimate, bar) -> FitResult:
     """The descent, its restarts and the verification of :func:`fit` (checked input; ``bar`` its progress)."""
     history = []
     origin = [x0]
@@ -250,7 +251,7 @@ def _fit(scene, keys, spp, seed, loss, x0, max_evaluations, batch_spp, estimate,
         x_best = np.array([values[k] for k in keys])
 
         def batch_losses(x):
-            films = batch_films(_scene_at(scene, keys, x), batch_spp, seeds)
+            films = batch_films(_scene_at(scene, keys, x), spp, seeds)
             bar.advance()
             return [loss(film[..., None]) for film in films]
 

@@ -15,8 +15,8 @@ the ``m`` sides (Bonferroni: ``k = t_{1 - rate / m, B - 1}``). A point that fail
 ``converged = False`` and the reason, naming the side.
 
 :func:`evaluation_seconds` estimates the seconds of one evaluation at ``spp`` samples per pixel from tiny ones
-(a warm-up that compiles the kernels, then 1 spp and more samples until they show in the time): the fixed cost (scene load,
-set-up) and the cost per sample, measured here and now, so that a search is refused before work when its
+(a warm-up that compiles the kernels, then 1 spp and more samples until they show in the time): the fixed cost
+(scene load, set-up) and the cost per sample, measured here and now, so that a search is refused before work when its
 estimate exceeds the time allowed (:func:`check_time`).
 
 References
@@ -32,8 +32,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["FAMILY_WISE_RATE", "VERIFY_BATCHES", "CALIBRATION_SAMPLES", "DEFAULT_MAX_TIME", "Verification",
-           "verify_optimum", "evaluation_seconds", "check_time", "duration_text"]
+__all__ = ["FAMILY_WISE_RATE", "VERIFY_BATCHES", "PRIMAL_SHARE", "CALIBRATION_SAMPLES", "DEFAULT_MAX_TIME",
+           "Verification", "verify_optimum", "evaluation_seconds", "check_time", "duration_text"]
 
 FAMILY_WISE_RATE = 0.01
 """The probability, under the null hypothesis that the point is no better than its neighbours, that
@@ -41,7 +41,14 @@ FAMILY_WISE_RATE = 0.01
 
 VERIFY_BATCHES = 8
 """Independent batches the verification estimates the objective's standard error from (7 degrees of freedom:
-``k = 3.50`` for two sides at 1 %)."""
+``k = 3.50`` for two sides at 1 %), each of the search's own samples per pixel (a batch of fewer samples has
+a sharpness dominated by its Monte Carlo noise: on ``focus_thin_lens.toml`` at 16 spp, batches of 2 spp gave
+differences of 0.09 and 0.16 against standard errors of 0.06 and 0.08 at one depth of focus from the focus)."""
+
+PRIMAL_SHARE = 0.5
+"""A plain render's cost in gradient evaluations, at most: a reverse-mode evaluation renders the film and then at
+least as much again for the derivative (:func:`imageform.scene.gradient.reverse`). The cost estimates count the
+verification's renders at this share of the measured evaluation."""
 
 CALIBRATION_SAMPLES = 1 << 14
 """Samples of the second tiny evaluation that :func:`evaluation_seconds` times (the first is at 1 spp)."""

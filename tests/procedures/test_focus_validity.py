@@ -208,3 +208,55 @@ def test_focus_on_a_nearest_texel_star_finds_the_thin_lens_image():
     found = focus(scene, progress=False)
     assert found.converged, found.reason
     assert abs(found.value - s_i) < 0.1 * band
+
+
+# ------------------------------------------------------------------------------------------- the inverse fit
+def _fit_case(pixels=16, spp=8):
+    from imageform.scene.render import render
+
+    table = _near_scene(55.6)
+    table["camera"]["film"]["pixels"] = [pixels, pixels]
+    scene = load_scene(table)
+    photo = render(scene, spp=spp, seed=5, progress=False).channel("Y")
+    return scene, photo
+
+
+def test_a_fit_longer_than_max_time_is_refused_and_one_that_runs_out_is_not_converged():
+    from imageform.procedures.inverse import fit
+
+    scene, photo = _fit_case()
+    with pytest.raises(ValueError, match="max_time") as error:
+        fit(photo, scene, ["camera.image_distance"], spp=16777216)
+    assert "estimated" in str(error.value)
+    result = fit(photo, scene, ["camera.image_distance"], start={"camera.image_distance": 56.7}, spp=8,
+                 max_evaluations=2, progress=False)
+    assert not result.converged and result.reason.startswith("no convergence")
+    assert result.to_json()["converged"] is False
+
+
+@pytest.mark.slow
+def test_a_fit_that_stalls_is_not_reported_as_a_minimum():
+    # one key, 2 % long, 32 px at 16 spp: the descent stalls short of the truth (55.6 mm) and says it converged;
+    # the verification finds the difference lower 1 % nearer, so the fit is not reported as a minimum
+    from imageform.procedures.inverse import fit
+    from imageform.scene.render import render
+
+    scene, photo = _fit_case(pixels=32, spp=16)
+    result = fit(photo, scene, ["camera.image_distance"], start={"camera.image_distance": 56.7}, spp=16,
+                 progress=False)
+    value = result.values["camera.image_distance"]
+    if result.converged:                            # a verified minimum lies within the step of the truth
+        assert abs(value - 55.6) < 0.01 * 55.6
+        return
+    assert "not a verified minimum" in result.reason or result.reason.startswith("no convergence")
+    if result.verification is not None:
+        # an independent check (other seeds, plain renders): the side the reason names is no worse
+        side = min(result.verification.differences, key=result.verification.differences.get)
+        factor = math.exp(-0.01 if "-0.01" in side else 0.01)
+
+        def difference(x):
+            films = [render(scene_with(scene, "camera.image_distance", x), spp=16, seed=100 + b,
+                            progress=False).channel("Y") for b in range(4)]
+            return np.mean([np.mean((f - photo) ** 2) for f in films])
+
+        assert difference(value * factor) < difference(value)

@@ -58,9 +58,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..keys import set_key
 from ..optics.depth_of_field import depth_of_focus
 from ..progress import progress as progress_bar
-from ..scene.gradient import CAMERA_KEYS_DIFFERENTIABLE, GradientSetup, differentiable_keys, primal
+from ..scene.files import absolute_paths
+from ..scene.gradient import CAMERA_KEYS_DIFFERENTIABLE, GradientSetup, differentiable_keys, gradient, primal
 from ..scene.render import _integer, render
 from ..scene.schema import MAX_SPP, Scene, SceneError, load_scene
 from .optimum import (
@@ -240,9 +242,6 @@ def scene_with(scene: Scene, key: str, value: float) -> Scene:
     ``f_number``, ``stop_diameter`` and ``aperture_diameter`` drop each other). Relative paths are made
     absolute against the scene file's folder.
     """
-    from ..keys import set_key  # noqa: PLC0415
-    from ..scene.files import absolute_paths  # noqa: PLC0415
-
     folder = _base_folder(scene)
     raw = absolute_paths(scene.raw, folder) if folder is not None else copy.deepcopy(scene.raw)
     parts = key.split(".")
@@ -429,16 +428,12 @@ def _checked_integer(value, name, low, high):
 
 def _sharpness_gradient(scene, key, rows, cols, spp, seed):
     """``(S, dS/dkey)`` of the scene as it is, by reverse-mode AD (:func:`imageform.gradient`, S the loss)."""
-    from ..scene.gradient import gradient  # noqa: PLC0415
-
     value, grads = gradient(scene, [key], spp=spp, seed=seed, loss=lambda image: sharpness(image, rows, cols))
     return float(value), float(grads[key])
 
 
 def _sharpness_central(scene, key, rows, cols, spp, seed, h):
     """``(S, dS/dkey)`` by central differences of renders with common random numbers (a check of the AD)."""
-    from ..scene.render import render  # noqa: PLC0415
-
     x = key_value(scene, key)
     s = [sharpness(render(scene_with(scene, key, x + d), spp=spp, seed=seed, progress=False).channel("Y"), rows,
                    cols) for d in (-h, 0.0, h)]
@@ -647,8 +642,6 @@ def focus(scene, key: str = DEFAULT_KEY, *, region=None, spp: int | None = None,
 def through_focus(scene, key: str, values, *, region=None, spp: int | None = None, seed: int | None = None):
     """Sharpness of plain renders at each of ``values`` of ``key`` (file unit): the through-focus scan that
     :func:`focus`'s optimum is checked against. Every render has the same seed (common random numbers)."""
-    from ..scene.render import render  # noqa: PLC0415
-
     if not isinstance(scene, Scene):
         scene = load_scene(scene)
     key_value(scene, key)

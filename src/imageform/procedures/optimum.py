@@ -89,7 +89,7 @@ def verify_optimum(centre, sides: dict, *, step: float, maximum: bool = True, ra
     if batches < 2 or not sides:
         return Verification(False, f"not a verified {sense}: {batches} batch(es) give no standard error", step,
                             math.nan)
-    from scipy import special  # noqa: PLC0415 (lazy: scipy.special costs 0.4 s; only a finished search needs it)
+    from scipy import special  # lazy: scipy.special costs 0.4 s; only a finished search needs it
 
     k = float(special.stdtrit(batches - 1, 1.0 - rate / len(sides)))
     means, errors, failed = {}, {}, []

@@ -63,7 +63,9 @@ def gradient(scene, parameters, *, spp=None, seed=None, loss=None, boundary=True
 
 def focus(scene, key="camera.image_distance", **kwargs):
     """Autofocus by gradient: the value of ``key`` that maximises the film's sharpness (a
-    :class:`~imageform.procedures.focus.FocusResult`); see :func:`imageform.procedures.focus.focus`."""
+    :class:`~imageform.procedures.focus.FocusResult`: ``converged`` only where the value was verified to be a
+    maximum, else ``reason``); ``max_time`` (seconds, default 3600) refuses a search estimated to take longer;
+    see :func:`imageform.procedures.focus.focus`."""
     from .procedures.focus import focus as _focus  # lazy: the facade, as above
 
     return _focus(scene, key, **kwargs)

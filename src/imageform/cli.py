@@ -248,6 +248,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default=None, help="also render the scene at the found value to OUT.exr "
                                                         "(with its sidecar and preview OUT.png)")
     p.add_argument("--force", action="store_true", help="replace -o files that imageform did not write")
+    p.add_argument("--max-time", type=float, default=3600.0, help="seconds the search may be estimated to take "
+                                                                  "(default 3600); a longer one is refused")
     p.set_defaults(command="focus")
 
     p = sub.add_parser("preview", help="write the tone-mapped PNG view of an existing EXR",

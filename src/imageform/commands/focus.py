@@ -26,10 +26,10 @@ def main(args) -> int:
     force = getattr(args, "force", False)
     if output is not None:                          # the render's files, before the search
         check_output(output, args.scene, force, preview=preview_path(output), inputs=scene.input_files)
-    result = focus(scene, args.key, region=region, spp=args.spp, seed=args.seed)
+    result = focus(scene, args.key, region=region, spp=args.spp, seed=args.seed, max_time=args.max_time,
+                   progress=True)
     if not result.converged:
-        print(f"imageform: warning: no convergence in {result.evaluations} evaluations: the value is the last "
-              "bracket's best estimate", file=sys.stderr)
+        print(f"imageform: warning: {result.reason}", file=sys.stderr)
     if output is not None:
         focused = scene_with(scene, args.key, result.value)
         exr, side, _, _ = render_to_files(focused, output, spp=args.spp, seed=args.seed, force=force,

@@ -15,6 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "imageform"
 LAZY_MARK = "# lazy:"
 MAX_LOCAL_OWN_IMPORTS = 30
+NOQA_MARK = "noqa: " + "PLC0415"          # written in two parts so that this file does not hold it
 
 
 def _function_local_imports(path: Path):
@@ -66,7 +67,7 @@ def test_no_noqa_marker_for_a_rule_ruff_does_not_select():
     assert not any("PLC".startswith(s) or s.startswith("PLC") for s in selected)
     found = [f"{p.relative_to(ROOT)}:{i}" for folder in ("src", "tests", "tools", "benchmarks")
              for p in (ROOT / folder).rglob("*.py") for i, line in enumerate(p.read_text().splitlines(), 1)
-             if "noqa: PLC0415" in line]
+             if NOQA_MARK in line]
     assert not found, found
 
 

@@ -31,8 +31,11 @@ A mistyped subcommand or option is refused with the nearest valid one (:func:`im
 from __future__ import annotations
 
 import argparse
+import os
 import re
+import signal
 import sys
+import warnings
 
 from ._version import __version__
 from .commands import run_command
@@ -346,8 +349,6 @@ def run() -> None:
     Dr.Jit can be stopped inside a kernel's tracing, and its clean-up at interpreter exit would then abort
     (measured: 2 of 60 interrupts at random moments ended in SIGABRT). Every file was already removed or
     committed by then (temporary files are cleaned as the KeyboardInterrupt unwinds)."""
-    import os  # noqa: PLC0415
-
     status = main()
     if status == 130:
         sys.stdout.flush()
@@ -357,9 +358,6 @@ def run() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    import signal  # noqa: PLC0415
-    import warnings  # noqa: PLC0415
-
     global _INTERRUPTED
     _INTERRUPTED = False
     # Ctrl-C anywhere ends with one line and status 130, also where native code (a Mitsuba kernel, a

@@ -140,7 +140,7 @@ def sharpness(image, rows=slice(None), cols=slice(None)):
     dv = plane[1:, :] - plane[:-1, :]
     if isinstance(plane, np.ndarray):
         return float(np.mean(du * du) + np.mean(dv * dv))
-    import drjit as dr  # noqa: PLC0415
+    import drjit as dr
 
     return dr.mean(du * du, axis=None) + dr.mean(dv * dv, axis=None)
 

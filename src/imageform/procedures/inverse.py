@@ -104,7 +104,7 @@ def image_difference(target):
     def loss(image):
         if isinstance(image, np.ndarray):
             return float(np.mean((image[..., 0] - target) ** 2))
-        import drjit as dr  # noqa: PLC0415
+        import drjit as dr
 
         reference = type(image)(target[..., None])
         difference = image - reference

@@ -55,11 +55,15 @@ exact geometry: the ground is the chart less its patches, as quads).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
+from .. import spectra
+from ..variants import channel_kind
 from .mesh import mesh_shape, triangle_mesh
+from .mitsuba_file import mitsuba_entries
 from .schema import LightSpec, ObjectSpec, Scene
 
 __all__ = ["TEXTURE_TEXELS", "object_entries", "light_entries", "scene_entries", "plane_frame", "pattern_value",
@@ -101,8 +105,6 @@ class Colour:
 
     def emission(self, value: float, shape: str | None) -> dict:
         """A radiance, irradiance or intensity ``value`` (photometric) of spectral shape ``shape``."""
-        from .. import spectra  # noqa: PLC0415
-
         shape = shape or self.white
         if float(value) == 0.0:    # black whatever its shape: a regular spectrum of all zeros cannot be sampled
             return {"type": "uniform", "value": 0.0}
@@ -120,8 +122,6 @@ class Colour:
         """The area emitter's radiance for a bitmap ``texture`` of photometric texel values: in spectral variants
         of illuminance scenes whose white is not E, the texels times the white's spectrum of photometric value 1
         (:data:`SHAPED_TEXTURE`), as :meth:`emission` shapes a uniform value; else the texture itself."""
-        from .. import spectra  # noqa: PLC0415
-
         if not self.spectral or self.white == "E":
             return texture
         curve = spectra.illuminant(self.white)
@@ -131,8 +131,6 @@ class Colour:
 
     def reflectance(self, spec: ObjectSpec) -> dict:
         """A surface's reflectance: its spectrum, its sRGB colour or its luminance factor."""
-        from .. import spectra  # noqa: PLC0415
-
         if spec.reflectance_spectrum is None:
             return {"type": "uniform", "value": float(spec.reflectance)}
         curve = reflectance_curve(spec.reflectance_spectrum)
@@ -206,8 +204,6 @@ def shaped_textures(scene: Scene) -> list[int]:
 
 def reflectance_curve(descriptor: dict):
     """The :class:`~imageform.spectra.Spectrum` of an ``ObjectSpec.reflectance_spectrum``."""
-    from .. import spectra  # noqa: PLC0415
-
     if "colorchecker" in descriptor:
         return spectra.colorchecker_patch(descriptor["colorchecker"])
     return spectra.tabulated(descriptor["spectrum"], "reflectance.spectrum", maximum=1.0)
@@ -255,7 +251,7 @@ def pattern_value(pattern: dict, x, y, half_width, half_height):
 def _texture_array(pattern, width, height):
     """Texture (rows top to bottom) of the pattern over a width x height plane, 4x4 supersampled."""
     if pattern["type"] == "image":
-        import matplotlib.image  # noqa: PLC0415
+        import matplotlib.image
 
         path = Path(pattern["path"])
         if not path.is_file():
@@ -344,8 +340,6 @@ def colorchecker_patches(spec: ObjectSpec) -> list[dict]:
     """The 24 patches of a ``colorchecker`` object in the standard order: ``name``, ``row``, ``column``,
     ``center`` (m, world), ``xy`` (m, the chart's plane coordinates: x right, y up, origin at its centre) and
     ``side`` (m)."""
-    from .. import spectra  # noqa: PLC0415
-
     right, up, _ = plane_frame(spec.normal, spec.up)
     pitch = min(spec.size[0] / 6, spec.size[1] / 4)
     out = []
@@ -358,8 +352,6 @@ def colorchecker_patches(spec: ObjectSpec) -> list[dict]:
 
 
 def _colorchecker_entries(mi, key, spec: ObjectSpec, colour: Colour):
-    from dataclasses import replace  # noqa: PLC0415
-
     right, up, normal = plane_frame(spec.normal, spec.up)
     center = np.asarray(spec.center)
     patches = colorchecker_patches(spec)
@@ -532,8 +524,6 @@ def spectral_shortcuts(scene: Scene, kind: str) -> str | None:
 
 def scene_entries(mi, scene: Scene) -> dict:
     """All objects and lights of a scene as Mitsuba dict entries (no sensor, no integrator)."""
-    from ..variants import channel_kind  # noqa: PLC0415
-
     colour = Colour(channel_kind(mi.variant()), scene.render.white, scene.render.quantity)
     entries = {}
     for i, spec in enumerate(scene.objects):
@@ -541,7 +531,6 @@ def scene_entries(mi, scene: Scene) -> dict:
     for i, spec in enumerate(scene.lights):
         entries |= light_entries(mi, f"light_{i}", spec, colour)
     if scene.mitsuba is not None:              # the [mitsuba] file's shapes and emitters (scene/mitsuba_file.py)
-        from .mitsuba_file import mitsuba_entries  # noqa: PLC0415
 
         entries |= mitsuba_entries(mi, scene.mitsuba, mi.variant())
     return entries

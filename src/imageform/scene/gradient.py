@@ -71,14 +71,20 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import operator
 import time
 
 import numpy as np
 
+from .._signals import sigint_deferred
+from ..cameras import sensor_dict
 from ..cameras.sensors import camera_parameters, world_from_camera_matrix
 from ..image import Image
+from ..inputs import input_path
 from ..keys import get_key, set_key
 from ..units import MM
+from ..variants import select_variant
+from .builders import scene_entries
 from .schema import MAX_SPP, Scene, camera_from_table, load_scene
 
 __all__ = ["gradient", "primal", "forward_films", "reverse", "GradientSetup", "differentiable_keys",
@@ -125,7 +131,7 @@ _REGISTERED: set = set()
 # ---------------------------------------------------------------------------------------------- the integrator
 def register_integrator():
     """Register :class:`DirectIntegrator` as ``imageform_ad_direct`` for the current variant (idempotent)."""
-    import mitsuba as mi  # noqa: PLC0415
+    import mitsuba as mi
 
     if mi.variant() in _REGISTERED:
         return
@@ -136,13 +142,13 @@ def register_integrator():
 
 def _ad_base(mi):
     """Mitsuba's ``ADIntegrator`` (its Python AD integrators' base class)."""
-    from mitsuba.python.ad.integrators.common import ADIntegrator  # noqa: PLC0415
+    from mitsuba.python.ad.integrators.common import ADIntegrator
 
     return ADIntegrator
 
 
 def _integrator_class(mi):
-    import drjit as dr  # noqa: PLC0415
+    import drjit as dr
 
     class _Direct(_ad_base(mi)):
         """Differentiable direct illumination: the radiance emitted by the first surface a camera ray meets (or
@@ -178,8 +184,6 @@ def _integrator_class(mi):
 # ---------------------------------------------------------------------------------------------- keys
 def _count(value, name, low, high) -> int:
     """``value`` as an int in [low, high] (numpy integers accepted, bools and floats refused)."""
-    import operator  # noqa: PLC0415
-
     try:
         number = None if isinstance(value, (bool, float)) else operator.index(value)
     except TypeError:
@@ -263,8 +267,6 @@ def _check_parameters(scene, parameters) -> list[str]:
 def _camera_table(scene) -> dict:
     """The scene file's ``[camera]`` table, its prescription path resolved as the loader resolved it (against
     the scene's folder: :func:`imageform.inputs.input_path`), so that it loads from here."""
-    from ..inputs import input_path  # noqa: PLC0415
-
     table = copy.deepcopy(scene.raw["camera"])
     label = table.get("prescription")
     if isinstance(label, str) and label:
@@ -344,9 +346,6 @@ class GradientSetup:
     tangents and shape parameters, the passes. ``seed`` may be changed between calls (batches of one scene)."""
 
     def __init__(self, scene, parameters, spp, seed, integrator=None):
-        from .._signals import sigint_deferred  # noqa: PLC0415
-        from ..variants import select_variant  # noqa: PLC0415
-
         self.spp = _count(scene.render.spp if spp is None else spp, "spp", 1, MAX_SPP)
         self.seed = _count(scene.render.seed if seed is None else seed, "seed", 0, 2**31 - 1)
         requested = scene.render.variant
@@ -355,15 +354,13 @@ class GradientSetup:
                              "are of the film's Y, rendered in an AD mono variant (llvm_ad_mono, cuda_ad_mono); use "
                              "'auto'")
         with sigint_deferred():
-            import mitsuba as mi  # noqa: PLC0415
+            import mitsuba as mi
 
             chosen = select_variant("mono", requested)
             if "_ad_" not in chosen:
                 raise ValueError(f"imageform.gradient needs an AD variant (llvm_ad_mono or cuda_ad_mono); the "
                                  f"variant that works here is {chosen}")
             mi.set_variant(chosen)
-        from ..cameras import sensor_dict  # noqa: PLC0415
-        from .builders import scene_entries  # noqa: PLC0415
 
         self.mi, self.variant = mi, chosen
         register_integrator()
@@ -413,7 +410,7 @@ class GradientSetup:
 
     def attach(self, thetas=None):
         """Attach every key's scene numbers to its ``theta`` (``thetas``: {key: mi.Float}; ``None``: plain)."""
-        import drjit as dr  # noqa: PLC0415
+        import drjit as dr
 
         mi = self.mi
         thetas = thetas or {}
@@ -456,7 +453,7 @@ class GradientSetup:
             self.params.update()
 
     def thetas(self, names=None):
-        import drjit as dr  # noqa: PLC0415
+        import drjit as dr
 
         out = {name: self.mi.Float(0.0) for name in (names or self.keys)}
         for value in out.values():
@@ -479,7 +476,7 @@ def mesh_edges(mi_scene, params=None):
     and low parts of a pattern) is kept once. A ``disk``'s rim (``params``: the scene's ``mi.traverse``, for its
     ``to_world``) is :data:`DISK_RIM_SEGMENTS` chords with their ends on the circle. A sphere's silhouette
     depends on the point it is seen from: it is not sampled."""
-    import mitsuba as mi  # noqa: PLC0415
+    import mitsuba as mi
 
     starts, ends, owners, seen = [], [], [], set()
     for shape in mi_scene.shapes():
@@ -577,7 +574,7 @@ def edge_term(setup, names, samples: int, seed: int) -> dict:
     times radiance) of the rays through ``y`` from ``x +- offset n``. Edges (their visible parts,
     :func:`visible_edges`) are drawn by length, their points and the aperture samples uniformly; the radiance
     jumps are shared by every key. Pixel units throughout (a pixel is the unit area)."""
-    import drjit as dr  # noqa: PLC0415
+    import drjit as dr
 
     mi = setup.mi
     w, h = setup.pixels
@@ -691,7 +688,7 @@ def film_flux_term(setup, name: str, samples: int, seed: int) -> np.ndarray:
     none of them moves. Border points are spread evenly over the pixels' sides (uniform on each), the ray through the
     camera's own sampling (``sample_ray``'s weight times the radiance), its film-side direction from
     ``film_ray_points``; pixel units (a pixel is the unit area)."""
-    import drjit as dr  # noqa: PLC0415
+    import drjit as dr
 
     mi = setup.mi
     w, h = setup.pixels
@@ -839,7 +836,7 @@ def gradient(scene, parameters, *, spp=None, seed=None, loss=None, boundary=True
 def forward_films(setup, names, boundary=True) -> dict:
     """Forward mode on a loaded :class:`GradientSetup`: ``{name: (film H x W, seconds, edge film)}``, the film
     the derivative (with the edge term when ``boundary``), the edge film that term alone (zeros without)."""
-    import drjit as dr  # noqa: PLC0415
+    import drjit as dr
 
     out = {}
     for name in names:
@@ -888,7 +885,7 @@ def reverse(setup, names, loss, boundary=True):
     the loss's image gradient, then one backward pass per sample pass (for up to :data:`REVERSE_BY_FORWARD_KEYS`
     keys: the image gradient times forward-mode films); the gradient passes use their own seeds (for a
     nonlinear loss, dL/dI and dI/dtheta from independent samples: no correlation bias)."""
-    import drjit as dr  # noqa: PLC0415
+    import drjit as dr
 
     mi = setup.mi
     image = primal(None, setup=setup)

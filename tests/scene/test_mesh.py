@@ -298,7 +298,7 @@ class TestSweeps:
             '[camera]\ntype = "pinhole"\naperture_diameter = 0.5\nimage_distance = 50\n'
             '[camera.film]\nwidth = 3\nheight = 3\npixels = [4, 4]\n'
             '[[objects]]\ntype = "mesh"\npath = "m.ply"\ncenter = [0, 0, 1000]\nluminance = 1\n')
-        (tmp_path / "sweep.toml").write_text('scene = "base.toml"\n[grid]\n"render.spp" = [1, 2]\n')
+        (tmp_path / "sweep.toml").write_text('scene = "base.toml"\n[grid]\n"render.spp" = [4, 8]\n')
         first = [cid for cid, _ in load_sweep(tmp_path / "sweep.toml").resolved]
         plan = load_sweep(tmp_path / "sweep.toml")
         assert [cid for cid, _ in plan.resolved] == first          # the same files: the same cases

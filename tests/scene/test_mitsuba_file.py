@@ -351,7 +351,7 @@ class TestSweepIdentity:
     def test_changed_xml_changes_case_id_and_seed(self, tmp_path, emitting_wall):
         from imageform.sweeps.plan import load_sweep
 
-        sweep = {"scene": scene_dict(emitting_wall), "grid": {"render.spp": [1]}}
+        sweep = {"scene": scene_dict(emitting_wall), "grid": {"render.spp": [4]}}
         before = load_sweep(sweep).resolved[0]
         emitting_wall.write_text(emitting_wall.read_text().replace('value="50"', 'value="60"'))
         after = load_sweep(sweep).resolved[0]
@@ -362,7 +362,7 @@ class TestSweepIdentity:
     def test_sweep_input_files_hold_the_xml(self, tmp_path, emitting_wall):
         from imageform.sweeps.plan import input_files, load_sweep
 
-        sweep = load_sweep({"scene": scene_dict(emitting_wall), "grid": {"render.spp": [1, 2, 3]}})
+        sweep = load_sweep({"scene": scene_dict(emitting_wall), "grid": {"render.spp": [4, 8, 12]}})
         files = input_files(sweep)
         assert files.count(emitting_wall.resolve()) == 1
 

@@ -226,10 +226,12 @@ def load_sweep(source, *, batches: int | None = None) -> Sweep:
             spp = render.get("spp", RenderSettings.spp)
             if isinstance(spp, int) and not isinstance(spp, bool) and 1 <= spp < b:
                 given = "batches" in data or batches is not None
+                fix = (f"give batches = {BATCHES_RANGE[0]} to {spp} in the sweep file, or render.spp >= {b}"
+                       if spp >= BATCHES_RANGE[0] else f"give render.spp >= {BATCHES_RANGE[0]} (at least "
+                       f"{BATCHES_RANGE[0]} batches make a standard error)")
                 raise SweepError(f"case {index} ({text}): render.spp = {spp} is less than the sweep's batches = {b}"
                                  f"{'' if given else ' (its default)'}: each case renders its samples in that many "
-                                 f"batches for the standard error; give batches = {BATCHES_RANGE[0]} to "
-                                 f"{max(BATCHES_RANGE[0], spp)} in the sweep file, or render.spp >= {b}")
+                                 f"batches for the standard error; {fix}")
             render["batches"] = b
         identity = _with_file_digests(raw, folder, digests)   # a [mitsuba] file's content is part of the case
         if "render.seed" not in case:

@@ -281,3 +281,14 @@ def test_the_pinhole_film_illuminance_is_pi_l_a2_over_si2_times_cos4():
     # exact on-axis value of a small hole: L pi sin^2(alpha); the central 4 pixels lie 0.35 mm off axis
     expected = lum * math.pi * a * a / (a * a + si * si)
     assert abs(centre / expected - 1) < 0.01
+
+
+@pytest.mark.xfail(strict=True, reason="camera lens f_number = 0.5 on the 25.4 mm achromat loads with a 200 mm stop "
+                   "(the contract refuses a stop a rim would clip on axis)")
+def test_a_lens_f_number_beyond_the_rims_is_refused():
+    from pathlib import Path
+
+    lens_file = Path(__file__).resolve().parents[2] / "scenes" / "lenses" / "achromat100.toml"
+    camera = {"type": "lens", "prescription": str(lens_file), "f_number": 0.5, "focus_distance": 1000,
+              "film": {"width": 8, "height": 8, "pixels": [16, 16]}}
+    refused(tiny(camera=camera), "f_number")

@@ -7,13 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import tomli_w
 
 from imageform.optics import lens
 
-PSF = importlib.import_module("imageform.optics.lens.psf")
-
 from .conftest import one_line_refusal
+
+PSF = importlib.import_module("imageform.optics.lens.psf")
 
 LENSES = Path(__file__).resolve().parents[2] / "scenes" / "lenses"
 STOP = {"stop": True, "diameter": 10, "thickness": 2}
@@ -201,8 +200,9 @@ def test_a_toml_prescription_that_is_malformed_is_one_line(tmp_path):
 # ---- imageform lens -------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("args, word", [
     (["--f-number", "0"], "f-number"), (["--f-number", "-4"], "f-number"), (["--f-number", "nan"], "f-number"),
-    pytest.param(["--f-number", "0.1"], "f-number", marks=pytest.mark.xfail(strict=True, reason="lens --f-number "
-                 "0.1: the message names f_number, the user wrote --f-number (the others name --f-number)")), (["--stop-diameter", "0"], "stop"), (["--stop-diameter", "1e6"], "stop"),
+    pytest.param(["--f-number", "0.1"], "f-number", marks=pytest.mark.xfail(
+        strict=True, reason="lens --f-number 0.1: names f_number, the user wrote --f-number (the others do)")),
+    (["--stop-diameter", "0"], "stop"), (["--stop-diameter", "1e6"], "stop"),
     (["--focus-distance", "0"], "focus"), (["--focus-distance", "-100"], "focus"),
     (["--focus-distance", "nan"], "focus"), (["--field", "95"], "field"), (["--field", "nan"], "field"),
     (["--f-number", "4", "--stop-diameter", "10"], "stop"),

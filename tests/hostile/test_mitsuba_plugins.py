@@ -16,9 +16,9 @@ NAN, INF = float("nan"), float("inf")
 
 @pytest.fixture(scope="module")
 def mi():
-    from imageform.variants import select_variant
-
     import mitsuba
+
+    from imageform.variants import select_variant
 
     mitsuba.set_variant(select_variant("mono"))
     import imageform.mitsuba as plain

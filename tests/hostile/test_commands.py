@@ -302,9 +302,14 @@ def test_validate_only_nothing(tmp_path):
     one_line_refusal(done, "only")
 
 
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="validate -o FILE renders the experiments (15 s; it says '(full)' under "
+                   "--only), then fails with the OS text 'Not a directory'")
 def test_validate_into_a_file(cli_in_process, tmp_path):
     (tmp_path / "afile").write_text("x")
     done = cli_in_process("validate", "--only", "pinhole_spots", "-o", tmp_path / "afile")
+    assert "claims" not in done.stdout + done.stderr          # refused before any experiment renders
+    assert "Not a directory" not in done.stderr
     one_line_refusal(done, "afile", status=done.returncode)
     assert (tmp_path / "afile").read_text() == "x"
 
@@ -317,6 +322,7 @@ JSON_TEXT = pytest.mark.xfail(strict=True, reason="figures --data of malformed J
                                      pytest.param("[]", marks=pytest.mark.xfail(strict=True, reason="figures --data "
                                                   "of a JSON list: AttributeError traceback")),
                                      '{"figures": 3}', '{"unknown_figure": {}}'])
+@pytest.mark.slow
 def test_figures_with_bad_data(cli_in_process, tmp_path, content):
     data = tmp_path / "figure_data.json"
     data.write_text(content)

@@ -56,7 +56,7 @@ BAD_SURFACES = [
 ]
 
 
-@pytest.mark.parametrize("index, changes, word", BAD_SURFACES, ids=[f"{i}-{c}" for i, c, _ in BAD_SURFACES])
+@pytest.mark.parametrize("index, changes, word", BAD_SURFACES, ids=[f"case{n}" for n in range(len(BAD_SURFACES))])
 def test_a_bad_surface_is_one_line(index, changes, word):
     _refused_table(_bad_surface(index, **changes), word)
 

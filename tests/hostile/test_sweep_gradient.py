@@ -73,6 +73,7 @@ def test_sweep_a_foreign_folder_is_not_used(cli_in_process, tmp_path):
     assert (out / "results.parquet").read_bytes() == b"someone else's table"
 
 
+@pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="a base scene of spp = 2 fails every case after the sweep starts with "
                    "'render.batches = 4 ... <= spp = 2' (the sweep's default, never set by the user)")
 def test_sweep_a_base_scene_spp_below_the_default_batches(cli_in_process, tmp_path):

@@ -13,7 +13,7 @@ from .conftest import one_line_refusal, tiny, write_scene
 
 
 def _sweep(tmp_path, **sweep):
-    write_scene(tmp_path / "base.toml", tiny())
+    write_scene(tmp_path / "base.toml", tiny(render__spp=4))     # spp >= the sweep's default batches
     body = {"scene": "base.toml", "measure": ["mean"], **sweep}
     path = tmp_path / "sweep.toml"
     path.write_bytes(tomli_w.dumps(body).encode())
@@ -74,8 +74,6 @@ def test_sweep_a_foreign_folder_is_not_used(cli_in_process, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="a base scene of spp = 2 fails every case after the sweep starts with "
-                   "'render.batches = 4 ... <= spp = 2' (the sweep's default, never set by the user)")
 def test_sweep_a_base_scene_spp_below_the_default_batches(cli_in_process, tmp_path):
     write_scene(tmp_path / "base.toml", tiny(render__spp=2))
     path = tmp_path / "sweep.toml"

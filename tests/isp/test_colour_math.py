@@ -203,3 +203,19 @@ def test_the_patch_names_are_colour_sciences_chart():
     from imageform import spectra
 
     assert spectra.PATCH_NAMES == tuple(colour.SDS_COLOURCHECKERS[spectra.CHART])
+
+
+def test_the_srgb_transfer_functions_are_colour_sciences():
+    """imageform's encoding and decoding (written out: colour-science costs 1.9 s to import) against
+    colour-science's ``cctf_encoding`` and ``cctf_decoding`` over [0, 1], both branches and the breakpoints."""
+    import colour
+
+    from imageform.isp.pipeline import decode_srgb, encode_srgb
+
+    x = np.concatenate([np.linspace(0.0, 0.01, 2001), np.linspace(0.0, 1.0, 20001), [0.0031308, 0.04045]])
+    assert np.allclose(encode_srgb(x), colour.cctf_encoding(x, function="sRGB"), rtol=0, atol=1e-12)
+    # decoding is float32 (the picture's type): a power and three operations, each within half an ulp (2^-25 of
+    # values up to 1), so within 4 ulps of the float64 reference: 4 x 2^-23 = 4.8e-7
+    assert np.allclose(decode_srgb(x), colour.cctf_decoding(x, function="sRGB"), rtol=0, atol=4.8e-7)
+    assert encode_srgb(x.astype(np.float32)).dtype == np.float32 and decode_srgb(x).dtype == np.float32
+    assert np.allclose(decode_srgb(encode_srgb(x)), x, rtol=0, atol=4.8e-7)

@@ -174,35 +174,46 @@ def exposure_factor(rgb, setting) -> float:
     return EXPOSURE_TARGET / top if top > 0 else 1.0
 
 
+SRGB_LINEAR_LIMIT = 0.0031308
+"""IEC 61966-2-1: the linear value below which the encoding is linear (``12.92 L``)."""
+SRGB_ENCODED_LIMIT = 0.04045
+"""IEC 61966-2-1: the encoded value below which the decoding is linear (``V / 12.92``)."""
+
+
 def encode_srgb(linear) -> np.ndarray:
-    """The IEC 61966-2-1 encoding of linear values in [0, 1] (colour-science's ``cctf_encoding``, ``sRGB``)."""
+    """The IEC 61966-2-1 encoding of linear values in [0, 1]: ``12.92 L`` up to :data:`SRGB_LINEAR_LIMIT`, else
+    ``1.055 L^(1/2.4) - 0.055``; in the input's float type.
+
+    Written out here rather than taken from colour-science's ``cctf_encoding`` (the same function;
+    ``tests/isp/test_colour_math.py`` compares the two) because importing colour-science costs 1.9 s, and every
+    render's preview encodes through this.
+
+    Examples
+    --------
+    >>> [round(float(x), 6) for x in encode_srgb(np.array([0.0, 0.0031308, 0.214041, 1.0]))]
+    [0.0, 0.04045, 0.5, 1.0]
+    """
     values = np.asarray(linear)
-    return np.asarray(_lazy.colour().cctf_encoding(values, function="sRGB"), values.dtype)
-
-
-SRGB_DECODE_BLOCK = 1 << 20
-"""Values decoded per call of colour-science's ``cctf_decoding`` by :func:`decode_srgb`: it works in float64, so a
-whole 4096 x 4096 RGB picture at once would need about 1.2 GB of temporaries; blocks of 2^20 values keep them
-near 30 MB."""
+    dtype = values.dtype if values.dtype.kind == "f" else np.dtype(np.float64)
+    v = values.astype(dtype, copy=False)
+    power = np.power(np.maximum(v, dtype.type(SRGB_LINEAR_LIMIT)), dtype.type(1 / 2.4))
+    return np.where(v <= SRGB_LINEAR_LIMIT, v * dtype.type(12.92),
+                    dtype.type(1.055) * power - dtype.type(0.055)).astype(dtype, copy=False)
 
 
 def decode_srgb(encoded) -> np.ndarray:
-    """Linear float32 values of sRGB-encoded values in [0, 1] (colour-science's ``cctf_decoding``, ``sRGB``: the
-    inverse of :func:`encode_srgb`), decoded in blocks of :data:`SRGB_DECODE_BLOCK` values.
+    """Linear float32 values of sRGB-encoded values in [0, 1] (IEC 61966-2-1, the inverse of :func:`encode_srgb`):
+    ``V / 12.92`` up to :data:`SRGB_ENCODED_LIMIT`, else ``((V + 0.055) / 1.055)^2.4``.
 
     Examples
     --------
     >>> [round(float(x), 6) for x in decode_srgb(np.array([0.0, 0.04045, 0.5, 1.0]))]
     [0.0, 0.003131, 0.214041, 1.0]
     """
-    values = np.asarray(encoded, dtype=np.float32)
-    flat = values.reshape(-1)
-    out = np.empty_like(flat)
-    decode = _lazy.colour().cctf_decoding
-    for start in range(0, flat.size, SRGB_DECODE_BLOCK):
-        block = flat[start:start + SRGB_DECODE_BLOCK]
-        out[start:start + SRGB_DECODE_BLOCK] = decode(block, function="sRGB")
-    return out.reshape(values.shape)
+    v = np.asarray(encoded, dtype=np.float32)
+    power = np.power((np.maximum(v, np.float32(SRGB_ENCODED_LIMIT)) + np.float32(0.055)) / np.float32(1.055),
+                     np.float32(2.4))
+    return np.where(v <= SRGB_ENCODED_LIMIT, v / np.float32(12.92), power).astype(np.float32, copy=False)
 
 
 def check_isp_inputs(settings: IspSettings, sensor, sensitivity) -> None:

@@ -120,8 +120,7 @@ def test_defocus_blur_diameter_is_the_similar_triangles_one():
 BAD_CALLS = [
     (thin_lens.image_distance, (0.0, 0.6), "focal_length"), (thin_lens.image_distance, (math.nan, 0.6), "focal_length"),
     (thin_lens.image_distance, (0.05, math.nan), "object_distance"),
-    pytest.param(thin_lens.image_distance, ("50", 0.6), "focal_length", marks=pytest.mark.xfail(strict=True,
-                 reason="a str focal length '50' is taken as 50 m without a word")),
+    (thin_lens.image_distance, ("50", 0.6), "focal_length"),
     (thin_lens.aperture_diameter, (0.05, 0.0), "f_number"), (thin_lens.aperture_diameter, (0.05, -2), "f_number"),
     (thin_lens.f_number, (0.05, 0.0), "aperture_diameter"), (thin_lens.f_number, (0.05, math.inf), "aperture_diameter"),
     (illuminance.lens_illuminance_f_number, (-100, 2.8), "luminance"),
@@ -129,8 +128,7 @@ BAD_CALLS = [
     (illuminance.lens_illuminance_f_number, (100, 0), "f_number"),
     (illuminance.lens_illuminance_off_axis, (100, 4, math.pi), "field_angle"),
     (illuminance.on_axis_illuminance_exact, (100, -0.01, 0.05), "aperture_diameter"),
-    pytest.param(illuminance.film_illuminance_exact, (100, 0.01, 0.0), "image_distance", marks=pytest.mark.xfail(
-        strict=True, reason="film_illuminance_exact(image_distance=0) names 'distance', not the argument")),
+    (illuminance.film_illuminance_exact, (100, 0.01, 0.0), "image_distance"),
     (illuminance.lambertian_reflector_luminance, (1.5, 1000), "reflectance"),
     (illuminance.lambertian_reflector_luminance, (0.5, -1), "illuminance"),
     (diffraction.airy_first_zero_radius, (0.0, 8), "wavelength"),
@@ -155,8 +153,6 @@ def test_a_bad_argument_is_one_line_naming_it(function, args, word):
     assert "\n" not in text and word in text, text
 
 
-@pytest.mark.xfail(strict=True, reason="airy_first_zero_radius(550, 8): a wavelength in nm where m is expected "
-                   "gives a 5.4 km Airy radius without a word")
 def test_a_wavelength_in_nm_by_mistake_is_refused():
     # 550 (nm given where metres are expected) would make a 10 km Airy disk
     with pytest.raises(ValueError, match="wavelength"):

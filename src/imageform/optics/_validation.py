@@ -25,6 +25,7 @@ __all__ = [
     "nonzero",
     "finite",
     "positive_or_infinite",
+    "wavelength",
     "vectors",
     "result",
 ]
@@ -49,8 +50,14 @@ def as_float_array(value: Any, name: str) -> np.ndarray:
         Parameter name used in the error message.
     """
     try:
-        array = np.asarray(value, dtype=np.float64)
+        raw = np.asarray(value)
+        if raw.dtype.kind in "USV":   # np.asarray("50", float) would take the text "50" as 50 m
+            raise ValueError(f"{name} = {value!r} is text: must be a real number or array of real numbers "
+                             "(SI units)")
+        array = raw.astype(np.float64)
     except (TypeError, ValueError) as error:
+        if isinstance(error, ValueError) and str(error).startswith(f"{name} = "):
+            raise
         raise ValueError(f"{name} = {value!r} is not a real number or array of real numbers") from error
     nan = np.isnan(array)
     if np.any(nan):
@@ -77,6 +84,19 @@ def positive_or_infinite(value: Any, name: str) -> np.ndarray:
     """``value`` > 0; +inf allowed (an infinite conjugate)."""
     array = as_float_array(value, name)
     return check(array, array > 0, name, "> 0 (+inf allowed)")
+
+
+WAVELENGTH_RANGE = (1e-8, 1e-4)
+"""The plausible vacuum wavelengths (m), 10 nm (far ultraviolet) to 100 um (far infrared): a value outside
+is a unit mistake (550 for 550 nm gives a 5 km Airy disk)."""
+
+
+def wavelength(value: Any, name: str = "wavelength") -> np.ndarray:
+    """A wavelength in metres, within :data:`WAVELENGTH_RANGE`."""
+    array = as_float_array(value, name)
+    low, high = WAVELENGTH_RANGE
+    return check(array, (array >= low) & (array <= high), name,
+                 f"a wavelength in metres, {low:g} to {high:g} m (550 nm is 550e-9)")
 
 
 def nonnegative(value: Any, name: str) -> np.ndarray:

@@ -48,6 +48,7 @@ import math
 import numpy as np
 
 from ._validation import as_float_array, check, finite, nonnegative, positive, result
+from ._validation import wavelength as checked_wavelength
 
 __all__ = [
     "AIRY_FIRST_ZERO",
@@ -134,7 +135,7 @@ def thin_lens_working_f_number(image_distance, aperture_diameter):
 
 def _v(radius, wavelength, working_f):
     r = nonnegative(radius, "radius")
-    lam = positive(wavelength, "wavelength")
+    lam = checked_wavelength(wavelength)
     n_w = positive(working_f, "working_f_number")
     return np.pi * r / (lam * n_w)
 
@@ -164,7 +165,7 @@ def airy_first_zero_radius(wavelength, working_f):
     >>> round(airy_first_zero_radius(550e-9, 8.0) * 1e6, 4)
     5.3665
     """
-    return result(AIRY_FIRST_ZERO / np.pi * positive(wavelength, "wavelength") *
+    return result(AIRY_FIRST_ZERO / np.pi * checked_wavelength(wavelength) *
                   positive(working_f, "working_f_number"))
 
 
@@ -186,7 +187,7 @@ def cutoff_frequency(wavelength, working_f):
     >>> round(cutoff_frequency(550e-9, 16.0) * 1e-3, 3)    # cycles per mm
     113.636
     """
-    return result(1 / (positive(wavelength, "wavelength") * positive(working_f, "working_f_number")))
+    return result(1 / (checked_wavelength(wavelength) * positive(working_f, "working_f_number")))
 
 
 def diffraction_mtf(frequency, wavelength, working_f):
@@ -225,7 +226,7 @@ def fresnel_number(aperture_radius, curvature, wavelength):
     0.4
     """
     a = float(positive(aperture_radius, "aperture_radius"))
-    return a**2 * abs(float(finite(curvature, "curvature"))) / float(positive(wavelength, "wavelength"))
+    return a**2 * abs(float(finite(curvature, "curvature"))) / float(checked_wavelength(wavelength))
 
 
 def circular_aperture_psf(radius, wavelength, aperture_radius, film_distance, curvature=0.0, nodes=None):
@@ -254,7 +255,7 @@ def circular_aperture_psf(radius, wavelength, aperture_radius, film_distance, cu
     from scipy import special
 
     r = np.asarray(nonnegative(radius, "radius"), float)
-    lam = float(positive(wavelength, "wavelength"))
+    lam = float(checked_wavelength(wavelength))
     a = float(positive(aperture_radius, "aperture_radius"))
     z = float(positive(film_distance, "film_distance"))
     c = float(finite(curvature, "curvature"))
@@ -298,7 +299,7 @@ def encircled_energy_radius(fraction, wavelength, aperture_radius, film_distance
     """
     fraction = float(fraction)
     check(np.asarray(fraction), np.asarray(0 < fraction < 0.99), "fraction", "in (0, 0.99)")
-    lam, a, z = float(wavelength), float(aperture_radius), float(film_distance)
+    lam, a, z = float(checked_wavelength(wavelength)), float(aperture_radius), float(film_distance)
     # the geometric blur radius and the diffraction scale bound the search
     r_max = 1.5 * a * abs(float(curvature)) * z + 30 * lam * z / (2 * a)
     grid = np.linspace(0.0, r_max, 4000)
@@ -330,7 +331,7 @@ def optimal_pinhole(image_distance, wavelength, object_distance=float("inf"), fr
     from scipy import optimize
 
     z = float(positive(image_distance, "image_distance"))
-    lam = float(positive(wavelength, "wavelength"))
+    lam = float(checked_wavelength(wavelength))
     scale = math.sqrt(lam * z)
     best = optimize.minimize_scalar(lambda d: pinhole_blur_diameter_wave(d * scale, z, lam, object_distance,
                                                                          fraction),
@@ -344,7 +345,7 @@ def rayleigh_pinhole_diameter(image_distance, wavelength):
     >>> round(rayleigh_pinhole_diameter(0.05, 550e-9) * 1e6, 2)
     315.08
     """
-    return 1.9 * math.sqrt(float(positive(wavelength, "wavelength")) * float(positive(image_distance,
+    return 1.9 * math.sqrt(float(checked_wavelength(wavelength)) * float(positive(image_distance,
                                                                                      "image_distance")))
 
 
@@ -354,7 +355,7 @@ def petzval_pinhole_diameter(image_distance, wavelength):
     >>> round(petzval_pinhole_diameter(0.05, 550e-9) * 1e6, 2)
     234.52
     """
-    return math.sqrt(2 * float(positive(wavelength, "wavelength")) * float(positive(image_distance,
+    return math.sqrt(2 * float(checked_wavelength(wavelength)) * float(positive(image_distance,
                                                                                    "image_distance")))
 
 

@@ -153,7 +153,8 @@ def film_illuminance_exact(luminance, aperture_diameter, image_distance, film_ra
     """
     lum = _luminance(luminance)
     d = positive(aperture_diameter, "aperture_diameter")
-    return result(np.pi * lum * disk_view_factor(d / 2.0, image_distance, film_radius))
+    s_i = positive(image_distance, "image_distance")
+    return result(np.pi * lum * disk_view_factor(d / 2.0, s_i, film_radius))
 
 
 def cone_half_angle(aperture_diameter, image_distance):

@@ -62,12 +62,24 @@ class _Parser(argparse.ArgumentParser):
     """argparse's parser whose refusals of a subcommand or an option name the nearest valid one."""
 
     _CHOICE = re.compile(r"invalid choice: '(?P<given>[^']*)' \(choose from (?P<valid>.*)\)")
+    _TYPE = re.compile(r"^argument (?P<option>[^:]+): invalid (?P<type>int|float) value: (?P<value>.*)$")
+    _OWN = re.compile(r"^argument (?P<option>[^:]+): (?P=option) = ")
+    _KIND = {"int": "an integer", "float": "a number"}
 
     def error(self, message):
         match = self._CHOICE.search(message)
         if match:
             valid = re.findall(r"'([^']*)'", match["valid"])
             message += did_you_mean(match["given"], valid)
+        # a value an option's type refuses: one line naming the option, its value and what it must be
+        own = self._OWN.match(message)
+        if own:
+            self.exit(2, f"imageform: error: {message[len('argument ') + len(own['option']) + 2:]}\n")
+        typed = self._TYPE.match(message)
+        if typed:
+            option = typed["option"].split("/")[-1]
+            self.exit(2, f"imageform: error: {option} = {typed['value']} is invalid: must be "
+                         f"{self._KIND[typed['type']]}\n")
         super().error(message)
 
     def refuse_unknown(self, unknown: list[str]) -> None:
@@ -75,6 +87,30 @@ class _Parser(argparse.ArgumentParser):
         options = [o for action in self._actions for o in action.option_strings]
         hints = "".join(did_you_mean(u.split("=")[0], options) for u in unknown if u.startswith("-"))
         self.error(f"unrecognized arguments: {' '.join(unknown)}{hints}")
+
+
+def _integer(option: str, valid: str):
+    """An option's type: an integer written as one (``1e3``, ``nan``, ``abc`` refused in one line naming
+    ``option`` and ``valid``, its range; the range itself is checked where the value is used)."""
+    def parse(text: str) -> int:
+        try:
+            return int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{option} = {text!r} is invalid: must be an integer {valid}") from None
+    parse.__name__ = "int"
+    return parse
+
+
+SPP = _integer("--spp", "1 to 16777216 (2^24)")
+SEED = _integer("--seed", "0 to 2147483647 (2^31-1)")
+
+
+def _variant(text: str) -> str:
+    """``--variant``'s type: a name, never empty (an empty one would be taken as auto)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"--variant = {text!r} is invalid: must be a Mitsuba variant name or "
+                                         "'auto' ('imageform variants' lists the working ones)")
+    return text
 
 
 SPP_HELP = ("samples per pixel, 1 to 2^24 (default: the scene file's [render].spp); the film's Monte Carlo noise "
@@ -132,9 +168,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scene", help="scene file (TOML)")
     p.add_argument("-o", "--output", default=None, help="output EXR, must end in .exr (default "
                                                         "renders/<scene-name>.exr); the sidecar is OUT.json")
-    p.add_argument("--spp", type=int, default=None, help=SPP_HELP)
-    p.add_argument("--seed", type=int, default=None, help="random seed, 0 to 2^31-1 (overrides the file)")
-    p.add_argument("--variant", default=None, help="Mitsuba variant (overrides the file; default auto; "
+    p.add_argument("--spp", type=SPP, default=None, help=SPP_HELP)
+    p.add_argument("--seed", type=SEED, default=None, help="random seed, 0 to 2^31-1 (overrides the file)")
+    p.add_argument("--variant", type=_variant, default=None, help="Mitsuba variant (overrides the file; default auto; "
                                                    "'imageform variants' lists the working ones)")
     p.add_argument("--force", action="store_true", help="replace existing output files that imageform did not write")
     _add_preview_options(p)
@@ -164,8 +200,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--depth", default=None, help="depth map, mm along the axis from the camera's position "
                                                  "(EXR, or 16-bit PNG times --depth-scale)")
     p.add_argument("--depth-scale", type=float, default=None, help="mm per count of a 16-bit PNG depth map")
-    p.add_argument("--spp", type=int, default=None, help=SPP_HELP)
-    p.add_argument("--seed", type=int, default=None, help="random seed, 0 to 2^31-1 (overrides the file)")
+    p.add_argument("--spp", type=SPP, default=None, help=SPP_HELP)
+    p.add_argument("--seed", type=SEED, default=None, help="random seed, 0 to 2^31-1 (overrides the file)")
     p.add_argument("--raw", default=None, help="also write the sensor's DN (.tiff or .png; needs a [sensor])")
     _add_isp_options(p)
     _add_preview_options(p)
@@ -185,9 +221,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scene", help="scene file (TOML) with a [sensor] table")
     p.add_argument("-o", "--output", default=None, help="output folder (default renders/emva1288/<scene-name>)")
     p.add_argument("--steps", type=int, default=50, help="exposure steps, 50 to 1000 (default 50)")
-    p.add_argument("--spp", type=int, default=None, help="samples per pixel of the one render, 1 to 2^24 "
+    p.add_argument("--spp", type=SPP, default=None, help="samples per pixel of the one render, 1 to 2^24 "
                                                          "(default: the scene file's [render].spp)")
-    p.add_argument("--seed", type=int, default=None, help="seed of the render and the sensor noise")
+    p.add_argument("--seed", type=SEED, default=None, help="seed of the render and the sensor noise")
     p.add_argument("--force", action="store_true", help="replace files in the folder that imageform did not write "
                                                         "(EMVA1288descriptor.txt, report.json, report.md, and "
                                                         "everything in images/ and figures/)")
@@ -245,9 +281,9 @@ def build_parser() -> argparse.ArgumentParser:
                                                   "film); --region=-1,... when the first is negative")
     p.add_argument("--key", default="camera.image_distance", help="dotted scene key to move (default "
                                                                    "camera.image_distance)")
-    p.add_argument("--spp", type=int, default=None, help="samples per pixel of each evaluation, 1 to 2^24 "
+    p.add_argument("--spp", type=SPP, default=None, help="samples per pixel of each evaluation, 1 to 2^24 "
                                                          "(default: the scene file's [render].spp)")
-    p.add_argument("--seed", type=int, default=None, help="seed of every evaluation (default the file's)")
+    p.add_argument("--seed", type=SEED, default=None, help="seed of every evaluation (default the file's)")
     p.add_argument("-o", "--output", default=None, help="also render the scene at the found value to OUT.exr "
                                                         "(with its sidecar and preview OUT.png)")
     p.add_argument("--force", action="store_true", help="replace -o files that imageform did not write")
@@ -296,8 +332,10 @@ def build_parser() -> argparse.ArgumentParser:
                                    "figures from its series (DATA, written by 'imageform validate'; when missing, "
                                    "the quick validation runs first) into DIR, as PNG and PDF.")
     p.add_argument("-o", "--output", default="renders/figures", help="figure folder (default renders/figures)")
-    p.add_argument("--data", default="renders/validation/figure_data.json",
-                   help="measured series from imageform validate (run if missing)")
+    p.add_argument("--data", default=None,
+                   help="measured series written by imageform validate (default "
+                        "renders/validation/figure_data.json, made by the quick validation when missing; a file "
+                        "given here must exist)")
     p.set_defaults(command="figures")
 
     p = sub.add_parser("colorchecker", help="a camera's colour through the ColorChecker: the fitted CCM and Delta E",
@@ -317,9 +355,9 @@ def build_parser() -> argparse.ArgumentParser:
                                                         "renders/colorchecker/<camera-name>_<illuminant>)")
     p.add_argument("--illuminant", default="D65", help="the light and the white balance: an illuminant of "
                                                        "colour-science (default D65; A, D50, FL2, ...)")
-    p.add_argument("--spp", type=int, default=None, help="samples per pixel, 1 to 2^24 (default: the scene "
+    p.add_argument("--spp", type=SPP, default=None, help="samples per pixel, 1 to 2^24 (default: the scene "
                                                          "file's [render].spp)")
-    p.add_argument("--seed", type=int, default=None, help="seed of the render and the sensor noise")
+    p.add_argument("--seed", type=SEED, default=None, help="seed of the render and the sensor noise")
     p.add_argument("--force", action="store_true", help="replace ccm.json, report.json, chart.png that imageform "
                                                         "did not write")
     p.set_defaults(command="colorchecker")
@@ -330,7 +368,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "render the shipped colour camera (scenes/colour_camera.toml) through its "
                                    "sensor and image processing and print the path of its picture, the thing to "
                                    "look at first.")
-    p.add_argument("--spp", type=int, default=None, help="samples per pixel, 1 to 2^24 (default: the scene's)")
+    p.add_argument("--spp", type=SPP, default=None, help="samples per pixel, 1 to 2^24 (default: the scene's)")
     p.set_defaults(command="demo")
     return parser
 

@@ -34,6 +34,7 @@ __all__ = [
     "CANDIDATES",
     "ENV_VARIABLE",
     "available_variants",
+    "check_variant_name",
     "channel_kind",
     "probe",
     "select_variant",
@@ -75,6 +76,18 @@ def available_variants() -> list[str]:
     import mitsuba as mi
 
     return list(mi.variants())
+
+
+def check_variant_name(requested: str, key: str = "render.variant") -> str:
+    """``requested``, refused in one line naming ``key`` unless it is ``"auto"`` or a variant compiled into
+    the installed mitsuba (listed in the message; whether it works here is probed later)."""
+    if requested == "auto":
+        return requested
+    names = available_variants()
+    if requested not in names:
+        raise ValueError(f"{key} = {requested!r} is not available: must be \"auto\" or a variant of the installed "
+                         f"mitsuba: {', '.join(names)} ('imageform variants' says which work here)")
+    return requested
 
 
 def channel_kind(variant: str) -> str:
@@ -197,9 +210,8 @@ def select_variant(kind: str = "mono", requested: str = "auto") -> str:
     if requested == "auto":
         requested = os.environ.get(ENV_VARIABLE, "auto") or "auto"
     if requested != "auto":
-        names = available_variants()
-        if requested not in names:
-            raise ValueError(f"variant = {requested!r} is not available: the installed mitsuba has {names}")
+        check_variant_name(requested, ENV_VARIABLE if os.environ.get(ENV_VARIABLE) == requested else
+                           "render.variant")
         report = probe_report(channel_kind(requested))
         if requested in report and not report[requested][0]:
             working = list(dict.fromkeys(v for kind in ("mono", "rgb", "spectral")

@@ -18,21 +18,16 @@ def _env():
     return {**os.environ, "PYTHONPATH": SRC, "OPENBLAS_NUM_THREADS": "1"}
 
 
-ARGPARSE = pytest.mark.xfail(strict=True, reason="argparse type error: a usage block and 'invalid int value', not "
-                             "one line with the range")
-EMPTY_VARIANT = pytest.mark.xfail(strict=True, reason="--variant '' is taken silently as auto")
-
-
 @pytest.mark.parametrize("args, words", [
     (["--spp", "0"], ["spp", "0"]), (["--spp", "-3"], ["spp"]),
-    pytest.param(["--spp", "abc"], ["spp"], marks=ARGPARSE),
-    pytest.param(["--spp", "1e3"], ["spp"], marks=ARGPARSE),
-    pytest.param(["--spp", "nan"], ["spp"], marks=ARGPARSE),
+    (["--spp", "abc"], ["spp"]),
+    (["--spp", "1e3"], ["spp"]),
+    (["--spp", "nan"], ["spp"]),
     (["--spp", str(2**24 + 1)], ["spp"]),
     (["--seed", "-1"], ["seed"]), (["--seed", str(2**31)], ["seed"]),
-    pytest.param(["--seed", "x"], ["seed"], marks=ARGPARSE),
+    (["--seed", "x"], ["seed"]),
     (["--variant", "nonsense_variant"], ["variant"]),
-    pytest.param(["--variant", ""], ["variant"], marks=EMPTY_VARIANT),
+    (["--variant", ""], ["variant"]),
 ])
 def test_bad_options_are_one_line_refusals(cli_in_process, scene_file, tmp_path, args, words):
     done = cli_in_process("render", scene_file(), "-o", tmp_path / "out.exr", *args)

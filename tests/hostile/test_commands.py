@@ -286,8 +286,6 @@ def test_validate_only_unknown(cli_in_process, tmp_path, names):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="validate --only with no name runs the full validation (hours) instead of "
-                   "refusing")
 def test_validate_only_nothing(tmp_path):
     import os
     import subprocess
@@ -303,8 +301,6 @@ def test_validate_only_nothing(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="validate -o FILE renders the experiments (15 s; it says '(full)' under "
-                   "--only), then fails with the OS text 'Not a directory'")
 def test_validate_into_a_file(cli_in_process, tmp_path):
     (tmp_path / "afile").write_text("x")
     done = cli_in_process("validate", "--only", "pinhole_spots", "-o", tmp_path / "afile")
@@ -314,14 +310,7 @@ def test_validate_into_a_file(cli_in_process, tmp_path):
     assert (tmp_path / "afile").read_text() == "x"
 
 
-JSON_TEXT = pytest.mark.xfail(strict=True, reason="figures --data of malformed JSON: Python's json text "
-                              "('Expecting value: line 1 column 1'), the file not named")
-
-
-@pytest.mark.parametrize("content", [pytest.param("", marks=JSON_TEXT), pytest.param("{", marks=JSON_TEXT),
-                                     pytest.param("[]", marks=pytest.mark.xfail(strict=True, reason="figures --data "
-                                                  "of a JSON list: AttributeError traceback")),
-                                     '{"figures": 3}', '{"unknown_figure": {}}'])
+@pytest.mark.parametrize("content", ["", "{", "[]", '{"figures": 3}', '{"unknown_figure": {}}'])
 @pytest.mark.slow
 def test_figures_with_bad_data(cli_in_process, tmp_path, content):
     data = tmp_path / "figure_data.json"
@@ -333,8 +322,6 @@ def test_figures_with_bad_data(cli_in_process, tmp_path, content):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="figures --data MISSING renders every figure for 3 minutes, then fails with "
-                   "'No such file or directory'")
 def test_figures_with_missing_data(tmp_path):
     import os
     import subprocess

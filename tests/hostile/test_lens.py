@@ -200,8 +200,7 @@ def test_a_toml_prescription_that_is_malformed_is_one_line(tmp_path):
 # ---- imageform lens -------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("args, word", [
     (["--f-number", "0"], "f-number"), (["--f-number", "-4"], "f-number"), (["--f-number", "nan"], "f-number"),
-    pytest.param(["--f-number", "0.1"], "f-number", marks=pytest.mark.xfail(
-        strict=True, reason="lens --f-number 0.1: names f_number, the user wrote --f-number (the others do)")),
+    (["--f-number", "0.1"], "f-number"),
     (["--stop-diameter", "0"], "stop"), (["--stop-diameter", "1e6"], "stop"),
     (["--focus-distance", "0"], "focus"), (["--focus-distance", "-100"], "focus"),
     (["--focus-distance", "nan"], "focus"), (["--field", "95"], "field"), (["--field", "nan"], "field"),

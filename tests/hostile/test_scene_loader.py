@@ -246,10 +246,8 @@ def test_an_empty_scene_file_names_the_missing_camera(tmp_path):
 @pytest.mark.parametrize("key, value, words", [
     ("camera__film__pixels", [10**9, 10**9], ["camera.film.pixels", "GB"]),
     ("render__variant", "scalar_rgb", []),
-    pytest.param("render__variant", "cuda_ad_quantum", ["render.variant", "llvm_ad_mono"], marks=pytest.mark.xfail(
-        strict=True, reason="unknown render.variant: message says 'variant =' with no valid names")),
-    pytest.param("render__integrator", "bdpt", ["render.integrator", "path"], marks=pytest.mark.xfail(
-        strict=True, reason="render.integrator = 'bdpt': Mitsuba's parser text ([parser.cpp:1718]) in the message")),
+    ("render__variant", "cuda_ad_quantum", ["render.variant", "llvm_ad_mono"]),
+    ("render__integrator", "bdpt", ["render.integrator", "path"]),
 ])
 def test_what_the_render_checks_is_refused_before_work_in_one_line(key, value, words):
     scene = tiny(**{key: value})

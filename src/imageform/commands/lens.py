@@ -25,11 +25,17 @@ def main(args) -> int:
         raise ValueError(f"--output = {str(folder)!r} is a non-empty folder that holds no lens report: give an "
                          "empty or new folder (or --force)")
     check_folder_writable(folder, "--output")
-    report = write_lens_report(
-        args.prescription, folder, f_number=args.f_number,
-        stop_diameter=None if args.stop_diameter is None else args.stop_diameter * MM,
-        focus_distance=None if args.focus_distance is None else args.focus_distance * MM,
-        field=None if args.field is None else __import__("math").radians(args.field))
+    try:
+        report = write_lens_report(
+            args.prescription, folder, f_number=args.f_number,
+            stop_diameter=None if args.stop_diameter is None else args.stop_diameter * MM,
+            focus_distance=None if args.focus_distance is None else args.focus_distance * MM,
+            field=None if args.field is None else __import__("math").radians(args.field))
+    except ValueError as error:
+        # the f-number is the user's, unchanged: name it as written on the command line
+        if str(error).startswith("f_number = "):
+            raise ValueError(f"--f-number{str(error)[len('f_number'):]}") from None
+        raise
     print(format_table(report))
     print()
     for path in report["files"]:

@@ -77,7 +77,7 @@ from ..jsonio import json_text
 from ..optics.photometry import H_C
 from ..progress import progress as progress_bar
 from ..spectra import linear_srgb_from_xyz, luminance_from_linear_srgb
-from ..variants import channel_kind, select_variant
+from ..variants import channel_kind, check_variant_name, select_variant
 from . import lighttrace
 from .builders import scene_entries, shaped_textures, spectral_shortcuts
 from .errors import SceneWarning
@@ -291,10 +291,13 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
     spp = _integer(scene.render.spp if spp is None else spp, "spp", 1, MAX_SPP)
     seed = _integer(scene.render.seed if seed is None else seed, "seed", 0, 2**31 - 1)
     integrator_name = resolve_integrator(scene, integrator)
+    if integrator_name not in KNOWN_INTEGRATORS:
+        raise ValueError(f"render.integrator = {integrator_name!r} is invalid: must be \"auto\" or one of "
+                         f"{', '.join(KNOWN_INTEGRATORS)} (the integrators imageform's cameras work with)")
     camera = scene.camera
     model = camera.model
     w, h = model.film.pixels
-    requested = variant or scene.render.variant
+    requested = check_variant_name(variant or scene.render.variant)
     needs_colour = scene.sensor is not None and scene.sensor.cfa != "none"
     colour_sensor = scene.sensor is not None and scene.sensor.sensitivity is not None
     spectral_inputs = any(o.type == "colorchecker" or o.reflectance_spectrum is not None or o.luminance_spectrum

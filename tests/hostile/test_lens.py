@@ -51,8 +51,7 @@ BAD_SURFACES = [
     (1, {"aspheric": "1e-5"}, "aspheric"), (1, {"radius": 5}, "diameter"), (0, {"radius": 40}, "stop"),
     (0, {"n": 1.5}, "stop"), (0, {"stop": "yes"}, "stop"), (1, {"curvature": 0.02}, "curvature"),
     (2, {"thickness": float("nan")}, "thickness"),
-    pytest.param(0, {"diameter": 1e9}, "diameter", marks=pytest.mark.xfail(strict=True, reason="a stop of 1e9 mm: "
-                 "ZeroDivisionError traceback in check_stop_fits")),
+    (0, {"diameter": 1e9}, "diameter"),
 ]
 
 

@@ -76,10 +76,8 @@ LOAD_BAD = [
       "film_width": 10.0, "film_height": 10.0, "film": film()}, "lens.toml"),
     ({"type": "imageform_lens", "unit": 1000.0, "prescription": str(LENS), "focus_distance": 1000.0,
       "stop_blades": 2, "film_width": 10.0, "film_height": 10.0, "film": film()}, "stop_blades"),
-    pytest.param({"type": "imageform_lens", "unit": 1000.0, "prescription": str(LENS), "f_number": 0.5,
-                  "focus_distance": 1000.0, "film_width": 10.0, "film_height": 10.0, "film": film()}, "f_number",
-                 marks=pytest.mark.xfail(strict=True, reason="imageform_lens f_number = 0.5 on the 25.4 mm achromat: "
-                                         "a 200 mm stop accepted (the contract refuses a stop a rim clips)")),
+    ({"type": "imageform_lens", "unit": 1000.0, "prescription": str(LENS), "f_number": 0.5,
+      "focus_distance": 1000.0, "film_width": 10.0, "film_height": 10.0, "film": film()}, "f_number"),
 ]
 
 
@@ -88,7 +86,6 @@ def test_a_bad_key_at_load_is_one_line(mi, keys, word):
     load_refused(mi, keys, word)
 
 
-@pytest.mark.xfail(strict=True, reason="a scaled to_world: the line does not name the plugin (imageform_pinhole)")
 def test_a_scaled_to_world_is_refused(mi):
     load_refused(mi, pinhole(to_world=mi.ScalarTransform4f().scale(2.0)), "to_world")
 
@@ -130,8 +127,6 @@ def test_a_string_through_params_is_refused(mi):
         params.update()
 
 
-@pytest.mark.xfail(strict=True, reason="params['image_distance'] = mi.Float([50, 60]): the first value is taken, "
-                   "the other dropped without a word")
 def test_a_wide_value_through_params_is_refused(mi):
     sensor = mi.load_dict(thin_lens())
     params = mi.traverse(sensor)
@@ -146,8 +141,6 @@ def test_the_thin_lens_focus_distance_gives_the_lens_equation(mi):
     assert sensor.model.image_distance == pytest.approx(1 / (1 / 0.05 - 1 / 0.6), rel=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason="params['stop_diameter'] = 1e6 (mm) on a 25.4 mm lens is accepted: a 1 km stop, "
-                   "no check as the keys have")
 def test_a_refused_lens_update_keeps_the_lens(mi):
     sensor = mi.load_dict({"type": "imageform_lens", "unit": 1000.0, "prescription": str(LENS),
                            "focus_distance": 1000.0, "film_width": 10.0, "film_height": 10.0, "film": film()})
@@ -161,12 +154,7 @@ def test_a_refused_lens_update_keeps_the_lens(mi):
 
 
 @pytest.mark.parametrize("key, value", [
-    pytest.param("surfaces.1.curvature", 10.0, marks=pytest.mark.xfail(strict=True, reason="curvature 10/mm (a "
-                 "0.1 mm sphere under a 25.4 mm aperture) is blamed on image_distance, 1606 mm")),
-    pytest.param("surfaces.1.thickness", -1.0, marks=pytest.mark.xfail(strict=True, reason="a negative thickness "
-                 "through params is accepted; the render is black")),
-    pytest.param("surfaces.1.curvature", NAN, marks=pytest.mark.xfail(strict=True, reason="a NaN curvature through "
-                 "params is accepted (radius NaN); the render is black")),
+    ("surfaces.1.curvature", 10.0), ("surfaces.1.thickness", -1.0), ("surfaces.1.curvature", NAN),
 ])
 def test_a_bad_lens_surface_update_is_one_line(mi, key, value):
     sensor = mi.load_dict({"type": "imageform_lens", "unit": 1000.0, "prescription": str(LENS),

@@ -286,8 +286,6 @@ def test_the_pinhole_film_illuminance_is_pi_l_a2_over_si2_times_cos4():
     assert abs(centre / expected - 1) < 0.01
 
 
-@pytest.mark.xfail(strict=True, reason="camera lens f_number = 0.5 on the 25.4 mm achromat loads with a 200 mm stop "
-                   "(the contract refuses a stop a rim would clip on axis)")
 def test_a_lens_f_number_beyond_the_rims_is_refused():
     from pathlib import Path
 

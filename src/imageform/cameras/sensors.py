@@ -43,7 +43,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..jsonio import json_text
-from ..optics.lens import Prescription, rear_plane_z
+from ..optics.lens import Prescription, check_stop_fits, rear_plane_z
+from ..optics.lens.prescription import validate_surfaces
 from . import plugins
 from .model import CameraModel, Film
 
@@ -248,9 +249,12 @@ def camera_parameters(model: CameraModel) -> dict[str, tuple[float, str]]:
     return out
 
 
-def model_with(model: CameraModel, values: dict) -> CameraModel:
+def model_with(model: CameraModel, values: dict, *, checked: bool = True) -> CameraModel:
     """``model`` with some of its :func:`camera_parameters` (``{name: SI value}``) changed, validated as a plugin's
-    properties are (a value out of range fails with one line naming it)."""
+    properties are (a value out of range fails with one line naming it: a real lens's new surfaces as a
+    prescription's are, :meth:`~imageform.optics.lens.Prescription.validated`, the stop against the rims
+    included). ``checked=False`` skips the real lens's check (:func:`kernel_tangent`'s small steps about a checked
+    model)."""
     current = {name: value for name, (value, _) in camera_parameters(model).items()}
     if model.kind == "lens":       # a flat surface made curved (a curvature set to 0 made it flat)
         current |= {f"surfaces.{k}.curvature": 0.0 for k, s in enumerate(model.prescription.surfaces)
@@ -288,10 +292,28 @@ def model_with(model: CameraModel, values: dict) -> CameraModel:
             surfaces.append(dataclasses.replace(surface, **changes) if changes else surface)
         if any(a is not b for a, b in zip(surfaces, p.surfaces, strict=True)):
             p = dataclasses.replace(p, surfaces=tuple(surfaces))
+            if checked:
+                _check_lens(p, values)
         out = CameraModel.lens(p, v["image_distance"], film)
     if model.diffraction:
         out = out.with_diffraction(model.wavelength)
     return out
+
+
+def _check_lens(p, values: dict):
+    """Refuse a real lens's new surfaces (``values``: the changed parameters, SI) that are not a physical
+    prescription, in one line naming the parameter (the first changed one the check's message is about) and its
+    value, then the check's reason."""
+    try:
+        validate_surfaces(p.surfaces, p.stop_blades)
+    except ValueError as error:
+        reason = str(error)
+        named = [name for name in values if name.startswith("surfaces.")
+                 and f"surfaces[{name.split('.')[1]}]" in reason]
+        name = (named or list(values))[0]
+        raise ValueError(f"{name} = {values[name]!r} is refused: {reason}") from None
+    name = "stop_diameter" if "stop_diameter" in values else next(iter(values))
+    check_stop_fits(p, f"{name} = {values[name]!r}")
 
 
 TANGENT_STEP = 1e-4
@@ -312,8 +334,8 @@ def kernel_tangent(model: CameraModel, name: str) -> dict:
     h = TANGENT_STEP * (abs(value) if value != 0 else _ZERO_SCALE[dimension])
 
     def central(step):
-        plus = kernel_parameters(model_with(model, {name: value + step}))
-        minus = kernel_parameters(model_with(model, {name: value - step}))
+        plus = kernel_parameters(model_with(model, {name: value + step}, checked=False))
+        minus = kernel_parameters(model_with(model, {name: value - step}, checked=False))
         return {k: (plus[k] - minus[k]) / (2 * step) for k in plus}
 
     coarse, fine = central(h), central(h / 2)

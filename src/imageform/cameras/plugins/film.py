@@ -152,6 +152,12 @@ class FilmSensor(mi.Sensor):
         for name, value in self._parameters.items():
             dr.make_opaque(value)
             unit = self._unit(self._dimensions[name])
+            width = dr.width(value)
+            if width != 1:
+                shown = ", ".join(f"{x:.6g}" for x in np.asarray(dr.detach(value)).ravel()[:4])
+                self._restore(current)
+                raise ValueError(f"{self._plugin_name()}: {name} = [{shown}{', ...' if width > 4 else ''}] holds "
+                                 f"{width} values: it must be one number")
             stored = float(dr.detach(value)[0])
             # the traversed value is a float32: the model keeps its own (float64) value until the float32 changes
             if np.float32(stored) != np.float32(current[name][0] / unit if name in current else 0.0):
@@ -160,12 +166,25 @@ class FilmSensor(mi.Sensor):
             try:
                 self.model = model_with(self.model, values)
             except ValueError as error:
+                self._restore(current)
                 raise ValueError(self._refusal(values, error)) from None
             self._tangents = {}
         self.update()
         attached = [name for name, value in self._parameters.items() if dr.grad_enabled(value)]
         if attached:
             self._attach(attached)
+
+    def _plugin_name(self) -> str:
+        """The plugin's name, as its properties' description starts with it (``imageform_thin_lens``)."""
+        return self._setup.description.split("[", 1)[0]
+
+    def _restore(self, current):
+        """The traversed values set back to the model's (``current``: :func:`camera_parameters` of it): a refused
+        update leaves the camera, and what ``mi.traverse`` reads of it, as it was."""
+        for name, value in self._parameters.items():
+            if name in current:
+                mi.set_property(value, dr.opaque(mi.Float, current[name][0] / self._unit(self._dimensions[name])))
+                dr.make_opaque(value)
 
     def _refusal(self, values, error) -> str:
         """The model's one-line refusal of new parameter values, in the plugin's units and named by its plugin: the
@@ -177,7 +196,7 @@ class FilmSensor(mi.Sensor):
                 rest = text[len(f"{name} = "):].split(" ", 1)
                 text = f"{name} = {si / self._unit(self._dimensions[name]):.6g} {rest[1] if len(rest) > 1 else ''}"
                 break
-        return f"{self._setup.description.split('[', 1)[0]}: {text.rstrip()}"
+        return f"{self._plugin_name()}: {text.rstrip()}"
 
     def kernel_tangent(self, name: str) -> dict:
         """d(kernel numbers)/d(parameter ``name``), per unit of the traversed parameter
@@ -220,13 +239,13 @@ class FilmSensor(mi.Sensor):
         """
         matrix = np.array(self.m_to_world.matrix, dtype=np.float64).reshape(4, 4)
         if not np.all(np.isfinite(matrix)):
-            raise ValueError("to_world is not finite (NaN or inf in the transform): the pose must be a finite "
-                             "rigid transform")
+            raise ValueError(f"{self._plugin_name()}: to_world is not finite (NaN or inf in the transform): the "
+                             "pose must be a finite rigid transform")
         if dr.any(self.m_to_world.has_scale()):
             scales = ", ".join(f"{x:.6g}" for x in np.linalg.norm(matrix[:3, :3], axis=0))
-            raise ValueError(f"to_world has scale factors (column lengths {scales}): it must be a rigid "
-                             "transform (rotation, translation, reflection); a scaled pose breaks the film-"
-                             "area normalisation of the physical cameras")
+            raise ValueError(f"{self._plugin_name()}: to_world has scale factors (column lengths {scales}): it "
+                             "must be a rigid transform (rotation, translation, reflection); a scaled pose breaks "
+                             "the film-area normalisation of the physical cameras")
         model = self.model
         centre, e_a, e_b, normal = model.film_frame()
         self._centre = mi.ScalarPoint3f(*centre)

@@ -18,7 +18,9 @@ parameter                   type         default   meaning
                             ``to_world``, ``film``, ``sampler``
 ==========================  ===========  ========  ==========================================================
 
-``parameters_changed`` rebuilds the prescription from the traversed values and with it the kernel's surface
+``parameters_changed`` checks the traversed values as a prescription's are (one number each; every surface
+valid under its clear aperture, the stop within the rims: otherwise one line naming the parameter, and the lens
+is kept), then rebuilds the prescription from them and with it the kernel's surface
 data, the exit-pupil sampling region and the index tables; a differentiable surface parameter attaches the kernel
 surfaces' curvatures and vertices, the rear sampling plane and the paraxial exit pupil to it. The plain Mitsuba
 plugin ``imageform_lens`` (mm, ``unit``, a prescription file) is this class with :mod:`imageform.mitsuba`'s

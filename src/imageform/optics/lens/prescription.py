@@ -457,11 +457,14 @@ def largest_stop_diameter(p) -> float:
     """The widest stop (m) whose axial beam from infinity passes every rim: real rays parallel to the axis, traced
     through the kernel with the stop opened, up to the first height that a rim stops; the stop height of the last
     one that passes (refined by bisection to 1e-6 of the front aperture). ``inf`` when no rim limits the beam
-    before the front surface's own rim."""
+    before the front surface's own rim. A stop that is the first surface has no rim in front of it: the beam is
+    then traced up to the rim of the first surface behind it, and one that passes there entire is as wide as the
+    stop may be (the stop's height of its widest ray)."""
     k_stop = p.stop_index
     opened = list(p.kernel_surfaces)
     opened[k_stop] = dataclasses.replace(opened[k_stop], semi_diameter=math.inf, blades=0)
-    front = p.surfaces[0].semi_diameter
+    stop_first = k_stop == 0 and len(p.surfaces) > 1
+    front = p.surfaces[1 if stop_first else 0].semi_diameter
     z0 = p.surfaces[0].sag_extent[0] - 1e-3
 
     def passing(heights):
@@ -477,7 +480,7 @@ def largest_stop_diameter(p) -> float:
     h[-1] = front * (1.0 - 1e-9)
     ok = passing(h).valid
     if ok.all():
-        return math.inf
+        return 2.0 * abs(float(passing(h[-1:]).path[0, 0, 1])) if stop_first else math.inf
     i = int(np.argmin(ok))
     if i == 0:
         return 0.0
@@ -505,7 +508,7 @@ def check_stop_fits(p, what: str, diameter: float | None = None):
         power = _paraxial.system_power(p)
     except ValueError:
         power = 0.0
-    f_text = f" (f/{1.0 / power / (ep_per_stop * largest):.4g})" if power > 0 else ""
+    f_text = f" (f/{1.0 / power / (ep_per_stop * largest):.4g})" if power > 0 and largest > 0 else ""
     raise ValueError(f"{what} is out of range: a rim would clip the axial beam (the stop would not be the stop); "
                      f"the stop may be at most {largest / MM:.4g} mm{f_text}")
 

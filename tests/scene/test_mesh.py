@@ -192,6 +192,7 @@ class TestRefusals:
         ({"path": ""}, ("objects[0].path", "file path")),
         ({"path": 3}, ("objects[0].path = 3", "file path")),
         ({"normal": [0, 0, -1]}, ("objects[0].normal is not a valid key",)),
+        ({"shading": "round"}, ("objects[0].shading", "round", "flat", "smooth")),
     ])
     def test_bad_keys(self, keys, parts):
         refused(mesh_obj(**keys), *parts)
@@ -284,6 +285,104 @@ class TestRenders:
         assert len(checks) == 4
         assert all(c.status == "confirmed" for c in checks), [(c.id, c.status, c.measured, c.predicted)
                                                               for c in checks]
+
+
+CUBE_OBJ = """v -1 -1 -1
+v 1 -1 -1
+v 1 1 -1
+v -1 1 -1
+v -1 -1 1
+v 1 -1 1
+v 1 1 1
+v -1 1 1
+f 1 4 3
+f 1 3 2
+f 5 6 7
+f 5 7 8
+f 1 2 6
+f 1 6 5
+f 4 8 7
+f 4 7 3
+f 1 5 8
+f 1 8 4
+f 2 3 7
+f 2 7 6
+"""
+"""A cube of side 2 with its 8 corners shared by the 12 triangles (anticlockwise seen from outside), no normals."""
+
+
+class TestShading:
+    """A cube of side 100 mm whose -z face (at z = 1000 mm) fills a pinhole's view, lit head-on by a directional
+    light along +z. Each film is divided by that of the same cube self-luminous (same seed): the camera's own
+    fall-off cancels, leaving the face's radiance factor rho cos(theta) / pi at each pixel."""
+
+    SPP = 4
+    PIXELS = 8
+    FILM = 4.0              # mm
+    IMAGE_DISTANCE = 50.0   # mm
+    DEPTH = 1000.0          # mm, the face
+    HALF = 50.0             # mm, half the cube's side
+
+    def film(self, cube, seed, **keys):
+        obj = {"type": "mesh", "path": str(cube), "unit": self.HALF, "center": [0, 0, self.DEPTH + self.HALF]} | keys
+        lights = [{"type": "directional", "illuminance": 100, "direction": [0, 0, 1]}] if "reflectance" in keys else []
+        data = {"render": {"spp": self.SPP}, "objects": [obj], "lights": lights,
+                "camera": {"type": "pinhole", "aperture_diameter": 0.01, "image_distance": self.IMAGE_DISTANCE,
+                           "film": {"width": self.FILM, "height": self.FILM, "pixels": [self.PIXELS] * 2}}}
+        film = np.asarray(imf.render(imf.load_scene(data), spp=self.SPP, seed=seed, progress=False).data, float)
+        return film if film.ndim == 2 else film[..., -1]
+
+    def factors(self, tmp_path, **keys):
+        """The face's radiance factor over rho / pi at every pixel for seeds 1 and 2 (reflectance 0.5)."""
+        cube = tmp_path / "cube.obj"
+        cube.write_text(CUBE_OBJ)
+        return [self.film(cube, seed, reflectance=0.5, **keys) / self.film(cube, seed, luminance=100)
+                * 100 * math.pi / (0.5 * 100) for seed in (1, 2)]
+
+    @staticmethod
+    def pixel_se(first, second):
+        """One pixel's Monte Carlo SE, from the spread of two independent renders' difference."""
+        return float(np.std(first - second)) / math.sqrt(2)
+
+    @pytest.mark.parametrize("keys", [{}, {"shading": "flat"}])
+    def test_flat_faces_are_uniform(self, tmp_path, keys):
+        """Flat (the default for a file without normals): one normal over the face, so one value (cos = 1). The
+        bound: the range of 64 pixels is below 8 SE, plus float32 rounding of the films (spp + 2 ulps: the sum
+        of spp samples, and the division)."""
+        first, second = self.factors(tmp_path, **keys)
+        bound = 8 * self.pixel_se(first, second) + (self.SPP + 2) * 2.0**-24
+        spread = (first.max() - first.min()) / first.mean()
+        assert spread < bound, (spread, bound)
+        assert first.mean() == pytest.approx(1.0, abs=bound)
+
+    def test_smooth_keeps_the_averaged_normals(self, tmp_path):
+        """Smooth on a file without normals: Mitsuba's averaged corner normals (+-1, +-1, -1) / sqrt 3,
+        interpolated, give the normal (x, y, -1) at face point (x, y) (face units), so the factor
+        1 / sqrt(1 + x^2 + y^2) at each pixel centre. Model error: the pixel's average of that against its centre
+        value, at most 2 h^2 / 24 (|f''| <= f on each axis, h the pixel's width in face units); 5 SE besides."""
+        first, second = self.factors(tmp_path, shading="smooth")
+        centres = (np.arange(self.PIXELS) + 0.5) * self.FILM / self.PIXELS - self.FILM / 2
+        face = centres * self.DEPTH / self.IMAGE_DISTANCE / self.HALF
+        x, y = np.meshgrid(face, face)
+        expected = 1 / np.sqrt(1 + x**2 + y**2)
+        h = self.FILM / self.PIXELS * self.DEPTH / self.IMAGE_DISTANCE / self.HALF
+        bound = 2 * h**2 / 24 + 5 * self.pixel_se(first, second)
+        assert np.abs(first - expected).max() < bound, (np.abs(first - expected).max(), bound)
+        assert (first.max() - first.min()) / first.mean() > 0.2        # far from flat: the old shading
+
+    def test_smooth_is_refused_on_stl(self):
+        refused(mesh_obj(DATA / "square_binary.stl", shading="smooth"), 'objects[0].shading = "smooth"', "STL",
+                '"flat"')
+
+    def test_ply_with_normals_is_smooth_by_default(self, tmp_path):
+        ply = tmp_path / "n.ply"
+        ply.write_text("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                       "property float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
+                       "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                       "0 0 0 0 0 -1\n1 0 0 0 0 -1\n0 1 0 0 0 -1\n3 0 1 2\n")
+        assert imf.load_scene(scene_dict(mesh_obj(ply))).objects[0].mesh.shading == "smooth"
+        assert imf.load_scene(scene_dict(mesh_obj())).objects[0].mesh.shading == "flat"
+        assert imf.load_scene(scene_dict(mesh_obj(ply, shading="flat"))).objects[0].mesh.table()["shading"] == "flat"
 
 
 class TestSweeps:

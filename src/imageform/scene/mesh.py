@@ -14,9 +14,15 @@ read with numpy here (:func:`read_stl`) and handed to Mitsuba as an
 ``mi.Mesh`` built from the transformed vertices (three vertices per facet,
 flat shading, no texture coordinates).
 
+Shading (``shading``): ``"flat"`` gives each triangle its own normal (Mitsuba's ``face_normals`` [1]; the
+STL mesh has no vertex normals), ``"smooth"`` the file's vertex normals. Without the key a PLY or OBJ file
+with vertex normals is smooth and every other file flat: Mitsuba's loaders would otherwise average the normals
+of shared vertices, which bends the light over a cube's flat faces.
+
 Checks, all when the scene is loaded (before anything renders), each a
 one-line :class:`~imageform.scene.schema.SceneError`: a missing file, a file
-that no loader reads as a mesh, an empty mesh (no triangle), non-finite
+that no loader reads as a mesh, ``shading = "smooth"`` on an STL file (it holds facet normals only), an empty
+mesh (no triangle), non-finite
 vertex positions, more than :data:`MAX_MESH_TRIANGLES` triangles, and a
 ``pattern = { type = "image" }`` on a mesh without texture coordinates. The
 render's pre-flight memory check adds :func:`memory_estimate`.
@@ -73,12 +79,15 @@ class MeshSpec:
     vertices: int
     has_texcoords: bool
     digest: str
+    shading: str = "flat"
+    """``"flat"`` (each triangle's own normal) or ``"smooth"`` (the file's vertex normals)."""
 
     def table(self) -> dict:
         """The resolved keys in the file's terms (mm per unit, degrees) for the sidecar."""
         return {"path": self.path, "format": self.format, "unit": self.scale / MM,
                 "rotate": [math.degrees(a) for a in self.rotate], "triangles": self.triangles,
-                "vertices": self.vertices, "texture_coordinates": self.has_texcoords, "sha256": self.digest}
+                "vertices": self.vertices, "texture_coordinates": self.has_texcoords, "shading": self.shading,
+                "sha256": self.digest}
 
 
 def rotation_matrix(rotate) -> np.ndarray:
@@ -188,11 +197,13 @@ def _mitsuba():
     return mi
 
 
-def inspect_mesh(source: str, path: Path, where: str, scale: float, rotate: tuple) -> MeshSpec:
+def inspect_mesh(source: str, path: Path, where: str, scale: float, rotate: tuple,
+                 shading: str | None = None) -> MeshSpec:
     """Check a mesh file (every refusal of the module docstring) and return its :class:`MeshSpec`.
 
     ``source`` is the path as the scene file gives it (for messages), ``path`` where it is; ``scale`` in m per
-    file unit, ``rotate`` in radians.
+    file unit, ``rotate`` in radians; ``shading`` ``"flat"``, ``"smooth"`` or None (smooth for a PLY or OBJ
+    file with vertex normals, else flat).
     """
     head = f"{where}.path = {source!r} is invalid"
     if not path.exists():
@@ -200,29 +211,36 @@ def inspect_mesh(source: str, path: Path, where: str, scale: float, rotate: tupl
     if not path.is_file():
         raise SceneError(f"{head}: {str(path)!r} is not a regular file")
     stat = path.stat()
-    kind, triangles, vertices, has_texcoords, digest, extent = _checked_file(
+    kind, triangles, vertices, has_texcoords, has_normals, digest, extent = _checked_file(
         source, str(path), where, (stat.st_size, stat.st_mtime_ns, stat.st_ctime_ns, stat.st_ino), MAX_MESH_TRIANGLES)
     reach = extent * float(scale)        # the largest |coordinate| after scaling (m)
     if reach > 0 and not MIN_SCENE_LENGTH <= reach <= MAX_SCENE_LENGTH:
         raise SceneError(f"{where}.unit = {scale / MM:.6g} is out of range: it puts the mesh's farthest vertex "
                          f"{reach:.3g} m from its origin; Mitsuba's float32 geometry needs {MIN_SCENE_LENGTH:.3g} to "
                          f"{MAX_SCENE_LENGTH:.3g} m (mm per unit of the file)")
+    if shading == "smooth" and kind == "stl":
+        raise SceneError(f'{where}.shading = "smooth" is invalid for {source!r}: an STL file holds facet normals '
+                         'only; must be "flat"')
+    if shading is None:
+        shading = "smooth" if has_normals else "flat"
     return MeshSpec(path=str(path), format=kind, scale=float(scale), rotate=tuple(float(a) for a in rotate),
-                    triangles=triangles, vertices=vertices, has_texcoords=has_texcoords, digest=digest)
+                    triangles=triangles, vertices=vertices, has_texcoords=has_texcoords, digest=digest,
+                    shading=shading)
 
 
 @functools.lru_cache(maxsize=16)
 def _checked_file(source: str, name: str, where: str, identity: tuple, limit: int):
     """The checks of :func:`inspect_mesh` on one file version (``identity``: size, times, inode), kept for the
     process: a sweep's cases share one mesh file. Returns ``(format, triangles, vertices, has_texcoords,
-    sha256)``; a refusal is raised (and not kept)."""
+    has_normals, sha256, extent)`` (``has_normals``: the file gives vertex normals); a refusal is raised (and not
+    kept)."""
     path = Path(name)
     head = f"{where}.path = {source!r} is invalid"
     kind = path.suffix.lower().lstrip(".")
     if kind not in MESH_FORMATS:
         raise SceneError(f"{head}: the file name must end in {', '.join('.' + f for f in MESH_FORMATS)} "
                          "(PLY, OBJ or STL)")
-    has_texcoords = False
+    has_texcoords = has_normals = False
     if kind == "stl":
         try:
             facets, _ = read_stl(path)
@@ -253,6 +271,7 @@ def _checked_file(source: str, name: str, where: str, identity: tuple, limit: in
         if triangles > limit:
             raise _too_many(where, source, triangles, limit)
         has_texcoords = bool(loaded.has_vertex_texcoords())
+        has_normals = _file_has_normals(path, kind)
         positions = np.asarray(mi.traverse(loaded)["vertex_positions"], float) if vertices else np.zeros(0)
     if triangles == 0 or vertices == 0:
         raise SceneError(f"{head}: the mesh is empty ({triangles} triangles, {vertices} vertices)")
@@ -260,7 +279,19 @@ def _checked_file(source: str, name: str, where: str, identity: tuple, limit: in
     if not finite.all():
         bad = int((~finite).reshape(-1, 3).any(axis=1).sum()) if positions.size % 3 == 0 else int((~finite).sum())
         raise SceneError(f"{head}: {bad} vertex positions are not finite (NaN or inf); all must be finite numbers")
-    return kind, triangles, vertices, has_texcoords, file_digest(path), float(np.max(np.abs(positions)))
+    return (kind, triangles, vertices, has_texcoords, has_normals, file_digest(path),
+            float(np.max(np.abs(positions))))
+
+
+def _file_has_normals(path: Path, kind: str) -> bool:
+    """Whether a PLY file's vertices have ``nx`` properties or an OBJ file has ``vn`` lines (Mitsuba computes
+    vertex normals where a file has none, so the loaded mesh cannot tell)."""
+    if kind == "ply":
+        with open(path, "rb") as handle:
+            header = handle.read(65536).split(b"end_header")[0]
+        return any(line.split()[-1:] == [b"nx"] for line in header.splitlines() if line.startswith(b"property"))
+    with open(path, "rb") as handle:
+        return any(line.lstrip().startswith(b"vn ") for line in handle)
 
 
 def triangle_mesh(mi, name: str, vertices, faces, surface: dict):
@@ -284,14 +315,15 @@ def triangle_mesh(mi, name: str, vertices, faces, surface: dict):
 
 
 def mesh_shape(mi, mesh: MeshSpec, center, surface: dict):
-    """The Mitsuba shape of a mesh: a ``ply``/``obj`` dict entry, or an ``mi.Mesh`` for STL
-    (:func:`triangle_mesh`, three vertices per facet).
+    """The Mitsuba shape of a mesh: a ``ply``/``obj`` dict entry (``face_normals`` when flat shaded), or an
+    ``mi.Mesh`` for STL (:func:`triangle_mesh`, three vertices per facet, flat shaded).
 
     ``surface`` holds the ``bsdf`` (and ``emitter``) dict entries of the object's surface description.
     """
     to_world = mesh_to_world(mesh, center)
     if mesh.format != "stl":
-        return {"type": mesh.format, "filename": mesh.path, "to_world": mi.ScalarTransform4f(to_world), **surface}
+        return {"type": mesh.format, "filename": mesh.path, "to_world": mi.ScalarTransform4f(to_world),
+                "face_normals": mesh.shading == "flat", **surface}
     facets, _ = read_stl(mesh.path)
     points = facets.reshape(-1, 3) @ to_world[:3, :3].T + to_world[:3, 3]
     return triangle_mesh(mi, Path(mesh.path).name, points, np.arange(len(points)).reshape(-1, 3), surface)

@@ -129,6 +129,8 @@ class MeshTable(_Surface):
     path: text("a file path (PLY, OBJ or STL)")
     unit: number("mm per unit of the mesh file", gt=0) = 1.0
     rotate: vector(3, "degrees") = (0.0, 0.0, 0.0)
+    shading: Literal["flat", "smooth"] | None = None
+    """None: ``"smooth"`` for a PLY or OBJ file with vertex normals, else ``"flat"``."""
 
 
 class ColorCheckerTable(_Object):
@@ -319,7 +321,7 @@ def object_from_table(table, index, white="E", base_folder=None) -> ObjectSpec:
                          "\"image\" (it uses the mesh's texture coordinates)")
     if kind == "mesh":
         spec["mesh"] = inspect_mesh(entry.path, input_path(entry.path, base_folder), where, entry.unit * MM,
-                                    tuple(math.radians(a) for a in entry.rotate))
+                                    tuple(math.radians(a) for a in entry.rotate), entry.shading)
         if which == "pattern" and not spec["mesh"].has_texcoords:
             raise SceneError(f"{where}.pattern = {{ type = \"image\" }} is invalid here: {entry.path!r} has no "
                              "texture coordinates")

@@ -146,8 +146,26 @@ def test_a_ccm_json_of_other_curves_is_used_with_one_warning(tmp_path):
     write_ccm(tmp_path / "ccm.json", IDENTITY, [1, 1, 1], "A", "Sigma SDMerill (NPL)")
     settings = isp_from_table({"ccm": "ccm.json", "white_balance": "D65", "exposure": 1, "output": "linear"},
                               tmp_path)
-    sensor = SimpleNamespace(black_level=0.0, cfa="RGGB", max_dn=4095, sensitivity=load_sensitivity("Nikon 5100 (NPL)"))
+    sensor = SimpleNamespace(black_level=0.0, cfa="RGGB", max_dn=4095, full_well=1e4, gain=0.4,
+                             sensitivity=load_sensitivity("Nikon 5100 (NPL)"))
     image = SimpleNamespace(channels=("DN",), channel=lambda name: np.full((4, 4), 0.25))
     with pytest.warns(UserWarning, match="fitted for the curves 'Sigma SDMerill \\(NPL\\)'.*under 'A'") as seen:
         out = pipeline.process_image(image, sensor, settings)
     assert len(seen) == 1 and out.record["ccm"]["source"].endswith("ccm.json")
+
+
+def test_a_saturated_white_stays_white_and_is_counted():
+    """A full well on every filter (DN = round(K full_well + black level), below the ADC's 4095): the white
+    balance's gains must not lift red and blue past green (magenta); cameras clip after the white balance."""
+    from types import SimpleNamespace
+
+    sensor = SimpleNamespace(black_level=64.0, cfa="RGGB", max_dn=4095, full_well=1e4, gain=0.25, sensitivity=None)
+    saturated = round(sensor.gain * sensor.full_well + sensor.black_level)
+    assert saturated < sensor.max_dn
+    image = SimpleNamespace(channels=("DN",), channel=lambda name: np.full((16, 16), float(saturated)))
+    settings = isp_from_table({"white_balance": [2.0, 1.0, 1.5], "ccm": IDENTITY, "exposure": 1e-3,
+                               "output": "linear"})
+    out = pipeline.process_image(image, sensor, settings)
+    centre = out.linear[4:-4, 4:-4].reshape(-1, 3)
+    assert np.allclose(centre, centre[:, 1:2], rtol=1e-6)          # R = G = B
+    assert out.record["saturated_fraction"] == 1.0

@@ -10,6 +10,8 @@ order, and records every step's parameters (:attr:`IspResult.record`, written in
 2. **white balance** (:func:`white_balance_gains`), per filter, on the mosaic: an illuminant's white through
    the sensor's curves (gains ``w_G / w_c``, :func:`imageform.isp.ccm.white_balance_from_illuminant`),
    ``"gray_world"`` (``mean_G / mean_c`` over the pixels of each filter) or the gains given;
+   then clipped at the white-balanced saturation level ``min_c(g_c) (saturation - black_level)``
+   (:func:`clip_saturated`), as cameras do (dcraw's scaling): a saturated white stays white, not magenta;
 3. **demosaicing** (:func:`demosaic`): colour-demosaicing's ``bilinear``, ``malvar2004`` or ``menon2007`` with
    the sensor's ``cfa``; ``cfa = "none"`` has three channels already and skips it;
 4. **colour correction** (``M cam``, :mod:`imageform.isp.ccm`): to linear sRGB;
@@ -42,13 +44,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _lazy
-from ..sensor.model import cfa_channels
+from ..sensor.model import cfa_channels, saturation_dn
 from .ccm import apply_ccm, auto_ccm, white_balance_from_illuminant
 from .settings import AUTO, GRAY_WORLD, IspSettings
 
 __all__ = ["IspResult", "process", "subtract_black", "white_balance_gains", "apply_gains", "demosaic",
            "exposure_factor", "encode_srgb", "EDGE_PAD", "EXPOSURE_PERCENTILE", "EXPOSURE_TARGET", "camera_rgb",
-           "resolve_ccm", "check_isp_inputs", "dn_planes", "process_image", "decode_srgb"]
+           "resolve_ccm", "check_isp_inputs", "dn_planes", "process_image", "decode_srgb", "clip_saturated"]
 
 EDGE_PAD = 4
 """Mirrored pixels added around a mosaic before demosaicing (even: the Bayer phase is kept; Malvar's and
@@ -132,6 +134,17 @@ def apply_gains(raw, gains, cfa: str) -> np.ndarray:
         return np.asarray(raw, np.float32) * gains
     index = _channel_index(cfa, np.shape(raw))
     return np.asarray(raw, np.float32) * gains[index]
+
+
+def clip_saturated(balanced, gains, black_level: float, saturation: float) -> np.ndarray:
+    """Clip white-balanced values at ``min_c(g_c) (saturation - black_level)``: every channel of a pixel
+    saturated in the raw reaches that level, so a clipped white comes out neutral (in place, float32).
+
+    >>> clip_saturated(np.array([200.0, 100.0, 150.0], np.float32), [2, 1, 1.5], 0, 100).tolist()
+    [100.0, 100.0, 100.0]
+    """
+    level = np.float32(float(np.min(gains)) * (float(saturation) - float(black_level)))
+    return np.minimum(balanced, level, out=balanced)
 
 
 def demosaic(raw, cfa: str, method: str) -> np.ndarray:
@@ -246,15 +259,19 @@ def resolve_ccm(settings: IspSettings, sensitivity) -> tuple[np.ndarray, dict]:
     return np.asarray(settings.ccm_matrix, float), how
 
 
-def camera_rgb(dn, settings: IspSettings, *, black_level: float, cfa: str, sensitivity=None):
-    """Steps 1-3: white-balanced, demosaiced camera RGB (H x W x 3 float32) and their record."""
+def camera_rgb(dn, settings: IspSettings, *, black_level: float, cfa: str, sensitivity=None, saturation=None):
+    """Steps 1-3: white-balanced, demosaiced camera RGB (H x W x 3 float32) and their record; ``saturation``
+    (DN, :func:`imageform.sensor.saturation_dn`) clips the white-balanced values (:func:`clip_saturated`)."""
     raw = subtract_black(dn, black_level)
     expected = 2 if cfa != "none" else 3
     if raw.ndim != expected or (expected == 3 and raw.shape[2] != 3):
         raise ValueError(f"DN of shape {raw.shape} is invalid for sensor.cfa = {cfa!r}: must be "
                          f"{'H x W (the mosaic)' if expected == 2 else 'H x W x 3 (DN.R, DN.G, DN.B)'}")
     gains = white_balance_gains(settings.white_balance, raw, cfa, sensitivity)
-    rgb = demosaic(apply_gains(raw, gains, cfa), cfa, settings.demosaic)
+    balanced = apply_gains(raw, gains, cfa)
+    if saturation is not None:
+        clip_saturated(balanced, gains, black_level, saturation)
+    rgb = demosaic(balanced, cfa, settings.demosaic)
     wb = settings.white_balance
     record = {"black_level": float(black_level),
               "white_balance": {"setting": list(wb) if isinstance(wb, tuple) else wb, "gains": gains.tolist()},
@@ -262,7 +279,8 @@ def camera_rgb(dn, settings: IspSettings, *, black_level: float, cfa: str, sensi
     return rgb, record
 
 
-def process(dn, settings: IspSettings, *, black_level: float, cfa: str, sensitivity=None, max_dn=None) -> IspResult:
+def process(dn, settings: IspSettings, *, black_level: float, cfa: str, sensitivity=None,
+            saturation=None) -> IspResult:
     """Run every step (module docstring) on one exposure's DN.
 
     Parameters
@@ -276,8 +294,10 @@ def process(dn, settings: IspSettings, *, black_level: float, cfa: str, sensitiv
         The sensor's mosaic (``"RGGB"``, ..., or ``"none"``).
     sensitivity : SpectralSensitivity, optional
         The sensor's curves: needed for an illuminant white balance and an ``"auto"`` CCM.
-    max_dn : int, optional
-        The ADC's largest value: saturated pixels are counted in the record.
+    saturation : float, optional
+        The DN of a saturated pixel (:func:`imageform.sensor.saturation_dn`: a full well, or the ADC's largest
+        value if lower): the white-balanced values are clipped at its balanced level, and the DN at or above it
+        are counted in the record (``saturated_fraction``).
 
     Examples
     --------
@@ -291,7 +311,8 @@ def process(dn, settings: IspSettings, *, black_level: float, cfa: str, sensitiv
     ([0.5, 0.5, 0.5], 0.01)
     """
     _check_curves(settings, sensitivity)
-    rgb, record = camera_rgb(dn, settings, black_level=black_level, cfa=cfa, sensitivity=sensitivity)
+    rgb, record = camera_rgb(dn, settings, black_level=black_level, cfa=cfa, sensitivity=sensitivity,
+                             saturation=saturation)
 
     matrix, how = resolve_ccm(settings, sensitivity)
     linear = apply_ccm(rgb, matrix.astype(np.float32))
@@ -307,8 +328,9 @@ def process(dn, settings: IspSettings, *, black_level: float, cfa: str, sensitiv
                "output": {"encoding": "sRGB (IEC 61966-2-1, colour-science cctf_encoding)"
                           if settings.output == "srgb" else "linear sRGB", "clipped_to": [0.0, 1.0],
                           "clipped_fraction": float(np.mean((linear < 0) | (linear > 1)))}}
-    if max_dn is not None:
-        record["saturated_fraction"] = float(np.mean(np.asarray(dn) >= max_dn))
+    if saturation is not None:
+        record["saturation_dn"] = float(saturation)
+        record["saturated_fraction"] = float(np.mean(np.asarray(dn) >= saturation))
     return IspResult(picture=picture, linear=linear, record=record)
 
 
@@ -349,7 +371,7 @@ def process_image(image, sensor, settings: IspSettings | None = None) -> IspResu
     check_isp_inputs(settings, sensor, sensitivity)
     _warn_foreign_ccm(settings, sensitivity)
     result = process(dn_planes(image), settings, black_level=sensor.black_level, cfa=sensor.cfa,
-                     sensitivity=sensitivity, max_dn=sensor.max_dn)
+                     sensitivity=sensitivity, saturation=saturation_dn(sensor))
     result.record = {"settings": settings.table(),
                      **({"sensitivity": sensitivity.name} if sensitivity is not None else {}), **result.record}
     return result

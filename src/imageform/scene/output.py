@@ -172,6 +172,8 @@ def render_to_files(scene: Scene, output=None, *, spp=None, seed=None, variant=N
     }
     if scene.sensor is not None:          # the sensor as the EXR header records it (a colour sensor's curves too)
         sidecar["sensor"] = scene.sensor.table()
+        if "clipping" in image.info:      # each clipping's fraction of the DN values, where it happened
+            sidecar["sensor"]["clipping"] = image.info["clipping"]
     if process is not None:
         sidecar["isp"] = process(image)
     commit_render(image, exr, side, sidecar)

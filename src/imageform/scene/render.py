@@ -458,8 +458,14 @@ def render(scene: Scene, spp: int | None = None, seed: int | None = None, *, var
 
     metadata["imageform:sensor"] = json_text(sensor.table(), indent=None).rstrip("\n")
     # a colour sensor's S.R, S.G, S.B are already electrons per second of this film's pixel (no area to pass)
+    counts: dict = {}
     digital = sensor_model.expose(image, sensor, seed,
-                                  pixel_area=None if sensor.sensitivity is not None else model.film.pixel_area)
+                                  pixel_area=None if sensor.sensitivity is not None else model.film.pixel_area,
+                                  clipped=counts)
+    info["clipping"] = sensor_model.clipping_record(counts)
+    clipped_line = sensor_model.clipping_warning(info["clipping"])
+    if clipped_line is not None:
+        warnings.warn(clipped_line, SceneWarning, stacklevel=2)
     if len(halves) >= 2:
         y_halves = [_film_channels(a / n, pixel_format, scales)[0] for a, n in zip(accumulated[:2], halves[:2],
                                                                                   strict=True)]

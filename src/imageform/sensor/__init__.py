@@ -16,12 +16,15 @@ References
 
 from .model import (
     CFA_PATTERNS,
+    CLIPS,
     COLOUR_CHANNELS,
     MAX_MEAN_ELECTRONS,
     MC_NOISE_FRACTION,
     Sensor,
     cfa_channels,
     check_mean_electrons,
+    clipping_record,
+    clipping_warning,
     digitise,
     dn_variance,
     electrons_per_pixel,
@@ -29,9 +32,11 @@ from .model import (
     mean_dn,
     monte_carlo_noise_ratio,
     photons_per_pixel,
+    saturation_dn,
     spectral_sensitivity_file,
 )
 
 __all__ = ["CFA_PATTERNS", "Sensor", "expose", "photons_per_pixel", "electrons_per_pixel", "mean_dn", "dn_variance",
            "cfa_channels", "MC_NOISE_FRACTION", "monte_carlo_noise_ratio", "MAX_MEAN_ELECTRONS", "digitise",
-           "check_mean_electrons", "COLOUR_CHANNELS", "spectral_sensitivity_file"]
+           "check_mean_electrons", "COLOUR_CHANNELS", "spectral_sensitivity_file",
+           "CLIPS", "clipping_record", "clipping_warning", "saturation_dn"]

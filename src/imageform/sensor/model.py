@@ -98,7 +98,8 @@ from .spectral import camera_names, load_sensitivity
 
 __all__ = ["CFA_PATTERNS", "Sensor", "expose", "photons_per_pixel", "electrons_per_pixel", "mean_dn", "dn_variance",
            "cfa_channels", "MC_NOISE_FRACTION", "monte_carlo_noise_ratio", "MAX_MEAN_ELECTRONS", "MAX_PRNU", "digitise",
-           "check_mean_electrons", "COLOUR_CHANNELS", "spectral_sensitivity_file", "SensorTable"]
+           "check_mean_electrons", "COLOUR_CHANNELS", "spectral_sensitivity_file", "SensorTable", "CLIPS",
+           "clipping_record", "clipping_warning", "saturation_dn"]
 
 CFA_PATTERNS = ("none", "RGGB", "BGGR", "GRBG", "GBRG")
 
@@ -425,7 +426,38 @@ def _pattern(seed: int, kind: int, block: int, shape) -> np.ndarray:
     return _PATTERNS[key]
 
 
-def _digitise_block(mean_electrons: np.ndarray, sensor: Sensor, seed: int, frame: int, block: int) -> np.ndarray:
+CLIPS = ("full_well", "adc_max", "zero")
+"""Where a pixel's signal is clipped, in the order of :func:`digitise`: the well (``s >= full_well`` electrons),
+the ADC's largest value (``K s + black_level > 2^bits - 1``) and its zero (``K s + black_level < 0``: the black
+level did not hold the negative noise)."""
+
+
+def saturation_dn(sensor: Sensor) -> float:
+    """The DN of a saturated pixel: a full well through the ADC, ``min(round(K full_well + black_level),
+    2^bits - 1)`` (the level an image processor clips at)."""
+    return float(min(np.rint(np.float32(sensor.full_well) * np.float32(sensor.gain) + np.float32(sensor.black_level)),
+                     sensor.max_dn))
+
+
+def clipping_record(counts: dict) -> dict:
+    """The sidecar's record of :func:`digitise`'s tally ``counts`` (``"pixels"`` and one count per
+    :data:`CLIPS` name): each clipping's fraction of the pixels."""
+    pixels = max(int(counts.get("pixels", 0)), 1)
+    return {"pixels": int(counts.get("pixels", 0)),
+            **{f"{name}_fraction": int(counts.get(name, 0)) / pixels for name in CLIPS}}
+
+
+def clipping_warning(record: dict) -> str | None:
+    """One line naming each clipping of :func:`clipping_record`'s ``record`` above 0 (None when nothing
+    clipped)."""
+    words = {"full_well": "at full well", "adc_max": "at the ADC's maximum", "zero": "clipped at 0 DN (below the "
+             "black level)"}
+    parts = [f"{100 * record[f'{n}_fraction']:.3g} % {words[n]}" for n in CLIPS if record[f"{n}_fraction"] > 0]
+    return f"the sensor clipped: {', '.join(parts)} of {record['pixels']} pixel values" if parts else None
+
+
+def _digitise_block(mean_electrons: np.ndarray, sensor: Sensor, seed: int, frame: int, block: int,
+                    tally: list | None = None) -> np.ndarray:
     shape = mean_electrons.shape
     light = mean_electrons
     if sensor.prnu:
@@ -438,37 +470,50 @@ def _digitise_block(mean_electrons: np.ndarray, sensor: Sensor, seed: int, frame
         signal += np.float32(sensor.dsnu) * _pattern(seed, 1, block, shape)
     if sensor.dark_noise:
         signal += np.float32(sensor.dark_noise) * noise.standard_normal(shape, dtype=np.float32)
+    full = np.count_nonzero(signal >= np.float32(sensor.full_well)) if tally is not None else 0
     np.minimum(signal, np.float32(sensor.full_well), out=signal)   # the well holds at most full_well electrons
     signal *= np.float32(sensor.gain)
     signal += np.float32(sensor.black_level)
     np.rint(signal, out=signal)
+    if tally is not None:
+        tally.append({"pixels": signal.size, "full_well": full, "adc_max": np.count_nonzero(signal > sensor.max_dn),
+                      "zero": np.count_nonzero(signal < 0)})
     return np.clip(signal, 0, sensor.max_dn, out=signal)
 
 
-def digitise(mean_electrons: np.ndarray, sensor: Sensor, seed: int, frame: int) -> np.ndarray:
+def digitise(mean_electrons: np.ndarray, sensor: Sensor, seed: int, frame: int,
+             clipped: dict | None = None) -> np.ndarray:
     """DN of one frame of mean photo-electrons ``mu_e`` per pixel (float32 holding integers), in blocks of
     :data:`CHUNK_ROWS` rows drawn in parallel threads (numpy's generators release the GIL); the streams of block
-    ``b`` are ``SeedSequence([seed, stream, b])``. A charge beyond :data:`MAX_MEAN_ELECTRONS` is refused first."""
+    ``b`` are ``SeedSequence([seed, stream, b])``. A charge beyond :data:`MAX_MEAN_ELECTRONS` is refused first.
+    ``clipped``: a dict that gains the count of ``"pixels"`` and of each clipping of :data:`CLIPS` where it
+    happens (:func:`clipping_record` makes their fractions)."""
     mean_electrons = np.atleast_2d(np.asarray(mean_electrons, np.float64))
     check_mean_electrons(float(mean_electrons.max(initial=0.0)), sensor)
     h = mean_electrons.shape[0]
     starts = list(range(0, h, CHUNK_ROWS))
     out = np.empty(mean_electrons.shape, np.float32)
+    tallies = [[] for _ in starts] if clipped is not None else [None] * len(starts)
 
     def work(index):
         start = starts[index]
         out[start:start + CHUNK_ROWS] = _digitise_block(mean_electrons[start:start + CHUNK_ROWS], sensor, seed,
-                                                        frame, index)
+                                                        frame, index, tallies[index])
 
     if len(starts) == 1:
         work(0)
     else:
         with ThreadPoolExecutor(max_workers=min(len(starts), os.cpu_count() or 1)) as pool:
             list(pool.map(work, range(len(starts))))
+    if clipped is not None:
+        for tally in tallies:
+            for key, n in tally[0].items():
+                clipped[key] = clipped.get(key, 0) + int(n)
     return out
 
 
-def expose(image, sensor: Sensor, seed: int = 0, frame: int = 0, pixel_area: float | None = None) -> dict:
+def expose(image, sensor: Sensor, seed: int = 0, frame: int = 0, pixel_area: float | None = None,
+           clipped: dict | None = None) -> dict:
     """The digital numbers of one exposure of ``image``: ``{"DN": H x W}`` (mono, or one mosaic channel),
     or ``{"DN.R": ..., "DN.G": ..., "DN.B": ...}`` for colour without a mosaic (float32 holding integers).
 
@@ -484,6 +529,8 @@ def expose(image, sensor: Sensor, seed: int = 0, frame: int = 0, pixel_area: flo
     pixel_area : float, optional
         m^2; by default from the pixel pitch of ``image.u`` and ``image.v``. A colour sensor's image holds
         electrons per second of its rendered pixel: ``pixel_area`` scales them by its ratio to that pixel's area.
+    clipped : dict, optional
+        Gains the counts of :func:`digitise` over every channel exposed (:func:`clipping_record`).
     """
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed = {seed!r} is out of range: must be an integer >= 0")
@@ -496,7 +543,7 @@ def expose(image, sensor: Sensor, seed: int = 0, frame: int = 0, pixel_area: flo
                                        and pixel_area > 0 and math.isfinite(pixel_area)):
         raise ValueError(f"pixel_area = {pixel_area!r} is out of range: must be > 0 and finite (m^2)")
     if sensor.sensitivity is not None:
-        return _expose_colour(image, sensor, seed, frame, pixel_area)
+        return _expose_colour(image, sensor, seed, frame, pixel_area, clipped)
     if pixel_area is None:
         pixel_area = _rendered_pixel_area(image)
     colour = "R" in image.channels
@@ -508,16 +555,16 @@ def expose(image, sensor: Sensor, seed: int = 0, frame: int = 0, pixel_area: flo
         return electrons_per_pixel(values, quantity, pixel_area, sensor)
 
     if not colour:
-        return {"DN": digitise(electrons(image.channel("Y")), sensor, seed, frame)}
+        return {"DN": digitise(electrons(image.channel("Y")), sensor, seed, frame, clipped)}
     rgb = np.stack([image.channel(c) for c in ("R", "G", "B")], axis=-1)
     if sensor.cfa == "none":
         out = {}
         for k, name in enumerate("RGB"):
-            out[f"DN.{name}"] = digitise(electrons(rgb[..., k]), sensor, seed * 3 + k, frame)
+            out[f"DN.{name}"] = digitise(electrons(rgb[..., k]), sensor, seed * 3 + k, frame, clipped)
         return out
     index = cfa_channels(sensor.cfa, rgb.shape[:2])
     mosaic = np.take_along_axis(rgb, index[..., None], axis=-1)[..., 0]
-    return {"DN": digitise(electrons(mosaic), sensor, seed, frame)}
+    return {"DN": digitise(electrons(mosaic), sensor, seed, frame, clipped)}
 
 
 COLOUR_CHANNELS = ("S.R", "S.G", "S.B")
@@ -531,7 +578,8 @@ def _rendered_pixel_area(image) -> float:
     return abs(float(image.u[1] - image.u[0]) * float(image.v[1] - image.v[0])) * 1e-6
 
 
-def _expose_colour(image, sensor: Sensor, seed: int, frame: int, pixel_area: float | None = None) -> dict:
+def _expose_colour(image, sensor: Sensor, seed: int, frame: int, pixel_area: float | None = None,
+                   clipped: dict | None = None) -> dict:
     """DN of a colour sensor: each pixel from ``S_k t`` of its filter (module docstring). ``S_k`` are electrons
     per second of the rendered pixel: a ``pixel_area`` scales them by ``pixel_area / A`` (``A`` the rendered
     pixel's area, from the pitch of ``u`` and ``v``), the same film irradiance on a pixel of that area; ``None``
@@ -547,11 +595,11 @@ def _expose_colour(image, sensor: Sensor, seed: int, frame: int, pixel_area: flo
     if pixel_area is not None:
         electrons = electrons * (pixel_area / _rendered_pixel_area(image))
     if sensor.cfa == "none":
-        return {f"DN.{name}": digitise(electrons[..., k], sensor, seed * 3 + k, frame)
+        return {f"DN.{name}": digitise(electrons[..., k], sensor, seed * 3 + k, frame, clipped)
                 for k, name in enumerate("RGB")}
     index = cfa_channels(sensor.cfa, electrons.shape[:2])
     mosaic = np.take_along_axis(electrons, index[..., None], axis=-1)[..., 0]
-    return {"DN": digitise(mosaic, sensor, seed, frame)}
+    return {"DN": digitise(mosaic, sensor, seed, frame, clipped)}
 
 
 def monte_carlo_noise_ratio(half_a, half_b, mean_electrons) -> float:

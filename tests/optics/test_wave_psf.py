@@ -244,7 +244,9 @@ def test_the_sampling_a_refusal_names_gives_a_psf_that_holds_the_blur(dgauss):
     assert wrapped < 0.05
     assert np.max(np.abs(encircled_energy(image, pitch, radii) - encircled_energy(wide, wide_pitch, radii))) <= wrapped
     geometric = float(np.sum(w[r <= big / 2]) / np.sum(w))
-    assert encircled_energy(image, pitch, [big / 2])[0] == pytest.approx(geometric, abs=LAMBDA * n_w / big + 0.01)
+    # the spot's rays lie on a 401-wide grid across the pupil (spacing 2R/401): the grid cells a circle crosses hold
+    # at most 2 x spacing / R = 4/401 of them, the geometric fraction's discretisation error
+    assert encircled_energy(image, pitch, [big / 2])[0] == pytest.approx(geometric, abs=LAMBDA * n_w / big + 4 / 401)
 
 
 def test_an_image_plane_in_front_of_the_lens_is_refused_with_the_valid_range(dgauss):
